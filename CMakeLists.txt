@@ -1,0 +1,62 @@
+cmake_minimum_required(VERSION 3.25)
+project(fpr VERSION 0.1.0 DESCRIPTION "Vision-based decentralized estimation and control of flying parallel robots"
+  LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(FPR_BUILD_TESTS "Build the unit and integration tests" ON)
+option(FPR_BUILD_BENCH "Build the Google Benchmark harnesses" ON)
+option(FPR_WARNINGS_AS_ERRORS "Treat warnings in project code as errors" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(FprHelpers)
+include(GNUInstallDirs)
+
+# Binaries land in one folder so the README and tests can name them.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+# Dependencies (all Debian 12 packages, installed by scripts/setup).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+
+if(FPR_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# Modules, in dependency order (DESIGN.md section 2).
+add_subdirectory(common)
+add_subdirectory(model)
+add_subdirectory(sim)
+add_subdirectory(apps)
+
+if(FPR_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()
+if(FPR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# Installable, exported package: find_package(fpr) then link fpr::model.
+include(CMakePackageConfigHelpers)
+install(EXPORT fprTargets NAMESPACE fpr:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fpr)
+configure_package_config_file(cmake/fprConfig.cmake.in "${CMAKE_CURRENT_BINARY_DIR}/fprConfig.cmake"
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fpr)
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/fprConfigVersion.cmake"
+  COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/fprConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/fprConfigVersion.cmake"
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/fpr)
+install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr)

@@ -1,0 +1,232 @@
+#include "fpr/common/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace fpr {
+
+namespace {
+
+std::string FormatNumber(double v) {
+  std::ostringstream os;
+  os.precision(10);
+  os << v;
+  return os.str();
+}
+
+// Strict number parsing: the whole scalar must be a finite number. yaml-cpp's
+// as<double>() accepts ".nan" and ".inf", which a robot file must never contain.
+bool ParseFiniteDouble(const std::string& text, double& out) {
+  if (text.empty()) return false;
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtod(begin, &end);
+  if (end == begin || *end != '\0' || errno == ERANGE) return false;
+  return std::isfinite(out);
+}
+
+bool ParseInteger(const std::string& text, long long& out) {
+  if (text.empty()) return false;
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  out = std::strtoll(begin, &end, 10);
+  return end != begin && *end == '\0' && errno != ERANGE;
+}
+
+}  // namespace
+
+bool Range::Contains(double v) const {
+  if (min_open ? !(v > min) : !(v >= min)) return false;
+  if (max_open ? !(v < max) : !(v <= max)) return false;
+  return true;
+}
+
+std::string Range::Describe() const {
+  const bool has_min = std::isfinite(min);
+  const bool has_max = std::isfinite(max);
+  if (has_min && has_max) {
+    return std::string("in ") + (min_open ? "(" : "[") + FormatNumber(min) + ", " + FormatNumber(max) +
+           (max_open ? ")" : "]");
+  }
+  if (has_min) return std::string(min_open ? "> " : ">= ") + FormatNumber(min);
+  if (has_max) return std::string(max_open ? "< " : "<= ") + FormatNumber(max);
+  return "any finite number";
+}
+
+struct ConfigNode::Impl {
+  YAML::Node node;
+  std::shared_ptr<const std::string> source;
+  std::string path;
+};
+
+ConfigNode::ConfigNode(std::shared_ptr<const Impl> impl) : impl_(std::move(impl)) {}
+
+ConfigNode ConfigNode::LoadString(const std::string& text, const std::string& source_name) {
+  auto source = std::make_shared<const std::string>(source_name);
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
+  }
+  if (!root || root.IsNull()) throw ConfigError(source_name + ": file is empty");
+  if (!root.IsMap()) throw ConfigError(source_name + ": expected a map of keys at the top level");
+  return ConfigNode(std::make_shared<const Impl>(Impl{root, source, ""}));
+}
+
+ConfigNode ConfigNode::LoadFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigError(path + ": read error");
+  return LoadString(text.str(), path);
+}
+
+const std::string& ConfigNode::path() const { return impl_->path; }
+const std::string& ConfigNode::source() const { return *impl_->source; }
+
+std::string ConfigNode::Where() const {
+  std::string where = *impl_->source;
+  const YAML::Mark mark = impl_->node.Mark();
+  if (!mark.is_null()) where += ":" + std::to_string(mark.line + 1);
+  if (!impl_->path.empty()) where += ": key '" + impl_->path + "'";
+  return where;
+}
+
+void ConfigNode::Fail(const std::string& message) const { throw ConfigError(Where() + ": " + message); }
+
+bool ConfigNode::IsMap() const { return impl_->node.IsMap(); }
+bool ConfigNode::IsSequence() const { return impl_->node.IsSequence(); }
+bool ConfigNode::IsScalar() const { return impl_->node.IsScalar(); }
+
+bool ConfigNode::Has(std::string_view key) const {
+  return impl_->node.IsMap() && static_cast<bool>(impl_->node[std::string(key)]);
+}
+
+std::optional<ConfigNode> ConfigNode::OptionalChild(std::string_view key) const {
+  if (!impl_->node.IsMap()) Fail("expected a map with key '" + std::string(key) + "'");
+  const YAML::Node child = impl_->node[std::string(key)];
+  if (!child) return std::nullopt;
+  const std::string child_path = impl_->path.empty() ? std::string(key) : impl_->path + "." + std::string(key);
+  return ConfigNode(std::make_shared<const Impl>(Impl{child, impl_->source, child_path}));
+}
+
+ConfigNode ConfigNode::Child(std::string_view key) const {
+  std::optional<ConfigNode> child = OptionalChild(key);
+  if (!child) Fail("missing required key '" + std::string(key) + "'");
+  return *child;
+}
+
+void ConfigNode::ExpectOnlyKeys(std::initializer_list<std::string_view> allowed) const {
+  if (!impl_->node.IsMap()) Fail("expected a map");
+  for (const auto& kv : impl_->node) {
+    const std::string key = kv.first.as<std::string>();
+    bool known = false;
+    for (std::string_view a : allowed) known = known || a == key;
+    if (!known) {
+      std::string list;
+      for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+      const std::string child_path = impl_->path.empty() ? key : impl_->path + "." + key;
+      const YAML::Mark mark = kv.first.Mark();
+      throw ConfigError(*impl_->source + (mark.is_null() ? "" : ":" + std::to_string(mark.line + 1)) +
+                        ": unknown key '" + child_path + "' (allowed here: " + list + ")");
+    }
+  }
+}
+
+std::size_t ConfigNode::Size() const {
+  if (!impl_->node.IsSequence()) Fail("expected a list");
+  return impl_->node.size();
+}
+
+ConfigNode ConfigNode::At(std::size_t index) const {
+  if (index >= Size()) Fail("index " + std::to_string(index) + " out of range");
+  return ConfigNode(std::make_shared<const Impl>(
+      Impl{impl_->node[index], impl_->source, impl_->path + "[" + std::to_string(index) + "]"}));
+}
+
+double ConfigNode::AsDouble(const Range& range) const {
+  if (!impl_->node.IsScalar()) Fail("expected a number");
+  const std::string& text = impl_->node.Scalar();
+  double v = 0.0;
+  if (!ParseFiniteDouble(text, v)) Fail("'" + text + "' is not a finite number");
+  if (!range.Contains(v)) Fail("value " + text + " is out of range: must be " + range.Describe());
+  return v;
+}
+
+long long ConfigNode::AsInt(long long min, long long max) const {
+  if (!impl_->node.IsScalar()) Fail("expected an integer");
+  const std::string& text = impl_->node.Scalar();
+  long long v = 0;
+  if (!ParseInteger(text, v)) Fail("'" + text + "' is not an integer");
+  if (v < min || v > max) {
+    Fail("value " + text + " is out of range: must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+  }
+  return v;
+}
+
+bool ConfigNode::AsBool() const {
+  if (!impl_->node.IsScalar()) Fail("expected true or false");
+  bool v = false;
+  if (!YAML::convert<bool>::decode(impl_->node, v)) Fail("'" + impl_->node.Scalar() + "' is not true or false");
+  return v;
+}
+
+std::string ConfigNode::AsString() const {
+  if (!impl_->node.IsScalar()) Fail("expected a string");
+  return impl_->node.Scalar();
+}
+
+std::string ConfigNode::AsEnum(std::initializer_list<std::string_view> allowed) const {
+  const std::string v = AsString();
+  std::string list;
+  for (std::string_view a : allowed) {
+    if (a == v) return v;
+    list += (list.empty() ? "" : ", ") + std::string(a);
+  }
+  Fail("'" + v + "' is not one of: " + list);
+}
+
+std::vector<double> ConfigNode::AsDoubleList(const Range& range, std::optional<std::size_t> expected_size) const {
+  if (!impl_->node.IsSequence()) {
+    Fail(expected_size ? "expected a list of " + std::to_string(*expected_size) + " numbers"
+                       : "expected a list of numbers");
+  }
+  const std::size_t n = impl_->node.size();
+  if (expected_size && n != *expected_size) {
+    Fail("expected " + std::to_string(*expected_size) + " numbers, got " + std::to_string(n));
+  }
+  std::vector<double> out;
+  out.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) out.push_back(At(i).AsDouble(range));
+  return out;
+}
+
+Eigen::Vector3d ConfigNode::AsVector3(const Range& range) const {
+  const std::vector<double> v = AsDoubleList(range, 3);
+  return {v[0], v[1], v[2]};
+}
+
+Eigen::Matrix3d ConfigNode::AsMatrix3() const {
+  if (!impl_->node.IsSequence() || (impl_->node.size() != 3)) {
+    Fail("expected a 3x3 matrix as three rows [[..], [..], [..]] or its diagonal [a, b, c]");
+  }
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+  if (impl_->node[0].IsScalar()) {
+    const Eigen::Vector3d d = AsVector3();
+    m.diagonal() = d;
+    return m;
+  }
+  for (std::size_t r = 0; r < 3; ++r) m.row(static_cast<Eigen::Index>(r)) = At(r).AsVector3().transpose();
+  return m;
+}
+
+}  // namespace fpr

@@ -1,0 +1,259 @@
+#include "fpr/model/robot_model.h"
+
+#include <cmath>
+
+namespace fpr::model {
+
+namespace {
+
+using Mat37 = Eigen::Matrix<double, 3, 7>;
+using Mat77 = Eigen::Matrix<double, 7, 7>;
+
+// Every body of leg i moves with the platform's 6 velocities and theta_i only, so
+// its Jacobians are stored compressed as 3x7: columns [v_WP_W, w_WP_P, thetadot_i].
+
+// Translational Jacobian of the point at distance d along leg i (its centre of
+// mass, or B_i for d = l) and its time derivative. With u = p_PA + d x_L the
+// point's position in P:
+//   p = p_WP + R u,  pdot = v - R [u]x w - d R z_L thetadot        (dx_L/dtheta = -z_L)
+//   Jdot = [0 | -R [w]x [u]x - R [udot]x | -d R ([w]x z_L + x_L thetadot)]
+// with Rdot = R [w]x (w in P) and dz_L/dtheta = x_L.
+void LegPointJacobians(const Eigen::Matrix3d& R, const Eigen::Vector3d& w, double thetadot, const Eigen::Vector3d& p_PA,
+                       const Eigen::Vector3d& x_L, const Eigen::Vector3d& z_L, double d, Mat37& Jv, Mat37& Jv_dot) {
+  const Eigen::Vector3d u = p_PA + d * x_L;
+  const Eigen::Vector3d udot = (-d * thetadot) * z_L;
+  Jv.leftCols<3>().setIdentity();
+  Jv.block<3, 3>(0, 3).noalias() = -R * Skew(u);
+  Jv.col(6).noalias() = (-d) * (R * z_L);
+  Jv_dot.leftCols<3>().setZero();
+  Jv_dot.block<3, 3>(0, 3).noalias() = -R * (Skew(w) * Skew(u) + Skew(udot));
+  Jv_dot.col(6).noalias() = (-d) * (R * (w.cross(z_L) + thetadot * x_L));
+}
+
+// Christoffel-consistent rotational Coriolis term of one rigid body (Echeandia
+// and Wensing 2021): B(w) w = w x (I w) with B skew-symmetric,
+//   B = 1/2 ([w]x I + I [w]x - [I w]x).
+Eigen::Matrix3d RotationalCoriolis(const Eigen::Matrix3d& I, const Eigen::Vector3d& w) {
+  const Eigen::Matrix3d W = Skew(w);
+  return 0.5 * (W * I + I * W - Skew(I * w));
+}
+
+// Adds a compressed 7x7 block of leg i into the full (6+n) x (6+n) matrix.
+template <typename Dst>
+void ScatterLegBlock(const Mat77& B, int leg, Eigen::Matrix<double, 6, 6>& base, Dst& full) {
+  const int k = 6 + leg;
+  base += B.topLeftCorner<6, 6>();
+  full.col(k).template head<6>() += B.col(6).head<6>();
+  full.row(k).template head<6>() += B.row(6).head<6>();
+  full(k, k) += B(6, 6);
+}
+
+}  // namespace
+
+Eigen::Quaterniond PlatformQuaternion(const Eigen::Ref<const Eigen::VectorXd>& q) {
+  return Eigen::Quaterniond(q(3), q(4), q(5), q(6)).normalized();
+}
+
+ModelWorkspace::ModelWorkspace(const RobotModel& model)
+    : p_WB(3 * model.num_legs()),
+      J(3 * model.num_legs(), model.nv()),
+      M(model.nv(), model.nv()),
+      C(model.nv(), model.nv()),
+      g(model.nv()),
+      svd(3 * model.num_legs(), model.nv(), Eigen::ComputeThinU | Eigen::ComputeThinV),
+      utv(model.nv()) {
+  p_WB.setZero();
+  J.setZero();
+  M.setZero();
+  C.setZero();
+  g.setZero();
+  utv.setZero();
+}
+
+RobotModel::RobotModel(RobotDescription description)
+    : description_(std::move(description)), n_(description_.num_legs()) {
+  legs_.reserve(static_cast<std::size_t>(n_));
+  for (const JointDescription& j : description_.joints) {
+    Leg leg;
+    leg.p_PA = j.p_PA;
+    leg.y = j.axis_P.normalized();
+    leg.x0 = LegZeroDirection(j);
+    leg.z0 = leg.x0.cross(leg.y);
+    legs_.push_back(leg);
+  }
+}
+
+Eigen::Matrix3d RobotModel::LegRotation(int leg, double theta) const {
+  const Leg& L = legs_[static_cast<std::size_t>(leg)];
+  const double c = std::cos(theta);
+  const double s = std::sin(theta);
+  // R_PL(theta) = [x0 y z0] * Ry(theta): positive theta turns x down, away from z0.
+  Eigen::Matrix3d R;
+  R.col(0) = c * L.x0 - s * L.z0;
+  R.col(1) = L.y;
+  R.col(2) = s * L.x0 + c * L.z0;
+  return R;
+}
+
+Pose RobotModel::LegPose(const Eigen::Ref<const Eigen::VectorXd>& q, int leg) const {
+  const Eigen::Matrix3d R_WP = PlatformQuaternion(q).toRotationMatrix();
+  Pose X_WL = Pose::Identity();
+  X_WL.linear() = R_WP * LegRotation(leg, q(7 + leg));
+  X_WL.translation() = q.head<3>() + R_WP * legs_[static_cast<std::size_t>(leg)].p_PA;
+  return X_WL;
+}
+
+void RobotModel::ComputeIgm(const Eigen::Ref<const Eigen::VectorXd>& q, ModelWorkspace& ws) const {
+  const Eigen::Matrix3d R = PlatformQuaternion(q).toRotationMatrix();
+  const Eigen::Vector3d p = q.head<3>();
+  const double l = description_.leg_length;
+  for (int i = 0; i < n_; ++i) {
+    const Leg& L = legs_[static_cast<std::size_t>(i)];
+    const double th = q(7 + i);
+    const Eigen::Vector3d x_L = std::cos(th) * L.x0 - std::sin(th) * L.z0;
+    ws.p_WB.segment<3>(3 * i).noalias() = p + R * (L.p_PA + l * x_L);
+  }
+}
+
+void RobotModel::ComputeKinematics(const Eigen::Ref<const Eigen::VectorXd>& q, ModelWorkspace& ws) const {
+  const Eigen::Matrix3d R = PlatformQuaternion(q).toRotationMatrix();
+  const Eigen::Vector3d p = q.head<3>();
+  const double l = description_.leg_length;
+  ws.J.setZero();
+  for (int i = 0; i < n_; ++i) {
+    const Leg& L = legs_[static_cast<std::size_t>(i)];
+    const double th = q(7 + i);
+    const double c = std::cos(th);
+    const double s = std::sin(th);
+    const Eigen::Vector3d x_L = c * L.x0 - s * L.z0;
+    const Eigen::Vector3d z_L = s * L.x0 + c * L.z0;
+    const Eigen::Vector3d u = L.p_PA + l * x_L;  // B_i in P
+    const Eigen::Vector3d Ru = R * u;
+    ws.p_WB.segment<3>(3 * i) = p + Ru;
+    // Eq. (4), row block i: v_WB_i = v_WP_W + R (w x u) - l R z_L thetadot_i,
+    // and R (w x u) = -[R u]x R w, so the w block is -R [u]x = -[R u]x R.
+    ws.J.block<3, 3>(3 * i, 0).setIdentity();
+    ws.J.block<3, 3>(3 * i, 3).noalias() = -Skew(Ru) * R;
+    ws.J.block<3, 1>(3 * i, 6 + i).noalias() = (-l) * (R * z_L);
+  }
+}
+
+FkmResult RobotModel::ComputeFkm(const Eigen::Ref<const Eigen::VectorXd>& v_WB, ModelWorkspace& ws,
+                                 Eigen::Ref<Eigen::VectorXd> nu) const {
+  ws.svd.compute(ws.J);
+  const Eigen::VectorXd& sigma = ws.svd.singularValues();  // descending
+  FkmResult result;
+  result.sigma_min = sigma(sigma.size() - 1);
+  const double margin = description_.singularity_margin;
+  result.status =
+      (result.sigma_min >= margin && result.sigma_min > 0.0) ? FkmResult::Status::kOk : FkmResult::Status::kSingular;
+  // Pseudo-inverse, eq. (6): nu = V S^-1 U^T v, dropping directions below the margin.
+  ws.utv.noalias() = ws.svd.matrixU().transpose() * v_WB;
+  for (Eigen::Index k = 0; k < sigma.size(); ++k) {
+    ws.utv(k) = (sigma(k) >= margin && sigma(k) > 0.0) ? ws.utv(k) / sigma(k) : 0.0;
+  }
+  nu.noalias() = ws.svd.matrixV() * ws.utv;
+  return result;
+}
+
+void RobotModel::ComputeDynamics(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                 const Eigen::Ref<const Eigen::VectorXd>& nu, ModelWorkspace& ws) const {
+  const Eigen::Matrix3d R = PlatformQuaternion(q).toRotationMatrix();
+  const Eigen::Vector3d w = nu.segment<3>(3);
+  const RobotDescription& d = description_;
+
+  ws.M.setZero();
+  ws.C.setZero();
+  ws.g.setZero();
+  Eigen::Matrix<double, 6, 6> M_base = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 6> C_base = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> g_base = Eigen::Matrix<double, 6, 1>::Zero();
+
+  // Platform: a rigid body with its centre of mass at P, so translation and
+  // rotation decouple: T = 1/2 m |v|^2 + 1/2 w^T I w.
+  M_base.topLeftCorner<3, 3>().diagonal().setConstant(d.platform_mass);
+  M_base.bottomRightCorner<3, 3>() = d.platform_inertia_P;
+  C_base.bottomRightCorner<3, 3>() = RotationalCoriolis(d.platform_inertia_P, w);
+  g_base(2) = d.platform_mass * kGravity;
+
+  Mat37 Jv;
+  Mat37 Jv_dot;
+  Mat37 Jw;
+  Mat37 Jw_dot;
+  Mat77 Mb;
+  Mat77 Cb;
+  for (int i = 0; i < n_; ++i) {
+    const Leg& L = legs_[static_cast<std::size_t>(i)];
+    const double th = q(7 + i);
+    const double thd = nu(6 + i);
+    const double c = std::cos(th);
+    const double s = std::sin(th);
+    const Eigen::Vector3d x_L = c * L.x0 - s * L.z0;
+    const Eigen::Vector3d z_L = s * L.x0 + c * L.z0;
+    Eigen::Matrix3d R_PL;
+    R_PL << x_L, L.y, z_L;
+
+    // Leg: rigid body about its own centre of mass, T = 1/2 m |v_c|^2 + 1/2 w_L^T I_c w_L,
+    // with w_L = R_PL^T w + thetadot e_y (in L). Jw = [0 | R_PL^T | e_y],
+    // Jw_dot = [0 | -thetadot [e_y]x R_PL^T | 0] since d/dt R_PL = R_PL [e_y]x thetadot.
+    LegPointJacobians(R, w, thd, L.p_PA, x_L, z_L, d.leg_com_distance, Jv, Jv_dot);
+    Jw.leftCols<3>().setZero();
+    Jw.block<3, 3>(0, 3) = R_PL.transpose();
+    Jw.col(6) = Eigen::Vector3d::UnitY();
+    Jw_dot.setZero();
+    Jw_dot.block<3, 3>(0, 3).noalias() = -thd * (Skew(Eigen::Vector3d::UnitY()) * R_PL.transpose());
+    const Eigen::Vector3d w_L = R_PL.transpose() * w + thd * Eigen::Vector3d::UnitY();
+    const Eigen::Matrix3d& Ic = d.leg_inertia_L;
+
+    Mb.noalias() = d.leg_mass * (Jv.transpose() * Jv);
+    Mb.noalias() += Jw.transpose() * Ic * Jw;
+    Cb.noalias() = d.leg_mass * (Jv.transpose() * Jv_dot);
+    Cb.noalias() += Jw.transpose() * (Ic * Jw_dot + RotationalCoriolis(Ic, w_L) * Jw);
+    Eigen::Matrix<double, 7, 1> gb = (d.leg_mass * kGravity) * Jv.row(2).transpose();
+
+    // Quadrotor i: a point mass at B_i (d = l). T = 1/2 m |v_B|^2, so
+    // M = m Jv^T Jv and C = m Jv^T Jv_dot (then Mdot - 2C = m (Jv_dot^T Jv - Jv^T Jv_dot)).
+    const double mq = d.quadrotor_mass[static_cast<std::size_t>(i)];
+    LegPointJacobians(R, w, thd, L.p_PA, x_L, z_L, d.leg_length, Jv, Jv_dot);
+    Mb.noalias() += mq * (Jv.transpose() * Jv);
+    Cb.noalias() += mq * (Jv.transpose() * Jv_dot);
+    gb.noalias() += (mq * kGravity) * Jv.row(2).transpose();
+
+    ScatterLegBlock(Mb, i, M_base, ws.M);
+    ScatterLegBlock(Cb, i, C_base, ws.C);
+    g_base += gb.head<6>();
+    ws.g(6 + i) += gb(6);
+  }
+  ws.M.topLeftCorner<6, 6>() = M_base;
+  ws.C.topLeftCorner<6, 6>() = C_base;
+  ws.g.head<6>() = g_base;
+}
+
+void RobotModel::ActuationWrench(const Eigen::Ref<const Eigen::MatrixXd>& J, const Eigen::Ref<const Eigen::VectorXd>& f,
+                                 Eigen::Ref<Eigen::VectorXd> tau) {
+  tau.noalias() = J.transpose() * f;
+}
+
+Eigen::VectorXd RobotModel::NominalConfiguration(const Pose& X_WP) const {
+  Eigen::VectorXd q(nq());
+  const PositionQuaternion pq = ToPositionQuaternion(X_WP);
+  q.head<3>() = pq.p;
+  q.segment<4>(3) << pq.q.w(), pq.q.x(), pq.q.y(), pq.q.z();
+  for (int i = 0; i < n_; ++i) q(7 + i) = description_.nominal_leg_angles[static_cast<std::size_t>(i)];
+  return q;
+}
+
+void RobotModel::Integrate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& nu,
+                           double dt, Eigen::Ref<Eigen::VectorXd> q_out) const {
+  const Eigen::Quaterniond q_WP = PlatformQuaternion(q) * QuaternionExp(nu.segment<3>(3) * dt);
+  const Eigen::Vector3d p = q.head<3>() + nu.head<3>() * dt;
+  for (int i = 0; i < n_; ++i) q_out(7 + i) = q(7 + i) + nu(6 + i) * dt;
+  q_out.head<3>() = p;
+  q_out.segment<4>(3) << q_WP.w(), q_WP.x(), q_WP.y(), q_WP.z();
+}
+
+double RobotModel::KineticEnergy(const Eigen::Ref<const Eigen::VectorXd>& nu, const ModelWorkspace& ws) {
+  return 0.5 * nu.dot(ws.M * nu);
+}
+
+}  // namespace fpr::model
