@@ -1,1 +1,6 @@
+find_package(benchmark REQUIRED)
 
+add_executable(fpr-bench-model model_bench.cc)
+target_link_libraries(fpr-bench-model PRIVATE fpr::model fpr::sim benchmark::benchmark)
+target_compile_definitions(fpr-bench-model PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-bench-model)

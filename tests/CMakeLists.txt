@@ -1,1 +1,39 @@
+add_library(fpr_test_support STATIC support/random_robot.cc)
+target_link_libraries(fpr_test_support PUBLIC fpr::model)
+target_compile_definitions(fpr_test_support PUBLIC FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr_test_support)
 
+fpr_add_test(common_pose_test SOURCES common/pose_test.cc DEPS fpr::common)
+fpr_add_test(common_config_test SOURCES common/config_test.cc DEPS fpr::common)
+fpr_add_test(common_time_test SOURCES common/time_test.cc DEPS fpr::common)
+
+fpr_add_test(model_robot_description_test SOURCES model/robot_description_test.cc DEPS fpr_test_support)
+fpr_add_test(model_robot_model_test SOURCES model/robot_model_test.cc DEPS fpr_test_support)
+
+# The model and common sources compiled again with EIGEN_RUNTIME_NO_MALLOC (and
+# assertions on in every build type), so that any Eigen heap allocation inside
+# them aborts while the test forbids allocation.
+get_target_property(_common_sources fpr_common SOURCES)
+get_target_property(_model_sources fpr_model SOURCES)
+list(TRANSFORM _common_sources PREPEND "${PROJECT_SOURCE_DIR}/common/")
+list(TRANSFORM _model_sources PREPEND "${PROJECT_SOURCE_DIR}/model/")
+fpr_add_test(model_no_allocation_test
+  SOURCES model/no_allocation_test.cc support/random_robot.cc ${_common_sources} ${_model_sources}
+  DEPS Eigen3::Eigen yaml-cpp)
+target_include_directories(model_no_allocation_test PRIVATE
+  ${PROJECT_SOURCE_DIR}/common/include ${PROJECT_SOURCE_DIR}/model/include)
+target_compile_definitions(model_no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(model_no_allocation_test PRIVATE -UNDEBUG)
+
+fpr_add_test(sim_dynamics_vs_mujoco_test SOURCES sim/dynamics_vs_mujoco_test.cc DEPS fpr::sim fpr_test_support)
+fpr_add_test(sim_statics_vs_mujoco_test SOURCES sim/statics_vs_mujoco_test.cc DEPS fpr::sim fpr_test_support)
+
+find_package(nlohmann_json 3 REQUIRED)
+fpr_add_test(apps_fpr_model_cli_test SOURCES apps/fpr_model_cli_test.cc
+  DEPS fpr_test_support nlohmann_json::nlohmann_json)
+add_dependencies(apps_fpr_model_cli_test fpr-model)
+
+# find_package(fpr) from a separate project against an installed copy.
+add_test(NAME package_find_package_consumer
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(package_find_package_consumer PROPERTIES TIMEOUT 300 LABELS package)

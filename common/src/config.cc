@@ -96,7 +96,12 @@ const std::string& ConfigNode::source() const { return *impl_->source; }
 std::string ConfigNode::Where() const {
   std::string where = *impl_->source;
   const YAML::Mark mark = impl_->node.Mark();
-  if (!mark.is_null()) where += ":" + std::to_string(mark.line + 1);
+  if (!mark.is_null()) {
+    // Appended piecewise: GCC 12 at -O3 reports a false -Wrestrict on
+    // `str += "literal" + std::string` (GCC bug 105651).
+    where += ':';
+    where += std::to_string(mark.line + 1);
+  }
   if (!impl_->path.empty()) where += ": key '" + impl_->path + "'";
   return where;
 }

@@ -75,11 +75,11 @@ Eigen::Matrix3d RotationFromRollPitchYaw(const Eigen::Vector3d& rpy) {
 }
 
 Eigen::Vector3d RollPitchYawFromRotation(const Eigen::Matrix3d& R) {
-  const double sp = std::clamp(-R(2, 0), -1.0, 1.0);
-  const double pitch = std::asin(sp);
-  // cos(pitch)^2 from the other two entries of the last row: better conditioned
-  // than 1 - sp^2 near the poles.
+  // pitch = -asin(R(3,1)) of eq. (24), computed as atan2(-R(3,1), cos(pitch)) with
+  // cos(pitch) from the other two entries of the last row: asin loses half the
+  // digits near +-pi/2, atan2 does not.
   const double cp = std::hypot(R(2, 1), R(2, 2));
+  const double pitch = std::atan2(-R(2, 0), cp);
   if (cp < 1e-9) {
     // Gimbal lock: R = Rz(yaw) Ry(+-pi/2) Rx(roll) depends on yaw -+ roll only.
     const double yaw = std::atan2(-R(0, 1), R(1, 1));

@@ -1,6 +1,8 @@
 #include "fpr/model/robot_model.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace fpr::model {
 
@@ -50,6 +52,75 @@ void ScatterLegBlock(const Mat77& B, int leg, Eigen::Matrix<double, 6, 6>& base,
 
 }  // namespace
 
+double SmallestEigenvalueOfTridiagonal(const Eigen::Ref<const Eigen::VectorXd>& diagonal,
+                                       const Eigen::Ref<const Eigen::VectorXd>& sub_diagonal) {
+  const Eigen::Index n = diagonal.size();
+  // Gershgorin lower bound, and the smallest diagonal entry as an upper bound
+  // (Rayleigh quotient of a unit vector).
+  double lo = diagonal(0) - (n > 1 ? std::abs(sub_diagonal(0)) : 0.0);
+  double hi = diagonal(0);
+  double scale = std::abs(diagonal(0));
+  for (Eigen::Index k = 1; k < n; ++k) {
+    const double radius = std::abs(sub_diagonal(k - 1)) + (k + 1 < n ? std::abs(sub_diagonal(k)) : 0.0);
+    lo = std::min(lo, diagonal(k) - radius);
+    hi = std::min(hi, diagonal(k));
+    scale = std::max(scale, std::abs(diagonal(k)) + radius);
+  }
+  // Number of eigenvalues below x: negative pivots of the LDL^T factorization
+  // of T - x I (Sylvester's law of inertia).
+  const double tiny = std::numeric_limits<double>::min();
+  auto count_below = [&](double x) {
+    int count = 0;
+    double d = 1.0;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double b2 = k > 0 ? sub_diagonal(k - 1) * sub_diagonal(k - 1) : 0.0;
+      d = diagonal(k) - x - b2 / d;
+      if (d == 0.0) d = -tiny;  // treat an exact zero pivot as just below
+      if (d < 0.0) ++count;
+    }
+    return count;
+  };
+  // Coarse bisection, then Newton on det(T - x I) from the left end. Left of
+  // the smallest eigenvalue every pivot is positive and Newton's iterates rise
+  // monotonically to it without overshooting (all roots are real), converging
+  // quadratically; the bisection only keeps the first steps short.
+  const double tolerance = 1e-15 * std::max(scale, tiny);
+  for (int it = 0; it < 100 && hi - lo > 1e-2 * scale; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (count_below(mid) >= 1) {
+      hi = mid;
+    } else {
+      lo = mid;
+    }
+  }
+  double x = lo;
+  for (int it = 0; it < 50; ++it) {
+    // d_k = a_k - x - b_k^2 / d_(k-1) and its derivative in x; det = prod d_k,
+    // so f'/f = sum d_k' / d_k and the Newton step is -f/f' = -1 / sum.
+    double d = 1.0;
+    double d_prime = 0.0;
+    double log_derivative = 0.0;
+    bool positive = true;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const double b2 = k > 0 ? sub_diagonal(k - 1) * sub_diagonal(k - 1) : 0.0;
+      const double d_new = diagonal(k) - x - b2 / d;
+      d_prime = -1.0 + b2 * d_prime / (d * d);
+      d = d_new;
+      if (!(d > 0.0)) {
+        positive = false;
+        break;
+      }
+      log_derivative += d_prime / d;
+    }
+    if (!positive) break;  // reached the eigenvalue to rounding
+    const double step = -1.0 / log_derivative;
+    if (!(step > 0.0)) break;
+    x = std::min(x + step, hi);
+    if (step < tolerance) break;
+  }
+  return x;
+}
+
 Eigen::Quaterniond PlatformQuaternion(const Eigen::Ref<const Eigen::VectorXd>& q) {
   return Eigen::Quaterniond(q(3), q(4), q(5), q(6)).normalized();
 }
@@ -60,8 +131,16 @@ ModelWorkspace::ModelWorkspace(const RobotModel& model)
       M(model.nv(), model.nv()),
       C(model.nv(), model.nv()),
       g(model.nv()),
+      JtJ(model.nv(), model.nv()),
+      tridiagonal(model.nv()),
+      tri_diagonal(model.nv()),
+      tri_sub_diagonal(model.nv() - 1),
+      llt(model.nv()),
+      Jtv(model.nv()),
       svd(3 * model.num_legs(), model.nv(), Eigen::ComputeThinU | Eigen::ComputeThinV),
       utv(model.nv()) {
+  JtJ.setZero();
+  Jtv.setZero();
   p_WB.setZero();
   J.setZero();
   M.setZero();
@@ -140,14 +219,41 @@ void RobotModel::ComputeKinematics(const Eigen::Ref<const Eigen::VectorXd>& q, M
 
 FkmResult RobotModel::ComputeFkm(const Eigen::Ref<const Eigen::VectorXd>& v_WB, ModelWorkspace& ws,
                                  Eigen::Ref<Eigen::VectorXd> nu) const {
+  const double margin = description_.singularity_margin;
+  FkmResult result;
+  // sigma_min(J)^2 = lambda_min(J^T J). Eigen computes all eigenvalues or none;
+  // we need one, so: Householder tridiagonalization (Eigen), then Sturm-sequence
+  // bisection for the smallest eigenvalue only (SmallestEigenvalueOfTridiagonal).
+  // lazyProduct: Eigen's coefficient-based kernel, which beats its blocked GEMM
+  // at these sizes (bench/model_bench.cc).
+  ws.JtJ.noalias() = ws.J.transpose().lazyProduct(ws.J);
+  ws.tridiagonal.compute(ws.JtJ);
+  ws.tri_diagonal = ws.tridiagonal.diagonal();
+  ws.tri_sub_diagonal = ws.tridiagonal.subDiagonal();
+  const double lambda_min = SmallestEigenvalueOfTridiagonal(ws.tri_diagonal, ws.tri_sub_diagonal);
+  result.sigma_min = std::sqrt(std::max(lambda_min, 0.0));
+
+  // Margins far below sqrt(machine epsilon) * |J| would not be resolved by the
+  // eigenvalue route; the SVD below then decides.
+  if (result.sigma_min >= margin && result.sigma_min > 1e-6) {
+    ws.llt.compute(ws.JtJ);
+    if (ws.llt.info() == Eigen::Success) {
+      ws.Jtv.noalias() = ws.J.transpose() * v_WB;
+      nu = ws.Jtv;
+      ws.llt.solveInPlace(nu);
+      result.status = FkmResult::Status::kOk;
+      return result;
+    }
+  }
+
+  // At or near a singularity (rare; not on the fast path): the SVD gives an
+  // accurate sigma_min and the truncated pseudo-inverse, eq. (6) with the
+  // directions below the margin dropped.
   ws.svd.compute(ws.J);
   const Eigen::VectorXd& sigma = ws.svd.singularValues();  // descending
-  FkmResult result;
   result.sigma_min = sigma(sigma.size() - 1);
-  const double margin = description_.singularity_margin;
   result.status =
       (result.sigma_min >= margin && result.sigma_min > 0.0) ? FkmResult::Status::kOk : FkmResult::Status::kSingular;
-  // Pseudo-inverse, eq. (6): nu = V S^-1 U^T v, dropping directions below the margin.
   ws.utv.noalias() = ws.svd.matrixU().transpose() * v_WB;
   for (Eigen::Index k = 0; k < sigma.size(); ++k) {
     ws.utv(k) = (sigma(k) >= margin && sigma(k) > 0.0) ? ws.utv(k) / sigma(k) : 0.0;

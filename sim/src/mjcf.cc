@@ -1,5 +1,6 @@
 #include "fpr/sim/mjcf.h"
 
+#include <Eigen/Eigenvalues>
 #include <cstdio>
 #include <sstream>
 
@@ -15,10 +16,18 @@ std::string Num(double v) {
 
 std::string Vec(const Eigen::Vector3d& v) { return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()); }
 
-// MuJoCo's fullinertia order: Ixx Iyy Izz Ixy Ixz Iyz.
-std::string FullInertia(const Eigen::Matrix3d& I) {
-  return Num(I(0, 0)) + " " + Num(I(1, 1)) + " " + Num(I(2, 2)) + " " + Num(I(0, 1)) + " " + Num(I(0, 2)) + " " +
-         Num(I(1, 2));
+// An <inertial> element from a mass, a centre of mass and a full inertia about it.
+// Written as principal moments plus the principal axes' orientation (diaginertia
+// and quat) so that the generated file shows the moments a user can check
+// against CAD; MuJoCo's fullinertia would be equivalent.
+std::string Inertial(double mass, const Eigen::Vector3d& com, const Eigen::Matrix3d& I) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(0.5 * (I + I.transpose()));
+  Eigen::Matrix3d V = eig.eigenvectors();
+  if (V.determinant() < 0.0) V.col(2) = -V.col(2);  // a proper rotation
+  const Eigen::Quaterniond q(V);
+  const Eigen::Vector3d d = eig.eigenvalues();
+  return "<inertial pos=\"" + Vec(com) + "\" mass=\"" + Num(mass) + "\" diaginertia=\"" + Vec(d) + "\" quat=\"" +
+         Num(q.w()) + " " + Num(q.x()) + " " + Num(q.y()) + " " + Num(q.z()) + "\"/>";
 }
 
 }  // namespace
@@ -34,8 +43,7 @@ std::string BuildPointMassMjcf(const model::RobotDescription& robot, const MjcfO
     << "  <worldbody>\n"
     << "    <body name=\"platform\">\n"
     << "      <freejoint name=\"platform\"/>\n"
-    << "      <inertial pos=\"0 0 0\" mass=\"" << Num(robot.platform_mass) << "\" fullinertia=\""
-    << FullInertia(robot.platform_inertia_P) << "\"/>\n";
+    << "      " << Inertial(robot.platform_mass, Eigen::Vector3d::Zero(), robot.platform_inertia_P) << "\n";
   for (int i = 0; i < robot.num_legs(); ++i) {
     const model::JointDescription& j = robot.joints[static_cast<std::size_t>(i)];
     // Leg frame at theta = 0: x along the leg's zero direction, y the axis.
@@ -47,8 +55,8 @@ std::string BuildPointMassMjcf(const model::RobotDescription& robot, const MjcfO
     x << "      <body name=\"leg" << i << "\" pos=\"" << Vec(j.p_PA) << "\" quat=\"" << Num(q0.w()) << " "
       << Num(q0.x()) << " " << Num(q0.y()) << " " << Num(q0.z()) << "\">\n"
       << "        <joint name=\"theta" << i << "\" type=\"hinge\" axis=\"0 1 0\"/>\n"
-      << "        <inertial pos=\"" << Num(robot.leg_com_distance) << " 0 0\" mass=\"" << Num(robot.leg_mass)
-      << "\" fullinertia=\"" << FullInertia(robot.leg_inertia_L) << "\"/>\n"
+      << "        " << Inertial(robot.leg_mass, Eigen::Vector3d(robot.leg_com_distance, 0, 0), robot.leg_inertia_L)
+      << "\n"
       << "        <body name=\"quadrotor" << i << "\" pos=\"" << Num(robot.leg_length) << " 0 0\">\n"
       << "          <inertial pos=\"0 0 0\" mass=\"" << Num(robot.quadrotor_mass[static_cast<std::size_t>(i)])
       << "\" diaginertia=\"0 0 0\"/>\n"

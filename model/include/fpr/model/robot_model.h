@@ -14,7 +14,9 @@
 // allocates once the workspace exists. Nothing here reads a clock or a file.
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 #include <vector>
@@ -46,7 +48,13 @@ class ModelWorkspace {
   Eigen::VectorXd g;     // 6+n gravity vector
 
   // Internals of ComputeFkm; sized once here.
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd;
+  Eigen::MatrixXd JtJ;
+  Eigen::Tridiagonalization<Eigen::MatrixXd> tridiagonal;
+  Eigen::VectorXd tri_diagonal;      // contiguous copies: Eigen's diagonal views
+  Eigen::VectorXd tri_sub_diagonal;  // are strided, and a Ref of them would copy
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::VectorXd Jtv;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd;  // only below the margin
   Eigen::VectorXd utv;
 };
 
@@ -70,6 +78,9 @@ class RobotModel {
   // ws.J from the last ComputeKinematics. Reports J's smallest singular value;
   // below description().singularity_margin the result is kSingular and nu holds
   // the truncated-SVD solution (directions with sigma below the margin dropped).
+  // Above the margin J has full column rank and J^+ = (J^T J)^-1 J^T, solved by
+  // Cholesky; sigma_min comes from the smallest eigenvalue of J^T J alone
+  // (docs/model.md: a full SVD costs ten times more).
   FkmResult ComputeFkm(const Eigen::Ref<const Eigen::VectorXd>& v_WB, ModelWorkspace& ws,
                        Eigen::Ref<Eigen::VectorXd> nu) const;
 
@@ -112,6 +123,12 @@ class RobotModel {
   int n_ = 0;
   std::vector<Leg> legs_;
 };
+
+// Smallest eigenvalue of the symmetric tridiagonal matrix with this diagonal and
+// sub-diagonal (size n and n - 1), by Sturm-sequence bisection to 1e-15 of its
+// norm. Used by ComputeFkm for sigma_min; exposed for its test.
+double SmallestEigenvalueOfTridiagonal(const Eigen::Ref<const Eigen::VectorXd>& diagonal,
+                                       const Eigen::Ref<const Eigen::VectorXd>& sub_diagonal);
 
 // Platform rotation of a configuration vector, normalized.
 Eigen::Quaterniond PlatformQuaternion(const Eigen::Ref<const Eigen::VectorXd>& q);

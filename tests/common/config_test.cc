@@ -1,0 +1,102 @@
+#include "fpr/common/config.h"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+#include <cstdio>
+
+#include <fstream>
+#include <string>
+
+namespace fpr {
+namespace {
+
+// Expects a ConfigError whose message contains every one of `parts`.
+template <typename F>
+void ExpectConfigError(F&& f, std::initializer_list<std::string> parts) {
+  try {
+    f();
+    ADD_FAILURE() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string msg = e.what();
+    for (const std::string& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+  }
+}
+
+const char* kText = R"(
+name: test
+mass: 1.5
+count: 3
+flag: true
+kind: beta
+vec: [1, 2, 3]
+diag: [1, 2, 3]
+full: [[1, 0, 0], [0, 2, 0], [0, 0, 3]]
+nested:
+  inner: [4, 5]
+)";
+
+TEST(Config, ReadsTypedValues) {
+  const ConfigNode root = ConfigNode::LoadString(kText, "t.yaml");
+  EXPECT_EQ(root.GetString("name"), "test");
+  EXPECT_DOUBLE_EQ(root.GetDouble("mass", Range::Positive()), 1.5);
+  EXPECT_EQ(root.GetInt("count", 0, 10), 3);
+  EXPECT_TRUE(root.Child("flag").AsBool());
+  EXPECT_EQ(root.Child("kind").AsEnum({"alpha", "beta"}), "beta");
+  EXPECT_EQ(root.GetVector3("vec"), Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(root.Child("diag").AsMatrix3(), root.Child("full").AsMatrix3());
+  EXPECT_EQ(root.Child("nested").Child("inner").AsDoubleList(Range::Any(), 2), (std::vector<double>{4, 5}));
+  EXPECT_TRUE(root.Has("mass"));
+  EXPECT_FALSE(root.Has("missing"));
+  EXPECT_FALSE(root.OptionalChild("missing").has_value());
+}
+
+TEST(Config, ErrorsNameFileLineKeyAndRange) {
+  const ConfigNode root = ConfigNode::LoadString(kText, "t.yaml");
+  ExpectConfigError([&] { root.GetDouble("mass", Range::Closed(2, 3)); }, {"t.yaml:3", "'mass'", "1.5", "in [2, 3]"});
+  ExpectConfigError([&] { root.GetDouble("name"); }, {"t.yaml:2", "'name'", "'test' is not a finite number"});
+  ExpectConfigError([&] { root.GetInt("mass"); }, {"'mass'", "not an integer"});
+  ExpectConfigError([&] { root.GetInt("count", 5, 9); }, {"'count'", "[5, 9]"});
+  ExpectConfigError([&] { root.Child("missing"); }, {"t.yaml", "missing required key 'missing'"});
+  ExpectConfigError([&] { root.Child("nested").Child("inner").AsDoubleList(Range::Any(), 3); },
+                    {"'nested.inner'", "expected 3 numbers, got 2"});
+  ExpectConfigError([&] { root.Child("kind").AsEnum({"alpha", "gamma"}); }, {"'kind'", "alpha, gamma"});
+  ExpectConfigError([&] { root.Child("vec").At(1).AsDouble(Range::Closed(5, 6)); }, {"'vec[1]'"});
+  ExpectConfigError(
+      [&] {
+        root.ExpectOnlyKeys({"name", "mass"});
+      },
+      {"unknown key 'count'", "allowed here: name, mass"});
+}
+
+TEST(Config, RejectsNonFiniteNumbers) {
+  const ConfigNode root = ConfigNode::LoadString("a: .nan\nb: .inf\nc: 1e999\n", "nf.yaml");
+  ExpectConfigError([&] { root.GetDouble("a"); }, {"'a'", "not a finite number"});
+  ExpectConfigError([&] { root.GetDouble("b"); }, {"'b'", "not a finite number"});
+  ExpectConfigError([&] { root.GetDouble("c"); }, {"'c'", "not a finite number"});
+}
+
+TEST(Config, RangeDescriptions) {
+  EXPECT_EQ(Range::Positive().Describe(), "> 0");
+  EXPECT_EQ(Range::NonNegative().Describe(), ">= 0");
+  EXPECT_EQ(Range::Open(0, 180).Describe(), "in (0, 180)");
+  EXPECT_TRUE(Range::Closed(1, 2).Contains(2));
+  EXPECT_FALSE(Range::Open(1, 2).Contains(2));
+  EXPECT_FALSE(Range::Any().Contains(std::numeric_limits<double>::quiet_NaN()));
+}
+
+TEST(Config, FileErrors) {
+  ExpectConfigError([] { ConfigNode::LoadFile("/nonexistent/robot.yaml"); },
+                    {"/nonexistent/robot.yaml", "cannot open"});
+  ExpectConfigError([] { ConfigNode::LoadString("", "empty.yaml"); }, {"empty.yaml", "empty"});
+  ExpectConfigError([] { ConfigNode::LoadString("a: [1, 2\nb: 3\n", "bad.yaml"); }, {"bad.yaml:", "not valid YAML"});
+  ExpectConfigError([] { ConfigNode::LoadString("- 1\n- 2\n", "list.yaml"); }, {"list.yaml", "map"});
+
+  const std::string path = testing::TempDir() + "config_test_" + std::to_string(::getpid()) + ".yaml";
+  std::ofstream(path) << "x: 2\n";
+  EXPECT_DOUBLE_EQ(ConfigNode::LoadFile(path).GetDouble("x"), 2.0);
+  std::remove(path.c_str());
+}
+
+}  // namespace
+}  // namespace fpr
