@@ -28,6 +28,19 @@ std::vector<RobotModel> TestRobots(int n) {
   return robots;
 }
 
+// V(q) = g0 * sum of m_k z_k over every body's centre of mass, from the bodies'
+// poses alone (independent of the g vector it checks).
+double PotentialEnergy(const RobotModel& model, const Eigen::VectorXd& q) {
+  const RobotDescription& d = model.description();
+  double V = d.platform_mass * q(2);
+  for (int i = 0; i < model.num_legs(); ++i) {
+    const Pose X_WL = model.LegPose(q, i);
+    V += d.leg_mass * (X_WL * Eigen::Vector3d(d.leg_com_distance, 0, 0)).z();
+    V += d.quadrotor_mass[static_cast<std::size_t>(i)] * (X_WL * Eigen::Vector3d(d.leg_length, 0, 0)).z();
+  }
+  return kGravity * V;
+}
+
 TEST(LegConvention, FiftyDegreesPointsOutwardAndDownAndMatchesEquation22) {
   const RobotModel model = Prototype();
   ModelWorkspace ws(model);
@@ -252,19 +265,9 @@ TEST(Dynamics, MdotMinusTwoCIsSkewSymmetricForThreeLegs) { CheckSkewProperty(3);
 TEST(Dynamics, MdotMinusTwoCIsSkewSymmetricForFourLegs) { CheckSkewProperty(4); }
 
 TEST(Dynamics, GravityIsTheGradientOfThePotential) {
-  // V(q) = g0 * sum of m_k z_k over every body's centre of mass; g = dV/dq along each tangent direction.
+  // g = dV/dq along each tangent direction.
   std::mt19937 rng(60);
   for (const RobotModel& model : TestRobots(3)) {
-    const RobotDescription& d = model.description();
-    auto potential = [&](const Eigen::VectorXd& q) {
-      double V = d.platform_mass * q(2);
-      for (int i = 0; i < model.num_legs(); ++i) {
-        const Pose X_WL = model.LegPose(q, i);
-        V += d.leg_mass * (X_WL * Eigen::Vector3d(d.leg_com_distance, 0, 0)).z();
-        V += d.quadrotor_mass[static_cast<std::size_t>(i)] * (X_WL * Eigen::Vector3d(d.leg_length, 0, 0)).z();
-      }
-      return kGravity * V;
-    };
     ModelWorkspace ws(model);
     const Eigen::VectorXd q = test::RandomConfiguration(model, rng);
     model.ComputeDynamics(q, Eigen::VectorXd::Zero(model.nv()), ws);
@@ -273,7 +276,7 @@ TEST(Dynamics, GravityIsTheGradientOfThePotential) {
       const Eigen::VectorXd e = Eigen::VectorXd::Unit(model.nv(), j);
       model.Integrate(q, e, 1e-6, qp);
       model.Integrate(q, e, -1e-6, qm);
-      EXPECT_NEAR((potential(qp) - potential(qm)) / 2e-6, ws.g(j), 1e-6) << "column " << j;
+      EXPECT_NEAR((PotentialEnergy(model, qp) - PotentialEnergy(model, qm)) / 2e-6, ws.g(j), 1e-6) << "column " << j;
     }
   }
 }
@@ -318,17 +321,7 @@ struct Rk4Integrator {
     const Eigen::VectorXd nu = x.tail(model.nv());
     model.ComputeDynamics(q, nu, ws);
     double E = RobotModel::KineticEnergy(nu, ws);
-    if (gravity) {
-      // Potential from the bodies' heights (independent of the g vector).
-      const RobotDescription& d = model.description();
-      double V = d.platform_mass * q(2);
-      for (int i = 0; i < model.num_legs(); ++i) {
-        const Pose X_WL = model.LegPose(q, i);
-        V += d.leg_mass * (X_WL * Eigen::Vector3d(d.leg_com_distance, 0, 0)).z();
-        V += d.quadrotor_mass[static_cast<std::size_t>(i)] * (X_WL * Eigen::Vector3d(d.leg_length, 0, 0)).z();
-      }
-      E += kGravity * V;
-    }
+    if (gravity) E += PotentialEnergy(model, q);
     return E;
   }
 };
@@ -350,6 +343,8 @@ void CheckEnergyConservation(const RobotModel& model, bool gravity, double toler
   }
   worst = std::max(worst, std::abs(rk4.Energy(x) - E0) / std::abs(E0));
   EXPECT_LT(worst, tolerance) << "relative energy drift over 5 s";
+  std::printf("%s, %s: worst relative energy drift over 5 s: %.3g\n", model.description().name.c_str(),
+              gravity ? "with gravity" : "torque-free", worst);
   // The motion was not trivial: the legs moved.
   EXPECT_GT((x.segment(7, model.num_legs()) - model.NominalConfiguration().tail(model.num_legs())).norm(), 0.1);
 }
