@@ -161,7 +161,7 @@ nlohmann::json StateJson(const RobotModel& model, const Eigen::VectorXd& q, cons
 int main(int argc, char** argv) {
   CLI::App app{
       "Validate a flying-parallel-robot description and evaluate its model.\n"
-      "Without --q: prints total mass, hover thrusts, singularity margin and leg-angle limits at the\n"
+      "Without --json: prints total mass, hover thrusts, singularity margin and leg-angle limits at the\n"
       "nominal configuration. With --json: prints one JSON object with the model at --q / --nu\n"
       "(nominal configuration and zero velocity when not given).",
       "fpr-model"};
@@ -170,7 +170,8 @@ int main(int argc, char** argv) {
   std::string nu_text;
   bool json = false;
   app.add_option("--robot", robot_file, "robot description YAML (e.g. data/robots/ls2n-fpr.yaml)")->required();
-  app.add_option("--q", q_text, "configuration px,py,pz,qw,qx,qy,qz,theta_1..theta_n (m, unit quaternion, rad)");
+  app.add_option("--q", q_text,
+                 "configuration px,py,pz,qw,qx,qy,qz,theta_1..theta_n (m, quaternion normalized on input, rad)");
   app.add_option("--nu", nu_text, "velocity vx,vy,vz,wx,wy,wz,thetadot_1..n (v in W, w in P; m/s, rad/s)");
   app.add_flag("--json", json, "print one JSON object instead of the text summary");
   CLI11_PARSE(app, argc, argv);

@@ -35,5 +35,6 @@ add_dependencies(apps_fpr_model_cli_test fpr-model)
 
 # find_package(fpr) from a separate project against an installed copy.
 add_test(NAME package_find_package_consumer
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          "${CMAKE_CXX_FLAGS}" "${CMAKE_EXE_LINKER_FLAGS}")
 set_tests_properties(package_find_package_consumer PROPERTIES TIMEOUT 300 LABELS package)
