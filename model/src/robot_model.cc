@@ -8,28 +8,44 @@ namespace fpr::model {
 
 namespace {
 
-using Mat37 = Eigen::Matrix<double, 3, 7>;
 using Mat77 = Eigen::Matrix<double, 7, 7>;
 
 // Every body of leg i moves with the platform's 6 velocities and theta_i only, so
-// its Jacobians are stored compressed as 3x7: columns [v_WP_W, w_WP_P, thetadot_i].
+// its Jacobians are stored compressed over the columns [v_WP_W, w_WP_P, thetadot_i].
+// Translational Jacobians all read Jv = [I_3 | K] with K 3x4, and their time
+// derivatives [0 | K_dot]; rotational ones [0 | W] and [0 | W_dot]. Only the
+// 3x4 parts are formed.
+using Mat34 = Eigen::Matrix<double, 3, 4>;
+using Mat44 = Eigen::Matrix<double, 4, 4>;
 
 // Translational Jacobian of the point at distance d along leg i (its centre of
 // mass, or B_i for d = l) and its time derivative. With u = p_PA + d x_L the
 // point's position in P:
 //   p = p_WP + R u,  pdot = v - R [u]x w - d R z_L thetadot        (dx_L/dtheta = -z_L)
-//   Jdot = [0 | -R [w]x [u]x - R [udot]x | -d R ([w]x z_L + x_L thetadot)]
+//   K = [-R [u]x | -d R z_L]
+//   K_dot = [-R [w]x [u]x - R [udot]x | -d R ([w]x z_L + x_L thetadot)]
 // with Rdot = R [w]x (w in P) and dz_L/dtheta = x_L.
 void LegPointJacobians(const Eigen::Matrix3d& R, const Eigen::Vector3d& w, double thetadot, const Eigen::Vector3d& p_PA,
-                       const Eigen::Vector3d& x_L, const Eigen::Vector3d& z_L, double d, Mat37& Jv, Mat37& Jv_dot) {
+                       const Eigen::Vector3d& x_L, const Eigen::Vector3d& z_L, double d, Mat34& K, Mat34& K_dot) {
   const Eigen::Vector3d u = p_PA + d * x_L;
   const Eigen::Vector3d udot = (-d * thetadot) * z_L;
-  Jv.leftCols<3>().setIdentity();
-  Jv.block<3, 3>(0, 3).noalias() = -R * Skew(u);
-  Jv.col(6).noalias() = (-d) * (R * z_L);
-  Jv_dot.leftCols<3>().setZero();
-  Jv_dot.block<3, 3>(0, 3).noalias() = -R * (Skew(w) * Skew(u) + Skew(udot));
-  Jv_dot.col(6).noalias() = (-d) * (R * (w.cross(z_L) + thetadot * x_L));
+  K.leftCols<3>().noalias() = -R * Skew(u);
+  K.col(3).noalias() = (-d) * (R * z_L);
+  K_dot.leftCols<3>().noalias() = -R * (Skew(w) * Skew(u) + Skew(udot));
+  K_dot.col(3).noalias() = (-d) * (R * (w.cross(z_L) + thetadot * x_L));
+}
+
+// Adds the contribution of one point mass m with Jv = [I | K], Jv_dot = [0 | K_dot]
+// to the compressed 7x7 blocks: M += m Jv^T Jv, C += m Jv^T Jv_dot, g += m g0 Jv^T e_z.
+void AddPointMass(double m, const Mat34& K, const Mat34& K_dot, Mat77& Mb, Mat77& Cb, Eigen::Matrix<double, 7, 1>& gb) {
+  Mb.topLeftCorner<3, 3>().diagonal().array() += m;
+  Mb.topRightCorner<3, 4>() += m * K;
+  Mb.bottomLeftCorner<4, 3>() += m * K.transpose();
+  Mb.bottomRightCorner<4, 4>().noalias() += m * (K.transpose() * K);
+  Cb.topRightCorner<3, 4>() += m * K_dot;
+  Cb.bottomRightCorner<4, 4>().noalias() += m * (K.transpose() * K_dot);
+  gb(2) += m * kGravity;
+  gb.tail<4>() += (m * kGravity) * K.row(2).transpose();
 }
 
 // Christoffel-consistent rotational Coriolis term of one rigid body (Echeandia
@@ -282,12 +298,15 @@ void RobotModel::ComputeDynamics(const Eigen::Ref<const Eigen::VectorXd>& q,
   C_base.bottomRightCorner<3, 3>() = RotationalCoriolis(d.platform_inertia_P, w);
   g_base(2) = d.platform_mass * kGravity;
 
-  Mat37 Jv;
-  Mat37 Jv_dot;
-  Mat37 Jw;
-  Mat37 Jw_dot;
+  Mat34 K;
+  Mat34 K_dot;
+  Mat34 W;
+  Mat34 W_dot;
   Mat77 Mb;
   Mat77 Cb;
+  Eigen::Matrix<double, 7, 1> gb;
+  const Eigen::Matrix3d& Ic = d.leg_inertia_L;
+  const Eigen::Matrix3d Sy = Skew(Eigen::Vector3d::UnitY());
   for (int i = 0; i < n_; ++i) {
     const Leg& L = legs_[static_cast<std::size_t>(i)];
     const double th = q(7 + i);
@@ -296,34 +315,30 @@ void RobotModel::ComputeDynamics(const Eigen::Ref<const Eigen::VectorXd>& q,
     const double s = std::sin(th);
     const Eigen::Vector3d x_L = c * L.x0 - s * L.z0;
     const Eigen::Vector3d z_L = s * L.x0 + c * L.z0;
-    Eigen::Matrix3d R_PL;
-    R_PL << x_L, L.y, z_L;
+    Eigen::Matrix3d R_LP;  // R_PL^T
+    R_LP << x_L.transpose(), L.y.transpose(), z_L.transpose();
+    Mb.setZero();
+    Cb.setZero();
+    gb.setZero();
 
     // Leg: rigid body about its own centre of mass, T = 1/2 m |v_c|^2 + 1/2 w_L^T I_c w_L,
-    // with w_L = R_PL^T w + thetadot e_y (in L). Jw = [0 | R_PL^T | e_y],
-    // Jw_dot = [0 | -thetadot [e_y]x R_PL^T | 0] since d/dt R_PL = R_PL [e_y]x thetadot.
-    LegPointJacobians(R, w, thd, L.p_PA, x_L, z_L, d.leg_com_distance, Jv, Jv_dot);
-    Jw.leftCols<3>().setZero();
-    Jw.block<3, 3>(0, 3) = R_PL.transpose();
-    Jw.col(6) = Eigen::Vector3d::UnitY();
-    Jw_dot.setZero();
-    Jw_dot.block<3, 3>(0, 3).noalias() = -thd * (Skew(Eigen::Vector3d::UnitY()) * R_PL.transpose());
-    const Eigen::Vector3d w_L = R_PL.transpose() * w + thd * Eigen::Vector3d::UnitY();
-    const Eigen::Matrix3d& Ic = d.leg_inertia_L;
-
-    Mb.noalias() = d.leg_mass * (Jv.transpose() * Jv);
-    Mb.noalias() += Jw.transpose() * Ic * Jw;
-    Cb.noalias() = d.leg_mass * (Jv.transpose() * Jv_dot);
-    Cb.noalias() += Jw.transpose() * (Ic * Jw_dot + RotationalCoriolis(Ic, w_L) * Jw);
-    Eigen::Matrix<double, 7, 1> gb = (d.leg_mass * kGravity) * Jv.row(2).transpose();
+    // with w_L = R_PL^T w + thetadot e_y (in L): W = [R_PL^T | e_y] and
+    // W_dot = [-thetadot [e_y]x R_PL^T | 0] since d/dt R_PL = R_PL [e_y]x thetadot.
+    LegPointJacobians(R, w, thd, L.p_PA, x_L, z_L, d.leg_com_distance, K, K_dot);
+    AddPointMass(d.leg_mass, K, K_dot, Mb, Cb, gb);
+    W.leftCols<3>() = R_LP;
+    W.col(3) = Eigen::Vector3d::UnitY();
+    W_dot.leftCols<3>().noalias() = -thd * (Sy * R_LP);
+    W_dot.col(3).setZero();
+    const Eigen::Vector3d w_L = R_LP * w + thd * Eigen::Vector3d::UnitY();
+    const Mat34 IcW = Ic * W;
+    Mb.bottomRightCorner<4, 4>().noalias() += W.transpose() * IcW;
+    Cb.bottomRightCorner<4, 4>().noalias() += W.transpose() * (Ic * W_dot + RotationalCoriolis(Ic, w_L) * W);
 
     // Quadrotor i: a point mass at B_i (d = l). T = 1/2 m |v_B|^2, so
     // M = m Jv^T Jv and C = m Jv^T Jv_dot (then Mdot - 2C = m (Jv_dot^T Jv - Jv^T Jv_dot)).
-    const double mq = d.quadrotor_mass[static_cast<std::size_t>(i)];
-    LegPointJacobians(R, w, thd, L.p_PA, x_L, z_L, d.leg_length, Jv, Jv_dot);
-    Mb.noalias() += mq * (Jv.transpose() * Jv);
-    Cb.noalias() += mq * (Jv.transpose() * Jv_dot);
-    gb.noalias() += (mq * kGravity) * Jv.row(2).transpose();
+    LegPointJacobians(R, w, thd, L.p_PA, x_L, z_L, d.leg_length, K, K_dot);
+    AddPointMass(d.quadrotor_mass[static_cast<std::size_t>(i)], K, K_dot, Mb, Cb, gb);
 
     ScatterLegBlock(Mb, i, M_base, ws.M);
     ScatterLegBlock(Cb, i, C_base, ws.C);
