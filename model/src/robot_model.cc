@@ -374,7 +374,8 @@ void RobotModel::Integrate(const Eigen::Ref<const Eigen::VectorXd>& q, const Eig
 }
 
 double RobotModel::KineticEnergy(const Eigen::Ref<const Eigen::VectorXd>& nu, const ModelWorkspace& ws) {
-  return 0.5 * nu.dot(ws.M * nu);
+  // lazyProduct: evaluated coefficient by coefficient inside the dot, no temporary.
+  return 0.5 * nu.dot(ws.M.lazyProduct(nu));
 }
 
 }  // namespace fpr::model

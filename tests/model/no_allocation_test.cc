@@ -57,6 +57,7 @@ void RunWithoutAllocation(const RobotModel& model, std::mt19937& rng, bool in_pl
       model.ComputeDynamics(q, nu, ws);
       RobotModel::ActuationWrench(ws.J, f, tau);
       model.Integrate(q, nu, 0.02, q_next);
+      EXPECT_GT(RobotModel::KineticEnergy(nu, ws), 0.0);
     }
   }
   EXPECT_LT((nu_fkm - nu).norm(), 1e-8);
