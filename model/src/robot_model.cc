@@ -16,7 +16,6 @@ using Mat77 = Eigen::Matrix<double, 7, 7>;
 // derivatives [0 | K_dot]; rotational ones [0 | W] and [0 | W_dot]. Only the
 // 3x4 parts are formed.
 using Mat34 = Eigen::Matrix<double, 3, 4>;
-using Mat44 = Eigen::Matrix<double, 4, 4>;
 
 // Translational Jacobian of the point at distance d along leg i (its centre of
 // mass, or B_i for d = l) and its time derivative. With u = p_PA + d x_L the
