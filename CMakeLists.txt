@@ -40,6 +40,7 @@ endif()
 # Modules, in dependency order (DESIGN.md section 2).
 add_subdirectory(common)
 add_subdirectory(model)
+add_subdirectory(vision)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

@@ -38,3 +38,8 @@ add_test(NAME package_find_package_consumer
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
           "${CMAKE_CXX_FLAGS}" "${CMAKE_EXE_LINKER_FLAGS}")
 set_tests_properties(package_find_package_consumer PROPERTIES TIMEOUT 300 LABELS package)
+
+find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
+fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision ${OpenCV_LIBS})
+target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision)

@@ -1,0 +1,161 @@
+#include "fpr/vision/camera_io.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "fpr/common/config.h"
+
+namespace fpr::vision {
+namespace {
+
+std::string Path(const std::string& rel) { return std::string(FPR_SOURCE_DIR) + "/" + rel; }
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string Temp(const std::string& name, const std::string& text) {
+  const std::string path = testing::TempDir() + std::to_string(::getpid()) + "_" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+void ExpectRejected(const std::string& text, std::initializer_list<std::string> parts) {
+  try {
+    CameraInfoFromYaml(text, "cam.yaml");
+    ADD_FAILURE() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    for (const std::string& p : parts) EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << e.what();
+  }
+}
+
+std::string Nominal(const std::string& from = "", const std::string& to = "") {
+  std::string t = Slurp(Path("data/cameras/rpi-v2-640x480.yaml"));
+  if (!from.empty()) {
+    const auto at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) t.replace(at, from.size(), to);
+  }
+  return t;
+}
+
+TEST(CameraInfoYaml, ReadsTheShippedCamera) {
+  const CameraModel cam = LoadCamera(Path("data/cameras/rpi-v2-640x480.yaml"));
+  EXPECT_EQ(cam.width, 640);
+  EXPECT_EQ(cam.height, 480);
+  EXPECT_DOUBLE_EQ(cam.fx, 530.0);
+  EXPECT_DOUBLE_EQ(cam.cy, 239.5);
+  EXPECT_DOUBLE_EQ(cam.distortion[1], -0.35);
+  EXPECT_EQ(cam.name, "rpi-v2-640x480-nominal");
+}
+
+TEST(CameraInfoYaml, WriteThenReadIsExact) {
+  CameraModel cam;
+  cam.name = "test_cam";
+  cam.width = 1280;
+  cam.height = 960;
+  cam.fx = 1001.123456789012;
+  cam.fy = 999.987654321;
+  cam.cx = 640.25;
+  cam.cy = 470.75;
+  cam.distortion = {0.1234567890123, -0.2, 1e-4, -2e-4, 0.03};
+  const std::string path = Temp("cam_roundtrip.yaml", "");
+  SaveCameraInfoYaml(cam, path);
+  const CameraModel back = LoadCameraInfoYaml(path);
+  EXPECT_EQ(back.name, cam.name);
+  EXPECT_EQ(back.width, cam.width);
+  EXPECT_EQ(back.fx, cam.fx);
+  EXPECT_EQ(back.fy, cam.fy);
+  EXPECT_EQ(back.cx, cam.cx);
+  EXPECT_EQ(back.cy, cam.cy);
+  EXPECT_EQ(back.distortion, cam.distortion);
+}
+
+TEST(CameraInfoYaml, BadFilesNameTheProblem) {
+  ExpectRejected(Nominal("image_width: 640\n", ""), {"cam.yaml", "missing required key 'image_width'"});
+  ExpectRejected(Nominal("plumb_bob", "equidistant"), {"'distortion_model'", "plumb_bob"});
+  ExpectRejected(Nominal("[530.0, 0.0, 319.5", "[530.0, 2.0, 319.5"), {"'camera_matrix'", "skew"});
+  ExpectRejected(Nominal("[530.0, 0.0, 319.5", "[-530.0, 0.0, 319.5"), {"cam.yaml", "focal"});
+  ExpectRejected(Nominal("319.5, 0.0, 530.0", "919.5, 0.0, 530.0"), {"principal point"});
+  ExpectRejected(Nominal("data: [0.17, -0.35, 0.0, 0.0, 0.0]", "data: [0.17, -0.35]"),
+                 {"'distortion_coefficients'", "got 2"});
+  ExpectRejected(Nominal("  data: [530.0, 0.0, 319.5, 0.0, 530.0, 239.5, 0.0, 0.0, 1.0]", "  data: [530.0]"),
+                 {"'camera_matrix.data'", "expected 9"});
+  ExpectRejected(Nominal("image_height: 480", "image_height: -480"), {"'image_height'"});
+  ExpectRejected("", {"cam.yaml", "empty"});
+  EXPECT_THROW(LoadCameraInfoYaml("/no/such/cam.yaml"), ConfigError);
+  EXPECT_THROW(LoadCamera(Temp("cam.txt", "x")), ConfigError);
+}
+
+// The ViSP XML layout of vpXmlParserCamera, written by hand (independent of the parser).
+const char* kVispXml = R"(<?xml version="1.0"?>
+<root>
+  <camera>
+    <name>Left</name>
+    <image_width>640</image_width>
+    <image_height>480</image_height>
+    <model>
+      <type>perspectiveProjWithoutDistortion</type>
+      <px>600.5</px>
+      <py>601.5</py>
+      <u0>320.25</u0>
+      <v0>240.75</v0>
+    </model>
+    <model>
+      <type>perspectiveProjWithDistortion</type>
+      <px>598.5</px>
+      <py>599.5</py>
+      <u0>319.25</u0>
+      <v0>241.75</v0>
+      <kud>-0.125</kud>
+      <kdu>0.13</kdu>
+    </model>
+  </camera>
+  <camera>
+    <name>Right</name>
+    <image_width>320</image_width>
+    <image_height>240</image_height>
+    <model>
+      <type>perspectiveProjWithoutDistortion</type>
+      <px>300</px>
+      <py>300</py>
+      <u0>160</u0>
+      <v0>120</v0>
+    </model>
+  </camera>
+</root>
+)";
+
+TEST(VispXml, ReadsTheDistortionModelAsPlumbBobK1) {
+  const std::string path = Temp("cams.xml", kVispXml);
+  const CameraModel left = LoadVispXml(path, "Left");
+  EXPECT_EQ(left.width, 640);
+  EXPECT_DOUBLE_EQ(left.fx, 598.5);
+  EXPECT_DOUBLE_EQ(left.fy, 599.5);
+  EXPECT_DOUBLE_EQ(left.cx, 319.25);
+  EXPECT_DOUBLE_EQ(left.cy, 241.75);
+  EXPECT_DOUBLE_EQ(left.distortion[0], -0.125);
+  EXPECT_DOUBLE_EQ(left.distortion[1], 0.0);
+
+  const CameraModel right = LoadVispXml(path, "Right");  // only the model without distortion
+  EXPECT_EQ(right.width, 320);
+  EXPECT_DOUBLE_EQ(right.fx, 300.0);
+  EXPECT_FALSE(right.HasDistortion());
+  EXPECT_EQ(LoadCamera(path).name, "Left");  // .xml dispatch, first camera
+}
+
+TEST(VispXml, MissingCameraOrFileIsAnError) {
+  const std::string path = Temp("cams2.xml", kVispXml);
+  EXPECT_THROW(LoadVispXml(path, "Middle"), ConfigError);
+  EXPECT_THROW(LoadVispXml("/no/such/file.xml"), ConfigError);
+  EXPECT_THROW(LoadVispXml(Temp("garbage.xml", "<root><camera>")), ConfigError);
+}
+
+}  // namespace
+}  // namespace fpr::vision
