@@ -2,6 +2,10 @@
 # libqhull-dev must be installed for the generate step (DEPS.md).
 find_package(mujoco 2.2 REQUIRED)
 
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc)
+
 fpr_add_library(sim
-  SOURCES src/mjcf.cc src/mujoco_model.cc
-  PUBLIC_DEPS fpr::model mujoco::mujoco)
+  SOURCES src/mjcf.cc src/mujoco_model.cc src/marker_renderer.cc
+  PUBLIC_DEPS fpr::model fpr::vision mujoco::mujoco opencv_core
+  PRIVATE_DEPS opencv_imgproc)
+target_include_directories(fpr_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

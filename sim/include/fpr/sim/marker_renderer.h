@@ -1,0 +1,81 @@
+// The synthetic camera: renders a square marker at a pose X_CM into an 8-bit
+// grayscale image through a pinhole + plumb_bob camera, with the photometric
+// effects of a real sensor (exposure and contrast, vignetting, noise, motion
+// blur between two poses, partial occlusion). It is the source of every
+// image-sequence test and of vision-in-the-loop simulation.
+//
+// Why our own renderer rather than ViSP's vpImageSimulator: DEPS.md measured a
+// scale bias in vpImageSimulator's texture mapping, and the detector tests need
+// geometry exact to well under 0.05 px. Here every pixel is integrated over its
+// own footprint: the marker plane is mapped per sample through the exact
+// homography of X_CM, from rays of the exact (iteratively undistorted) pixel
+// grid, and pixels that straddle a module edge are supersampled. Pixel
+// convention: docs/frames.md (pixel centres at integers).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <vector>
+
+#include "fpr/common/pose.h"
+#include "fpr/vision/camera_model.h"
+#include "fpr/vision/marker.h"
+
+namespace fpr::sim {
+
+struct RenderOptions {
+  // Scene radiance before the sensor, in grey levels (0-255 scale).
+  double background = 150.0;                  // uniform background, when no image is given
+  const cv::Mat* background_image = nullptr;  // optional CV_8UC1 of the camera's size
+  double black_level = 25.0;                  // the marker's black ink
+  double white_level = 225.0;                 // the marker's white paper
+  // Sensor: out = gain * (radiance * vignetting(r)) + offset + noise, clipped to [0, 255].
+  double gain = 1.0;
+  double offset = 0.0;
+  double vignetting = 0.0;   // fraction of brightness lost at the image corners (quadratic in radius)
+  double noise_sigma = 0.0;  // Gaussian read noise, grey levels
+  std::uint64_t seed = 1;    // noise seed: same seed, same image
+  int blur_steps = 8;        // poses averaged between start and end of the exposure (two-pose Render)
+  int supersampling = 8;     // pixels that cross an edge get supersampling^2 samples
+  // Occluder in front of the marker: a polygon in pixels filled with occluder_level.
+  std::vector<Eigen::Vector2d> occluder;
+  double occluder_level = 60.0;
+};
+
+class MarkerRenderer {
+ public:
+  // marker_size: side of the black square, m. Precomputes the rays of the
+  // camera's pixel-corner grid (one undistortion per corner).
+  MarkerRenderer(vision::CameraModel camera, vision::MarkerBitmap bitmap, double marker_size);
+
+  const vision::CameraModel& camera() const { return camera_; }
+
+  // The image of the marker at X_CM (the pose of M in the camera frame C).
+  cv::Mat Render(const Pose& X_CM, const RenderOptions& options = {}) const;
+  // Motion blur: the average of options.blur_steps poses from X_CM_start to
+  // X_CM_end (position linear, rotation along the geodesic).
+  cv::Mat Render(const Pose& X_CM_start, const Pose& X_CM_end, const RenderOptions& options = {}) const;
+
+  // Radiance (0-255 scale, before the sensor model), for tests of the geometry.
+  cv::Mat RenderRadiance(const Pose& X_CM, const RenderOptions& options = {}) const;
+
+  // Ground-truth pixel corners of the black square, in the order top-left,
+  // top-right, bottom-right, bottom-left as printed. Empty if a corner is
+  // behind the camera.
+  std::optional<std::array<Eigen::Vector2d, 4>> ProjectCorners(const Pose& X_CM) const;
+
+ private:
+  void AccumulateRadiance(const Pose& X_CM, const RenderOptions& options, double weight, cv::Mat& radiance) const;
+  cv::Mat ApplySensor(const cv::Mat& radiance, const RenderOptions& options) const;
+
+  vision::CameraModel camera_;
+  vision::MarkerBitmap bitmap_;
+  double marker_size_;
+  double module_size_;
+  std::vector<Eigen::Vector2d> corner_rays_;  // (W+1) x (H+1) undistorted normalized coordinates
+};
+
+}  // namespace fpr::sim

@@ -1,0 +1,196 @@
+#include "fpr/sim/marker_renderer.h"
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <stdexcept>
+
+namespace fpr::sim {
+
+namespace {
+
+// Maps normalized image coordinates (x, y) to the marker plane through the
+// inverse of G = [r1 r2 t] (columns of X_CM): [a b 1] ~ G^-1 [x y 1]. A ray
+// meets the front of the camera only when the third component is positive.
+struct PlaneMap {
+  Eigen::Matrix3d G_inv;
+  bool ToPlane(const Eigen::Vector2d& xy, Eigen::Vector2d& ab) const {
+    const Eigen::Vector3d h = G_inv * Eigen::Vector3d(xy.x(), xy.y(), 1.0);
+    if (!(h.z() > 1e-12)) return false;
+    ab = h.head<2>() / h.z();
+    return true;
+  }
+};
+
+// N points in the unit square: x = (k + 0.5) / N, y = base-2 radical inverse of k
+// (shifted by half a step so that no sample sits on a pixel edge).
+std::vector<Eigen::Vector2d> HammersleySamples(int count) {
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(static_cast<std::size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    double y = 0.0;
+    double f = 0.5;
+    for (unsigned b = static_cast<unsigned>(k); b != 0; b >>= 1, f *= 0.5) {
+      if (b & 1u) y += f;
+    }
+    out.emplace_back((k + 0.5) / count, y + 0.5 / count);
+  }
+  return out;
+}
+
+}  // namespace
+
+MarkerRenderer::MarkerRenderer(vision::CameraModel camera, vision::MarkerBitmap bitmap, double marker_size)
+    : camera_(std::move(camera)), bitmap_(std::move(bitmap)), marker_size_(marker_size) {
+  camera_.Validate("MarkerRenderer camera");
+  if (!(marker_size_ > 0.0)) throw std::invalid_argument("MarkerRenderer: marker size must be > 0");
+  if (bitmap_.modules <= 0 || bitmap_.black_modules <= 0 ||
+      bitmap_.cells.size() != static_cast<std::size_t>(bitmap_.modules * bitmap_.modules)) {
+    throw std::invalid_argument("MarkerRenderer: malformed marker bitmap");
+  }
+  module_size_ = marker_size_ / bitmap_.black_modules;
+  const int W = camera_.width;
+  const int H = camera_.height;
+  std::vector<Eigen::Vector2d> corners;
+  corners.reserve(static_cast<std::size_t>((W + 1) * (H + 1)));
+  for (int j = 0; j <= H; ++j) {
+    for (int i = 0; i <= W; ++i) corners.emplace_back(i - 0.5, j - 0.5);  // pixel corners (centres at integers)
+  }
+  corner_rays_.resize(corners.size());
+  camera_.UndistortToNormalized(corners, corner_rays_);
+}
+
+std::optional<std::array<Eigen::Vector2d, 4>> MarkerRenderer::ProjectCorners(const Pose& X_CM) const {
+  const double h = 0.5 * marker_size_;
+  const std::array<Eigen::Vector3d, 4> p_M = {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0),
+                                              Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
+  std::array<Eigen::Vector2d, 4> out;
+  for (int k = 0; k < 4; ++k) {
+    const auto px = camera_.Project(X_CM * p_M[static_cast<std::size_t>(k)]);
+    if (!px) return std::nullopt;
+    out[static_cast<std::size_t>(k)] = *px;
+  }
+  return out;
+}
+
+void MarkerRenderer::AccumulateRadiance(const Pose& X_CM, const RenderOptions& o, double weight,
+                                        cv::Mat& radiance) const {
+  const int W = camera_.width;
+  const int H = camera_.height;
+  Eigen::Matrix3d G;
+  G.col(0) = X_CM.linear().col(0);
+  G.col(1) = X_CM.linear().col(1);
+  G.col(2) = X_CM.translation();
+  PlaneMap map;
+  map.G_inv = G.inverse();
+  const bool faces_camera = X_CM.linear().col(2).dot(X_CM.translation()) < 0.0;  // printed face towards C
+
+  const int n = bitmap_.modules;
+  const double half_total = 0.5 * module_size_ * n;
+  // Cell index of a sample (>= 0), or -1 off the marker carrier.
+  auto cell_of = [&](const Eigen::Vector2d& xy) -> int {
+    Eigen::Vector2d ab;
+    if (!faces_camera || !map.ToPlane(xy, ab)) return -1;
+    const double col = std::floor((ab.x() + half_total) / module_size_);
+    const double row = std::floor((half_total - ab.y()) / module_size_);
+    if (col < 0 || row < 0 || col >= n || row >= n) return -1;
+    return static_cast<int>(row) * n + static_cast<int>(col);
+  };
+  auto level_of = [&](int cell, double background) {
+    if (cell < 0) return background;
+    return bitmap_.cells[static_cast<std::size_t>(cell)] ? o.white_level : o.black_level;
+  };
+
+  // Cells at every pixel corner, computed once per pose.
+  std::vector<int> corner_cell(corner_rays_.size());
+  for (std::size_t k = 0; k < corner_rays_.size(); ++k) corner_cell[k] = cell_of(corner_rays_[k]);
+
+  const std::vector<Eigen::Vector2d> samples = HammersleySamples(std::max(1, o.supersampling * o.supersampling));
+  for (int j = 0; j < H; ++j) {
+    float* row = radiance.ptr<float>(j);
+    for (int i = 0; i < W; ++i) {
+      const std::size_t k00 = static_cast<std::size_t>(j * (W + 1) + i);
+      const std::size_t k10 = k00 + 1;
+      const std::size_t k01 = k00 + static_cast<std::size_t>(W + 1);
+      const std::size_t k11 = k01 + 1;
+      const double bg = o.background_image ? o.background_image->at<std::uint8_t>(j, i) : o.background;
+      const int c = corner_cell[k00];
+      double value;
+      if (c == corner_cell[k10] && c == corner_cell[k01] && c == corner_cell[k11]) {
+        // The pixel's footprint lies in one cell (cells are convex and the
+        // footprint is nearly a parallelogram): no edge crosses it.
+        value = level_of(c, bg);
+      } else {
+        // Integrate over the footprint with a Hammersley set of s*s samples:
+        // unlike an s x s grid, its x and y projections are each spread over s*s
+        // distinct positions, so an edge aligned with the pixel grid is placed
+        // to 1/(2 s^2) px rather than 1/(2 s). Rays are bilinear in the corner
+        // rays (distortion is smooth at this scale).
+        double sum = 0.0;
+        for (const Eigen::Vector2d& f : samples) {
+          const double fx = f.x();
+          const double fy = f.y();
+          const Eigen::Vector2d xy = (1 - fx) * (1 - fy) * corner_rays_[k00] + fx * (1 - fy) * corner_rays_[k10] +
+                                     (1 - fx) * fy * corner_rays_[k01] + fx * fy * corner_rays_[k11];
+          sum += level_of(cell_of(xy), bg);
+        }
+        value = sum / static_cast<double>(samples.size());
+      }
+      row[i] += static_cast<float>(weight * value);
+    }
+  }
+}
+
+cv::Mat MarkerRenderer::RenderRadiance(const Pose& X_CM, const RenderOptions& options) const {
+  cv::Mat radiance(camera_.height, camera_.width, CV_32FC1, cv::Scalar(0));
+  AccumulateRadiance(X_CM, options, 1.0, radiance);
+  return radiance;
+}
+
+cv::Mat MarkerRenderer::ApplySensor(const cv::Mat& radiance, const RenderOptions& o) const {
+  cv::Mat lit = radiance.clone();
+  if (!o.occluder.empty()) {
+    std::vector<cv::Point> poly;
+    // fillPoly works on integer vertices; 8 fractional bits keep sub-pixel placement.
+    for (const auto& p : o.occluder) poly.emplace_back(cvRound(p.x() * 256.0), cvRound(p.y() * 256.0));
+    cv::fillPoly(lit, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(o.occluder_level), cv::LINE_AA, 8);
+  }
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> noise(0.0, o.noise_sigma > 0 ? o.noise_sigma : 1.0);
+  const double r_corner2 = std::pow(0.5 * camera_.width, 2) + std::pow(0.5 * camera_.height, 2);
+  cv::Mat out(radiance.size(), CV_8UC1);
+  for (int j = 0; j < lit.rows; ++j) {
+    const float* in = lit.ptr<float>(j);
+    std::uint8_t* dst = out.ptr<std::uint8_t>(j);
+    for (int i = 0; i < lit.cols; ++i) {
+      const double du = i - camera_.cx;
+      const double dv = j - camera_.cy;
+      const double v = 1.0 - o.vignetting * (du * du + dv * dv) / r_corner2;
+      double value = o.gain * in[i] * v + o.offset;
+      if (o.noise_sigma > 0) value += noise(rng);
+      dst[i] = static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+    }
+  }
+  return out;
+}
+
+cv::Mat MarkerRenderer::Render(const Pose& X_CM, const RenderOptions& options) const {
+  return ApplySensor(RenderRadiance(X_CM, options), options);
+}
+
+cv::Mat MarkerRenderer::Render(const Pose& X_CM_start, const Pose& X_CM_end, const RenderOptions& options) const {
+  const int steps = std::max(1, options.blur_steps);
+  cv::Mat radiance(camera_.height, camera_.width, CV_32FC1, cv::Scalar(0));
+  const Eigen::Quaterniond q0(X_CM_start.linear());
+  const Eigen::Quaterniond q1(X_CM_end.linear());
+  for (int k = 0; k < steps; ++k) {
+    const double t = steps == 1 ? 0.0 : (k + 0.5) / steps;  // sample the open shutter evenly
+    Pose X = Pose::Identity();
+    X.linear() = q0.slerp(t, q1).toRotationMatrix();
+    X.translation() = (1 - t) * X_CM_start.translation() + t * X_CM_end.translation();
+    AccumulateRadiance(X, options, 1.0 / steps, radiance);
+  }
+  return ApplySensor(radiance, options);
+}
+
+}  // namespace fpr::sim

@@ -1,0 +1,45 @@
+// Square fiducial markers: which family, which id, how big, and the module
+// grid a printer (or the synthetic camera) draws. Frame M (docs/frames.md):
+// origin at the centre of the black square, x right and y up as printed, z out of
+// the printed face; `size` is the side of the black square in metres.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace fpr::vision {
+
+enum class MarkerBackend { kAprilTag, kAruco };
+
+struct MarkerSpec {
+  // "tag36h11", "tag25h9", "tag16h5", "tag36h10", "tagCircle21h7", "tagCircle49h12",
+  // "tagCustom48h12", "tagStandard41h12", "tagStandard52h13" (AprilTag), or
+  // "aruco:DICT_6X6_250" and the other OpenCV predefined dictionaries.
+  std::string family = "tag36h11";
+  int id = 0;
+  double size = 0.109;  // m, side of the black square
+};
+
+// Backend of a family name; throws ConfigError listing the known names.
+MarkerBackend BackendOf(const std::string& family);
+// All family names this build knows, for messages and tests.
+std::vector<std::string> KnownMarkerFamilies();
+// Number of ids in the family.
+int FamilySize(const std::string& family);
+
+// The printed pattern, one cell per module, row 0 at the top as printed.
+// Includes a white quiet zone around the black square (AprilTag's own white
+// border; one module for ArUco, which has none of its own).
+struct MarkerBitmap {
+  int modules = 0;                  // cells per side, quiet zone included
+  int black_modules = 0;            // cells per side of the black square (centred)
+  std::vector<std::uint8_t> cells;  // modules * modules, 0 = black, 255 = white
+
+  std::uint8_t At(int row, int col) const { return cells[static_cast<std::size_t>(row * modules + col)]; }
+};
+
+// Throws ConfigError for an unknown family or an id outside the family.
+MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec);
+
+}  // namespace fpr::vision

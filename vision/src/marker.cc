@@ -1,0 +1,152 @@
+#include "fpr/vision/marker.h"
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h10.h>
+#include <apriltag/tag36h11.h>
+#include <apriltag/tagCircle21h7.h>
+#include <apriltag/tagCircle49h12.h>
+#include <apriltag/tagCustom48h12.h>
+#include <apriltag/tagStandard41h12.h>
+#include <apriltag/tagStandard52h13.h>
+
+#include <functional>
+#include <memory>
+#include <opencv2/aruco.hpp>
+#include <utility>
+
+#include "fpr/common/config.h"
+
+namespace fpr::vision {
+
+namespace {
+
+struct AprilTagFamilyEntry {
+  const char* name;
+  apriltag_family_t* (*create)();
+  void (*destroy)(apriltag_family_t*);
+};
+
+const AprilTagFamilyEntry kAprilTagFamilies[] = {
+    {"tag36h11", tag36h11_create, tag36h11_destroy},
+    {"tag36h10", tag36h10_create, tag36h10_destroy},
+    {"tag25h9", tag25h9_create, tag25h9_destroy},
+    {"tag16h5", tag16h5_create, tag16h5_destroy},
+    {"tagCircle21h7", tagCircle21h7_create, tagCircle21h7_destroy},
+    {"tagCircle49h12", tagCircle49h12_create, tagCircle49h12_destroy},
+    {"tagCustom48h12", tagCustom48h12_create, tagCustom48h12_destroy},
+    {"tagStandard41h12", tagStandard41h12_create, tagStandard41h12_destroy},
+    {"tagStandard52h13", tagStandard52h13_create, tagStandard52h13_destroy},
+};
+
+const std::pair<const char*, cv::aruco::PREDEFINED_DICTIONARY_NAME> kArucoDictionaries[] = {
+    {"DICT_4X4_50", cv::aruco::DICT_4X4_50},
+    {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
+    {"DICT_4X4_250", cv::aruco::DICT_4X4_250},
+    {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
+    {"DICT_5X5_50", cv::aruco::DICT_5X5_50},
+    {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
+    {"DICT_5X5_250", cv::aruco::DICT_5X5_250},
+    {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
+    {"DICT_6X6_50", cv::aruco::DICT_6X6_50},
+    {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
+    {"DICT_6X6_250", cv::aruco::DICT_6X6_250},
+    {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
+    {"DICT_7X7_50", cv::aruco::DICT_7X7_50},
+    {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
+    {"DICT_7X7_250", cv::aruco::DICT_7X7_250},
+    {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
+    {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL},
+    {"DICT_APRILTAG_16h5", cv::aruco::DICT_APRILTAG_16h5},
+    {"DICT_APRILTAG_25h9", cv::aruco::DICT_APRILTAG_25h9},
+    {"DICT_APRILTAG_36h10", cv::aruco::DICT_APRILTAG_36h10},
+    {"DICT_APRILTAG_36h11", cv::aruco::DICT_APRILTAG_36h11},
+};
+
+constexpr const char* kArucoPrefix = "aruco:";
+
+const AprilTagFamilyEntry* FindAprilTag(const std::string& family) {
+  for (const auto& e : kAprilTagFamilies) {
+    if (family == e.name) return &e;
+  }
+  return nullptr;
+}
+
+const cv::aruco::PREDEFINED_DICTIONARY_NAME* FindAruco(const std::string& family) {
+  if (family.rfind(kArucoPrefix, 0) != 0) return nullptr;
+  const std::string name = family.substr(std::string(kArucoPrefix).size());
+  for (const auto& [n, d] : kArucoDictionaries) {
+    if (name == n) return &d;
+  }
+  return nullptr;
+}
+
+[[noreturn]] void UnknownFamily(const std::string& family) {
+  std::string list;
+  for (const std::string& f : KnownMarkerFamilies()) list += (list.empty() ? "" : ", ") + f;
+  throw ConfigError("unknown marker family '" + family + "' (known: " + list + ")");
+}
+
+using FamilyPtr = std::unique_ptr<apriltag_family_t, std::function<void(apriltag_family_t*)>>;
+
+FamilyPtr CreateAprilTag(const AprilTagFamilyEntry& e) { return FamilyPtr(e.create(), e.destroy); }
+
+}  // namespace
+
+MarkerBackend BackendOf(const std::string& family) {
+  if (FindAprilTag(family)) return MarkerBackend::kAprilTag;
+  if (FindAruco(family)) return MarkerBackend::kAruco;
+  UnknownFamily(family);
+}
+
+std::vector<std::string> KnownMarkerFamilies() {
+  std::vector<std::string> out;
+  for (const auto& e : kAprilTagFamilies) out.emplace_back(e.name);
+  for (const auto& [n, d] : kArucoDictionaries) out.push_back(std::string(kArucoPrefix) + n);
+  return out;
+}
+
+int FamilySize(const std::string& family) {
+  if (const auto* e = FindAprilTag(family)) return static_cast<int>(CreateAprilTag(*e)->ncodes);
+  if (const auto* d = FindAruco(family)) return cv::aruco::getPredefinedDictionary(*d)->bytesList.rows;
+  UnknownFamily(family);
+}
+
+MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec) {
+  const int count = FamilySize(spec.family);
+  if (spec.id < 0 || spec.id >= count) {
+    throw ConfigError("marker id " + std::to_string(spec.id) + " is outside family " + spec.family + " (ids 0.." +
+                      std::to_string(count - 1) + ")");
+  }
+  MarkerBitmap bm;
+  if (const auto* e = FindAprilTag(spec.family)) {
+    FamilyPtr fam = CreateAprilTag(*e);
+    image_u8_t* im = apriltag_to_image(fam.get(), spec.id);
+    bm.modules = im->width;
+    bm.black_modules = fam->width_at_border;
+    bm.cells.resize(static_cast<std::size_t>(bm.modules * bm.modules));
+    for (int r = 0; r < bm.modules; ++r) {
+      for (int c = 0; c < bm.modules; ++c) {
+        bm.cells[static_cast<std::size_t>(r * bm.modules + c)] = im->buf[r * im->stride + c] > 127 ? 255 : 0;
+      }
+    }
+    image_u8_destroy(im);
+    return bm;
+  }
+  const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(*FindAruco(spec.family));
+  const int black = dict->markerSize + 2;  // data bits plus the one-module black border
+  cv::Mat img;
+  dict->drawMarker(spec.id, black, img, 1);
+  bm.black_modules = black;
+  bm.modules = black + 2;  // one module of white quiet zone each side
+  bm.cells.assign(static_cast<std::size_t>(bm.modules * bm.modules), 255);
+  for (int r = 0; r < black; ++r) {
+    for (int c = 0; c < black; ++c) {
+      bm.cells[static_cast<std::size_t>((r + 1) * bm.modules + c + 1)] = img.at<std::uint8_t>(r, c) > 127 ? 255 : 0;
+    }
+  }
+  return bm;
+}
+
+}  // namespace fpr::vision
