@@ -44,3 +44,4 @@ fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS f
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision)
 fpr_add_test(sim_marker_renderer_test SOURCES sim/marker_renderer_test.cc DEPS fpr::sim)
+fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc DEPS fpr::sim fpr::vision opencv_imgcodecs)

@@ -11,6 +11,7 @@
 #include <apriltag/tagStandard41h12.h>
 #include <apriltag/tagStandard52h13.h>
 
+#include <algorithm>
 #include <functional>
 #include <memory>
 #include <opencv2/aruco.hpp>
@@ -107,13 +108,19 @@ std::vector<std::string> KnownMarkerFamilies() {
   return out;
 }
 
+int ArucoDictionaryId(const std::string& family) {
+  if (const auto* d = FindAruco(family)) return *d;
+  UnknownFamily(family);
+}
+
 int FamilySize(const std::string& family) {
   if (const auto* e = FindAprilTag(family)) return static_cast<int>(CreateAprilTag(*e)->ncodes);
   if (const auto* d = FindAruco(family)) return cv::aruco::getPredefinedDictionary(*d)->bytesList.rows;
   UnknownFamily(family);
 }
 
-MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec) {
+MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec, int quiet_zone) {
+  quiet_zone = std::max(0, quiet_zone);
   const int count = FamilySize(spec.family);
   if (spec.id < 0 || spec.id >= count) {
     throw ConfigError("marker id " + std::to_string(spec.id) + " is outside family " + spec.family + " (ids 0.." +
@@ -123,12 +130,13 @@ MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec) {
   if (const auto* e = FindAprilTag(spec.family)) {
     FamilyPtr fam = CreateAprilTag(*e);
     image_u8_t* im = apriltag_to_image(fam.get(), spec.id);
-    bm.modules = im->width;
+    bm.modules = im->width + 2 * quiet_zone;
     bm.black_modules = fam->width_at_border;
-    bm.cells.resize(static_cast<std::size_t>(bm.modules * bm.modules));
-    for (int r = 0; r < bm.modules; ++r) {
-      for (int c = 0; c < bm.modules; ++c) {
-        bm.cells[static_cast<std::size_t>(r * bm.modules + c)] = im->buf[r * im->stride + c] > 127 ? 255 : 0;
+    bm.cells.assign(static_cast<std::size_t>(bm.modules * bm.modules), 255);
+    for (int r = 0; r < im->height; ++r) {
+      for (int c = 0; c < im->width; ++c) {
+        bm.cells[static_cast<std::size_t>((r + quiet_zone) * bm.modules + c + quiet_zone)] =
+            im->buf[r * im->stride + c] > 127 ? 255 : 0;
       }
     }
     image_u8_destroy(im);
@@ -139,11 +147,12 @@ MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec) {
   cv::Mat img;
   dict->drawMarker(spec.id, black, img, 1);
   bm.black_modules = black;
-  bm.modules = black + 2;  // one module of white quiet zone each side
+  bm.modules = black + 2 * quiet_zone;
   bm.cells.assign(static_cast<std::size_t>(bm.modules * bm.modules), 255);
   for (int r = 0; r < black; ++r) {
     for (int c = 0; c < black; ++c) {
-      bm.cells[static_cast<std::size_t>((r + 1) * bm.modules + c + 1)] = img.at<std::uint8_t>(r, c) > 127 ? 255 : 0;
+      bm.cells[static_cast<std::size_t>((r + quiet_zone) * bm.modules + c + quiet_zone)] =
+          img.at<std::uint8_t>(r, c) > 127 ? 255 : 0;
     }
   }
   return bm;

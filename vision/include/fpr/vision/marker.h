@@ -25,12 +25,14 @@ struct MarkerSpec {
 MarkerBackend BackendOf(const std::string& family);
 // All family names this build knows, for messages and tests.
 std::vector<std::string> KnownMarkerFamilies();
+// OpenCV's predefined dictionary id of an "aruco:DICT_..." family; throws
+// ConfigError for anything else.
+int ArucoDictionaryId(const std::string& family);
 // Number of ids in the family.
 int FamilySize(const std::string& family);
 
 // The printed pattern, one cell per module, row 0 at the top as printed.
-// Includes a white quiet zone around the black square (AprilTag's own white
-// border; one module for ArUco, which has none of its own).
+// Includes a white quiet zone around the black square (see MakeMarkerBitmap).
 struct MarkerBitmap {
   int modules = 0;                  // cells per side, quiet zone included
   int black_modules = 0;            // cells per side of the black square (centred)
@@ -39,7 +41,11 @@ struct MarkerBitmap {
   std::uint8_t At(int row, int col) const { return cells[static_cast<std::size_t>(row * modules + col)]; }
 };
 
+// `quiet_zone` modules of white are added around the black square's own
+// surroundings (AprilTag's white border, none for ArUco). Real markers are
+// printed with a margin; OpenCV's ArUco detector misses about one frame in ten
+// with a single module of white against a grey background.
 // Throws ConfigError for an unknown family or an id outside the family.
-MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec);
+MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec, int quiet_zone = 2);
 
 }  // namespace fpr::vision

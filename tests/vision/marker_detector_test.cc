@@ -1,0 +1,175 @@
+// Detection and corner accuracy on frames from the synthetic camera, whose
+// geometry is exact (tests/sim/marker_renderer_test.cc): each case has its own
+// bounds on the refined corners against the true projection.
+#include "fpr/vision/marker_detector.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+
+#include "fpr/common/config.h"
+#include "fpr/sim/marker_renderer.h"
+#include "fpr/vision/camera_io.h"
+
+namespace fpr::vision {
+namespace {
+
+CameraModel Camera() { return LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml"); }
+
+// A marker pose facing the camera at `distance`, tilted by `tilt_deg` about a
+// random in-plane axis, turned randomly, and placed randomly in the view.
+Pose RandomPose(std::mt19937& rng, double distance, double tilt_deg) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double pi = std::numbers::pi;
+  const Eigen::Vector3d axis(std::cos(pi * u(rng)), std::sin(pi * u(rng)), 0);
+  Pose X = Pose::Identity();
+  X.linear() =
+      (Eigen::AngleAxisd(pi, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(pi * u(rng), Eigen::Vector3d::UnitZ()) *
+       Eigen::AngleAxisd(tilt_deg * pi / 180, axis.normalized()))
+          .toRotationMatrix();
+  X.translation() = Eigen::Vector3d(0.15 * distance * u(rng), 0.1 * distance * u(rng), distance);
+  return X;
+}
+
+struct CornerStats {
+  int frames = 0;
+  int detected = 0;
+  int wrong_id = 0;
+  double raw_sq = 0, refined_sq = 0;
+  Eigen::Vector2d refined_sum = Eigen::Vector2d::Zero();
+  int corners = 0;
+  double RawRms() const { return std::sqrt(raw_sq / std::max(1, corners)); }
+  double RefinedRms() const { return std::sqrt(refined_sq / std::max(1, corners)); }
+  Eigen::Vector2d RefinedMean() const { return refined_sum / std::max(1, corners); }
+};
+
+struct Case {
+  const char* name;
+  double distance;
+  double tilt_deg;
+  sim::RenderOptions options;
+  double blur_m = 0.0;  // marker motion during the exposure
+};
+
+CornerStats MeasureCase(const std::string& family, const Case& c, int frames, unsigned seed) {
+  const CameraModel cam = Camera();
+  MarkerSpec spec{family, 7, 0.109};
+  sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+  const auto detector = MarkerDetector::Create(family, cam);
+  std::mt19937 rng(seed);
+  CornerStats s;
+  for (int f = 0; f < frames; ++f) {
+    const Pose X = RandomPose(rng, c.distance, c.tilt_deg);
+    sim::RenderOptions o = c.options;
+    o.seed = seed * 1000 + static_cast<unsigned>(f);
+    cv::Mat img;
+    if (c.blur_m > 0) {
+      Pose X_end = X;
+      X_end.translation().x() += c.blur_m;
+      img = renderer.Render(X, X_end, o);
+    } else {
+      img = renderer.Render(X, o);
+    }
+    // Truth: the mid-exposure pose's corners.
+    Pose X_mid = X;
+    X_mid.translation().x() += 0.5 * c.blur_m;
+    const auto truth = renderer.ProjectCorners(X_mid);
+    ++s.frames;
+    const auto found = detector->Detect(img);
+    // FPR_DUMP_MISSES=DIR writes the frames where nothing was found, for a look.
+    if (const char* dir = std::getenv("FPR_DUMP_MISSES"); found.empty() && dir) {
+      cv::imwrite(std::string(dir) + "/miss_" + std::to_string(seed) + "_" + std::to_string(f) + ".png", img);
+    }
+    for (const MarkerDetection& d : found) {
+      if (d.id != spec.id) {
+        ++s.wrong_id;
+        continue;
+      }
+      ++s.detected;
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector2d raw = d.raw_corners[k] - (*truth)[k];
+        const Eigen::Vector2d ref = d.corners[k] - (*truth)[k];
+        s.raw_sq += raw.squaredNorm();
+        s.refined_sq += ref.squaredNorm();
+        s.refined_sum += ref;
+        ++s.corners;
+      }
+    }
+  }
+  std::printf("%-22s %-16s detected %2d/%2d  raw RMS %.3f px  refined RMS %.3f px  mean (%+.3f, %+.3f) px\n",
+              family.c_str(), c.name, s.detected, s.frames, s.RawRms(), s.RefinedRms(), s.RefinedMean().x(),
+              s.RefinedMean().y());
+  return s;
+}
+
+sim::RenderOptions Plain() { return {}; }
+sim::RenderOptions Noisy(double sigma) {
+  sim::RenderOptions o;
+  o.noise_sigma = sigma;
+  return o;
+}
+sim::RenderOptions LowContrast() {
+  sim::RenderOptions o;
+  o.black_level = 90;
+  o.white_level = 140;
+  o.noise_sigma = 2;
+  return o;
+}
+
+TEST(ArucoDetector, CornersOnRenderedFramesMeetTheirBounds) {
+  const std::string family = "aruco:DICT_6X6_250";
+  // name, distance, tilt, options, blur; bounds below.
+  // Every case must meet the corner target: RMS <= 0.15 px against the
+  // true projection, mean offset <= 0.02 px.
+  const CornerStats fronto = MeasureCase(family, {"fronto-parallel", 1.0, 0, Plain()}, 20, 1);
+  const CornerStats oblique = MeasureCase(family, {"60 deg oblique", 0.8, 60, Plain()}, 20, 2);
+  const CornerStats noisy = MeasureCase(family, {"noise sigma 8", 1.0, 30, Noisy(8)}, 20, 3);
+  const CornerStats low = MeasureCase(family, {"low contrast", 1.0, 30, LowContrast()}, 20, 4);
+  const CornerStats small = MeasureCase(family, {"small (~30 px)", 1.9, 20, Plain()}, 20, 5);
+  const CornerStats blur = MeasureCase(family, {"motion blur 2.5 px", 1.0, 20, Plain(), 0.005}, 20, 6);
+  for (const CornerStats* s : {&fronto, &oblique, &noisy, &low, &small, &blur}) {
+    EXPECT_GE(s->detected, 19);
+    EXPECT_LE(s->RefinedRms(), 0.15);
+    EXPECT_LE(s->RefinedMean().norm(), 0.02);
+  }
+  for (const CornerStats* s : {&fronto, &oblique, &noisy, &low, &small, &blur}) EXPECT_EQ(s->wrong_id, 0);
+}
+
+TEST(ArucoDetector, RegionOfInterestFindsTheMarkerAndKeepsFullImageCoordinates) {
+  const CameraModel cam = Camera();
+  MarkerSpec spec{"aruco:DICT_6X6_250", 11, 0.109};
+  sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+  std::mt19937 rng(9);
+  const Pose X = RandomPose(rng, 1.0, 20);
+  const cv::Mat img = renderer.Render(X);
+  const auto truth = *renderer.ProjectCorners(X);
+  const auto detector = MarkerDetector::Create(spec.family, cam);
+  double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
+  for (const auto& c : truth) {
+    u0 = std::min(u0, c.x());
+    v0 = std::min(v0, c.y());
+    u1 = std::max(u1, c.x());
+    v1 = std::max(v1, c.y());
+  }
+  const cv::Rect roi(static_cast<int>(u0) - 25, static_cast<int>(v0) - 25, static_cast<int>(u1 - u0) + 50,
+                     static_cast<int>(v1 - v0) + 50);
+  const auto found = detector->Detect(img, roi);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_LT((found[0].corners[0] - truth[0]).norm(), 0.3);
+  // A region away from the marker finds nothing.
+  EXPECT_TRUE(detector->Detect(img, cv::Rect(0, 0, 50, 50)).empty());
+}
+
+TEST(ArucoDetector, BadInputIsRejected) {
+  const auto detector = MarkerDetector::Create("aruco:DICT_6X6_250", Camera());
+  EXPECT_THROW(detector->Detect(cv::Mat()), std::invalid_argument);
+  EXPECT_THROW(detector->Detect(cv::Mat(10, 10, CV_32FC1)), std::invalid_argument);
+  EXPECT_TRUE(detector->Detect(cv::Mat(480, 640, CV_8UC1, cv::Scalar(128))).empty());
+  EXPECT_THROW(MarkerDetector::Create("aruco:DICT_NOPE", Camera()), ConfigError);
+}
+
+}  // namespace
+}  // namespace fpr::vision

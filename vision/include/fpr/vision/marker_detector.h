@@ -1,0 +1,59 @@
+// Marker detection behind one interface, whatever the backend: AprilTag
+// families through ViSP's vpDetectorAprilTag, ArUco dictionaries through
+// OpenCV's aruco module. Backend corners are converted to the marker frame M's
+// order (top-left, top-right, bottom-right, bottom-left as printed) and then,
+// by default, refined by RefineMarkerCorners, so that every backend delivers
+// the same corner quality.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "fpr/vision/camera_model.h"
+#include "fpr/vision/corner_refinement.h"
+
+namespace fpr::vision {
+
+struct MarkerDetection {
+  int id = -1;
+  MarkerCorners corners;      // refined when refinement succeeded, else the backend's
+  MarkerCorners raw_corners;  // the backend's, converted to M's order
+  bool refined = false;
+  double edge_rms_px = 0.0;  // from the refinement
+};
+
+struct DetectorOptions {
+  bool refine_corners = true;
+  CornerRefinementOptions refinement;
+};
+
+class MarkerDetector {
+ public:
+  // Throws ConfigError for an unknown family (the message lists the known ones).
+  static std::unique_ptr<MarkerDetector> Create(const std::string& family, const CameraModel& camera,
+                                                const DetectorOptions& options = {});
+  virtual ~MarkerDetector() = default;
+
+  // Every marker of the family in `gray` (CV_8UC1). A non-empty `roi` limits
+  // the search to that rectangle (corners are still in full-image pixels).
+  // Throws std::invalid_argument for an empty or non-8-bit image.
+  std::vector<MarkerDetection> Detect(const cv::Mat& gray, const cv::Rect& roi = cv::Rect()) const;
+
+  const std::string& family() const { return family_; }
+
+ protected:
+  MarkerDetector(std::string family, CameraModel camera, DetectorOptions options, int modules);
+  // Backend: detections in `image` (a view of the search region), corners in
+  // its own pixels, already in M's order.
+  virtual std::vector<MarkerDetection> DetectRaw(const cv::Mat& image) const = 0;
+
+ private:
+  std::string family_;
+  CameraModel camera_;
+  DetectorOptions options_;
+  int modules_;  // across the black square
+};
+
+}  // namespace fpr::vision

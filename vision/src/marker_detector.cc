@@ -1,0 +1,93 @@
+#include "fpr/vision/marker_detector.h"
+
+#include <opencv2/aruco.hpp>
+#include <stdexcept>
+
+#include "fpr/common/config.h"
+#include "fpr/vision/marker.h"
+
+namespace fpr::vision {
+
+namespace {
+
+class ArucoDetector final : public MarkerDetector {
+ public:
+  ArucoDetector(const std::string& family, const CameraModel& camera, const DetectorOptions& options,
+                cv::Ptr<cv::aruco::Dictionary> dictionary, bool apriltag_dictionary)
+      : MarkerDetector(family, camera, options, dictionary->markerSize + 2),
+        dictionary_(std::move(dictionary)),
+        apriltag_dictionary_(apriltag_dictionary),
+        parameters_(cv::aruco::DetectorParameters::create()) {
+    // Corners are refined by RefineMarkerCorners; OpenCV's own refinements are
+    // biased (DEPS.md).
+    parameters_->cornerRefinementMethod = cv::aruco::CORNER_REFINE_NONE;
+  }
+
+ protected:
+  std::vector<MarkerDetection> DetectRaw(const cv::Mat& image) const override {
+    std::vector<std::vector<cv::Point2f>> corners;
+    std::vector<int> ids;
+    cv::aruco::detectMarkers(image, dictionary_, corners, ids, parameters_);
+    std::vector<MarkerDetection> out;
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      MarkerDetection d;
+      d.id = ids[k];
+      for (int c = 0; c < 4; ++c) {
+        // OpenCV < 5 lists AprilTag-dictionary corners rotated by 180 degrees
+        // relative to the official tag images (DEPS.md): rotate the list by two.
+        const int src = apriltag_dictionary_ ? (c + 2) % 4 : c;
+        d.raw_corners[static_cast<std::size_t>(c)] = {corners[k][static_cast<std::size_t>(src)].x,
+                                                      corners[k][static_cast<std::size_t>(src)].y};
+      }
+      out.push_back(d);
+    }
+    return out;
+  }
+
+ private:
+  cv::Ptr<cv::aruco::Dictionary> dictionary_;
+  bool apriltag_dictionary_;
+  cv::Ptr<cv::aruco::DetectorParameters> parameters_;
+};
+
+}  // namespace
+
+MarkerDetector::MarkerDetector(std::string family, CameraModel camera, DetectorOptions options, int modules)
+    : family_(std::move(family)), camera_(std::move(camera)), options_(options), modules_(modules) {}
+
+std::unique_ptr<MarkerDetector> MarkerDetector::Create(const std::string& family, const CameraModel& camera,
+                                                       const DetectorOptions& options) {
+  const MarkerBackend backend = BackendOf(family);  // throws for unknown names
+  if (backend == MarkerBackend::kAruco) {
+    const std::string name = family.substr(6);  // after "aruco:"
+    return std::make_unique<ArucoDetector>(family, camera, options,
+                                           cv::aruco::getPredefinedDictionary(ArucoDictionaryId(family)),
+                                           name.rfind("DICT_APRILTAG_", 0) == 0);
+  }
+  throw ConfigError("marker family '" + family + "': the AprilTag backend is not built yet");
+}
+
+std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const cv::Rect& roi) const {
+  if (gray.empty() || gray.type() != CV_8UC1) {
+    throw std::invalid_argument("MarkerDetector::Detect: expected a non-empty 8-bit grey image");
+  }
+  const cv::Rect full(0, 0, gray.cols, gray.rows);
+  const cv::Rect region = roi.empty() ? full : (roi & full);
+  if (region.empty()) return {};
+  std::vector<MarkerDetection> found = DetectRaw(gray(region));
+  for (MarkerDetection& d : found) {
+    for (auto& c : d.raw_corners) c += Eigen::Vector2d(region.x, region.y);
+    d.corners = d.raw_corners;
+    if (options_.refine_corners) {
+      const CornerRefinementResult r = RefineMarkerCorners(gray, camera_, d.raw_corners, modules_, options_.refinement);
+      d.refined = r.ok;
+      if (r.ok) {
+        d.corners = r.corners;
+        d.edge_rms_px = r.edge_rms_px;
+      }
+    }
+  }
+  return found;
+}
+
+}  // namespace fpr::vision
