@@ -45,3 +45,4 @@ target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCL
 fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision)
 fpr_add_test(sim_marker_renderer_test SOURCES sim/marker_renderer_test.cc DEPS fpr::sim)
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc DEPS fpr::sim fpr::vision opencv_imgcodecs)
+fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)

@@ -4,7 +4,7 @@ find_package(VISP REQUIRED COMPONENTS visp_core visp_vision visp_detection visp_
 
 fpr_add_library(vision
   SOURCES src/camera_model.cc src/camera_io.cc src/visp_camera_xml.cc src/marker.cc src/corner_refinement.cc
-          src/marker_detector.cc
+          src/marker_detector.cc src/marker_pose.cc
   # cv::Mat is the image type of the public API.
   PUBLIC_DEPS fpr::common Eigen3::Eigen opencv_core
   PRIVATE_DEPS ${OpenCV_LIBS} ${VISP_LIBRARIES} apriltag::apriltag apriltag::apriltag-utils)
