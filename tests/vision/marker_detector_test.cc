@@ -40,6 +40,7 @@ struct CornerStats {
   int wrong_id = 0;
   double raw_sq = 0, refined_sq = 0;
   Eigen::Vector2d refined_sum = Eigen::Vector2d::Zero();
+  Eigen::Vector2d raw_sum = Eigen::Vector2d::Zero();
   int corners = 0;
   double RawRms() const { return std::sqrt(raw_sq / std::max(1, corners)); }
   double RefinedRms() const { return std::sqrt(refined_sq / std::max(1, corners)); }
@@ -95,13 +96,16 @@ CornerStats MeasureCase(const std::string& family, const Case& c, int frames, un
         s.raw_sq += raw.squaredNorm();
         s.refined_sq += ref.squaredNorm();
         s.refined_sum += ref;
+        s.raw_sum += raw;
         ++s.corners;
       }
     }
   }
-  std::printf("%-22s %-16s detected %2d/%2d  raw RMS %.3f px  refined RMS %.3f px  mean (%+.3f, %+.3f) px\n",
-              family.c_str(), c.name, s.detected, s.frames, s.RawRms(), s.RefinedRms(), s.RefinedMean().x(),
-              s.RefinedMean().y());
+  const Eigen::Vector2d raw_mean = s.raw_sum / std::max(1, s.corners);
+  std::printf(
+      "%-20s %-18s detected %2d/%2d  raw RMS %.3f mean (%+.3f, %+.3f)  refined RMS %.3f mean (%+.3f, %+.3f) px\n",
+      family.c_str(), c.name, s.detected, s.frames, s.RawRms(), raw_mean.x(), raw_mean.y(), s.RefinedRms(),
+      s.RefinedMean().x(), s.RefinedMean().y());
   return s;
 }
 
@@ -119,8 +123,7 @@ sim::RenderOptions LowContrast() {
   return o;
 }
 
-TEST(ArucoDetector, CornersOnRenderedFramesMeetTheirBounds) {
-  const std::string family = "aruco:DICT_6X6_250";
+void CheckEveryCase(const std::string& family) {
   // name, distance, tilt, options, blur; bounds below.
   // Every case must meet the corner target: RMS <= 0.15 px against the
   // true projection, mean offset <= 0.02 px.
@@ -137,6 +140,9 @@ TEST(ArucoDetector, CornersOnRenderedFramesMeetTheirBounds) {
   }
   for (const CornerStats* s : {&fronto, &oblique, &noisy, &low, &small, &blur}) EXPECT_EQ(s->wrong_id, 0);
 }
+
+TEST(ArucoDetector, CornersOnRenderedFramesMeetTheirBounds) { CheckEveryCase("aruco:DICT_6X6_250"); }
+TEST(AprilTagDetector, CornersOnRenderedFramesMeetTheirBounds) { CheckEveryCase("tag36h11"); }
 
 TEST(ArucoDetector, RegionOfInterestFindsTheMarkerAndKeepsFullImageCoordinates) {
   const CameraModel cam = Camera();

@@ -5,6 +5,7 @@
 
 #include "fpr/common/config.h"
 #include "fpr/vision/marker.h"
+#include "visp_apriltag.h"
 
 namespace fpr::vision {
 
@@ -50,6 +51,33 @@ class ArucoDetector final : public MarkerDetector {
   cv::Ptr<cv::aruco::DetectorParameters> parameters_;
 };
 
+class AprilTagDetector final : public MarkerDetector {
+ public:
+  AprilTagDetector(const std::string& family, const CameraModel& camera, const DetectorOptions& options, int modules,
+                   std::unique_ptr<internal::VispAprilTag> backend)
+      : MarkerDetector(family, camera, options, modules), backend_(std::move(backend)) {}
+
+ protected:
+  std::vector<MarkerDetection> DetectRaw(const cv::Mat& image) const override {
+    std::vector<MarkerDetection> out;
+    for (const internal::VispTag& tag :
+         backend_->Detect(image.data, image.cols, image.rows, static_cast<int>(image.step[0]))) {
+      MarkerDetection d;
+      d.id = tag.id;
+      // ViSP lists the corners bottom-left, bottom-right, top-right, top-left as
+      // printed (measured against rendered tags in marker_detector_test).
+      constexpr int kFromVisp[4] = {3, 2, 1, 0};
+      for (int c = 0; c < 4; ++c)
+        d.raw_corners[static_cast<std::size_t>(c)] = {tag.u[kFromVisp[c]], tag.v[kFromVisp[c]]};
+      out.push_back(d);
+    }
+    return out;
+  }
+
+ private:
+  std::unique_ptr<internal::VispAprilTag> backend_;
+};
+
 }  // namespace
 
 MarkerDetector::MarkerDetector(std::string family, CameraModel camera, DetectorOptions options, int modules)
@@ -64,7 +92,10 @@ std::unique_ptr<MarkerDetector> MarkerDetector::Create(const std::string& family
                                            cv::aruco::getPredefinedDictionary(ArucoDictionaryId(family)),
                                            name.rfind("DICT_APRILTAG_", 0) == 0);
   }
-  throw ConfigError("marker family '" + family + "': the AprilTag backend is not built yet");
+  auto visp = internal::VispAprilTag::Create(family);
+  if (!visp) throw ConfigError("marker family '" + family + "' is not supported by ViSP's AprilTag detector");
+  const MarkerBitmap bitmap = MakeMarkerBitmap(MarkerSpec{family, 0, 1.0}, 0);
+  return std::make_unique<AprilTagDetector>(family, camera, options, bitmap.black_modules, std::move(visp));
 }
 
 std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const cv::Rect& roi) const {

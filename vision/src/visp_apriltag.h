@@ -1,0 +1,26 @@
+// Internal boundary to ViSP's AprilTag detector, C++17-clean (ViSP 3.5's
+// headers do not compile as C++20; see visp_camera_xml.h).
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace fpr::vision::internal {
+
+struct VispTag {
+  int id = -1;
+  double u[4] = {0, 0, 0, 0};  // corners as ViSP lists them, pixels (column)
+  double v[4] = {0, 0, 0, 0};  // (row)
+};
+
+class VispAprilTag {
+ public:
+  // False when ViSP has no such family.
+  static std::unique_ptr<VispAprilTag> Create(const std::string& family);
+  virtual ~VispAprilTag() = default;
+  // gray: 8-bit rows of `width` pixels, `stride` bytes apart.
+  virtual std::vector<VispTag> Detect(const unsigned char* gray, int width, int height, int stride) = 0;
+};
+
+}  // namespace fpr::vision::internal
