@@ -46,3 +46,4 @@ fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vi
 fpr_add_test(sim_marker_renderer_test SOURCES sim/marker_renderer_test.cc DEPS fpr::sim)
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc DEPS fpr::sim fpr::vision opencv_imgcodecs)
 fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)
+fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr::vision opencv_imgcodecs)

@@ -113,6 +113,15 @@ int ArucoDictionaryId(const std::string& family) {
   UnknownFamily(family);
 }
 
+bool HasWhiteSurroundedBorder(const std::string& family) {
+  if (const auto* e = FindAprilTag(family)) {
+    const FamilyPtr fam = CreateAprilTag(*e);
+    return !fam->reversed_border && fam->total_width == fam->width_at_border + 2;
+  }
+  if (FindAruco(family)) return true;
+  UnknownFamily(family);
+}
+
 int FamilySize(const std::string& family) {
   if (const auto* e = FindAprilTag(family)) return static_cast<int>(CreateAprilTag(*e)->ncodes);
   if (const auto* d = FindAruco(family)) return cv::aruco::getPredefinedDictionary(*d)->bytesList.rows;

@@ -94,8 +94,27 @@ std::unique_ptr<MarkerDetector> MarkerDetector::Create(const std::string& family
   }
   auto visp = internal::VispAprilTag::Create(family);
   if (!visp) throw ConfigError("marker family '" + family + "' is not supported by ViSP's AprilTag detector");
-  const MarkerBitmap bitmap = MakeMarkerBitmap(MarkerSpec{family, 0, 1.0}, 0);
-  return std::make_unique<AprilTagDetector>(family, camera, options, bitmap.black_modules, std::move(visp));
+  DetectorOptions effective = options;
+  // Edge refinement needs white around the black square; other layouts keep
+  // the backend's corners (shifted to our pixel convention).
+  effective.refine_corners = options.refine_corners && HasWhiteSurroundedBorder(family);
+  const MarkerBitmap bitmap = MakeMarkerBitmap(MarkerSpec{family, 0, 1.0}, 2);
+  {
+    // Debian's ViSP 3.5 is built without AprilTag's "big" families (41h12,
+    // 48h12, 49h12, 52h13): its detector then finds nothing, silently. Probe it
+    // once with a clean image of tag 0 so that a user learns it here.
+    constexpr int kPx = 8;
+    cv::Mat probe(bitmap.modules * kPx, bitmap.modules * kPx, CV_8UC1);
+    for (int r = 0; r < probe.rows; ++r) {
+      for (int c = 0; c < probe.cols; ++c) probe.at<std::uint8_t>(r, c) = bitmap.At(r / kPx, c / kPx) ? 230 : 20;
+    }
+    if (visp->Detect(probe.data, probe.cols, probe.rows, static_cast<int>(probe.step[0])).empty()) {
+      throw ConfigError("marker family '" + family +
+                        "': the installed ViSP cannot detect it (built without AprilTag's big families); use "
+                        "tag36h11, tag25h9, tag16h5, tagCircle21h7 or an aruco: dictionary");
+    }
+  }
+  return std::make_unique<AprilTagDetector>(family, camera, effective, bitmap.black_modules, std::move(visp));
 }
 
 std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const cv::Rect& roi) const {

@@ -28,6 +28,12 @@ std::vector<std::string> KnownMarkerFamilies();
 // OpenCV's predefined dictionary id of an "aruco:DICT_..." family; throws
 // ConfigError for anything else.
 int ArucoDictionaryId(const std::string& family);
+// True when the black square is surrounded by white in the printed pattern
+// (classic AprilTag families and every ArUco dictionary): its outer edge is then
+// a clean dark-to-light step that RefineMarkerCorners can measure. False for
+// tagStandard41h12 / 52h13, tagCustom48h12 (data bits outside the black square)
+// and the circle families (no square border at all).
+bool HasWhiteSurroundedBorder(const std::string& family);
 // Number of ids in the family.
 int FamilySize(const std::string& family);
 
