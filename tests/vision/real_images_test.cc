@@ -1,8 +1,13 @@
-// Real images with published ground truth: ViSP's AprilTag benchmark in Debian's
-// visp-images-data (640x480, one image per family, five tags each, with the
-// corners of every tag). The ground-truth corners are listed bottom-left,
-// bottom-right, top-right, top-left as printed, in AprilTag's pixel convention
-// (pixel centres at +0.5); they are converted to ours (docs/frames.md).
+// Real images from ViSP's AprilTag benchmark in Debian's visp-images-data
+// (640x480, one image per family, five tags each). Its corner files list
+// bottom-left, bottom-right, top-right, top-left as printed, in AprilTag's
+// pixel convention (pixel centres at +0.5), converted here to ours
+// (docs/frames.md). Measured: they equal ViSP's own detections to 0.000 px,
+// so they are a reference for the backend and our conversion of it (order and
+// half-pixel shift), not independent truth; our refined corners must agree
+// with them to well under the 0.15 px corner target. (The benchmark's cMo
+// poses are the independent truth; using them needs its intrinsics and tag
+// size, not shipped with the images.)
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -77,7 +82,7 @@ Result Measure(const std::string& family, const std::string& stem) {
   return r;
 }
 
-TEST(RealImages, ViSPAprilTagBenchmarkCorners) {
+TEST(RealImages, ViSPAprilTagBenchmarkCornersAgree) {
   if (!std::ifstream(kDir + "corners_tag36_11.txt")) GTEST_SKIP() << "visp-images-data is not installed";
   // Families whose black square is surrounded by white: corners refined.
   for (const auto& [family, stem] : std::vector<std::pair<std::string, std::string>>{
@@ -86,10 +91,11 @@ TEST(RealImages, ViSPAprilTagBenchmarkCorners) {
     EXPECT_EQ(r.found, r.expected) << family;
     EXPECT_LT(r.rms, 0.15) << family;
   }
-  // Known limitation, by name: tagCircle21h7 has no square border to refine,
-  // so its corners are the backend's (0.71 px here); detection must still work.
+  // tagCircle21h7 has no square border to refine: its corners are the
+  // backend's, in our convention.
   const Result circle = Measure("tagCircle21h7", "tag21_07");
   EXPECT_EQ(circle.found, circle.expected);
+  EXPECT_LT(circle.rms, 0.15);
 }
 
 TEST(RealImages, FamiliesMissingFromThisViSPBuildAreRefusedAtCreation) {

@@ -66,9 +66,14 @@ class AprilTagDetector final : public MarkerDetector {
       d.id = tag.id;
       // ViSP lists the corners bottom-left, bottom-right, top-right, top-left as
       // printed (measured against rendered tags in marker_detector_test).
+      // AprilTag puts pixel centres at +0.5 where we put them at integers
+      // (measured: ViSP's corners sit 0.50 px right of and below the truth on
+      // rendered tags, and match ViSP's benchmark ground truth, which uses its
+      // convention): shift once, here at the boundary.
       constexpr int kFromVisp[4] = {3, 2, 1, 0};
-      for (int c = 0; c < 4; ++c)
-        d.raw_corners[static_cast<std::size_t>(c)] = {tag.u[kFromVisp[c]], tag.v[kFromVisp[c]]};
+      for (int c = 0; c < 4; ++c) {
+        d.raw_corners[static_cast<std::size_t>(c)] = {tag.u[kFromVisp[c]] - 0.5, tag.v[kFromVisp[c]] - 0.5};
+      }
       out.push_back(d);
     }
     return out;
