@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <vector>
@@ -44,6 +45,8 @@ int main(int argc, char** argv) {
   app.add_flag("--json", json, "print one JSON array with an object per image");
   app.add_option("images", images, "image files (any format OpenCV reads)")->required();
   CLI11_PARSE(app, argc, argv);
+  // Our own one-line errors replace OpenCV's warnings on unreadable files.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
 
   fpr::vision::CameraModel camera;
   std::unique_ptr<fpr::vision::MarkerDetector> detector;

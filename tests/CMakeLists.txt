@@ -47,3 +47,6 @@ fpr_add_test(sim_marker_renderer_test SOURCES sim/marker_renderer_test.cc DEPS f
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc DEPS fpr::sim fpr::vision opencv_imgcodecs)
 fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)
 fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr::vision opencv_imgcodecs)
+fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc
+  DEPS fpr::sim fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
+add_dependencies(apps_fpr_detect_cli_test fpr-detect)
