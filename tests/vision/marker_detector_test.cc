@@ -169,6 +169,32 @@ TEST(ArucoDetector, RegionOfInterestFindsTheMarkerAndKeepsFullImageCoordinates) 
   EXPECT_TRUE(detector->Detect(img, cv::Rect(0, 0, 50, 50)).empty());
 }
 
+TEST(MarkerDetector, TrackingSearchesThePredictionFirstThenTheFullFrame) {
+  const CameraModel cam = Camera();
+  for (const char* family : {"tag36h11", "aruco:DICT_6X6_250"}) {
+    MarkerSpec spec{family, 4, 0.109};
+    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    std::mt19937 rng(21);
+    const Pose X = RandomPose(rng, 1.0, 25);
+    const cv::Mat img = renderer.Render(X);
+    const auto truth = *renderer.ProjectCorners(X);
+    const auto detector = MarkerDetector::Create(family, cam);
+    // A prediction a few pixels off: found in the region.
+    MarkerCorners predicted = truth;
+    for (auto& c : predicted) c += Eigen::Vector2d(6, -4);
+    bool full = true;
+    auto found = detector->Track(img, predicted, spec.id, &full);
+    ASSERT_EQ(found.size(), 1u) << family;
+    EXPECT_FALSE(full);
+    EXPECT_LT((found[0].corners[2] - truth[2]).norm(), 0.3);
+    // A prediction far away: falls back to the full frame and still finds it.
+    for (auto& c : predicted) c += Eigen::Vector2d(-250, 180);
+    found = detector->Track(img, predicted, spec.id, &full);
+    ASSERT_EQ(found.size(), 1u) << family;
+    EXPECT_TRUE(full);
+  }
+}
+
 TEST(ArucoDetector, BadInputIsRejected) {
   const auto detector = MarkerDetector::Create("aruco:DICT_6X6_250", Camera());
   EXPECT_THROW(detector->Detect(cv::Mat()), std::invalid_argument);

@@ -1,5 +1,7 @@
 #include "fpr/vision/marker_detector.h"
 
+#include <algorithm>
+#include <cmath>
 #include <opencv2/aruco.hpp>
 #include <stdexcept>
 
@@ -120,6 +122,31 @@ std::unique_ptr<MarkerDetector> MarkerDetector::Create(const std::string& family
     }
   }
   return std::make_unique<AprilTagDetector>(family, camera, effective, bitmap.black_modules, std::move(visp));
+}
+
+std::vector<MarkerDetection> MarkerDetector::Track(const cv::Mat& gray, const MarkerCorners& predicted, int id,
+                                                   bool* used_full_frame, double margin) const {
+  double u0 = predicted[0].x(), u1 = u0, v0 = predicted[0].y(), v1 = v0;
+  for (const auto& c : predicted) {
+    u0 = std::min(u0, c.x());
+    u1 = std::max(u1, c.x());
+    v0 = std::min(v0, c.y());
+    v1 = std::max(v1, c.y());
+  }
+  const double grow_u = margin * (u1 - u0) + 4.0;
+  const double grow_v = margin * (v1 - v0) + 4.0;
+  const cv::Rect roi(static_cast<int>(std::floor(u0 - grow_u)), static_cast<int>(std::floor(v0 - grow_v)),
+                     static_cast<int>(std::ceil(u1 - u0 + 2 * grow_u)),
+                     static_cast<int>(std::ceil(v1 - v0 + 2 * grow_v)));
+  if (used_full_frame) *used_full_frame = false;
+  if (predicted[0].allFinite() && !roi.empty()) {
+    std::vector<MarkerDetection> found = Detect(gray, roi);
+    for (const MarkerDetection& d : found) {
+      if (d.id == id) return found;
+    }
+  }
+  if (used_full_frame) *used_full_frame = true;
+  return Detect(gray);
 }
 
 std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const cv::Rect& roi) const {

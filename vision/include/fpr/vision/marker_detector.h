@@ -41,6 +41,13 @@ class MarkerDetector {
   // Throws std::invalid_argument for an empty or non-8-bit image.
   std::vector<MarkerDetection> Detect(const cv::Mat& gray, const cv::Rect& roi = cv::Rect()) const;
 
+  // Tracking: search the predicted region first (the bounding box of
+  // `predicted` corners, grown by `margin` of its size on every side), and the
+  // full frame when marker `id` is not found there. `used_full_frame` tells
+  // which happened.
+  std::vector<MarkerDetection> Track(const cv::Mat& gray, const MarkerCorners& predicted, int id,
+                                     bool* used_full_frame = nullptr, double margin = 0.5) const;
+
   const std::string& family() const { return family_; }
 
  protected:
