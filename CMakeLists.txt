@@ -30,6 +30,9 @@ endif()
 # Dependencies (all Debian 12 packages, installed by scripts/setup).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
+# Found once here: apriltag's exported config fails when found again in a
+# second directory after ViSP has defined part of it.
+find_package(apriltag REQUIRED)
 
 if(FPR_BUILD_TESTS)
   enable_testing()

@@ -9,3 +9,7 @@ fpr_add_library(sim
   PUBLIC_DEPS fpr::model fpr::vision mujoco::mujoco opencv_core
   PRIVATE_DEPS opencv_imgproc)
 target_include_directories(fpr_sim SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# The renderer integrates every pixel of every frame; unoptimized it makes the
+# image tests of a Debug build take minutes, so it is optimized in every build
+# type (sanitizers still apply).
+set_source_files_properties(src/marker_renderer.cc PROPERTIES COMPILE_OPTIONS "$<$<CONFIG:Debug>:-O2>")

@@ -1,5 +1,5 @@
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d aruco)
-find_package(apriltag REQUIRED)
+
 find_package(VISP REQUIRED COMPONENTS visp_core visp_vision visp_detection visp_io)
 
 fpr_add_library(vision

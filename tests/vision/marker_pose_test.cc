@@ -144,6 +144,7 @@ TEST(MarkerPose, PrototypeLikeSequenceMeetsTheAccuracyTargets) {
     sim::RenderOptions o;
     o.noise_sigma = 4;
     o.seed = static_cast<std::uint64_t>(f + 1);
+    o.blur_steps = 3;  // 1 px of motion needs few sub-exposures
     Pose X_mid = X;
     X_mid.translation().x() += 0.001;
     const cv::Mat img = renderer.Render(X, X_end, o);
