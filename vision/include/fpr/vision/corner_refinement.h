@@ -30,6 +30,12 @@ namespace fpr::vision {
 
 // Corners in the order top-left, top-right, bottom-right, bottom-left as printed.
 using MarkerCorners = std::array<Eigen::Vector2d, 4>;
+// All four at (0, 0): Eigen leaves default-constructed vectors uninitialized.
+inline MarkerCorners ZeroCorners() {
+  MarkerCorners c;
+  for (auto& p : c) p.setZero();
+  return c;
+}
 
 struct CornerRefinementOptions {
   int stations_per_side = 24;    // edge measurements per side

@@ -18,8 +18,8 @@ namespace fpr::vision {
 
 struct MarkerDetection {
   int id = -1;
-  MarkerCorners corners;      // refined when refinement succeeded, else the backend's
-  MarkerCorners raw_corners;  // the backend's, converted to M's order
+  MarkerCorners corners = ZeroCorners();      // refined when refinement succeeded, else the backend's
+  MarkerCorners raw_corners = ZeroCorners();  // the backend's, converted to M's order
   bool refined = false;
   double edge_rms_px = 0.0;  // from the refinement
 };
