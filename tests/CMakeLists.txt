@@ -1,6 +1,7 @@
-add_library(fpr_test_support STATIC support/random_robot.cc)
-target_link_libraries(fpr_test_support PUBLIC fpr::model)
-target_compile_definitions(fpr_test_support PUBLIC FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_library(fpr_test_support STATIC support/random_robot.cc support/command.cc)
+target_link_libraries(fpr_test_support PUBLIC fpr::model GTest::gtest)
+target_compile_definitions(fpr_test_support PUBLIC FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FPR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 fpr_set_warnings(fpr_test_support)
 
 fpr_add_test(common_pose_test SOURCES common/pose_test.cc DEPS fpr::common)
@@ -48,5 +49,5 @@ fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc 
 fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)
 fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr::vision opencv_imgcodecs)
 fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc
-  DEPS fpr::sim fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
+  DEPS fpr_test_support fpr::sim fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_detect_cli_test fpr-detect)

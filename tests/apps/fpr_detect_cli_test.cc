@@ -1,47 +1,22 @@
 // fpr-detect as a user runs it, on images from the synthetic camera.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
-#include <sstream>
 
+#include "../support/command.h"
 #include "fpr/sim/marker_renderer.h"
 #include "fpr/vision/camera_io.h"
 
 namespace {
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string out, err;
-};
+using fpr::test::CommandResult;
+using fpr::test::TempPath;
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string TempPath(const std::string& name) { return testing::TempDir() + std::to_string(getpid()) + "_" + name; }
-
-CommandResult RunDetect(const std::string& args) {
-  const std::string out = TempPath("detect.out"), err = TempPath("detect.err");
-  const std::string cmd = std::string(FPR_BINARY_DIR) + "/bin/fpr-detect " + args + " >" + out + " 2>" + err;
-  const int status = std::system(cmd.c_str());
-  CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
-  std::remove(out.c_str());
-  std::remove(err.c_str());
-  return r;
-}
+CommandResult RunDetect(const std::string& args) { return fpr::test::RunTool("fpr-detect", args); }
 
 const std::string kCamera = std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml";
 

@@ -1,52 +1,24 @@
 // fpr-model as a user runs it: exit codes, one-line reasons, and the JSON contract.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 
+#include "../support/command.h"
 #include "../support/random_robot.h"
 #include "fpr/model/robot_model.h"
 
 namespace {
 
-struct CommandResult {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
+using fpr::test::CommandResult;
+using fpr::test::ReadTextFile;
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-CommandResult RunModel(const std::string& args) {
-  // ctest runs tests in parallel processes: file names must not collide.
-  static int call = 0;
-  const std::string stem = testing::TempDir() + "fpr_model_" + std::to_string(getpid()) + "_" + std::to_string(++call);
-  const std::string out = stem + ".out";
-  const std::string err = stem + ".err";
-  const std::string cmd = std::string(FPR_BINARY_DIR) + "/bin/fpr-model " + args + " >" + out + " 2>" + err;
-  const int status = std::system(cmd.c_str());
-  CommandResult r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = Slurp(out);
-  r.err = Slurp(err);
-  std::remove(out.c_str());
-  std::remove(err.c_str());
-  return r;
-}
+CommandResult RunModel(const std::string& args) { return fpr::test::RunTool("fpr-model", args); }
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
-  const std::string path = testing::TempDir() + std::to_string(getpid()) + "_" + name;
+  const std::string path = fpr::test::TempPath(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -72,7 +44,7 @@ TEST(FprModelCli, SummaryOfThePrototype) {
 }
 
 TEST(FprModelCli, ReportsANominalConfigurationOutsideTheLimits) {
-  std::string text = Slurp(Prototype());
+  std::string text = ReadTextFile(Prototype());
   text.replace(text.find("nominal_leg_angles_deg: 50"), 26, "nominal_leg_angles_deg: [50, 70, 50]");
   const CommandResult r = RunModel("--robot " + WriteTemp("outside.yaml", text));
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -121,7 +93,7 @@ TEST(FprModelCli, JsonAtAGivenStateMatchesTheLibrary) {
 }
 
 TEST(FprModelCli, BadRobotFilesGiveOneLineReasons) {
-  const std::string proto = Slurp(Prototype());
+  const std::string proto = ReadTextFile(Prototype());
   auto variant = [&](const std::string& from, const std::string& to) {
     std::string t = proto;
     const std::size_t at = t.find(from);

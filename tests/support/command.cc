@@ -1,0 +1,39 @@
+#include "command.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace fpr::test {
+
+std::string ReadTextFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string TempPath(const std::string& name) { return testing::TempDir() + std::to_string(::getpid()) + "_" + name; }
+
+CommandResult RunTool(const std::string& tool, const std::string& args) {
+  static int call = 0;
+  const std::string stem = TempPath(tool + "_" + std::to_string(++call));
+  const std::string out = stem + ".out";
+  const std::string err = stem + ".err";
+  const std::string cmd = std::string(FPR_BINARY_DIR) + "/bin/" + tool + " " + args + " >" + out + " 2>" + err;
+  const int status = std::system(cmd.c_str());
+  CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadTextFile(out);
+  r.err = ReadTextFile(err);
+  std::remove(out.c_str());
+  std::remove(err.c_str());
+  return r;
+}
+
+}  // namespace fpr::test

@@ -1,0 +1,24 @@
+// Running the toolkit's commands from tests, as a user would, and small file helpers.
+#pragma once
+
+#include <string>
+
+namespace fpr::test {
+
+struct CommandResult {
+  int exit_code = -1;  // -1 when the command did not exit normally
+  std::string out;
+  std::string err;
+};
+
+// Runs build/<preset>/bin/<tool> with `args` (a shell fragment), capturing
+// stdout and stderr in per-process temporary files (ctest runs tests in
+// parallel processes).
+CommandResult RunTool(const std::string& tool, const std::string& args);
+
+std::string ReadTextFile(const std::string& path);
+
+// A path in the test temp dir, unique to this process.
+std::string TempPath(const std::string& name);
+
+}  // namespace fpr::test
