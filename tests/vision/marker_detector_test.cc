@@ -195,6 +195,25 @@ TEST(MarkerDetector, TrackingSearchesThePredictionFirstThenTheFullFrame) {
   }
 }
 
+TEST(ArucoDetector, AprilTagDictionariesReadOfficialTagImagesInMarkerOrder) {
+  // OpenCV < 5 lists corners of its DICT_APRILTAG_* markers rotated by 180
+  // degrees relative to the official tag images (DEPS.md); we draw the official
+  // images and rotate OpenCV's list back. Corners must land on the truth.
+  const CameraModel cam = Camera();
+  for (const char* family : {"aruco:DICT_APRILTAG_16h5", "aruco:DICT_APRILTAG_25h9", "aruco:DICT_APRILTAG_36h10",
+                             "aruco:DICT_APRILTAG_36h11"}) {
+    const MarkerSpec spec{family, 3, 0.109};
+    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    std::mt19937 rng(31);
+    const Pose X = RandomPose(rng, 0.9, 30);
+    const auto truth = *renderer.ProjectCorners(X);
+    const auto found = MarkerDetector::Create(family, cam)->Detect(renderer.Render(X));
+    ASSERT_EQ(found.size(), 1u) << family;
+    EXPECT_EQ(found[0].id, spec.id) << family;
+    for (int k = 0; k < 4; ++k) EXPECT_LT((found[0].corners[k] - truth[k]).norm(), 0.15) << family << " corner " << k;
+  }
+}
+
 TEST(ArucoDetector, BadInputIsRejected) {
   const auto detector = MarkerDetector::Create("aruco:DICT_6X6_250", Camera());
   EXPECT_THROW(detector->Detect(cv::Mat()), std::invalid_argument);

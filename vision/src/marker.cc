@@ -83,6 +83,15 @@ const cv::aruco::PREDEFINED_DICTIONARY_NAME* FindAruco(const std::string& family
   return nullptr;
 }
 
+// OpenCV's DICT_APRILTAG_* dictionaries hold the AprilTag codes: their markers
+// are printed from the official AprilTag images, so that is what we draw
+// (OpenCV < 5's own drawMarker gives them rotated by 180 degrees, DEPS.md).
+const AprilTagFamilyEntry* OfficialAprilTagOf(const std::string& family) {
+  const std::string prefix = std::string(kArucoPrefix) + "DICT_APRILTAG_";
+  if (family.rfind(prefix, 0) != 0) return nullptr;
+  return FindAprilTag("tag" + family.substr(prefix.size()));
+}
+
 [[noreturn]] void UnknownFamily(const std::string& family) {
   std::string list;
   for (const std::string& f : KnownMarkerFamilies()) list += (list.empty() ? "" : ", ") + f;
@@ -136,7 +145,9 @@ MarkerBitmap MakeMarkerBitmap(const MarkerSpec& spec, int quiet_zone) {
                       std::to_string(count - 1) + ")");
   }
   MarkerBitmap bm;
-  if (const auto* e = FindAprilTag(spec.family)) {
+  const AprilTagFamilyEntry* apriltag = FindAprilTag(spec.family);
+  if (!apriltag) apriltag = OfficialAprilTagOf(spec.family);
+  if (const auto* e = apriltag) {
     FamilyPtr fam = CreateAprilTag(*e);
     image_u8_t* im = apriltag_to_image(fam.get(), spec.id);
     bm.modules = im->width + 2 * quiet_zone;
