@@ -43,7 +43,7 @@ set_tests_properties(package_find_package_consumer PROPERTIES TIMEOUT 300 LABELS
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision ${OpenCV_LIBS})
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision)
+fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision fpr_test_support)
 fpr_add_test(sim_marker_renderer_test SOURCES sim/marker_renderer_test.cc DEPS fpr::sim)
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc DEPS fpr::sim fpr::vision opencv_imgcodecs)
 fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)

@@ -61,9 +61,7 @@ MarkerRenderer::MarkerRenderer(vision::CameraModel camera, vision::MarkerBitmap 
 }
 
 std::optional<std::array<Eigen::Vector2d, 4>> MarkerRenderer::ProjectCorners(const Pose& X_CM) const {
-  const double h = 0.5 * marker_size_;
-  const std::array<Eigen::Vector3d, 4> p_M = {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0),
-                                              Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
+  const std::array<Eigen::Vector3d, 4> p_M = vision::MarkerCornersInM(marker_size_);
   std::array<Eigen::Vector2d, 4> out;
   for (int k = 0; k < 4; ++k) {
     const auto px = camera_.Project(X_CM * p_M[static_cast<std::size_t>(k)]);

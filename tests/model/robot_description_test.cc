@@ -3,27 +3,19 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 #include <string>
 
+#include "../support/command.h"
 #include "../support/random_robot.h"
 
 namespace fpr::model {
 namespace {
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // The shipped prototype file with one substitution applied; fails the test if
 // `from` is not in the file (so a stale test cannot pass silently).
 std::string Prototype(const std::string& from = "", const std::string& to = "") {
-  std::string text = ReadFile(test::SourcePath("data/robots/ls2n-fpr.yaml"));
+  std::string text = test::ReadTextFile(test::SourcePath("data/robots/ls2n-fpr.yaml"));
   if (!from.empty()) {
     const std::size_t at = text.find(from);
     EXPECT_NE(at, std::string::npos) << "'" << from << "' not in ls2n-fpr.yaml";

@@ -1,11 +1,10 @@
 #include "fpr/vision/camera_io.h"
 
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <fstream>
-#include <sstream>
 
+#include "../support/command.h"
 #include "fpr/common/config.h"
 
 namespace fpr::vision {
@@ -13,15 +12,8 @@ namespace {
 
 std::string Path(const std::string& rel) { return std::string(FPR_SOURCE_DIR) + "/" + rel; }
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 std::string Temp(const std::string& name, const std::string& text) {
-  const std::string path = testing::TempDir() + std::to_string(::getpid()) + "_" + name;
+  const std::string path = test::TempPath(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -36,7 +28,7 @@ void ExpectRejected(const std::string& text, std::initializer_list<std::string> 
 }
 
 std::string Nominal(const std::string& from = "", const std::string& to = "") {
-  std::string t = Slurp(Path("data/cameras/rpi-v2-640x480.yaml"));
+  std::string t = test::ReadTextFile(Path("data/cameras/rpi-v2-640x480.yaml"));
   if (!from.empty()) {
     const auto at = t.find(from);
     EXPECT_NE(at, std::string::npos) << from;

@@ -31,10 +31,9 @@ Pose Facing(double tilt_deg, double axis_deg, double spin_deg, const Eigen::Vect
 
 // The true pixel corners (TL, TR, BR, BL as printed) of a marker at X.
 MarkerCorners Project(const CameraModel& cam, const Pose& X, double size) {
-  const double h = 0.5 * size;
-  const Eigen::Vector3d c[4] = {{-h, h, 0}, {h, h, 0}, {h, -h, 0}, {-h, -h, 0}};
+  const auto c = MarkerCornersInM(size);
   MarkerCorners out;
-  for (int k = 0; k < 4; ++k) out[static_cast<std::size_t>(k)] = *cam.Project(X * c[k]);
+  for (std::size_t k = 0; k < 4; ++k) out[k] = *cam.Project(X * c[k]);
   return out;
 }
 

@@ -42,8 +42,10 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 
 }  // namespace
 
-CameraModel CameraInfoFromYaml(const std::string& text, const std::string& source_name) {
-  const ConfigNode root = ConfigNode::LoadString(text, source_name);
+namespace {
+
+CameraModel ParseCameraInfo(const ConfigNode& root) {
+  const std::string& source_name = root.source();
   root.ExpectOnlyKeys({"image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
                        "distortion_coefficients", "rectification_matrix", "projection_matrix"});
   CameraModel cam;
@@ -84,13 +86,13 @@ CameraModel CameraInfoFromYaml(const std::string& text, const std::string& sourc
   return cam;
 }
 
-CameraModel LoadCameraInfoYaml(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open camera file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return CameraInfoFromYaml(text.str(), path);
+}  // namespace
+
+CameraModel CameraInfoFromYaml(const std::string& text, const std::string& source_name) {
+  return ParseCameraInfo(ConfigNode::LoadString(text, source_name));
 }
+
+CameraModel LoadCameraInfoYaml(const std::string& path) { return ParseCameraInfo(ConfigNode::LoadFile(path)); }
 
 std::string CameraInfoToYaml(const CameraModel& c) {
   const auto& d = c.distortion;

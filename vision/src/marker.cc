@@ -104,6 +104,11 @@ FamilyPtr CreateAprilTag(const AprilTagFamilyEntry& e) { return FamilyPtr(e.crea
 
 }  // namespace
 
+std::array<Eigen::Vector3d, 4> MarkerCornersInM(double size) {
+  const double h = 0.5 * size;
+  return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
+}
+
 MarkerBackend BackendOf(const std::string& family) {
   if (FindAprilTag(family)) return MarkerBackend::kAprilTag;
   if (FindAruco(family)) return MarkerBackend::kAruco;

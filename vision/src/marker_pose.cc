@@ -8,15 +8,11 @@
 #include <opencv2/core/eigen.hpp>
 #include <vector>
 
+#include "fpr/vision/marker.h"
+
 namespace fpr::vision {
 
 namespace {
-
-std::array<Eigen::Vector3d, 4> ObjectCorners(double size) {
-  const double h = 0.5 * size;
-  // IPPE_SQUARE's required order is exactly M's: TL, TR, BR, BL with x right, y up.
-  return {Eigen::Vector3d(-h, h, 0), Eigen::Vector3d(h, h, 0), Eigen::Vector3d(h, -h, 0), Eigen::Vector3d(-h, -h, 0)};
-}
 
 Pose FromRvecTvec(const cv::Mat& rvec, const cv::Mat& tvec) {
   cv::Mat R;
@@ -106,7 +102,7 @@ MarkerPoseResult EstimateMarkerPose(const CameraModel& cam, const MarkerCorners&
     if (!c.allFinite()) return result;
   }
   if (!PlausibleQuadrilateral(corners)) return result;
-  const auto obj = ObjectCorners(size);
+  const auto obj = MarkerCornersInM(size);  // IPPE_SQUARE's required order is M's
   std::vector<Eigen::Vector2d> normalized(4);
   cam.UndistortToNormalized(std::span<const Eigen::Vector2d>(corners.data(), 4), normalized);
   std::vector<cv::Point3d> object_points;

@@ -4,6 +4,8 @@
 // the printed face; `size` is the side of the black square in metres.
 #pragma once
 
+#include <Eigen/Core>
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -20,6 +22,12 @@ struct MarkerSpec {
   int id = 0;
   double size = 0.109;  // m, side of the black square
 };
+
+// The black square's corners in M for a marker of side `size`: top-left,
+// top-right, bottom-right, bottom-left as printed (x right, y up, z = 0). The
+// one definition of the corner order every detector, the pose and the
+// renderer use (it is also the order IPPE_SQUARE requires).
+std::array<Eigen::Vector3d, 4> MarkerCornersInM(double size);
 
 // Backend of a family name; throws ConfigError listing the known names.
 MarkerBackend BackendOf(const std::string& family);
