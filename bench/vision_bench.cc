@@ -36,7 +36,7 @@ const Sequence& Frames(const std::string& family) {
   if (it != cache.end()) return it->second;
   Sequence s;
   s.camera = LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
-  fpr::sim::MarkerRenderer renderer(s.camera, MakeMarkerBitmap({family, 0, 0.109}), 0.109);
+  fpr::sim::MarkerRenderer renderer(s.camera, MakeMarkerBitmap({family, 0, 0.109, ""}), 0.109);
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> u(0, 1);
   const double pi = std::numbers::pi;

@@ -3,6 +3,9 @@ target_link_libraries(fpr_test_support PUBLIC fpr::model GTest::gtest)
 target_compile_definitions(fpr_test_support PUBLIC FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FPR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 fpr_set_warnings(fpr_test_support)
+add_library(fpr_test_vision_support STATIC support/marker_scenes.cc)
+target_link_libraries(fpr_test_vision_support PUBLIC fpr_test_support fpr::vision)
+fpr_set_warnings(fpr_test_vision_support)
 
 fpr_add_test(common_pose_test SOURCES common/pose_test.cc DEPS fpr::common)
 fpr_add_test(common_config_test SOURCES common/config_test.cc DEPS fpr::common)
@@ -45,7 +48,13 @@ fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS f
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision fpr_test_support)
 fpr_add_test(sim_marker_renderer_test SOURCES sim/marker_renderer_test.cc DEPS fpr::sim)
-fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc DEPS fpr::sim fpr::vision opencv_imgcodecs)
+fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc
+  DEPS fpr::sim fpr_test_vision_support opencv_imgcodecs)
+# ARUCO_MIP_36h12 against js-aruco2's own detector (run with Node.js).
+fpr_add_test(vision_aruco_mip_test SOURCES vision/aruco_mip_test.cc
+  DEPS fpr::sim fpr_test_vision_support opencv_imgcodecs nlohmann_json::nlohmann_json)
+target_compile_definitions(vision_aruco_mip_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
+  FPR_JS_ARUCO2_DIR="${FPR_JS_ARUCO2_DIR}" FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
 fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)
 fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr::vision opencv_imgcodecs)
 fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc

@@ -31,7 +31,7 @@ fpr::Pose TruePose() {
 
 std::string RenderedImage(const std::string& family, int id) {
   const fpr::vision::CameraModel cam = fpr::vision::LoadCameraInfoYaml(kCamera);
-  fpr::sim::MarkerRenderer renderer(cam, fpr::vision::MakeMarkerBitmap({family, id, 0.109}), 0.109);
+  fpr::sim::MarkerRenderer renderer(cam, fpr::vision::MakeMarkerBitmap({family, id, 0.109, ""}), 0.109);
   fpr::sim::RenderOptions o;
   o.noise_sigma = 2;
   const std::string path = TempPath(std::to_string(id) + ".png");

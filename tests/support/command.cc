@@ -20,12 +20,12 @@ std::string ReadTextFile(const std::string& path) {
 
 std::string TempPath(const std::string& name) { return testing::TempDir() + std::to_string(::getpid()) + "_" + name; }
 
-CommandResult RunTool(const std::string& tool, const std::string& args) {
+CommandResult RunCommand(const std::string& command_line) {
   static int call = 0;
-  const std::string stem = TempPath(tool + "_" + std::to_string(++call));
+  const std::string stem = TempPath("command_" + std::to_string(++call));
   const std::string out = stem + ".out";
   const std::string err = stem + ".err";
-  const std::string cmd = std::string(FPR_BINARY_DIR) + "/bin/" + tool + " " + args + " >" + out + " 2>" + err;
+  const std::string cmd = command_line + " >" + out + " 2>" + err;
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -34,6 +34,10 @@ CommandResult RunTool(const std::string& tool, const std::string& args) {
   std::remove(out.c_str());
   std::remove(err.c_str());
   return r;
+}
+
+CommandResult RunTool(const std::string& tool, const std::string& args) {
+  return RunCommand(std::string(FPR_BINARY_DIR) + "/bin/" + tool + " " + args);
 }
 
 }  // namespace fpr::test

@@ -11,6 +11,9 @@ struct CommandResult {
   std::string err;
 };
 
+// Runs a shell command line, capturing stdout and stderr.
+CommandResult RunCommand(const std::string& command_line);
+
 // Runs build/<preset>/bin/<tool> with `args` (a shell fragment), capturing
 // stdout and stderr in per-process temporary files (ctest runs tests in
 // parallel processes).

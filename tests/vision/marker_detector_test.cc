@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <random>
 
+#include "../support/marker_scenes.h"
 #include "fpr/common/config.h"
 #include "fpr/sim/marker_renderer.h"
 #include "fpr/vision/camera_io.h"
@@ -17,21 +18,9 @@
 namespace fpr::vision {
 namespace {
 
-CameraModel Camera() { return LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml"); }
-
-// A marker pose facing the camera at `distance`, tilted by `tilt_deg` about a
-// random in-plane axis, turned randomly, and placed randomly in the view.
+CameraModel Camera() { return test::ShippedCamera(); }
 Pose RandomPose(std::mt19937& rng, double distance, double tilt_deg) {
-  std::uniform_real_distribution<double> u(-1, 1);
-  const double pi = std::numbers::pi;
-  const Eigen::Vector3d axis(std::cos(pi * u(rng)), std::sin(pi * u(rng)), 0);
-  Pose X = Pose::Identity();
-  X.linear() =
-      (Eigen::AngleAxisd(pi, Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(pi * u(rng), Eigen::Vector3d::UnitZ()) *
-       Eigen::AngleAxisd(tilt_deg * pi / 180, axis.normalized()))
-          .toRotationMatrix();
-  X.translation() = Eigen::Vector3d(0.15 * distance * u(rng), 0.1 * distance * u(rng), distance);
-  return X;
+  return test::RandomMarkerPose(rng, distance, tilt_deg);
 }
 
 struct CornerStats {
@@ -57,7 +46,7 @@ struct Case {
 
 CornerStats MeasureCase(const std::string& family, const Case& c, int frames, unsigned seed) {
   const CameraModel cam = Camera();
-  MarkerSpec spec{family, 7, 0.109};
+  MarkerSpec spec{family, 7, 0.109, ""};
   sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
   const auto detector = MarkerDetector::Create(family, cam);
   std::mt19937 rng(seed);
@@ -146,7 +135,7 @@ TEST(AprilTagDetector, CornersOnRenderedFramesMeetTheirBounds) { CheckEveryCase(
 
 TEST(ArucoDetector, RegionOfInterestFindsTheMarkerAndKeepsFullImageCoordinates) {
   const CameraModel cam = Camera();
-  MarkerSpec spec{"aruco:DICT_6X6_250", 11, 0.109};
+  MarkerSpec spec{"aruco:DICT_6X6_250", 11, 0.109, ""};
   sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
   std::mt19937 rng(9);
   const Pose X = RandomPose(rng, 1.0, 20);
@@ -172,7 +161,7 @@ TEST(ArucoDetector, RegionOfInterestFindsTheMarkerAndKeepsFullImageCoordinates) 
 TEST(MarkerDetector, TrackingSearchesThePredictionFirstThenTheFullFrame) {
   const CameraModel cam = Camera();
   for (const char* family : {"tag36h11", "aruco:DICT_6X6_250"}) {
-    MarkerSpec spec{family, 4, 0.109};
+    MarkerSpec spec{family, 4, 0.109, ""};
     sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
     std::mt19937 rng(21);
     const Pose X = RandomPose(rng, 1.0, 25);
@@ -202,7 +191,7 @@ TEST(ArucoDetector, AprilTagDictionariesReadOfficialTagImagesInMarkerOrder) {
   const CameraModel cam = Camera();
   for (const char* family : {"aruco:DICT_APRILTAG_16h5", "aruco:DICT_APRILTAG_25h9", "aruco:DICT_APRILTAG_36h10",
                              "aruco:DICT_APRILTAG_36h11"}) {
-    const MarkerSpec spec{family, 3, 0.109};
+    const MarkerSpec spec{family, 3, 0.109, ""};
     sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
     std::mt19937 rng(31);
     const Pose X = RandomPose(rng, 0.9, 30);

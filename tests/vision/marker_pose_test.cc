@@ -128,7 +128,7 @@ TEST(MarkerPose, PrototypeLikeSequenceMeetsTheAccuracyTargets) {
   // 640x480, f = 530 px, the 0.109 m marker at 0.8-1.2 m, tilt up to 50 deg,
   // noise sigma 4, mild blur; detection, refinement and pose as in flight.
   const CameraModel cam = Camera();
-  const MarkerSpec spec{"aruco:DICT_6X6_250", 0, 0.109};
+  const MarkerSpec spec{"aruco:DICT_6X6_250", 0, 0.109, ""};
   sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
   const auto detector = MarkerDetector::Create(spec.family, cam);
   std::mt19937 rng(11);

@@ -5,6 +5,7 @@
 #include <opencv2/aruco.hpp>
 #include <stdexcept>
 
+#include "aruco_dictionary.h"
 #include "fpr/common/config.h"
 #include "fpr/vision/marker.h"
 #include "visp_apriltag.h"
@@ -92,12 +93,11 @@ MarkerDetector::MarkerDetector(std::string family, CameraModel camera, DetectorO
 
 std::unique_ptr<MarkerDetector> MarkerDetector::Create(const std::string& family, const CameraModel& camera,
                                                        const DetectorOptions& options) {
-  const MarkerBackend backend = BackendOf(family);  // throws for unknown names
+  const MarkerBackend backend = BackendOf(family, options.dictionary_file);  // throws for unknown names
   if (backend == MarkerBackend::kAruco) {
-    const std::string name = family.substr(6);  // after "aruco:"
-    return std::make_unique<ArucoDetector>(family, camera, options,
-                                           cv::aruco::getPredefinedDictionary(ArucoDictionaryId(family)),
-                                           name.rfind("DICT_APRILTAG_", 0) == 0);
+    const bool apriltag_dictionary = options.dictionary_file.empty() && family.rfind("aruco:DICT_APRILTAG_", 0) == 0;
+    return std::make_unique<ArucoDetector>(
+        family, camera, options, internal::ArucoDictionary(family, options.dictionary_file), apriltag_dictionary);
   }
   auto visp = internal::VispAprilTag::Create(family);
   if (!visp) throw ConfigError("marker family '" + family + "' is not supported by ViSP's AprilTag detector");
@@ -105,7 +105,7 @@ std::unique_ptr<MarkerDetector> MarkerDetector::Create(const std::string& family
   // Edge refinement needs white around the black square; other layouts keep
   // the backend's corners (shifted to our pixel convention).
   effective.refine_corners = options.refine_corners && HasWhiteSurroundedBorder(family);
-  const MarkerBitmap bitmap = MakeMarkerBitmap(MarkerSpec{family, 0, 1.0}, 2);
+  const MarkerBitmap bitmap = MakeMarkerBitmap(MarkerSpec{family, 0, 1.0, ""}, 2);
   {
     // Debian's ViSP 3.5 is built without AprilTag's "big" families (41h12,
     // 48h12, 49h12, 52h13): its detector then finds nothing, silently. Probe it

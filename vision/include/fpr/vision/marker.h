@@ -17,10 +17,15 @@ enum class MarkerBackend { kAprilTag, kAruco };
 struct MarkerSpec {
   // "tag36h11", "tag25h9", "tag16h5", "tag36h10", "tagCircle21h7", "tagCircle49h12",
   // "tagCustom48h12", "tagStandard41h12", "tagStandard52h13" (AprilTag), or
-  // "aruco:DICT_6X6_250" and the other OpenCV predefined dictionaries.
+  // "aruco:DICT_6X6_250" and the other OpenCV predefined dictionaries, or
+  // "aruco:ARUCO_MIP_36h12" (the paper's marker; built in from js-aruco2).
   std::string family = "tag36h11";
   int id = 0;
   double size = 0.109;  // m, side of the black square
+  // An ArUco dictionary in OpenCV's readDictionary() YAML (nmarkers,
+  // markersize, maxCorrectionBits, marker_0..: cells row by row from the
+  // top-left, 1 = white). The family is then "aruco:NAME" with any NAME.
+  std::string dictionary_file;
 };
 
 // The black square's corners in M for a marker of side `size`: top-left,
@@ -29,21 +34,20 @@ struct MarkerSpec {
 // renderer use (it is also the order IPPE_SQUARE requires).
 std::array<Eigen::Vector3d, 4> MarkerCornersInM(double size);
 
-// Backend of a family name; throws ConfigError listing the known names.
-MarkerBackend BackendOf(const std::string& family);
-// All family names this build knows, for messages and tests.
+// Backend of a family name (with a dictionary file: any "aruco:NAME"); throws
+// ConfigError listing the known names.
+MarkerBackend BackendOf(const std::string& family, const std::string& dictionary_file = "");
+// All built-in family names, for messages and tests.
 std::vector<std::string> KnownMarkerFamilies();
-// OpenCV's predefined dictionary id of an "aruco:DICT_..." family; throws
-// ConfigError for anything else.
-int ArucoDictionaryId(const std::string& family);
 // True when the black square is surrounded by white in the printed pattern
 // (classic AprilTag families and every ArUco dictionary): its outer edge is then
 // a clean dark-to-light step that RefineMarkerCorners can measure. False for
 // tagStandard41h12 / 52h13, tagCustom48h12 (data bits outside the black square)
 // and the circle families (no square border at all).
-bool HasWhiteSurroundedBorder(const std::string& family);
-// Number of ids in the family.
-int FamilySize(const std::string& family);
+bool HasWhiteSurroundedBorder(const std::string& family, const std::string& dictionary_file = "");
+// Number of ids in the family. Throws ConfigError naming the file and key for
+// a bad dictionary file.
+int FamilySize(const std::string& family, const std::string& dictionary_file = "");
 
 // The printed pattern, one cell per module, row 0 at the top as printed.
 // Includes a white quiet zone around the black square (see MakeMarkerBitmap).

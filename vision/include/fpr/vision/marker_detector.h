@@ -25,6 +25,8 @@ struct MarkerDetection {
 };
 
 struct DetectorOptions {
+  // ArUco dictionary file (see MarkerSpec::dictionary_file); family "aruco:NAME".
+  std::string dictionary_file;
   bool refine_corners = true;
   CornerRefinementOptions refinement;
 };
