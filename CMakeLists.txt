@@ -44,6 +44,7 @@ endif()
 add_subdirectory(common)
 add_subdirectory(model)
 add_subdirectory(vision)
+add_subdirectory(io)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

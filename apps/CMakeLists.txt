@@ -6,8 +6,7 @@ target_link_libraries(fpr-model PRIVATE fpr::model CLI11::CLI11 nlohmann_json::n
 fpr_set_warnings(fpr-model)
 install(TARGETS fpr-model RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs)
 add_executable(fpr-detect fpr_detect.cc)
-target_link_libraries(fpr-detect PRIVATE fpr::vision opencv_imgcodecs CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(fpr-detect PRIVATE fpr::vision fpr::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 fpr_set_warnings(fpr-detect)
 install(TARGETS fpr-detect RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -60,3 +60,9 @@ fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr
 fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc
   DEPS fpr_test_support fpr::sim fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_detect_cli_test fpr-detect)
+target_compile_definitions(apps_fpr_detect_cli_test PRIVATE FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
+
+find_package(OpenCV 4 REQUIRED COMPONENTS videoio)
+fpr_add_test(io_test SOURCES io/io_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
+fpr_add_test(sim_marker_sequence_test SOURCES sim/marker_sequence_test.cc
+  DEPS fpr::sim fpr_test_vision_support opencv_imgcodecs)

@@ -1,7 +1,9 @@
 // fpr-detect as a user runs it, on images from the synthetic camera.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -9,6 +11,7 @@
 
 #include "../support/command.h"
 #include "fpr/sim/marker_renderer.h"
+#include "fpr/sim/marker_sequence.h"
 #include "fpr/vision/camera_io.h"
 
 namespace {
@@ -90,6 +93,53 @@ TEST(FprDetectCli, BadCameraOrFamilyFailsBeforeAnyImage) {
   EXPECT_NE(fam.err.find("unknown marker family 'tag99h99'"), std::string::npos) << fam.err;
   const CommandResult size = RunDetect("--camera " + kCamera + " --marker tag36h11 --size -1 " + good);
   EXPECT_NE(size.exit_code, 0);
+}
+
+TEST(FprDetectCli, SequenceGivesPerFrameErrorsAgainstItsGroundTruth) {
+  const std::string dir = TempPath("cli_sequence");
+  std::filesystem::remove_all(dir);
+  fpr::sim::MarkerSequenceOptions o;
+  o.frames = 8;
+  o.seed = 21;
+  ASSERT_EQ(fpr::sim::WriteMarkerSequence(fpr::vision::LoadCameraInfoYaml(kCamera), o, dir), 8);
+  // Camera, marker and size come from the dataset.
+  const CommandResult r = RunDetect("--sequence " + dir + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j.size(), 8u);
+  for (const auto& frame : j) {
+    ASSERT_EQ(frame["detections"].size(), 1u) << frame.dump();
+    EXPECT_TRUE(frame.contains("truth_X_CM"));
+    const auto& err = frame["detections"][0]["error"];
+    EXPECT_LT(err["position_m"].get<double>(), 0.02);
+    EXPECT_LT(err["rotation_deg"].get<double>(), 3.0);
+  }
+  EXPECT_EQ(j[1]["t_ns"].get<long long>(), 50'000'000);
+  // Text mode ends with a summary.
+  const CommandResult text = RunDetect("--sequence " + dir + " --track");
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_NE(text.out.find("marker in 8 of 8 frames; median error"), std::string::npos) << text.out;
+  // Inputs are exclusive; a missing sequence is a one-line error.
+  EXPECT_NE(RunDetect("--sequence " + dir + " --folder " + dir).exit_code, 0);
+  const CommandResult missing = RunDetect("--sequence /no/such/sequence");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("/no/such/sequence"), std::string::npos);
+  EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1);
+}
+
+TEST(FprDetectCli, DictionaryFileAndThePapersMarker) {
+  const std::string image = RenderedImage("aruco:ARUCO_MIP_36h12", 17);
+  const std::string base = "--camera " + kCamera + " --size 0.109 --json ";
+  const CommandResult builtin = RunDetect(base + "--marker aruco:ARUCO_MIP_36h12 " + image);
+  ASSERT_EQ(builtin.exit_code, 0) << builtin.err;
+  EXPECT_EQ(nlohmann::json::parse(builtin.out)[0]["detections"][0]["id"], 17);
+  const CommandResult file =
+      RunDetect(base + "--marker aruco:mine --dictionary " + std::string(FPR_ARUCO_MIP_36H12_YAML) + " " + image);
+  ASSERT_EQ(file.exit_code, 0) << file.err;
+  EXPECT_EQ(nlohmann::json::parse(file.out)[0]["detections"][0]["id"], 17);
+  const CommandResult bad = RunDetect(base + "--marker aruco:mine --dictionary /no/dict.yml " + image);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("/no/dict.yml"), std::string::npos);
 }
 
 }  // namespace

@@ -1,0 +1,54 @@
+// CSV files of the dataset formats (DESIGN.md section 5): a header row, then
+// comma-separated values; readers go by column name, so columns may come in
+// any order and extra columns are ignored. No quoting: no field of ours holds a
+// comma (the writer refuses one).
+#pragma once
+
+#include <cstdint>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace fpr::io {
+
+class CsvTable {
+ public:
+  // Throws ConfigError naming the file (and line) when it is missing, has no
+  // header, or a row has a different number of fields than the header.
+  static CsvTable Load(const std::string& path);
+
+  const std::string& path() const { return path_; }
+  std::size_t Rows() const { return rows_.size(); }
+  bool HasColumn(const std::string& name) const;
+  // Throws ConfigError "file: no column 'x' (columns: ...)".
+  std::size_t Column(const std::string& name) const;
+  const std::string& Cell(std::size_t row, std::size_t column) const { return rows_[row][column]; }
+  // Typed cells; throw ConfigError "file:line: column 'x': 'abc' is not ...".
+  double Double(std::size_t row, std::size_t column) const;
+  std::int64_t Int64(std::size_t row, std::size_t column) const;
+
+ private:
+  std::string path_;
+  std::vector<std::string> header_;
+  std::vector<std::vector<std::string>> rows_;
+  std::vector<int> lines_;  // file line of each row, for messages
+};
+
+class CsvWriter {
+ public:
+  // Creates (truncates) `path` and writes the header. Throws ConfigError when
+  // the file cannot be written.
+  CsvWriter(const std::string& path, const std::vector<std::string>& header);
+  // Throws std::invalid_argument for a wrong field count or a field with a
+  // comma or line break.
+  void Row(const std::vector<std::string>& fields);
+  // Shortest text that reads back to the same double.
+  static std::string Num(double value);
+
+ private:
+  std::string path_;
+  std::size_t columns_;
+  std::ofstream out_;
+};
+
+}  // namespace fpr::io

@@ -1,0 +1,29 @@
+// The calibrated fixed transforms of eq. 14, X_BC (camera in the quadrotor
+// body) and X_PM (marker in the platform), in extrinsics.yaml (DESIGN.md
+// section 5): each as {p: [x, y, z], q: [qw, qx, qy, qz]}. Calibration adds an
+// optional `calibration` map (residuals, covariances) that readers keep as text.
+#pragma once
+
+#include <string>
+
+#include "fpr/common/config.h"
+#include "fpr/common/pose.h"
+
+namespace fpr::io {
+
+struct Extrinsics {
+  Pose X_BC = Pose::Identity();
+  Pose X_PM = Pose::Identity();
+};
+
+// Throws ConfigError naming the file, line and key.
+Extrinsics LoadExtrinsics(const std::string& path);
+// Throws ConfigError when the file cannot be written.
+void SaveExtrinsics(const Extrinsics& extrinsics, const std::string& path);
+
+// {p: [..], q: [qw, qx, qy, qz]}: q must be non-zero (it is normalized).
+Pose PoseFromNode(const ConfigNode& node);
+// The same as one YAML flow map, with round-trip precision.
+std::string PoseToYaml(const Pose& X);
+
+}  // namespace fpr::io

@@ -1,0 +1,48 @@
+// Camera frames from anywhere behind one interface, each stamped: a sequence
+// dataset, an image folder or list, a video file, a V4L2 camera. This module
+// (not vision/) owns the files and devices, so the vision algorithms stay free
+// of I/O (DESIGN.md section 2) and of OpenCV's videoio.
+#pragma once
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "fpr/common/time.h"
+#include "fpr/io/sequence.h"
+
+namespace fpr::io {
+
+struct StampedImage {
+  TimeNs t_ns = 0;    // exposure time (sequences), frame time (folders, video), driver stamp (V4L2)
+  cv::Mat gray;       // CV_8UC1; empty when `error` is set
+  std::string name;   // file name, or "frame N"
+  std::string error;  // why this frame could not be read; the source goes on
+};
+
+class ImageSource {
+ public:
+  virtual ~ImageSource() = default;
+  // The next frame; false at the end of the source (never for a live camera
+  // unless it fails). A frame that cannot be read comes back with `error` set.
+  virtual bool Next(StampedImage& frame) = 0;
+  virtual std::string Describe() const = 0;
+};
+
+// Frames of a dataset, stamped from images.csv.
+std::unique_ptr<ImageSource> OpenSequenceSource(const SequenceDataset& dataset);
+// The given files in order, stamped i / rate_hz.
+std::unique_ptr<ImageSource> OpenFileListSource(std::vector<std::string> files, double rate_hz);
+// Every image file (.png, .jpg, .jpeg, .bmp, .pgm, .ppm, .tif, .tiff) of a
+// folder, sorted by name, stamped i / rate_hz. Throws ConfigError for a missing
+// folder or one without images.
+std::unique_ptr<ImageSource> OpenFolderSource(const std::string& dir, double rate_hz);
+// A video file, stamped by its own frame times. Throws ConfigError if OpenCV
+// cannot open it.
+std::unique_ptr<ImageSource> OpenVideoSource(const std::string& file);
+// A V4L2 camera (e.g. /dev/video0) at the requested size and rate, stamped by
+// the driver's buffer time. Throws ConfigError if the device cannot be opened.
+std::unique_ptr<ImageSource> OpenV4l2Source(const std::string& device, int width, int height, double fps);
+
+}  // namespace fpr::io

@@ -1,0 +1,102 @@
+// Sequence datasets (DESIGN.md section 5): one drone's recording, replayable,
+// and what the synthetic camera and the simulator write.
+//
+//   DIR/meta.yaml        format fpr-sequence/1, marker {family, id, size[, dictionary]}, rates
+//   DIR/camera.yaml      ROS camera_info
+//   DIR/extrinsics.yaml  X_BC and X_PM (optional for vision-only sequences)
+//   DIR/images.csv       t_ns,file   (file relative to DIR, e.g. images/000000.png)
+//   DIR/groundtruth.csv  t_ns,px,py,pz,qw,qx,qy,qz = X_PB (optional)
+//
+// Time stamps are the image exposure times. imu.csv and mocap.csv are read by
+// the estimation and calibration modules that use them.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fpr/common/pose.h"
+#include "fpr/common/time.h"
+#include "fpr/io/csv.h"
+#include "fpr/io/extrinsics.h"
+#include "fpr/vision/camera_model.h"
+#include "fpr/vision/marker.h"
+
+namespace fpr::io {
+
+inline constexpr const char* kSequenceFormat = "fpr-sequence/1";
+
+struct SequenceMeta {
+  vision::MarkerSpec marker;  // dictionary_file, when set, is resolved against DIR on reading
+  double camera_rate_hz = 20.0;
+  double imu_rate_hz = 0.0;  // 0: no IMU in this sequence
+  std::string description;
+};
+
+struct SequenceFrame {
+  TimeNs t_ns = 0;
+  std::string file;  // relative to the dataset folder
+};
+
+struct PoseSample {
+  TimeNs t_ns = 0;
+  Pose X = Pose::Identity();
+};
+
+class SequenceDataset {
+ public:
+  // Reads and checks meta.yaml, camera.yaml, images.csv and, when present,
+  // extrinsics.yaml and groundtruth.csv. Throws ConfigError naming the file,
+  // line and key (stamps must increase; listed images must exist).
+  static SequenceDataset Open(const std::string& dir);
+
+  const std::string& dir() const { return dir_; }
+  const SequenceMeta& meta() const { return meta_; }
+  const vision::CameraModel& camera() const { return camera_; }
+  const std::optional<Extrinsics>& extrinsics() const { return extrinsics_; }
+  const std::vector<SequenceFrame>& frames() const { return frames_; }
+  const std::vector<PoseSample>& groundtruth() const { return groundtruth_; }  // X_PB
+  std::string ImagePath(const SequenceFrame& frame) const { return dir_ + "/" + frame.file; }
+
+  // X_PB at `t_ns`: exact at a sample, interpolated between two (position
+  // linear, rotation slerp); nullopt outside the samples or without ground truth.
+  std::optional<Pose> GroundTruthAt(TimeNs t_ns) const;
+  // X_CM = X_CB X_BP X_PM at `t_ns` (eq. 14 read backwards), from the ground
+  // truth and the extrinsics; nullopt when either is missing.
+  std::optional<Pose> CameraToMarkerAt(TimeNs t_ns) const;
+
+ private:
+  std::string dir_;
+  SequenceMeta meta_;
+  vision::CameraModel camera_;
+  std::optional<Extrinsics> extrinsics_;
+  std::vector<SequenceFrame> frames_;
+  std::vector<PoseSample> groundtruth_;
+};
+
+// Writes a dataset. The folder is created; it must not already hold a
+// meta.yaml (nothing is overwritten by accident). Images are written as PNG,
+// losslessly, named by frame index.
+class SequenceWriter {
+ public:
+  SequenceWriter(const std::string& dir, const SequenceMeta& meta, const vision::CameraModel& camera,
+                 const std::optional<Extrinsics>& extrinsics);
+  // Throws std::invalid_argument for a stamp not after the previous one or an
+  // image of the wrong size or type; ConfigError for a write error.
+  void AddFrame(TimeNs t_ns, const cv::Mat& gray);
+  void AddGroundTruth(TimeNs t_ns, const Pose& X_PB);
+  int frames() const { return frames_; }
+
+ private:
+  std::string dir_;
+  vision::CameraModel camera_;
+  CsvWriter images_;
+  std::optional<CsvWriter> groundtruth_;
+  int frames_ = 0;
+  TimeNs last_frame_ = 0;
+  TimeNs last_truth_ = 0;
+  bool any_truth_ = false;
+};
+
+}  // namespace fpr::io

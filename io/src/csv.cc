@@ -1,0 +1,122 @@
+#include "fpr/io/csv.h"
+
+#include <charconv>
+#include <cstdio>
+#include <stdexcept>
+
+#include "fpr/common/config.h"
+
+namespace fpr::io {
+
+namespace {
+
+std::vector<std::string> SplitLine(const std::string& line) {
+  std::vector<std::string> fields;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    std::string f = line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    // Tolerate spaces around fields and a Windows line end.
+    const auto first = f.find_first_not_of(" \t\r");
+    const auto last = f.find_last_not_of(" \t\r");
+    fields.push_back(first == std::string::npos ? std::string() : f.substr(first, last - first + 1));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return fields;
+}
+
+}  // namespace
+
+CsvTable CsvTable::Load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path + ": cannot open CSV file");
+  CsvTable t;
+  t.path_ = path;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines
+    std::vector<std::string> fields = SplitLine(line);
+    if (t.header_.empty()) {
+      t.header_ = std::move(fields);
+      continue;
+    }
+    if (fields.size() != t.header_.size()) {
+      throw ConfigError(path + ":" + std::to_string(number) + ": " + std::to_string(fields.size()) +
+                        " fields where the header has " + std::to_string(t.header_.size()));
+    }
+    t.rows_.push_back(std::move(fields));
+    t.lines_.push_back(number);
+  }
+  if (t.header_.empty()) throw ConfigError(path + ": empty CSV file (expected a header row)");
+  return t;
+}
+
+bool CsvTable::HasColumn(const std::string& name) const {
+  for (const std::string& h : header_) {
+    if (h == name) return true;
+  }
+  return false;
+}
+
+std::size_t CsvTable::Column(const std::string& name) const {
+  for (std::size_t i = 0; i < header_.size(); ++i) {
+    if (header_[i] == name) return i;
+  }
+  std::string list;
+  for (const std::string& h : header_) list += (list.empty() ? "" : ", ") + h;
+  throw ConfigError(path_ + ": no column '" + name + "' (columns: " + list + ")");
+}
+
+double CsvTable::Double(std::size_t row, std::size_t column) const {
+  const std::string& s = rows_[row][column];
+  double v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size() || s.empty()) {
+    throw ConfigError(path_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[column] + "': '" + s +
+                      "' is not a number");
+  }
+  return v;
+}
+
+std::int64_t CsvTable::Int64(std::size_t row, std::size_t column) const {
+  const std::string& s = rows_[row][column];
+  std::int64_t v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || end != s.data() + s.size() || s.empty()) {
+    throw ConfigError(path_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[column] + "': '" + s +
+                      "' is not a 64-bit integer");
+  }
+  return v;
+}
+
+CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& header)
+    : path_(path), columns_(header.size()), out_(path, std::ios::binary | std::ios::trunc) {
+  if (!out_) throw ConfigError(path + ": cannot write CSV file");
+  Row(header);
+}
+
+void CsvWriter::Row(const std::vector<std::string>& fields) {
+  if (fields.size() != columns_) {
+    throw std::invalid_argument(path_ + ": row of " + std::to_string(fields.size()) + " fields, header has " +
+                                std::to_string(columns_));
+  }
+  for (std::size_t i = 0; i < fields.size(); ++i) {
+    if (fields[i].find_first_of(",\n\r") != std::string::npos) {
+      throw std::invalid_argument(path_ + ": field '" + fields[i] + "' holds a comma or line break");
+    }
+    out_ << (i ? "," : "") << fields[i];
+  }
+  out_ << '\n';
+  if (!out_) throw ConfigError(path_ + ": write error");
+}
+
+std::string CsvWriter::Num(double value) {
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, value);
+  return std::string(buf, end);
+}
+
+}  // namespace fpr::io

@@ -1,0 +1,44 @@
+#include "fpr/io/extrinsics.h"
+
+#include <fstream>
+
+#include "fpr/io/csv.h"
+
+namespace fpr::io {
+
+Pose PoseFromNode(const ConfigNode& node) {
+  node.ExpectOnlyKeys({"p", "q"});
+  const Eigen::Vector3d p = node.GetVector3("p");
+  const std::vector<double> q = node.Child("q").AsDoubleList(Range::Any(), 4);
+  const Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
+  if (!(quat.norm() > 1e-9)) node.Child("q").Fail("quaternion [qw, qx, qy, qz] must be non-zero");
+  return PoseFromPositionQuaternion(p, quat);
+}
+
+std::string PoseToYaml(const Pose& X) {
+  const PositionQuaternion pq = ToPositionQuaternion(X);
+  const auto n = [](double v) { return CsvWriter::Num(v); };
+  return "{p: [" + n(pq.p.x()) + ", " + n(pq.p.y()) + ", " + n(pq.p.z()) + "], q: [" + n(pq.q.w()) + ", " +
+         n(pq.q.x()) + ", " + n(pq.q.y()) + ", " + n(pq.q.z()) + "]}";
+}
+
+Extrinsics LoadExtrinsics(const std::string& path) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  root.ExpectOnlyKeys({"X_BC", "X_PM", "calibration"});
+  Extrinsics e;
+  e.X_BC = PoseFromNode(root.Child("X_BC"));
+  e.X_PM = PoseFromNode(root.Child("X_PM"));
+  return e;
+}
+
+void SaveExtrinsics(const Extrinsics& e, const std::string& path) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw ConfigError(path + ": cannot write extrinsics file");
+  out << "# X_BC: camera C in the quadrotor body B; X_PM: marker M in the platform P (eq. 14).\n"
+      << "# p in metres, q = [qw, qx, qy, qz].\n"
+      << "X_BC: " << PoseToYaml(e.X_BC) << "\n"
+      << "X_PM: " << PoseToYaml(e.X_PM) << "\n";
+  if (!out) throw ConfigError(path + ": write error");
+}
+
+}  // namespace fpr::io

@@ -1,0 +1,182 @@
+#include "fpr/io/sequence.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <stdexcept>
+
+#include "fpr/common/config.h"
+#include "fpr/vision/camera_io.h"
+
+namespace fpr::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+SequenceMeta ParseMeta(const ConfigNode& root, const std::string& dir) {
+  root.ExpectOnlyKeys({"format", "marker", "rates", "description"});
+  const std::string format = root.GetString("format");
+  if (format != kSequenceFormat) {
+    root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kSequenceFormat + ")");
+  }
+  SequenceMeta m;
+  const ConfigNode marker = root.Child("marker");
+  marker.ExpectOnlyKeys({"family", "id", "size", "dictionary"});
+  m.marker.family = marker.GetString("family");
+  m.marker.id = static_cast<int>(marker.GetInt("id", 0, 1 << 20));
+  m.marker.size = marker.GetDouble("size", Range::Positive());
+  if (marker.Has("dictionary")) {
+    const fs::path d = marker.GetString("dictionary");
+    m.marker.dictionary_file = d.is_absolute() ? d.string() : (fs::path(dir) / d).string();
+  }
+  try {
+    (void)vision::BackendOf(m.marker.family, m.marker.dictionary_file);
+  } catch (const ConfigError& e) {
+    marker.Child("family").Fail(e.what());
+  }
+  if (const auto rates = root.OptionalChild("rates")) {
+    rates->ExpectOnlyKeys({"camera_hz", "imu_hz"});
+    if (rates->Has("camera_hz")) m.camera_rate_hz = rates->GetDouble("camera_hz", Range::Positive());
+    if (rates->Has("imu_hz")) m.imu_rate_hz = rates->GetDouble("imu_hz", Range::NonNegative());
+  }
+  if (root.Has("description")) m.description = root.GetString("description");
+  return m;
+}
+
+std::string MetaYaml(const SequenceMeta& m) {
+  std::string y = std::string("format: ") + kSequenceFormat + "\n";
+  y += "marker: {family: \"" + m.marker.family + "\", id: " + std::to_string(m.marker.id) +
+       ", size: " + CsvWriter::Num(m.marker.size);
+  if (!m.marker.dictionary_file.empty()) y += ", dictionary: \"" + m.marker.dictionary_file + "\"";
+  y += "}\n";
+  y += "rates: {camera_hz: " + CsvWriter::Num(m.camera_rate_hz) + ", imu_hz: " + CsvWriter::Num(m.imu_rate_hz) + "}\n";
+  if (!m.description.empty()) y += "description: \"" + m.description + "\"\n";
+  return y;
+}
+
+const char* const kPoseColumns[] = {"px", "py", "pz", "qw", "qx", "qy", "qz"};
+
+// Creates DIR/images and returns the path of images.csv; refuses a folder that
+// already holds a sequence.
+std::string PrepareFolder(const std::string& dir) {
+  if (fs::exists(fs::path(dir) / "meta.yaml")) {
+    throw ConfigError(dir + ": already holds a sequence (meta.yaml); choose an empty folder");
+  }
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "images", ec);
+  if (ec) throw ConfigError(dir + ": cannot create the sequence folder (" + ec.message() + ")");
+  return (fs::path(dir) / "images.csv").string();
+}
+
+}  // namespace
+
+SequenceDataset SequenceDataset::Open(const std::string& dir) {
+  if (!fs::is_directory(dir)) throw ConfigError(dir + ": not a sequence folder (no such directory)");
+  if (!fs::is_regular_file(fs::path(dir) / "meta.yaml")) {
+    throw ConfigError(dir + ": not a sequence folder (no meta.yaml)");
+  }
+  SequenceDataset d;
+  d.dir_ = dir;
+  d.meta_ = ParseMeta(ConfigNode::LoadFile((fs::path(dir) / "meta.yaml").string()), dir);
+  d.camera_ = vision::LoadCameraInfoYaml((fs::path(dir) / "camera.yaml").string());
+  if (const fs::path e = fs::path(dir) / "extrinsics.yaml"; fs::exists(e)) d.extrinsics_ = LoadExtrinsics(e.string());
+
+  const CsvTable images = CsvTable::Load((fs::path(dir) / "images.csv").string());
+  const std::size_t ct = images.Column("t_ns");
+  const std::size_t cf = images.Column("file");
+  for (std::size_t r = 0; r < images.Rows(); ++r) {
+    SequenceFrame f{images.Int64(r, ct), images.Cell(r, cf)};
+    if (!d.frames_.empty() && f.t_ns <= d.frames_.back().t_ns) {
+      throw ConfigError(images.path() + ": row " + std::to_string(r + 1) + ": t_ns " + std::to_string(f.t_ns) +
+                        " does not increase");
+    }
+    if (!fs::is_regular_file(fs::path(dir) / f.file)) {
+      throw ConfigError(images.path() + ": row " + std::to_string(r + 1) + ": image '" + f.file + "' does not exist");
+    }
+    d.frames_.push_back(std::move(f));
+  }
+
+  if (const fs::path g = fs::path(dir) / "groundtruth.csv"; fs::exists(g)) {
+    const CsvTable truth = CsvTable::Load(g.string());
+    const std::size_t tc = truth.Column("t_ns");
+    std::size_t cols[7];
+    for (int k = 0; k < 7; ++k) cols[k] = truth.Column(kPoseColumns[k]);
+    for (std::size_t r = 0; r < truth.Rows(); ++r) {
+      const Eigen::Vector3d p(truth.Double(r, cols[0]), truth.Double(r, cols[1]), truth.Double(r, cols[2]));
+      const Eigen::Quaterniond q(truth.Double(r, cols[3]), truth.Double(r, cols[4]), truth.Double(r, cols[5]),
+                                 truth.Double(r, cols[6]));
+      if (!(q.norm() > 1e-9)) throw ConfigError(g.string() + ": row " + std::to_string(r + 1) + ": zero quaternion");
+      PoseSample s{truth.Int64(r, tc), PoseFromPositionQuaternion(p, q)};
+      if (!d.groundtruth_.empty() && s.t_ns <= d.groundtruth_.back().t_ns) {
+        throw ConfigError(g.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
+      }
+      d.groundtruth_.push_back(s);
+    }
+  }
+  return d;
+}
+
+std::optional<Pose> SequenceDataset::GroundTruthAt(TimeNs t_ns) const {
+  if (groundtruth_.empty() || t_ns < groundtruth_.front().t_ns || t_ns > groundtruth_.back().t_ns) return std::nullopt;
+  const auto hi = std::lower_bound(groundtruth_.begin(), groundtruth_.end(), t_ns,
+                                   [](const PoseSample& s, TimeNs t) { return s.t_ns < t; });
+  if (hi->t_ns == t_ns) return hi->X;
+  const auto lo = hi - 1;
+  const double a = static_cast<double>(t_ns - lo->t_ns) / static_cast<double>(hi->t_ns - lo->t_ns);
+  Pose X = Pose::Identity();
+  X.translation() = (1 - a) * lo->X.translation() + a * hi->X.translation();
+  X.linear() = Eigen::Quaterniond(lo->X.linear()).slerp(a, Eigen::Quaterniond(hi->X.linear())).toRotationMatrix();
+  return X;
+}
+
+std::optional<Pose> SequenceDataset::CameraToMarkerAt(TimeNs t_ns) const {
+  const std::optional<Pose> X_PB = GroundTruthAt(t_ns);
+  if (!X_PB || !extrinsics_) return std::nullopt;
+  return Compose(Compose(Inverse(extrinsics_->X_BC), Inverse(*X_PB)), extrinsics_->X_PM);
+}
+
+SequenceWriter::SequenceWriter(const std::string& dir, const SequenceMeta& meta, const vision::CameraModel& camera,
+                               const std::optional<Extrinsics>& extrinsics)
+    : dir_(dir), camera_(camera), images_(PrepareFolder(dir), {"t_ns", "file"}) {
+  std::ofstream(fs::path(dir) / "meta.yaml") << MetaYaml(meta);
+  vision::SaveCameraInfoYaml(camera, (fs::path(dir) / "camera.yaml").string());
+  if (extrinsics) SaveExtrinsics(*extrinsics, (fs::path(dir) / "extrinsics.yaml").string());
+}
+
+void SequenceWriter::AddFrame(TimeNs t_ns, const cv::Mat& gray) {
+  if (frames_ > 0 && t_ns <= last_frame_) {
+    throw std::invalid_argument("SequenceWriter: frame stamp " + std::to_string(t_ns) + " not after " +
+                                std::to_string(last_frame_));
+  }
+  if (gray.type() != CV_8UC1 || gray.cols != camera_.width || gray.rows != camera_.height) {
+    throw std::invalid_argument("SequenceWriter: expected an 8-bit grey image of " + std::to_string(camera_.width) +
+                                "x" + std::to_string(camera_.height));
+  }
+  char name[32];
+  std::snprintf(name, sizeof name, "images/%06d.png", frames_);
+  if (!cv::imwrite((fs::path(dir_) / name).string(), gray)) throw ConfigError(dir_ + "/" + name + ": write error");
+  images_.Row({std::to_string(t_ns), name});
+  last_frame_ = t_ns;
+  ++frames_;
+}
+
+void SequenceWriter::AddGroundTruth(TimeNs t_ns, const Pose& X_PB) {
+  if (any_truth_ && t_ns <= last_truth_) {
+    throw std::invalid_argument("SequenceWriter: ground-truth stamp " + std::to_string(t_ns) + " not after " +
+                                std::to_string(last_truth_));
+  }
+  if (!groundtruth_) {
+    groundtruth_.emplace((fs::path(dir_) / "groundtruth.csv").string(),
+                         std::vector<std::string>{"t_ns", "px", "py", "pz", "qw", "qx", "qy", "qz"});
+  }
+  const PositionQuaternion pq = ToPositionQuaternion(X_PB);
+  const auto n = [](double v) { return CsvWriter::Num(v); };
+  groundtruth_->Row({std::to_string(t_ns), n(pq.p.x()), n(pq.p.y()), n(pq.p.z()), n(pq.q.w()), n(pq.q.x()), n(pq.q.y()),
+                     n(pq.q.z())});
+  last_truth_ = t_ns;
+  any_truth_ = true;
+}
+
+}  // namespace fpr::io
