@@ -171,13 +171,14 @@ int main(int argc, char** argv) {
         det["X_CM_other"] = PoseJson(pose.solutions[1].X_CM);
         det["reprojection_rms_px"] = {pose.solutions[0].reprojection_rms_px, pose.solutions[1].reprojection_rms_px};
         det["ambiguous"] = pose.ambiguous;
+        det["poor_fit"] = pose.poor_fit;
         if (only_id >= 0) prior = pose.X_CM;
         const fpr::PositionQuaternion pq = fpr::ToPositionQuaternion(pose.X_CM);
         char buf[256];
         std::snprintf(buf, sizeof buf, " id %d p [%.4f %.4f %.4f] q [%.5f %.5f %.5f %.5f] rms %.3f/%.3f px%s", d->id,
                       pq.p.x(), pq.p.y(), pq.p.z(), pq.q.w(), pq.q.x(), pq.q.y(), pq.q.z(),
                       pose.solutions[0].reprojection_rms_px, pose.solutions[1].reprojection_rms_px,
-                      pose.ambiguous ? " AMBIGUOUS" : "");
+                      pose.ambiguous ? " AMBIGUOUS" : (pose.poor_fit ? " POOR-FIT" : ""));
         line += buf;
         if (truth && (only_id < 0 || d->id == only_id)) {
           const double dp = (pose.X_CM.translation() - truth->translation()).norm();

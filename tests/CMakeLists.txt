@@ -66,3 +66,4 @@ find_package(OpenCV 4 REQUIRED COMPONENTS videoio)
 fpr_add_test(io_test SOURCES io/io_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
 fpr_add_test(sim_marker_sequence_test SOURCES sim/marker_sequence_test.cc
   DEPS fpr::sim fpr_test_vision_support opencv_imgcodecs)
+fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::sim fpr_test_vision_support)

@@ -14,6 +14,7 @@
 #include "fpr/common/config.h"
 #include "fpr/sim/marker_renderer.h"
 #include "fpr/vision/camera_io.h"
+#include "fpr/vision/marker_pose.h"
 
 namespace fpr::vision {
 namespace {
@@ -27,6 +28,8 @@ struct CornerStats {
   int frames = 0;
   int detected = 0;
   int wrong_id = 0;
+  int poor_fit = 0;  // detections of the right marker whose pose is flagged poor_fit
+  double max_reprojection_px = 0;
   double raw_sq = 0, refined_sq = 0;
   Eigen::Vector2d refined_sum = Eigen::Vector2d::Zero();
   Eigen::Vector2d raw_sum = Eigen::Vector2d::Zero();
@@ -79,6 +82,9 @@ CornerStats MeasureCase(const std::string& family, const Case& c, int frames, un
         continue;
       }
       ++s.detected;
+      const MarkerPoseResult pose = EstimateMarkerPose(cam, d.corners, spec.size);
+      s.poor_fit += pose.poor_fit ? 1 : 0;
+      s.max_reprojection_px = std::max(s.max_reprojection_px, pose.solutions[0].reprojection_rms_px);
       for (int k = 0; k < 4; ++k) {
         const Eigen::Vector2d raw = d.raw_corners[k] - (*truth)[k];
         const Eigen::Vector2d ref = d.corners[k] - (*truth)[k];
@@ -92,9 +98,10 @@ CornerStats MeasureCase(const std::string& family, const Case& c, int frames, un
   }
   const Eigen::Vector2d raw_mean = s.raw_sum / std::max(1, s.corners);
   std::printf(
-      "%-20s %-18s detected %2d/%2d  raw RMS %.3f mean (%+.3f, %+.3f)  refined RMS %.3f mean (%+.3f, %+.3f) px\n",
+      "%-20s %-18s detected %2d/%2d  raw RMS %.3f mean (%+.3f, %+.3f)  refined RMS %.3f mean (%+.3f, %+.3f) px"
+      "  pose fit <= %.3f px\n",
       family.c_str(), c.name, s.detected, s.frames, s.RawRms(), raw_mean.x(), raw_mean.y(), s.RefinedRms(),
-      s.RefinedMean().x(), s.RefinedMean().y());
+      s.RefinedMean().x(), s.RefinedMean().y(), s.max_reprojection_px);
   return s;
 }
 
@@ -126,6 +133,7 @@ void CheckEveryCase(const std::string& family) {
     EXPECT_GE(s->detected, 19);
     EXPECT_LE(s->RefinedRms(), 0.15);
     EXPECT_LE(s->RefinedMean().norm(), 0.02);
+    EXPECT_EQ(s->poor_fit, 0);  // good corners are never flagged
   }
   for (const CornerStats* s : {&fronto, &oblique, &noisy, &low, &small, &blur}) EXPECT_EQ(s->wrong_id, 0);
 }

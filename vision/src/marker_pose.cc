@@ -175,6 +175,7 @@ MarkerPoseResult EstimateMarkerPose(const CameraModel& cam, const MarkerCorners&
   }
   result.solutions = {sols[0], sols[1]};
   result.X_CM = sols[0].X_CM;
+  result.poor_fit = sols[0].reprojection_rms_px > o.max_reprojection_rms_px;
 
   // Covariance by Gauss-Newton at the chosen pose.
   Eigen::Matrix<double, 8, 6> J;

@@ -36,6 +36,11 @@ struct MarkerPoseOptions {
   // With a prior: the solution nearer to it in rotation wins while its
   // reprojection RMS is within 3 corner_sigma_px, or within this factor of the other's.
   double prior_error_ratio_limit = 5.0;
+  // Above this reprojection RMS the four corners are not the image of a square
+  // (an occluded or misplaced corner): the result is flagged `poor_fit`.
+  // Correct corners fit to 0.01-0.1 px (docs/vision.md); the occlusion test
+  // measured 1.3-2.7 px on the corners that would have given wrong poses.
+  double max_reprojection_rms_px = 0.5;
 };
 
 struct MarkerPoseResult {
@@ -51,6 +56,9 @@ struct MarkerPoseResult {
   double error_ratio = 0.0;  // rms(other) / rms(best); infinite with a single minimum
   bool ambiguous = false;
   bool chosen_by_prior = false;
+  bool poor_fit = false;  // reprojection RMS above max_reprojection_rms_px: do not fuse
+  // Safe to fuse: a pose, neither ambiguous nor poorly fitting.
+  bool Trusted() const { return ok && !ambiguous && !poor_fit; }
 };
 
 // `corners` in pixels (top-left, top-right, bottom-right, bottom-left as
