@@ -157,6 +157,8 @@ std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const c
   const cv::Rect region = roi.empty() ? full : (roi & full);
   if (region.empty()) return {};
   std::vector<MarkerDetection> found = DetectRaw(gray(region));
+  std::vector<MarkerDetection> out;
+  out.reserve(found.size());
   for (MarkerDetection& d : found) {
     for (auto& c : d.raw_corners) c += Eigen::Vector2d(region.x, region.y);
     d.corners = d.raw_corners;
@@ -167,9 +169,11 @@ std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const c
         d.corners = r.corners;
         d.edge_rms_px = r.edge_rms_px;
       }
+      if (!r.ok && options_.drop_unconfirmed) continue;
     }
+    out.push_back(d);
   }
-  return found;
+  return out;
 }
 
 }  // namespace fpr::vision

@@ -28,6 +28,13 @@ struct DetectorOptions {
   // ArUco dictionary file (see MarkerSpec::dictionary_file); family "aruco:NAME".
   std::string dictionary_file;
   bool refine_corners = true;
+  // With refinement on, drop candidates whose four edges it cannot confirm: a
+  // real marker's black square has four straight dark-to-light edges, while
+  // the quads that small-Hamming-distance families (tag16h5) decode out of
+  // sensor noise do not (family_sweep_test: 28 such false tags in 5 frames,
+  // none confirmed). Families without a white-surrounded square cannot be
+  // confirmed and keep every detection.
+  bool drop_unconfirmed = true;
   CornerRefinementOptions refinement;
 };
 
