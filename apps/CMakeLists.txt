@@ -10,3 +10,8 @@ add_executable(fpr-detect fpr_detect.cc)
 target_link_libraries(fpr-detect PRIVATE fpr::vision fpr::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 fpr_set_warnings(fpr-detect)
 install(TARGETS fpr-detect RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(fpr-synth-sequence fpr_synth_sequence.cc)
+target_link_libraries(fpr-synth-sequence PRIVATE fpr::sim CLI11::CLI11)
+fpr_set_warnings(fpr-synth-sequence)
+install(TARGETS fpr-synth-sequence RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

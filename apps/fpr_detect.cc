@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   double rate_hz = 20.0;
   int only_id = -1;
   int device_frames = 100;
+  int decimation = 2;
   bool json = false;
   bool track = false;
   std::vector<std::string> images;
@@ -64,6 +65,10 @@ int main(int argc, char** argv) {
                  "ArUco dictionary in OpenCV's readDictionary YAML; --marker is then aruco:NAME with any NAME");
   app.add_option("--id", only_id, "report only this id (default: every id)");
   app.add_flag("--json", json, "print one JSON array with an object per image");
+  app.add_option("--decimation", decimation,
+                 "search first on the image shrunk by this factor, then at full resolution if nothing is found "
+                 "(corners are always refined at full resolution); 1 for scenes of several small markers")
+      ->check(CLI::Range(1, 8));
   app.add_flag("--track", track, "search around the previous detection first (region-of-interest tracking)");
   auto* seq_opt = app.add_option("--sequence", sequence_dir, "sequence dataset folder (meta.yaml, images.csv, ...)");
   auto* folder_opt = app.add_option("--folder", folder, "every image of a folder, in name order");
@@ -116,6 +121,7 @@ int main(int argc, char** argv) {
     }
     fpr::vision::DetectorOptions options;
     options.dictionary_file = dictionary_file;
+    options.decimation = decimation;
     detector = fpr::vision::MarkerDetector::Create(family, camera, options);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fpr-detect: %s\n", e.what());

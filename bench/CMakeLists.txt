@@ -6,9 +6,14 @@ target_compile_definitions(fpr-bench-model PRIVATE FPR_SOURCE_DIR="${PROJECT_SOU
 fpr_set_warnings(fpr-bench-model)
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core aruco)
+find_package(VISP REQUIRED COMPONENTS visp_core visp_detection)
 
-add_executable(fpr-bench-vision vision_bench.cc)
+add_executable(fpr-bench-vision vision_bench.cc visp_baseline.cc)
 target_link_libraries(fpr-bench-vision PRIVATE fpr::vision fpr::sim opencv_aruco apriltag::apriltag
-  apriltag::apriltag-utils benchmark::benchmark)
-target_compile_definitions(fpr-bench-vision PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  apriltag::apriltag-utils ${VISP_LIBRARIES} benchmark::benchmark)
+target_include_directories(fpr-bench-vision SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
+target_compile_definitions(fpr-bench-vision PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
+# ViSP 3.5's headers are not valid C++20 (vision/src/visp_camera_xml.h).
+set_source_files_properties(visp_baseline.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
 fpr_set_warnings(fpr-bench-vision)

@@ -59,7 +59,7 @@ fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr
 fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr::vision opencv_imgcodecs)
 fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc
   DEPS fpr_test_support fpr::sim fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
-add_dependencies(apps_fpr_detect_cli_test fpr-detect)
+add_dependencies(apps_fpr_detect_cli_test fpr-detect fpr-synth-sequence)
 target_compile_definitions(apps_fpr_detect_cli_test PRIVATE FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
 
 find_package(OpenCV 4 REQUIRED COMPONENTS videoio)

@@ -83,8 +83,8 @@ int WriteMarkerSequence(const vision::CameraModel& camera, const MarkerSequenceO
   meta.marker = options.marker;
   meta.camera_rate_hz = options.rate_hz;
   meta.description = "synthetic marker sequence, seed " + std::to_string(options.seed);
+  const MarkerSequence sequence(camera, options);  // checks the marker before anything is written
   io::SequenceWriter writer(dir, meta, camera, options.extrinsics);
-  const MarkerSequence sequence(camera, options);
   int in_view = 0;
   for (int i = 0; i < sequence.size(); ++i) {
     const MarkerFrame f = sequence.Frame(i);

@@ -127,6 +127,30 @@ TEST(FprDetectCli, SequenceGivesPerFrameErrorsAgainstItsGroundTruth) {
   EXPECT_EQ(std::count(missing.err.begin(), missing.err.end(), '\n'), 1);
 }
 
+TEST(FprSynthSequenceCli, WritesASequenceThatFprDetectReads) {
+  const std::string dir = TempPath("synth_cli");
+  std::filesystem::remove_all(dir);
+  const std::string args = "--out " + dir + " --camera " + kCamera + " --frames 5 --marker tag36h11 --id 3 --seed 4";
+  const CommandResult w = fpr::test::RunTool("fpr-synth-sequence", args);
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  EXPECT_NE(w.out.find("5 frames of tag36h11 id 3"), std::string::npos) << w.out;
+  const CommandResult r = RunDetect("--sequence " + dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("marker in 5 of 5 frames"), std::string::npos) << r.out;
+  // Never over an existing sequence; contradictory options are one-line errors.
+  const CommandResult again = fpr::test::RunTool("fpr-synth-sequence", args);
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("already holds a sequence"), std::string::npos) << again.err;
+  const CommandResult range = fpr::test::RunTool(
+      "fpr-synth-sequence", "--out " + dir + "_2 --camera " + kCamera + " --min-distance 2 --max-distance 1");
+  EXPECT_EQ(range.exit_code, 2);
+  EXPECT_NE(range.err.find("--min-distance"), std::string::npos) << range.err;
+  const CommandResult id =
+      fpr::test::RunTool("fpr-synth-sequence", "--out " + dir + "_3 --camera " + kCamera + " --marker tag16h5 --id 99");
+  EXPECT_EQ(id.exit_code, 2);
+  EXPECT_NE(id.err.find("marker id 99 is outside family tag16h5"), std::string::npos) << id.err;
+}
+
 TEST(FprDetectCli, DictionaryFileAndThePapersMarker) {
   const std::string image = RenderedImage("aruco:ARUCO_MIP_36h12", 17);
   const std::string base = "--camera " + kCamera + " --size 0.109 --json ";

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/aruco.hpp>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
 #include "aruco_dictionary.h"
@@ -99,12 +100,19 @@ std::unique_ptr<MarkerDetector> MarkerDetector::Create(const std::string& family
     return std::make_unique<ArucoDetector>(
         family, camera, options, internal::ArucoDictionary(family, options.dictionary_file), apriltag_dictionary);
   }
-  auto visp = internal::VispAprilTag::Create(family);
-  if (!visp) throw ConfigError("marker family '" + family + "' is not supported by ViSP's AprilTag detector");
   DetectorOptions effective = options;
   // Edge refinement needs white around the black square; other layouts keep
   // the backend's corners (shifted to our pixel convention).
   effective.refine_corners = options.refine_corners && HasWhiteSurroundedBorder(family);
+  // A light blur before the quad search stops sensor noise from making
+  // thousands of candidate clusters: on the prototype-like bench sequence
+  // (noise sigma 4) it cut the full-frame time from 8.9 to 1.8 ms at the same
+  // detection rate and accuracy (bench/vision_bench.cc). It also blurs the
+  // corners, so only where the refinement measures them again; and unconfirmed
+  // candidates cannot be dropped without it (family_sweep_test: tagCircle21h7
+  // decoded 3 false tags from noise in 5 frames with the blur, 1 without).
+  auto visp = internal::VispAprilTag::Create(family, effective.refine_corners ? 0.8f : 0.0f);
+  if (!visp) throw ConfigError("marker family '" + family + "' is not supported by ViSP's AprilTag detector");
   const MarkerBitmap bitmap = MakeMarkerBitmap(MarkerSpec{family, 0, 1.0, ""}, 2);
   {
     // Debian's ViSP 3.5 is built without AprilTag's "big" families (41h12,
@@ -156,7 +164,24 @@ std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const c
   const cv::Rect full(0, 0, gray.cols, gray.rows);
   const cv::Rect region = roi.empty() ? full : (roi & full);
   if (region.empty()) return {};
-  std::vector<MarkerDetection> found = DetectRaw(gray(region));
+  const cv::Mat view = gray(region);
+  std::vector<MarkerDetection> found;
+  // Without refinement the backend's corners are the result: full resolution.
+  const int k = options_.refine_corners ? std::max(1, options_.decimation) : 1;
+  if (k > 1 && view.cols >= 32 * k && view.rows >= 32 * k) {
+    // A whole number of k x k blocks, so that block (i, j) of the small image
+    // averages full-resolution pixels k i .. k i + k - 1 exactly.
+    cv::Mat small;
+    cv::resize(view(cv::Rect(0, 0, view.cols - view.cols % k, view.rows - view.rows % k)), small,
+               cv::Size(view.cols / k, view.rows / k), 0, 0, cv::INTER_AREA);
+    found = DetectRaw(small);
+    // Pixel centres at integers (docs/frames.md): small pixel i is centred on
+    // full-resolution coordinate k i + (k - 1) / 2.
+    for (MarkerDetection& d : found) {
+      for (auto& c : d.raw_corners) c = k * c + Eigen::Vector2d::Constant(0.5 * (k - 1));
+    }
+  }
+  if (found.empty()) found = DetectRaw(view);
   std::vector<MarkerDetection> out;
   out.reserve(found.size());
   for (MarkerDetection& d : found) {

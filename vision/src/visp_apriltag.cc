@@ -37,9 +37,14 @@ bool FamilyOf(const std::string& name, vpDetectorAprilTag::vpAprilTagFamily& fam
 
 class Impl final : public VispAprilTag {
  public:
-  explicit Impl(vpDetectorAprilTag::vpAprilTagFamily family) : detector_(family) {
+  Impl(vpDetectorAprilTag::vpAprilTagFamily family, float quad_sigma) : detector_(family) {
     detector_.setAprilTagNbThreads(1);
-    detector_.setAprilTagQuadDecimate(1.0f);  // full resolution: corners are refined after
+    // No decimation inside: MarkerDetector already searches a 2x decimated
+    // image first (the detection power of libapriltag's default quad_decimate 2
+    // on the full image), and its refinement measures the corners at full
+    // resolution.
+    detector_.setAprilTagQuadDecimate(1.0f);
+    detector_.setAprilTagQuadSigma(quad_sigma);
   }
 
   std::vector<VispTag> Detect(const unsigned char* gray, int width, int height, int stride) override {
@@ -72,10 +77,10 @@ class Impl final : public VispAprilTag {
 
 }  // namespace
 
-std::unique_ptr<VispAprilTag> VispAprilTag::Create(const std::string& family) {
+std::unique_ptr<VispAprilTag> VispAprilTag::Create(const std::string& family, float quad_sigma) {
   vpDetectorAprilTag::vpAprilTagFamily f;
   if (!FamilyOf(family, f)) return nullptr;
-  return std::make_unique<Impl>(f);
+  return std::make_unique<Impl>(f, quad_sigma);
 }
 
 }  // namespace fpr::vision::internal

@@ -16,8 +16,9 @@ struct VispTag {
 
 class VispAprilTag {
  public:
-  // False when ViSP has no such family.
-  static std::unique_ptr<VispAprilTag> Create(const std::string& family);
+  // Null when ViSP has no such family. `quad_sigma`: Gaussian blur (pixels)
+  // before the quad search, 0 for none.
+  static std::unique_ptr<VispAprilTag> Create(const std::string& family, float quad_sigma);
   virtual ~VispAprilTag() = default;
   // gray: 8-bit rows of `width` pixels, `stride` bytes apart.
   virtual std::vector<VispTag> Detect(const unsigned char* gray, int width, int height, int stride) = 0;

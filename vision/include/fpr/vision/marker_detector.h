@@ -35,6 +35,12 @@ struct DetectorOptions {
   // none confirmed). Families without a white-surrounded square cannot be
   // confirmed and keep every detection.
   bool drop_unconfirmed = true;
+  // Speed: the backend first searches the image shrunk by this factor (area
+  // averaging), and the full-resolution image only when that finds nothing;
+  // the refinement then measures the corners on the full-resolution image, so
+  // accuracy is that of full resolution (bench/vision_bench.cc measures both).
+  // 1 searches at full resolution only, as do families without refinement.
+  int decimation = 2;
   CornerRefinementOptions refinement;
 };
 

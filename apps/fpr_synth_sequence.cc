@@ -1,0 +1,63 @@
+// fpr-synth-sequence: writes a synthetic marker sequence dataset (DESIGN.md
+// section 5) from the synthetic camera: smooth random relative motion, sensor
+// noise, motion blur, ground truth. For trying fpr-detect --sequence, and for
+// tests and studies without hardware.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <string>
+
+#include "fpr/common/config.h"
+#include "fpr/sim/marker_sequence.h"
+#include "fpr/vision/camera_io.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Render a synthetic marker sequence (images, ground truth, camera, extrinsics) into a new folder.",
+               "fpr-synth-sequence"};
+  fpr::sim::MarkerSequenceOptions o;
+  std::string out, camera_file;
+  app.add_option("--out", out, "new folder for the sequence (must not already hold one)")->required();
+  app.add_option("--camera", camera_file, "camera_info .yaml or ViSP .xml (e.g. data/cameras/rpi-v2-640x480.yaml)")
+      ->required();
+  app.add_option("--marker", o.marker.family, "marker family")->capture_default_str();
+  app.add_option("--dictionary", o.marker.dictionary_file, "ArUco dictionary file (readDictionary YAML)");
+  app.add_option("--id", o.marker.id, "marker id")->capture_default_str()->check(CLI::NonNegativeNumber);
+  app.add_option("--size", o.marker.size, "side of the black square, metres")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--frames", o.frames, "number of frames")->capture_default_str()->check(CLI::Range(1, 1000000));
+  app.add_option("--rate", o.rate_hz, "frame rate, Hz")->capture_default_str()->check(CLI::PositiveNumber);
+  app.add_option("--exposure", o.exposure_s, "exposure time (motion blur), s")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--seed", o.seed, "random seed (same seed, same sequence)")->capture_default_str();
+  app.add_option("--min-distance", o.min_distance_m, "nearest marker distance, m")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-distance", o.max_distance_m, "farthest marker distance, m")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-tilt", o.max_tilt_deg, "largest tilt of the marker away from the camera, degrees")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 85.0));
+  app.add_option("--speed", o.speed, "scales every motion frequency")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--noise", o.render.noise_sigma, "sensor noise sigma, grey levels")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (o.min_distance_m > o.max_distance_m) {
+      throw fpr::ConfigError("--min-distance " + std::to_string(o.min_distance_m) + " is above --max-distance " +
+                             std::to_string(o.max_distance_m));
+    }
+    const fpr::vision::CameraModel camera = fpr::vision::LoadCamera(camera_file);
+    const int in_view = fpr::sim::WriteMarkerSequence(camera, o, out);
+    std::printf("fpr-synth-sequence: %d frames of %s id %d in %s (marker wholly in view in %d)\n", o.frames,
+                o.marker.family.c_str(), o.marker.id, out.c_str(), in_view);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fpr-synth-sequence: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
