@@ -5,17 +5,26 @@
 // (docs/frames.md). Measured: they equal ViSP's own detections to 0.000 px,
 // so they are a reference for the backend and our conversion of it (order and
 // half-pixel shift), not independent truth; our refined corners must agree
-// with them to well under the 0.15 px corner target. (The benchmark's cMo
-// poses are the independent truth; using them needs its intrinsics and tag
-// size, not shipped with the images.)
+// with them to well under the 0.15 px corner target.
+//
+// The benchmark's cMo_<id>.txt poses are the independent truth. Its camera and
+// tag sizes are not shipped with the images; ViSP's own test of this folder
+// (modules/detection/test/testAprilTag.cpp, "Apriltag pose estimation test")
+// states them: fx = fy = 700 px, principal point (320, 240) in its
+// convention, no distortion; outer tag side 0.25 m for ids 0-2 and 0.125 m for
+// ids 3-4, the black square being 8/10 (tag36h11), 7/9 (tag25h9) or 6/8
+// (tag16h5) of it.
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <map>
+#include <numbers>
 #include <opencv2/imgcodecs.hpp>
+#include <tuple>
 
 #include "fpr/common/config.h"
 #include "fpr/vision/marker_detector.h"
+#include "fpr/vision/marker_pose.h"
 
 namespace fpr::vision {
 namespace {
@@ -96,6 +105,54 @@ TEST(RealImages, ViSPAprilTagBenchmarkCornersAgree) {
   const Result circle = Measure("tagCircle21h7", "tag21_07");
   EXPECT_EQ(circle.found, circle.expected);
   EXPECT_LT(circle.rms, 0.15);
+}
+
+Pose LoadCmo(const std::string& path) {
+  std::ifstream in(path);
+  Eigen::Matrix4d m = Eigen::Matrix4d::Zero();
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) in >> m(r, c);
+  }
+  EXPECT_TRUE(in) << path;
+  Pose X = Pose::Identity();
+  X.matrix() = m;
+  return X;
+}
+
+TEST(RealImages, PosesMatchTheBenchmarksPublishedGroundTruth) {
+  if (!std::ifstream(kDir + "cMo_0.txt")) GTEST_SKIP() << "visp-images-data is not installed";
+  CameraModel cam = Pinhole();
+  cam.fx = cam.fy = 700;
+  // (320, 240) with pixel centres at +0.5 is (319.5, 239.5) in ours.
+  cam.cx = 319.5;
+  cam.cy = 239.5;
+  // The poses' object frame is our M (origin at the centre, x right, y up as
+  // printed, z out of the face): R_OM came out as the identity to 0.1 degree
+  // on every tag, so cMo is X_CM directly.
+  for (const auto& [family, stem, black_fraction] : std::vector<std::tuple<std::string, std::string, double>>{
+           {"tag36h11", "tag36_11", 8.0 / 10}, {"tag25h9", "tag25_09", 7.0 / 9}, {"tag16h5", "tag16_05", 6.0 / 8}}) {
+    const cv::Mat img = cv::imread(kDir + stem + "_640x480.png", cv::IMREAD_GRAYSCALE);
+    const auto detections = MarkerDetector::Create(family, cam)->Detect(img);
+    EXPECT_EQ(detections.size(), 5u) << family;
+    for (const MarkerDetection& d : detections) {
+      ASSERT_GE(d.id, 0);
+      ASSERT_LT(d.id, 5);
+      const double size = (d.id < 3 ? 0.25 : 0.125) * black_fraction;
+      const Pose X_CM_truth = LoadCmo(kDir + "cMo_" + std::to_string(d.id) + ".txt");
+      const MarkerPoseResult pose = EstimateMarkerPose(cam, d.corners, size);
+      ASSERT_TRUE(pose.ok) << family << " id " << d.id;
+      const double distance = X_CM_truth.translation().norm();
+      const double dp = (pose.X_CM.translation() - X_CM_truth.translation()).norm();
+      const double dr =
+          RotationAngleBetween(Eigen::Quaterniond(pose.X_CM.linear()), Eigen::Quaterniond(X_CM_truth.linear())) * 180 /
+          std::numbers::pi;
+      std::printf("%-9s id %d at %.2f m (%3.0f px): position error %5.1f mm (%.2f %% of range), rotation %.2f deg%s\n",
+                  family.c_str(), d.id, distance, 700 * size / X_CM_truth.translation().z(), 1e3 * dp,
+                  100 * dp / distance, dr, pose.ambiguous ? " (ambiguous)" : "");
+      EXPECT_LT(dp / distance, 0.01) << family << " id " << d.id;
+      EXPECT_LT(dr, 1.0) << family << " id " << d.id;
+    }
+  }
 }
 
 TEST(RealImages, FamiliesMissingFromThisViSPBuildAreRefusedAtCreation) {
