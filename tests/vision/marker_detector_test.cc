@@ -219,5 +219,44 @@ TEST(ArucoDetector, BadInputIsRejected) {
   EXPECT_THROW(MarkerDetector::Create("aruco:DICT_NOPE", Camera()), ConfigError);
 }
 
+TEST(MarkerDetector, TheDecimatedSearchFindsMarkersFromAboutThirtyPixels) {
+  // The smallest side of the black square, in pixels, down to which the 2x
+  // decimated first search (not the full-resolution fallback) finds the
+  // marker in all of 10 views at every size; and the full pipeline below it.
+  const CameraModel cam = Camera();
+  for (const char* family : {"aruco:ARUCO_MIP_36h12", "tag36h11"}) {
+    const MarkerSpec spec{family, 1, 0.109, ""};
+    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    const auto detector = MarkerDetector::Create(family, cam);
+    int smallest = 0, smallest_found = 0;
+    bool first_pass_complete = true, complete = true;
+    for (int px = 40; px >= 12; px -= 2) {
+      std::mt19937 rng(static_cast<unsigned>(px));
+      int first_pass = 0, found = 0;
+      for (int f = 0; f < 10; ++f) {
+        const Pose X = RandomPose(rng, spec.size * cam.fx / px, 20);
+        sim::RenderOptions o;
+        o.noise_sigma = 3;
+        o.seed = static_cast<unsigned>(f);
+        for (const auto& d : detector->Detect(renderer.Render(X, o))) {
+          if (d.id != spec.id) continue;
+          ++found;
+          first_pass += d.search_scale == 2;
+        }
+      }
+      std::printf("%-22s %2d px: found %2d/10, by the decimated search %2d/10\n", family, px, found, first_pass);
+      first_pass_complete = first_pass_complete && first_pass == 10;
+      complete = complete && found == 10;
+      if (first_pass_complete) smallest = px;
+      if (complete) smallest_found = px;
+    }
+    // docs/vision.md: 26 px (ARUCO_MIP_36h12) and 30 px (tag36h11) measured;
+    // the prototype's marker is 45-68 px.
+    EXPECT_GT(smallest, 0) << family;
+    EXPECT_LE(smallest, 32) << family;
+    EXPECT_LE(smallest_found, 16) << family;  // the fallback finds the small ones
+  }
+}
+
 }  // namespace
 }  // namespace fpr::vision

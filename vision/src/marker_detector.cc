@@ -179,6 +179,7 @@ std::vector<MarkerDetection> MarkerDetector::Detect(const cv::Mat& gray, const c
     // full-resolution coordinate k i + (k - 1) / 2.
     for (MarkerDetection& d : found) {
       for (auto& c : d.raw_corners) c = k * c + Eigen::Vector2d::Constant(0.5 * (k - 1));
+      d.search_scale = k;
     }
   }
   if (found.empty()) found = DetectRaw(view);

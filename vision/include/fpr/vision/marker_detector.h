@@ -22,6 +22,7 @@ struct MarkerDetection {
   MarkerCorners raw_corners = ZeroCorners();  // the backend's, converted to M's order
   bool refined = false;
   double edge_rms_px = 0.0;  // from the refinement
+  int search_scale = 1;      // decimation of the search that found it (DetectorOptions::decimation or 1)
 };
 
 struct DetectorOptions {
