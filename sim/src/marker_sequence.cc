@@ -93,8 +93,10 @@ int WriteMarkerSequence(const vision::CameraModel& camera, const MarkerSequenceO
     writer.AddGroundTruth(f.t_ns,
                           Compose(Compose(options.extrinsics.X_PM, Inverse(f.X_CM)), Inverse(options.extrinsics.X_BC)));
     bool visible = f.corners.has_value();
-    for (const auto& c : f.corners.value_or(std::array<Eigen::Vector2d, 4>{})) {
-      visible = visible && c.x() >= 0 && c.y() >= 0 && c.x() <= camera.width - 1 && c.y() <= camera.height - 1;
+    if (visible) {
+      for (const Eigen::Vector2d& c : *f.corners) {
+        visible = visible && c.x() >= 0 && c.y() >= 0 && c.x() <= camera.width - 1 && c.y() <= camera.height - 1;
+      }
     }
     in_view += visible ? 1 : 0;
   }
