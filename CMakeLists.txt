@@ -45,6 +45,7 @@ add_subdirectory(common)
 add_subdirectory(model)
 add_subdirectory(vision)
 add_subdirectory(io)
+add_subdirectory(estimation)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

@@ -1,0 +1,162 @@
+// The onboard relative-pose filter of one quadrotor (paper section 3.2): its
+// gyro propagates X_PB, the vision measurement corrects it.
+//
+// Two forms behind one interface, chosen by `RelativePoseFilterConfig::form`:
+//   - kPaper: the additive 7-state EKF of eq. 16-21, x = [p_PB, q_PB],
+//     propagated by the first-order quaternion step of eq. 18-20 (with the
+//     paper's hypotheses: p_PB constant, the platform not rotating), z = x
+//     (eq. 21). The measured quaternion is taken on the state's hemisphere and
+//     the quaternion is normalized after each step (eq. 16 asks for a unit
+//     quaternion; the additive update does not keep one).
+//   - kErrorState (default): the same model as an error-state filter on
+//     [dp (P), dtheta (B), gyro bias (optional)], the rotation propagated by
+//     the exact exponential and corrected on the tangent space.
+// Both keep a short history, so that a camera frame, stamped at its exposure
+// and delivered after later gyro samples, is applied at its own time and the
+// gyro re-applied after it. Measurements are gated by the paper's rule (10 cm,
+// 10 degrees from the prediction) and by the Mahalanobis distance of the
+// innovation; after `lost_after_s` without an accepted one the filter is
+// `kLost` (prediction only, covariance growing) and re-acquires by itself on
+// two consecutive measurements that agree with each other.
+//
+// Time comes in as stamps; nothing here reads a clock. No allocation after
+// construction.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+
+#include "fpr/common/pose.h"
+#include "fpr/common/time.h"
+#include "fpr/estimation/relative_pose_measurement.h"
+
+namespace fpr::estimation {
+
+enum class FilterForm { kPaper, kErrorState };
+enum class FilterStatus { kUninitialized, kTracking, kLost };
+const char* ToString(FilterStatus status);
+const char* ToString(FilterForm form);
+
+struct RelativePoseFilterConfig {
+  FilterForm form = FilterForm::kErrorState;
+  bool estimate_gyro_bias = false;  // error-state form only
+  // Process noise, as continuous-time densities.
+  double position_random_walk = 0.02;     // m / sqrt(s): p_PB drifts with the leg angle (paper: "slow")
+  double rotation_random_walk = 0.02;     // rad / sqrt(s): platform rotation, gyro noise
+  double gyro_bias_random_walk = 1e-3;    // rad / s / sqrt(s)
+  double initial_gyro_bias_sigma = 0.02;  // rad / s
+  // Floor added to every vision covariance (calibration and model errors the
+  // corner noise does not see).
+  double measurement_position_sigma = 0.003;  // m
+  double measurement_rotation_sigma = 0.005;  // rad
+  // Gates: the paper's rule, and chi^2 with 6 degrees of freedom (99.9 %: 22.46).
+  double outlier_position_m = 0.10;
+  double outlier_rotation_rad = 0.17453292519943295;  // 10 degrees
+  double gate_chi2 = 22.46;
+  // A measurement this much older than the newest gyro sample is dropped;
+  // the history holds at least that long.
+  double max_measurement_age_s = 0.3;
+  double lost_after_s = 0.5;
+  // Inputs beyond these are rejected as absurd.
+  double max_gyro_rad_s = 35.0;
+  double max_distance_m = 10.0;
+};
+
+struct FilterCounters {
+  std::int64_t gyro_samples = 0;
+  std::int64_t measurements = 0;  // offered
+  std::int64_t accepted = 0;
+  std::int64_t rejected_outliers = 0;     // the paper's 10 cm / 10 degree rule
+  std::int64_t rejected_gate = 0;         // Mahalanobis gate
+  std::int64_t rejected_invalid = 0;      // NaN, Inf, absurd values (gyro or vision)
+  std::int64_t dropped_out_of_order = 0;  // older than the last applied measurement, or gyro going back
+  std::int64_t dropped_too_old = 0;       // beyond the history
+  std::int64_t reacquisitions = 0;
+};
+
+enum class MeasurementOutcome {
+  kAccepted,
+  kInitialized,
+  kReacquired,
+  kRejectedOutlier,
+  kRejectedGate,
+  kRejectedInvalid,
+  kDroppedOutOfOrder,
+  kDroppedTooOld,
+  kPendingReacquisition,  // lost: held as a candidate until a second one agrees
+};
+
+struct FilterEstimate {
+  TimeNs t_ns = 0;
+  FilterStatus status = FilterStatus::kUninitialized;
+  Pose X_PB = Pose::Identity();
+  Matrix6d covariance = Matrix6d::Identity();  // [dp (P), dtheta (B)]
+  Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+};
+
+class RelativePoseFilter {
+ public:
+  explicit RelativePoseFilter(const RelativePoseFilterConfig& config = {});
+
+  // Gyro sample w_WB_B at t_ns (250 Hz in flight). Samples must increase in
+  // time; NaN/Inf/absurd ones and ones going back are counted and ignored.
+  void AddGyro(TimeNs t_ns, const Eigen::Vector3d& w_WB_B);
+
+  // A relative-pose measurement (RelativePoseFromMarker) stamped at its
+  // exposure time. Applied at that time when it lies within the history.
+  MeasurementOutcome AddMeasurement(TimeNs t_ns, const RelativePose& measurement);
+
+  // The estimate at t_ns (normally "now", the newest gyro time or a little
+  // after: the last rate is held for the extrapolation).
+  FilterEstimate Estimate(TimeNs t_ns) const;
+
+  FilterStatus Status(TimeNs t_ns) const;
+  const FilterCounters& counters() const { return counters_; }
+  const RelativePoseFilterConfig& config() const { return config_; }
+
+  // Internal state, public for the history buffer and tests.
+  struct State {
+    TimeNs t_ns = 0;
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();            // p_PB
+    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  // q_PB
+    Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+    // kPaper: the 7x7 covariance of [p, q] in the top-left corner;
+    // kErrorState: of [dp, dtheta, dbias].
+    Eigen::Matrix<double, 9, 9> P = Eigen::Matrix<double, 9, 9>::Identity();
+  };
+
+ private:
+  struct GyroRecord {
+    TimeNs t_ns = 0;
+    Eigen::Vector3d w = Eigen::Vector3d::Zero();
+    State after;  // the state at t_ns, this sample applied
+  };
+  static constexpr int kHistory = 256;  // > 1 s at 250 Hz
+
+  void Predict(State& s, const Eigen::Vector3d& w, TimeNs t_to) const;
+  // False: rejected (counted by the caller from `outcome`).
+  bool Update(State& s, const RelativePose& m, MeasurementOutcome& outcome) const;
+  void ResetTo(State& s, TimeNs t_ns, const RelativePose& m) const;
+  Matrix6d Covariance6(const State& s) const;
+  const GyroRecord& Record(int age) const;  // 0 = newest
+  GyroRecord& Record(int age);
+
+  RelativePoseFilterConfig config_;
+  FilterCounters counters_;
+  State state_;  // at the newest of: last gyro sample, last measurement
+  bool initialized_ = false;
+  std::array<GyroRecord, kHistory> history_;
+  int history_size_ = 0;
+  int history_head_ = -1;  // index of the newest record
+  TimeNs last_gyro_t_ = 0;
+  Eigen::Vector3d last_gyro_ = Eigen::Vector3d::Zero();
+  bool any_gyro_ = false;
+  TimeNs last_measurement_t_ = 0;
+  TimeNs last_accepted_t_ = 0;
+  bool has_candidate_ = false;
+  TimeNs candidate_t_ = 0;
+  RelativePose candidate_;
+};
+
+}  // namespace fpr::estimation
