@@ -17,3 +17,7 @@ target_compile_definitions(fpr-bench-vision PRIVATE FPR_SOURCE_DIR="${PROJECT_SO
 # ViSP 3.5's headers are not valid C++20 (vision/src/visp_camera_xml.h).
 set_source_files_properties(visp_baseline.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
 fpr_set_warnings(fpr-bench-vision)
+
+add_executable(fpr-bench-estimation estimation_bench.cc)
+target_link_libraries(fpr-bench-estimation PRIVATE fpr::estimation benchmark::benchmark)
+fpr_set_warnings(fpr-bench-estimation)
