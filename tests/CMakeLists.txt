@@ -69,3 +69,4 @@ fpr_add_test(sim_marker_sequence_test SOURCES sim/marker_sequence_test.cc
 fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::sim fpr_test_vision_support)
 fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS fpr::sim fpr_test_vision_support)
 fpr_add_test(estimation_relative_pose_filter_test SOURCES estimation/relative_pose_filter_test.cc DEPS fpr::estimation)
+fpr_add_test(estimation_reconstruction_test SOURCES estimation/reconstruction_test.cc DEPS fpr::estimation fpr_test_support)
