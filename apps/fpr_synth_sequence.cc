@@ -7,6 +7,7 @@
 #include <string>
 
 #include "fpr/common/config.h"
+#include "fpr/sim/flight_sequence.h"
 #include "fpr/sim/marker_sequence.h"
 #include "fpr/vision/camera_io.h"
 
@@ -14,7 +15,10 @@ int main(int argc, char** argv) {
   CLI::App app{"Render a synthetic marker sequence (images, ground truth, camera, extrinsics) into a new folder.",
                "fpr-synth-sequence"};
   fpr::sim::MarkerSequenceOptions o;
-  std::string out, camera_file;
+  std::string out, camera_file, flight, robot_file;
+  double duration = 30.0;
+  int leg = 0;
+  double false_fraction = -1, missing_fraction = -1;
   app.add_option("--out", out, "new folder for the sequence (must not already hold one)")->required();
   app.add_option("--camera", camera_file, "camera_info .yaml or ViSP .xml (e.g. data/cameras/rpi-v2-640x480.yaml)")
       ->required();
@@ -45,7 +49,43 @@ int main(int argc, char** argv) {
   app.add_option("--noise", o.render.noise_sigma, "sensor noise sigma, grey levels")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  app.add_option("--flight", flight,
+                 "a flight of one quadrotor instead (with imu.csv and robot.yaml): paper-like, fast, low-light, "
+                 "dropouts");
+  app.add_option("--robot", robot_file, "robot file for --flight (e.g. data/robots/ls2n-fpr.yaml)");
+  app.add_option("--leg", leg, "the quadrotor's leg for --flight")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--duration", duration, "flight duration for --flight, s")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--false-fraction", false_fraction, "for --flight: fraction of frames with the marker at a wrong pose")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--missing-fraction", missing_fraction, "for --flight: fraction of frames with the marker hidden")
+      ->check(CLI::Range(0.0, 1.0));
   CLI11_PARSE(app, argc, argv);
+  if (!flight.empty()) {
+    try {
+      if (robot_file.empty()) throw fpr::ConfigError("--flight needs --robot FILE");
+      fpr::sim::FlightSequenceOptions f = fpr::sim::FlightSequenceOptions::Preset(flight);
+      f.marker = o.marker;
+      f.leg = leg;
+      f.duration_s = duration;
+      f.seed = o.seed;
+      if (false_fraction >= 0) f.false_fraction = false_fraction;
+      if (missing_fraction >= 0) f.missing_fraction = missing_fraction;
+      const fpr::sim::FlightSequenceSummary s =
+          fpr::sim::WriteFlightSequence(fpr::vision::LoadCamera(camera_file), robot_file, f, out);
+      std::printf(
+          "fpr-synth-sequence: %s flight of %.1f s in %s: %d frames (marker in view %d, hidden %d, false %d), "
+          "%d IMU samples\n",
+          flight.c_str(), duration, out.c_str(), s.frames, s.in_view, s.hidden, s.false_pose, s.imu_samples);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "fpr-synth-sequence: %s\n", e.what());
+      return 2;
+    }
+    return 0;
+  }
   try {
     if (o.min_distance_m > o.max_distance_m) {
       throw fpr::ConfigError("--min-distance " + std::to_string(o.min_distance_m) + " is above --max-distance " +

@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 namespace {
 
 SequenceMeta ParseMeta(const ConfigNode& root, const std::string& dir) {
-  root.ExpectOnlyKeys({"format", "marker", "rates", "description"});
+  root.ExpectOnlyKeys({"format", "marker", "rates", "camera_latency_s", "drone", "description"});
   const std::string format = root.GetString("format");
   if (format != kSequenceFormat) {
     root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kSequenceFormat + ")");
@@ -41,6 +41,11 @@ SequenceMeta ParseMeta(const ConfigNode& root, const std::string& dir) {
     if (rates->Has("camera_hz")) m.camera_rate_hz = rates->GetDouble("camera_hz", Range::Positive());
     if (rates->Has("imu_hz")) m.imu_rate_hz = rates->GetDouble("imu_hz", Range::NonNegative());
   }
+  if (root.Has("camera_latency_s")) m.camera_latency_s = root.GetDouble("camera_latency_s", Range::Closed(0, 1));
+  if (const auto drone = root.OptionalChild("drone")) {
+    drone->ExpectOnlyKeys({"leg"});
+    m.leg = static_cast<int>(drone->GetInt("leg", 0, 64));
+  }
   if (root.Has("description")) m.description = root.GetString("description");
   return m;
 }
@@ -52,6 +57,8 @@ std::string MetaYaml(const SequenceMeta& m) {
   if (!m.marker.dictionary_file.empty()) y += ", dictionary: \"" + m.marker.dictionary_file + "\"";
   y += "}\n";
   y += "rates: {camera_hz: " + CsvWriter::Num(m.camera_rate_hz) + ", imu_hz: " + CsvWriter::Num(m.imu_rate_hz) + "}\n";
+  y += "camera_latency_s: " + CsvWriter::Num(m.camera_latency_s) + "\n";
+  if (m.leg >= 0) y += "drone: {leg: " + std::to_string(m.leg) + "}\n";
   if (!m.description.empty()) y += "description: \"" + m.description + "\"\n";
   return y;
 }
@@ -115,6 +122,39 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
       d.groundtruth_.push_back(s);
     }
   }
+  if (const fs::path u = fs::path(dir) / "imu.csv"; fs::exists(u)) {
+    const CsvTable imu = CsvTable::Load(u.string());
+    const std::size_t tc = imu.Column("t_ns");
+    const char* const names[] = {"wx", "wy", "wz", "roll", "pitch", "yaw"};
+    std::size_t c[6];
+    for (int k = 0; k < 6; ++k) c[k] = imu.Column(names[k]);
+    const bool vel = imu.HasColumn("vx");
+    std::size_t cv[3] = {0, 0, 0};
+    if (vel) {
+      cv[0] = imu.Column("vx");
+      cv[1] = imu.Column("vy");
+      cv[2] = imu.Column("vz");
+    }
+    for (std::size_t r = 0; r < imu.Rows(); ++r) {
+      ImuSample s;
+      s.t_ns = imu.Int64(r, tc);
+      // Values are kept as read (NaN included): rejecting them is the filter's job.
+      s.w_WB_B = {imu.Double(r, c[0]), imu.Double(r, c[1]), imu.Double(r, c[2])};
+      s.rpy = {imu.Double(r, c[3]), imu.Double(r, c[4]), imu.Double(r, c[5])};
+      if (vel) {
+        s.has_velocity = true;
+        s.v_WB_B = {imu.Double(r, cv[0]), imu.Double(r, cv[1]), imu.Double(r, cv[2])};
+      }
+      if (!d.imu_.empty() && s.t_ns <= d.imu_.back().t_ns) {
+        throw ConfigError(u.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
+      }
+      d.imu_.push_back(s);
+    }
+  }
+  if (const fs::path rf = fs::path(dir) / "robot.yaml"; fs::exists(rf)) d.robot_file_ = rf.string();
+  if (d.meta_.leg >= 0 && d.robot_file_.empty()) {
+    throw ConfigError(dir + "/meta.yaml: drone.leg is set but the sequence has no robot.yaml");
+  }
   return d;
 }
 
@@ -160,6 +200,31 @@ void SequenceWriter::AddFrame(TimeNs t_ns, const cv::Mat& gray) {
   images_.Row({std::to_string(t_ns), name});
   last_frame_ = t_ns;
   ++frames_;
+}
+
+void SequenceWriter::AddImu(const ImuSample& u) {
+  if (imu_ && u.t_ns <= last_imu_) {
+    throw std::invalid_argument("SequenceWriter: IMU stamp " + std::to_string(u.t_ns) + " not after " +
+                                std::to_string(last_imu_));
+  }
+  const auto n = [](double v) { return CsvWriter::Num(v); };
+  if (!imu_) {
+    imu_velocity_ = u.has_velocity;
+    std::vector<std::string> header = {"t_ns", "wx", "wy", "wz", "roll", "pitch", "yaw"};
+    if (imu_velocity_) header.insert(header.end(), {"vx", "vy", "vz"});
+    imu_.emplace((fs::path(dir_) / "imu.csv").string(), header);
+  }
+  std::vector<std::string> row = {std::to_string(u.t_ns), n(u.w_WB_B.x()), n(u.w_WB_B.y()), n(u.w_WB_B.z()),
+                                  n(u.rpy.x()),           n(u.rpy.y()),    n(u.rpy.z())};
+  if (imu_velocity_) row.insert(row.end(), {n(u.v_WB_B.x()), n(u.v_WB_B.y()), n(u.v_WB_B.z())});
+  imu_->Row(row);
+  last_imu_ = u.t_ns;
+}
+
+void SequenceWriter::CopyRobotFile(const std::string& path) {
+  std::error_code ec;
+  fs::copy_file(path, fs::path(dir_) / "robot.yaml", fs::copy_options::overwrite_existing, ec);
+  if (ec) throw ConfigError(path + ": cannot copy into the sequence (" + ec.message() + ")");
 }
 
 void SequenceWriter::AddGroundTruth(TimeNs t_ns, const Pose& X_PB) {

@@ -210,7 +210,9 @@ TEST(RelativePoseFilter, TheGyroBiasIsEstimatedWhenAsked) {
   flight.gyro_bias = Eigen::Vector3d(0.03, -0.02, 0.015);
   RelativePoseFilterConfig with_bias = Form(FilterForm::kErrorState);
   with_bias.estimate_gyro_bias = true;
-  const Result without = Fly(flight, Form(FilterForm::kErrorState));
+  RelativePoseFilterConfig no_bias = Form(FilterForm::kErrorState);
+  no_bias.estimate_gyro_bias = false;
+  const Result without = Fly(flight, no_bias);
   const Result with = Fly(flight, with_bias);
   Print("biased gyro, no bias state", without);
   Print("biased gyro, bias estimated", with);

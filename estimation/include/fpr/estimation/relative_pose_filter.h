@@ -40,7 +40,7 @@ const char* ToString(FilterForm form);
 
 struct RelativePoseFilterConfig {
   FilterForm form = FilterForm::kErrorState;
-  bool estimate_gyro_bias = false;  // error-state form only
+  bool estimate_gyro_bias = true;  // error-state form only
   // Process noise, as continuous-time densities.
   double position_random_walk = 0.02;     // m / sqrt(s): p_PB drifts with the leg angle (paper: "slow")
   double rotation_random_walk = 0.02;     // rad / sqrt(s): platform rotation, gyro noise

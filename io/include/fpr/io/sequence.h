@@ -6,9 +6,12 @@
 //   DIR/extrinsics.yaml  X_BC and X_PM (optional for vision-only sequences)
 //   DIR/images.csv       t_ns,file   (file relative to DIR, e.g. images/000000.png)
 //   DIR/groundtruth.csv  t_ns,px,py,pz,qw,qx,qy,qz = X_PB (optional)
+//   DIR/imu.csv          t_ns,wx,wy,wz,roll,pitch,yaw[,vx,vy,vz] (optional): gyro w_WB_B (rad/s),
+//                        the autopilot's attitude (rad, in its own level frame), body velocity (m/s)
+//   DIR/robot.yaml       the robot description (optional; meta.yaml's drone.leg says which leg)
 //
-// Time stamps are the image exposure times. imu.csv and mocap.csv are read by
-// the estimation and calibration modules that use them.
+// Image time stamps are the exposure times; meta.yaml's camera latency is the
+// delay from exposure to delivery on board (replay applies it).
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -30,8 +33,18 @@ inline constexpr const char* kSequenceFormat = "fpr-sequence/1";
 struct SequenceMeta {
   vision::MarkerSpec marker;  // dictionary_file, when set, is resolved against DIR on reading
   double camera_rate_hz = 20.0;
-  double imu_rate_hz = 0.0;  // 0: no IMU in this sequence
+  double imu_rate_hz = 0.0;       // 0: no IMU in this sequence
+  double camera_latency_s = 0.0;  // exposure to delivery
+  int leg = -1;                   // the drone's leg in robot.yaml; -1: none
   std::string description;
+};
+
+struct ImuSample {
+  TimeNs t_ns = 0;
+  Eigen::Vector3d w_WB_B = Eigen::Vector3d::Zero();
+  Eigen::Vector3d rpy = Eigen::Vector3d::Zero();  // roll, pitch, yaw (eq. 24's convention)
+  bool has_velocity = false;
+  Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();
 };
 
 struct SequenceFrame {
@@ -57,6 +70,9 @@ class SequenceDataset {
   const std::optional<Extrinsics>& extrinsics() const { return extrinsics_; }
   const std::vector<SequenceFrame>& frames() const { return frames_; }
   const std::vector<PoseSample>& groundtruth() const { return groundtruth_; }  // X_PB
+  const std::vector<ImuSample>& imu() const { return imu_; }
+  // DIR/robot.yaml when the sequence has one, else empty.
+  const std::string& robot_file() const { return robot_file_; }
   std::string ImagePath(const SequenceFrame& frame) const { return dir_ + "/" + frame.file; }
 
   // X_PB at `t_ns`: exact at a sample, interpolated between two (position
@@ -73,6 +89,8 @@ class SequenceDataset {
   std::optional<Extrinsics> extrinsics_;
   std::vector<SequenceFrame> frames_;
   std::vector<PoseSample> groundtruth_;
+  std::vector<ImuSample> imu_;
+  std::string robot_file_;
 };
 
 // Writes a dataset. The folder is created; it must not already hold a
@@ -86,6 +104,9 @@ class SequenceWriter {
   // image of the wrong size or type; ConfigError for a write error.
   void AddFrame(TimeNs t_ns, const cv::Mat& gray);
   void AddGroundTruth(TimeNs t_ns, const Pose& X_PB);
+  void AddImu(const ImuSample& sample);
+  // Copies a robot description into the dataset as robot.yaml.
+  void CopyRobotFile(const std::string& path);
   int frames() const { return frames_; }
 
  private:
@@ -93,6 +114,9 @@ class SequenceWriter {
   vision::CameraModel camera_;
   CsvWriter images_;
   std::optional<CsvWriter> groundtruth_;
+  std::optional<CsvWriter> imu_;
+  bool imu_velocity_ = false;
+  TimeNs last_imu_ = 0;
   int frames_ = 0;
   TimeNs last_frame_ = 0;
   TimeNs last_truth_ = 0;

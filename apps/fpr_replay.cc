@@ -1,0 +1,284 @@
+// fpr-replay: vision + relative-pose filter + reconstruction on a recorded (or
+// synthetic) sequence, as it would run on board: IMU samples and camera frames
+// are processed in the order they would arrive (frames `camera_latency_s`
+// after their exposure), the filter is read at 50 Hz. Writes estimates.csv and
+// metrics.json (against groundtruth.csv when the sequence has one) and prints a
+// table shaped like the paper's Table 2.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fpr/common/config.h"
+#include "fpr/estimation/reconstruction.h"
+#include "fpr/estimation/relative_pose_filter.h"
+#include "fpr/io/csv.h"
+#include "fpr/io/image_source.h"
+#include "fpr/io/sequence.h"
+#include "fpr/model/robot_description.h"
+#include "fpr/vision/marker_detector.h"
+#include "fpr/vision/marker_pose.h"
+
+namespace {
+
+using namespace fpr;
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, estimation::RelativePoseFilterConfig c) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  root.ExpectOnlyKeys({"form", "estimate_gyro_bias", "position_random_walk", "rotation_random_walk",
+                       "gyro_bias_random_walk", "initial_gyro_bias_sigma", "measurement_position_sigma",
+                       "measurement_rotation_sigma", "outlier_position_m", "outlier_rotation_deg", "gate_chi2",
+                       "max_measurement_age_s", "lost_after_s"});
+  if (root.Has("form")) {
+    c.form = root.Child("form").AsEnum({"paper", "error_state"}) == "paper" ? estimation::FilterForm::kPaper
+                                                                            : estimation::FilterForm::kErrorState;
+  }
+  if (root.Has("estimate_gyro_bias")) c.estimate_gyro_bias = root.Child("estimate_gyro_bias").AsBool();
+  const auto num = [&](const char* key, double& v, const Range& r) {
+    if (root.Has(key)) v = root.GetDouble(key, r);
+  };
+  num("position_random_walk", c.position_random_walk, Range::Positive());
+  num("rotation_random_walk", c.rotation_random_walk, Range::Positive());
+  num("gyro_bias_random_walk", c.gyro_bias_random_walk, Range::NonNegative());
+  num("initial_gyro_bias_sigma", c.initial_gyro_bias_sigma, Range::NonNegative());
+  num("measurement_position_sigma", c.measurement_position_sigma, Range::NonNegative());
+  num("measurement_rotation_sigma", c.measurement_rotation_sigma, Range::NonNegative());
+  num("outlier_position_m", c.outlier_position_m, Range::Positive());
+  double deg = c.outlier_rotation_rad * kRadToDeg;
+  num("outlier_rotation_deg", deg, Range::Open(0, 180));
+  c.outlier_rotation_rad = deg / kRadToDeg;
+  num("gate_chi2", c.gate_chi2, Range::Positive());
+  num("max_measurement_age_s", c.max_measurement_age_s, Range::Positive());
+  num("lost_after_s", c.lost_after_s, Range::Positive());
+  return c;
+}
+
+// Per-axis errors of X_PB: position, and roll/pitch/yaw as in eq. 24.
+Eigen::Matrix<double, 6, 1> AxisErrors(const Pose& estimate, const Pose& truth) {
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = estimate.translation() - truth.translation();
+  const Eigen::Vector3d a = RollPitchYawFromRotation(estimate.linear()), b = RollPitchYawFromRotation(truth.linear());
+  for (int k = 0; k < 3; ++k) e(3 + k) = std::remainder(a(k) - b(k), 2 * std::numbers::pi);
+  return e;
+}
+
+struct Rmse {
+  Eigen::Matrix<double, 6, 1> sq = Eigen::Matrix<double, 6, 1>::Zero();
+  int n = 0;
+  void Add(const Eigen::Matrix<double, 6, 1>& e) {
+    sq += e.cwiseAbs2();
+    ++n;
+  }
+  Eigen::Matrix<double, 6, 1> Value() const { return (sq / std::max(1, n)).cwiseSqrt(); }
+};
+
+nlohmann::json RmseJson(const Rmse& r) {
+  const auto v = r.Value();
+  return {{"x_rmse_m", v(0)},
+          {"y_rmse_m", v(1)},
+          {"z_rmse_m", v(2)},
+          {"roll_rmse_deg", v(3) * kRadToDeg},
+          {"pitch_rmse_deg", v(4) * kRadToDeg},
+          {"yaw_rmse_deg", v(5) * kRadToDeg},
+          {"samples", r.n}};
+}
+
+// Appends p and q of X (or 7 empty fields).
+void AppendPose(std::vector<std::string>& row, const std::optional<Pose>& X) {
+  if (!X) {
+    row.insert(row.end(), 7, "");
+    return;
+  }
+  const PositionQuaternion pq = ToPositionQuaternion(*X);
+  for (double v : {pq.p.x(), pq.p.y(), pq.p.z(), pq.q.w(), pq.q.x(), pq.q.y(), pq.q.z()}) {
+    row.push_back(io::CsvWriter::Num(v));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Replay a sequence through vision, the relative-pose filter and the reconstruction of eq. 22-26.",
+               "fpr-replay"};
+  std::string sequence_dir, out_dir, config_file, filter_name;
+  app.add_option("--sequence", sequence_dir, "sequence dataset folder (with imu.csv)")->required();
+  app.add_option("--out", out_dir, "folder for estimates.csv and metrics.json (created)")->required();
+  app.add_option("--filter", filter_name, "filter form (default: error_state, or the --config file's)")
+      ->check(CLI::IsMember({"paper", "error_state"}));
+  app.add_option("--config", config_file, "filter configuration YAML");
+  CLI11_PARSE(app, argc, argv);
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+
+  try {
+    const io::SequenceDataset data = io::SequenceDataset::Open(sequence_dir);
+    if (data.imu().empty()) throw ConfigError(sequence_dir + ": replay needs imu.csv (gyro), and there is none");
+    if (!data.extrinsics()) throw ConfigError(sequence_dir + ": replay needs extrinsics.yaml (X_BC, X_PM)");
+    estimation::RelativePoseFilterConfig fc;
+    if (!config_file.empty()) fc = LoadFilterConfig(config_file, fc);
+    if (!filter_name.empty())
+      fc.form = filter_name == "paper" ? estimation::FilterForm::kPaper : estimation::FilterForm::kErrorState;
+    std::optional<model::RobotDescription> robot;
+    if (!data.robot_file().empty() && data.meta().leg >= 0) robot = model::LoadRobotDescription(data.robot_file());
+
+    vision::DetectorOptions dopt;
+    dopt.dictionary_file = data.meta().marker.dictionary_file;
+    const auto detector = vision::MarkerDetector::Create(data.meta().marker.family, data.camera(), dopt);
+    const int id = data.meta().marker.id;
+    const double size = data.meta().marker.size;
+    estimation::RelativePoseFilter filter(fc);
+    std::filesystem::create_directories(out_dir);
+    io::CsvWriter csv(out_dir + "/estimates.csv", {"t_ns",
+                                                   "status",
+                                                   "px",
+                                                   "py",
+                                                   "pz",
+                                                   "qw",
+                                                   "qx",
+                                                   "qy",
+                                                   "qz",
+                                                   "raw_t_ns",
+                                                   "raw_px",
+                                                   "raw_py",
+                                                   "raw_pz",
+                                                   "raw_qw",
+                                                   "raw_qx",
+                                                   "raw_qy",
+                                                   "raw_qz",
+                                                   "leg_angle_deg",
+                                                   "platform_roll_deg",
+                                                   "platform_pitch_deg"});
+
+    const TimeNs latency = NsFromSeconds(data.meta().camera_latency_s);
+    const TimeNs out_step = 20'000'000;  // 50 Hz
+    const auto& imu = data.imu();
+    const auto& frames = data.frames();
+    std::size_t next_imu = 0, next_frame = 0;
+    TimeNs next_out = (imu.front().t_ns / out_step + 1) * out_step;
+    Rmse raw_rmse, filtered_rmse, leg_rmse;
+    int detected = 0, lost_outputs = 0, outputs = 0;
+    std::optional<Pose> prior;
+    std::optional<vision::MarkerCorners> previous;
+    std::optional<std::pair<TimeNs, Pose>> last_raw;
+    const std::size_t last_leg = robot ? static_cast<std::size_t>(data.meta().leg) : 0;
+    while (next_imu < imu.size() || next_frame < frames.size()) {
+      const TimeNs t_imu = next_imu < imu.size() ? imu[next_imu].t_ns : std::numeric_limits<TimeNs>::max();
+      const TimeNs t_frame =
+          next_frame < frames.size() ? frames[next_frame].t_ns + latency : std::numeric_limits<TimeNs>::max();
+      const TimeNs t_next = std::min(t_imu, t_frame);
+      // Outputs due before the next event.
+      while (next_out <= t_next && next_out <= imu.back().t_ns) {
+        const estimation::FilterEstimate e = filter.Estimate(next_out);
+        ++outputs;
+        if (e.status == estimation::FilterStatus::kLost) ++lost_outputs;
+        const bool has = e.status != estimation::FilterStatus::kUninitialized;
+        std::vector<std::string> row = {std::to_string(next_out), estimation::ToString(e.status)};
+        AppendPose(row, has ? std::optional<Pose>(e.X_PB) : std::nullopt);
+        row.push_back(last_raw ? std::to_string(last_raw->first) : "");
+        AppendPose(row, last_raw ? std::optional<Pose>(last_raw->second) : std::nullopt);
+        std::string leg, roll, pitch;
+        if (has) {
+          if (robot) {
+            leg = io::CsvWriter::Num(estimation::LegAngle(robot->joints[last_leg], e.X_PB.translation()) * kRadToDeg);
+          }
+          // Eq. 23-24 with the onboard roll/pitch nearest before this output.
+          const std::size_t k = next_imu > 0 ? next_imu - 1 : 0;
+          const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy.x(), imu[k].rpy.y(), e.X_PB.linear());
+          roll = io::CsvWriter::Num(rp.x() * kRadToDeg);
+          pitch = io::CsvWriter::Num(rp.y() * kRadToDeg);
+        }
+        row.insert(row.end(), {leg, roll, pitch});
+        csv.Row(row);
+        if (e.status == estimation::FilterStatus::kTracking) {
+          if (const auto truth = data.GroundTruthAt(next_out)) {
+            filtered_rmse.Add(AxisErrors(e.X_PB, *truth));
+            if (robot) {
+              const double d = estimation::LegAngle(robot->joints[last_leg], e.X_PB.translation()) -
+                               estimation::LegAngle(robot->joints[last_leg], truth->translation());
+              Eigen::Matrix<double, 6, 1> v = Eigen::Matrix<double, 6, 1>::Zero();
+              v(0) = d;
+              leg_rmse.Add(v);
+            }
+          }
+        }
+        next_out += out_step;
+      }
+      if (t_imu <= t_frame) {
+        filter.AddGyro(imu[next_imu].t_ns, imu[next_imu].w_WB_B);
+        ++next_imu;
+        continue;
+      }
+      // A camera frame, delivered now, applied at its exposure time.
+      const io::SequenceFrame& f = frames[next_frame++];
+      const cv::Mat gray = cv::imread(data.ImagePath(f), cv::IMREAD_GRAYSCALE);
+      if (gray.empty()) throw ConfigError(data.ImagePath(f) + ": cannot read the image");
+      const auto found = previous ? detector->Track(gray, *previous, id) : detector->Detect(gray);
+      previous.reset();
+      for (const vision::MarkerDetection& d : found) {
+        if (d.id != id) continue;
+        const vision::MarkerPoseResult pose = vision::EstimateMarkerPose(data.camera(), d.corners, size, {}, prior);
+        if (!pose.Trusted()) continue;
+        previous = d.corners;
+        prior = pose.X_CM;
+        ++detected;
+        const estimation::RelativePose m = estimation::RelativePoseFromMarker(
+            pose.X_CM, pose.covariance, data.extrinsics()->X_BC, data.extrinsics()->X_PM);
+        last_raw = {f.t_ns, m.X_PB};
+        if (const auto truth = data.GroundTruthAt(f.t_ns)) raw_rmse.Add(AxisErrors(m.X_PB, *truth));
+        filter.AddMeasurement(f.t_ns, m);
+      }
+      if (!previous) prior.reset();
+    }
+
+    const estimation::FilterCounters& c = filter.counters();
+    nlohmann::json metrics = {
+        {"sequence", sequence_dir},
+        {"filter", estimation::ToString(fc.form)},
+        {"frames", frames.size()},
+        {"detection_rate", frames.empty() ? 0.0 : static_cast<double>(detected) / static_cast<double>(frames.size())},
+        {"rejected_outliers", c.rejected_outliers + c.rejected_gate},
+        {"rejected_by_rule", c.rejected_outliers},
+        {"rejected_by_gate", c.rejected_gate},
+        {"rejected_invalid", c.rejected_invalid},
+        {"dropped_out_of_order", c.dropped_out_of_order},
+        {"dropped_too_old", c.dropped_too_old},
+        {"reacquisitions", c.reacquisitions},
+        {"lost_seconds", lost_outputs * 0.02},
+        {"outputs", outputs}};
+    if (raw_rmse.n > 0) metrics["raw"] = RmseJson(raw_rmse);
+    if (filtered_rmse.n > 0) metrics["filtered"] = RmseJson(filtered_rmse);
+    if (leg_rmse.n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse.Value()(0) * kRadToDeg;
+    std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
+
+    std::printf(
+        "%s: %zu frames, marker in %.1f %%, filter %s: %lld accepted, %lld rejected, %lld invalid inputs, "
+        "lost %.2f s\n",
+        sequence_dir.c_str(), frames.size(), 100.0 * metrics["detection_rate"].get<double>(),
+        estimation::ToString(fc.form), static_cast<long long>(c.accepted),
+        static_cast<long long>(c.rejected_outliers + c.rejected_gate), static_cast<long long>(c.rejected_invalid),
+        lost_outputs * 0.02);
+    if (raw_rmse.n > 0 && filtered_rmse.n > 0) {
+      const auto r = raw_rmse.Value(), fl = filtered_rmse.Value();
+      std::printf("RMSE of X_PB (cf. the paper's Table 2)   raw vision   filtered\n");
+      const char* names[] = {"x (cm)", "y (cm)", "z (cm)", "roll (deg)", "pitch (deg)", "yaw (deg)"};
+      for (int k = 0; k < 6; ++k) {
+        const double s = k < 3 ? 100.0 : kRadToDeg;
+        std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * r(k), s * fl(k));
+      }
+      if (leg_rmse.n > 0)
+        std::printf("  leg angle (deg)                        %8s   %8.2f\n", "", leg_rmse.Value()(0) * kRadToDeg);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fpr-replay: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
