@@ -70,3 +70,5 @@ fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::si
 fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS fpr::sim fpr_test_vision_support)
 fpr_add_test(estimation_relative_pose_filter_test SOURCES estimation/relative_pose_filter_test.cc DEPS fpr::estimation)
 fpr_add_test(estimation_reconstruction_test SOURCES estimation/reconstruction_test.cc DEPS fpr::estimation fpr_test_support)
+fpr_add_test(apps_fpr_replay_cli_test SOURCES apps/fpr_replay_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
+add_dependencies(apps_fpr_replay_cli_test fpr-replay fpr-synth-sequence)

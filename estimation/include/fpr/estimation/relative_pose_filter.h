@@ -42,10 +42,16 @@ struct RelativePoseFilterConfig {
   FilterForm form = FilterForm::kErrorState;
   bool estimate_gyro_bias = true;  // error-state form only
   // Process noise, as continuous-time densities.
-  double position_random_walk = 0.02;     // m / sqrt(s): p_PB drifts with the leg angle (paper: "slow")
-  double rotation_random_walk = 0.02;     // rad / sqrt(s): platform rotation, gyro noise
-  double gyro_bias_random_walk = 1e-3;    // rad / s / sqrt(s)
-  double initial_gyro_bias_sigma = 0.02;  // rad / s
+  double position_random_walk = 0.02;  // m / sqrt(s): p_PB drifts with the leg angle (paper: "slow")
+  double rotation_random_walk = 0.02;  // rad / sqrt(s): gyro noise, unmodelled rotation
+  // The bias state sees w_WB_B - w_PB_B: the gyro's bias and also the
+  // platform's own rotation, which the paper's hypothesis neglects. A walk
+  // fast enough to follow the platform (0.03) cut the rotation RMSE of a
+  // 20 s paper-like flight from 0.29 / 0.19 / 0.13 to 0.18 / 0.10 / 0.07
+  // degrees (roll / pitch / yaw of X_PB) against a gyro-only value of 5e-4;
+  // without platform rotation the gyro-only value is the better one.
+  double gyro_bias_random_walk = 0.03;    // rad / s / sqrt(s)
+  double initial_gyro_bias_sigma = 0.05;  // rad / s
   // Floor added to every vision covariance (calibration and model errors the
   // corner noise does not see).
   double measurement_position_sigma = 0.003;  // m
