@@ -118,14 +118,19 @@ Matrix6d RelativePoseFilter::Covariance6(const State& s) const {
   return T * s.P.topLeftCorner<7, 7>() * T.transpose();
 }
 
+Matrix6d RelativePoseFilter::MeasurementCovariance(const RelativePose& m) const {
+  Matrix6d R = m.covariance;
+  const double sp = config_.measurement_position_sigma, sr = config_.measurement_rotation_sigma;
+  R.topLeftCorner<3, 3>().diagonal().array() += sp * sp;
+  R.bottomRightCorner<3, 3>().diagonal().array() += sr * sr;
+  return R;
+}
+
 void RelativePoseFilter::ResetTo(State& s, TimeNs t_ns, const RelativePose& m) const {
   s.t_ns = t_ns;
   s.p = m.X_PB.translation();
   s.q = Eigen::Quaterniond(m.X_PB.linear()).normalized();
-  Matrix6d R = m.covariance;
-  R.topLeftCorner<3, 3>().diagonal().array() += config_.measurement_position_sigma * config_.measurement_position_sigma;
-  R.bottomRightCorner<3, 3>().diagonal().array() +=
-      config_.measurement_rotation_sigma * config_.measurement_rotation_sigma;
+  const Matrix6d R = MeasurementCovariance(m);
   s.P.setZero();
   if (config_.form == FilterForm::kPaper) {
     const Eigen::Matrix<double, 7, 6> T = PaperFromTangent(s.q);
@@ -151,10 +156,7 @@ bool RelativePoseFilter::Update(State& s, const RelativePose& m, MeasurementOutc
     outcome = MeasurementOutcome::kRejectedOutlier;
     return false;
   }
-  Matrix6d R = m.covariance;
-  R.topLeftCorner<3, 3>().diagonal().array() += config_.measurement_position_sigma * config_.measurement_position_sigma;
-  R.bottomRightCorner<3, 3>().diagonal().array() +=
-      config_.measurement_rotation_sigma * config_.measurement_rotation_sigma;
+  const Matrix6d R = MeasurementCovariance(m);
   // Innovation gate, on the 6-D tangent for both forms.
   const Matrix6d S6 = Covariance6(s) + R;
   const Eigen::LDLT<Matrix6d> S6_ldlt(S6);

@@ -126,7 +126,10 @@ std::unique_ptr<ImageSource> OpenFolderSource(const std::string& dir, double rat
 
 std::unique_ptr<ImageSource> OpenVideoSource(const std::string& file) {
   if (!fs::is_regular_file(file)) throw ConfigError(file + ": no such video file");
-  auto capture = std::make_unique<cv::VideoCapture>(file);
+  // FFmpeg only: letting OpenCV try every backend on a file probes cameras
+  // and GStreamer (warnings, and a libusb leak under LeakSanitizer) for
+  // nothing a file needs.
+  auto capture = std::make_unique<cv::VideoCapture>(file, cv::CAP_FFMPEG);
   if (!capture->isOpened()) throw ConfigError(file + ": OpenCV cannot open this video (format or codec)");
   return std::make_unique<CaptureSource>(std::move(capture), "video " + file, false);
 }

@@ -144,6 +144,8 @@ class RelativePoseFilter {
   // False: rejected (counted by the caller from `outcome`).
   bool Update(State& s, const RelativePose& m, MeasurementOutcome& outcome) const;
   void ResetTo(State& s, TimeNs t_ns, const RelativePose& m) const;
+  // The measurement's covariance with the configured floor added.
+  Matrix6d MeasurementCovariance(const RelativePose& m) const;
   Matrix6d Covariance6(const State& s) const;
   const GyroRecord& Record(int age) const;  // 0 = newest
   GyroRecord& Record(int age);
