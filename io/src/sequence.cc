@@ -180,7 +180,9 @@ std::optional<Pose> SequenceDataset::CameraToMarkerAt(TimeNs t_ns) const {
 SequenceWriter::SequenceWriter(const std::string& dir, const SequenceMeta& meta, const vision::CameraModel& camera,
                                const std::optional<Extrinsics>& extrinsics)
     : dir_(dir), camera_(camera), images_(PrepareFolder(dir), {"t_ns", "file"}) {
-  std::ofstream(fs::path(dir) / "meta.yaml") << MetaYaml(meta);
+  std::ofstream meta_out(fs::path(dir) / "meta.yaml");
+  meta_out << MetaYaml(meta);
+  if (!meta_out) throw ConfigError(dir + "/meta.yaml: write error");
   vision::SaveCameraInfoYaml(camera, (fs::path(dir) / "camera.yaml").string());
   if (extrinsics) SaveExtrinsics(*extrinsics, (fs::path(dir) / "extrinsics.yaml").string());
 }

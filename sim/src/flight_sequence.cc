@@ -212,12 +212,7 @@ FlightSequenceSummary WriteFlightSequence(const vision::CameraModel& camera, con
     const bool dropout = o.dropout_start_s >= 0 && t >= o.dropout_start_s && t < o.dropout_start_s + o.dropout_s;
     const double draw = u(rng);
     const auto corners = renderer.ProjectCorners(X_CM_at(t));
-    bool in_view = corners.has_value();
-    if (corners) {
-      for (const Eigen::Vector2d& c : *corners) {
-        in_view = in_view && c.x() >= 0 && c.y() >= 0 && c.x() <= camera.width - 1 && c.y() <= camera.height - 1;
-      }
-    }
+    const bool in_view = AllCornersInView(corners, camera);
     if ((dropout || draw < o.missing_fraction) && corners) {
       // Hidden: an occluder over the whole marker (a blade, a glare).
       const Eigen::Vector2d c = 0.25 * ((*corners)[0] + (*corners)[1] + (*corners)[2] + (*corners)[3]);

@@ -7,6 +7,14 @@
 
 namespace fpr::sim {
 
+bool AllCornersInView(const std::optional<std::array<Eigen::Vector2d, 4>>& corners, const vision::CameraModel& camera) {
+  if (!corners) return false;
+  for (const Eigen::Vector2d& c : *corners) {
+    if (!camera.Contains(c)) return false;
+  }
+  return true;
+}
+
 namespace {
 
 // Maps normalized image coordinates (x, y) to the marker plane through the

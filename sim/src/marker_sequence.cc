@@ -92,13 +92,7 @@ int WriteMarkerSequence(const vision::CameraModel& camera, const MarkerSequenceO
     // X_PB = X_PM X_MC X_CB.
     writer.AddGroundTruth(f.t_ns,
                           Compose(Compose(options.extrinsics.X_PM, Inverse(f.X_CM)), Inverse(options.extrinsics.X_BC)));
-    bool visible = f.corners.has_value();
-    if (visible) {
-      for (const Eigen::Vector2d& c : *f.corners) {
-        visible = visible && c.x() >= 0 && c.y() >= 0 && c.x() <= camera.width - 1 && c.y() <= camera.height - 1;
-      }
-    }
-    in_view += visible ? 1 : 0;
+    in_view += AllCornersInView(f.corners, camera) ? 1 : 0;
   }
   return in_view;
 }

@@ -26,6 +26,9 @@
 
 namespace fpr::sim {
 
+// True when all four corners exist and lie on the image (CameraModel::Contains).
+bool AllCornersInView(const std::optional<std::array<Eigen::Vector2d, 4>>& corners, const vision::CameraModel& camera);
+
 struct RenderOptions {
   // Scene radiance before the sensor, in grey levels (0-255 scale).
   double background = 150.0;                  // uniform background, when no image is given
