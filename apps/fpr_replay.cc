@@ -163,12 +163,15 @@ int main(int argc, char** argv) {
     const auto& frames = data.frames();
     std::size_t next_imu = 0, next_frame = 0;
     TimeNs next_out = (imu.front().t_ns / out_step + 1) * out_step;
-    Rmse raw_rmse, filtered_rmse, leg_rmse;
+    Rmse raw_rmse, filtered_rmse;
+    double leg_sq = 0;
+    int leg_n = 0;
     int detected = 0, lost_outputs = 0, outputs = 0;
     std::optional<Pose> prior;
     std::optional<vision::MarkerCorners> previous;
     std::optional<std::pair<TimeNs, Pose>> last_raw;
-    const std::size_t last_leg = robot ? static_cast<std::size_t>(data.meta().leg) : 0;
+    const model::JointDescription* joint =
+        robot ? &robot->joints.at(static_cast<std::size_t>(data.meta().leg)) : nullptr;
     while (next_imu < imu.size() || next_frame < frames.size()) {
       const TimeNs t_imu = next_imu < imu.size() ? imu[next_imu].t_ns : std::numeric_limits<TimeNs>::max();
       const TimeNs t_frame =
@@ -185,10 +188,9 @@ int main(int argc, char** argv) {
         row.push_back(last_raw ? std::to_string(last_raw->first) : "");
         AppendPose(row, last_raw ? std::optional<Pose>(last_raw->second) : std::nullopt);
         std::string leg, roll, pitch;
+        const double leg_angle = has && joint ? estimation::LegAngle(*joint, e.X_PB.translation()) : 0.0;
         if (has) {
-          if (robot) {
-            leg = io::CsvWriter::Num(estimation::LegAngle(robot->joints[last_leg], e.X_PB.translation()) * kRadToDeg);
-          }
+          if (joint) leg = io::CsvWriter::Num(leg_angle * kRadToDeg);
           // Eq. 23-24 with the onboard roll/pitch nearest before this output.
           const std::size_t k = next_imu > 0 ? next_imu - 1 : 0;
           const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy.x(), imu[k].rpy.y(), e.X_PB.linear());
@@ -200,12 +202,9 @@ int main(int argc, char** argv) {
         if (e.status == estimation::FilterStatus::kTracking) {
           if (const auto truth = data.GroundTruthAt(next_out)) {
             filtered_rmse.Add(AxisErrors(e.X_PB, *truth));
-            if (robot) {
-              const double d = estimation::LegAngle(robot->joints[last_leg], e.X_PB.translation()) -
-                               estimation::LegAngle(robot->joints[last_leg], truth->translation());
-              Eigen::Matrix<double, 6, 1> v = Eigen::Matrix<double, 6, 1>::Zero();
-              v(0) = d;
-              leg_rmse.Add(v);
+            if (joint) {
+              leg_sq += std::pow(leg_angle - estimation::LegAngle(*joint, truth->translation()), 2);
+              ++leg_n;
             }
           }
         }
@@ -255,7 +254,8 @@ int main(int argc, char** argv) {
         {"outputs", outputs}};
     if (raw_rmse.n > 0) metrics["raw"] = RmseJson(raw_rmse);
     if (filtered_rmse.n > 0) metrics["filtered"] = RmseJson(filtered_rmse);
-    if (leg_rmse.n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse.Value()(0) * kRadToDeg;
+    const double leg_rmse_deg = std::sqrt(leg_sq / std::max(1, leg_n)) * kRadToDeg;
+    if (leg_n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse_deg;
     std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
 
     std::printf(
@@ -273,8 +273,7 @@ int main(int argc, char** argv) {
         const double s = k < 3 ? 100.0 : kRadToDeg;
         std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * r(k), s * fl(k));
       }
-      if (leg_rmse.n > 0)
-        std::printf("  leg angle (deg)                        %8s   %8.2f\n", "", leg_rmse.Value()(0) * kRadToDeg);
+      if (leg_n > 0) std::printf("  leg angle (deg)                        %8s   %8.2f\n", "", leg_rmse_deg);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fpr-replay: %s\n", e.what());

@@ -158,7 +158,6 @@ Method VispDefaults() {
 
 struct Accuracy {
   double detection_rate = 0, median_position_mm = 0, median_rotation_deg = 0, max_rotation_deg = 0;
-  double corner_rms_px = 0;
 };
 
 double Median(std::vector<double> v) {
