@@ -32,17 +32,21 @@ namespace {
 using namespace fpr;
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, estimation::RelativePoseFilterConfig c) {
+estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, estimation::RelativePoseFilterConfig c,
+                                                      bool& use_leg_joint) {
   const ConfigNode root = ConfigNode::LoadFile(path);
   root.ExpectOnlyKeys({"form", "estimate_gyro_bias", "position_random_walk", "rotation_random_walk",
-                       "gyro_bias_random_walk", "initial_gyro_bias_sigma", "measurement_position_sigma",
-                       "measurement_rotation_sigma", "outlier_position_m", "outlier_rotation_deg", "gate_chi2",
-                       "max_measurement_age_s", "lost_after_s"});
+                       "gyro_bias_random_walk", "initial_gyro_bias_sigma", "estimate_velocity", "use_leg_joint",
+                       "velocity_random_walk", "velocity_position_random_walk", "initial_velocity_sigma",
+                       "measurement_position_sigma", "measurement_rotation_sigma", "outlier_position_m",
+                       "outlier_rotation_deg", "gate_chi2", "max_measurement_age_s", "lost_after_s"});
   if (root.Has("form")) {
     c.form = root.Child("form").AsEnum({"paper", "error_state"}) == "paper" ? estimation::FilterForm::kPaper
                                                                             : estimation::FilterForm::kErrorState;
   }
   if (root.Has("estimate_gyro_bias")) c.estimate_gyro_bias = root.Child("estimate_gyro_bias").AsBool();
+  if (root.Has("estimate_velocity")) c.estimate_velocity = root.Child("estimate_velocity").AsBool();
+  if (root.Has("use_leg_joint")) use_leg_joint = root.Child("use_leg_joint").AsBool();
   const auto num = [&](const char* key, double& v, const Range& r) {
     if (root.Has(key)) v = root.GetDouble(key, r);
   };
@@ -50,6 +54,9 @@ estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, e
   num("rotation_random_walk", c.rotation_random_walk, Range::Positive());
   num("gyro_bias_random_walk", c.gyro_bias_random_walk, Range::NonNegative());
   num("initial_gyro_bias_sigma", c.initial_gyro_bias_sigma, Range::NonNegative());
+  num("velocity_random_walk", c.velocity_random_walk, Range::Positive());
+  num("velocity_position_random_walk", c.velocity_position_random_walk, Range::NonNegative());
+  num("initial_velocity_sigma", c.initial_velocity_sigma, Range::NonNegative());
   num("measurement_position_sigma", c.measurement_position_sigma, Range::NonNegative());
   num("measurement_rotation_sigma", c.measurement_rotation_sigma, Range::NonNegative());
   num("outlier_position_m", c.outlier_position_m, Range::Positive());
@@ -123,11 +130,15 @@ int main(int argc, char** argv) {
     if (data.imu().empty()) throw ConfigError(sequence_dir + ": replay needs imu.csv (gyro), and there is none");
     if (!data.extrinsics()) throw ConfigError(sequence_dir + ": replay needs extrinsics.yaml (X_BC, X_PM)");
     estimation::RelativePoseFilterConfig fc;
-    if (!config_file.empty()) fc = LoadFilterConfig(config_file, fc);
+    bool use_leg_joint = true;
+    if (!config_file.empty()) fc = LoadFilterConfig(config_file, fc, use_leg_joint);
     if (!filter_name.empty())
       fc.form = filter_name == "paper" ? estimation::FilterForm::kPaper : estimation::FilterForm::kErrorState;
     std::optional<model::RobotDescription> robot;
     if (!data.robot_file().empty() && data.meta().leg >= 0) robot = model::LoadRobotDescription(data.robot_file());
+    // The leg's joint shapes the error-state form's motion model (B on a
+    // circle about it); `use_leg_joint: false` in --config turns that off.
+    if (robot && use_leg_joint) fc.leg_joint = robot->joints.at(static_cast<std::size_t>(data.meta().leg));
 
     vision::DetectorOptions dopt;
     dopt.dictionary_file = data.meta().marker.dictionary_file;
@@ -155,7 +166,10 @@ int main(int argc, char** argv) {
                                                    "raw_qz",
                                                    "leg_angle_deg",
                                                    "platform_roll_deg",
-                                                   "platform_pitch_deg"});
+                                                   "platform_pitch_deg",
+                                                   "vx",
+                                                   "vy",
+                                                   "vz"});
 
     const TimeNs latency = NsFromSeconds(data.meta().camera_latency_s);
     const TimeNs out_step = 20'000'000;  // 50 Hz
@@ -166,6 +180,8 @@ int main(int argc, char** argv) {
     Rmse raw_rmse, filtered_rmse;
     double leg_sq = 0;
     int leg_n = 0;
+    Eigen::Vector2d platform_sq = Eigen::Vector2d::Zero();  // roll, pitch of P against mocap.csv
+    int platform_n = 0;
     int detected = 0, lost_outputs = 0, outputs = 0;
     std::optional<Pose> prior;
     std::optional<vision::MarkerCorners> previous;
@@ -187,17 +203,20 @@ int main(int argc, char** argv) {
         AppendPose(row, has ? std::optional<Pose>(e.X_PB) : std::nullopt);
         row.push_back(last_raw ? std::to_string(last_raw->first) : "");
         AppendPose(row, last_raw ? std::optional<Pose>(last_raw->second) : std::nullopt);
-        std::string leg, roll, pitch;
+        std::string leg, roll, pitch, vx, vy, vz;
         const double leg_angle = has && joint ? estimation::LegAngle(*joint, e.X_PB.translation()) : 0.0;
+        // Eq. 23-24 with the onboard roll/pitch nearest before this output.
+        const std::size_t k = next_imu > 0 ? next_imu - 1 : 0;
+        const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy.x(), imu[k].rpy.y(), e.X_PB.linear());
         if (has) {
           if (joint) leg = io::CsvWriter::Num(leg_angle * kRadToDeg);
-          // Eq. 23-24 with the onboard roll/pitch nearest before this output.
-          const std::size_t k = next_imu > 0 ? next_imu - 1 : 0;
-          const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy.x(), imu[k].rpy.y(), e.X_PB.linear());
           roll = io::CsvWriter::Num(rp.x() * kRadToDeg);
           pitch = io::CsvWriter::Num(rp.y() * kRadToDeg);
+          vx = io::CsvWriter::Num(e.v_PB_P.x());
+          vy = io::CsvWriter::Num(e.v_PB_P.y());
+          vz = io::CsvWriter::Num(e.v_PB_P.z());
         }
-        row.insert(row.end(), {leg, roll, pitch});
+        row.insert(row.end(), {leg, roll, pitch, vx, vy, vz});
         csv.Row(row);
         if (e.status == estimation::FilterStatus::kTracking) {
           if (const auto truth = data.GroundTruthAt(next_out)) {
@@ -206,6 +225,11 @@ int main(int argc, char** argv) {
               leg_sq += std::pow(leg_angle - estimation::LegAngle(*joint, truth->translation()), 2);
               ++leg_n;
             }
+          }
+          if (const auto mocap = data.MocapAt(next_out)) {
+            const Eigen::Vector3d rpy_P = RollPitchYawFromRotation(mocap->X_WP.linear());
+            platform_sq += (rp - rpy_P.head<2>()).cwiseAbs2();
+            ++platform_n;
           }
         }
         next_out += out_step;
@@ -256,6 +280,11 @@ int main(int argc, char** argv) {
     if (filtered_rmse.n > 0) metrics["filtered"] = RmseJson(filtered_rmse);
     const double leg_rmse_deg = std::sqrt(leg_sq / std::max(1, leg_n)) * kRadToDeg;
     if (leg_n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse_deg;
+    const Eigen::Vector2d platform_rmse_deg = (platform_sq / std::max(1, platform_n)).cwiseSqrt() * kRadToDeg;
+    if (platform_n > 0) {
+      metrics["platform_roll_rmse_deg"] = platform_rmse_deg.x();
+      metrics["platform_pitch_rmse_deg"] = platform_rmse_deg.y();
+    }
     std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
 
     std::printf(
@@ -274,6 +303,10 @@ int main(int argc, char** argv) {
         std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * r(k), s * fl(k));
       }
       if (leg_n > 0) std::printf("  leg angle (deg)                        %8s   %8.2f\n", "", leg_rmse_deg);
+      if (platform_n > 0) {
+        std::printf("  platform roll (deg)                    %8s   %8.2f\n", "", platform_rmse_deg.x());
+        std::printf("  platform pitch (deg)                   %8s   %8.2f\n", "", platform_rmse_deg.y());
+      }
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fpr-replay: %s\n", e.what());

@@ -7,7 +7,7 @@ namespace fpr::estimation {
 namespace {
 
 using Matrix7d = Eigen::Matrix<double, 7, 7>;
-using Matrix9d = Eigen::Matrix<double, 9, 9>;
+using Matrix12d = Eigen::Matrix<double, 12, 12>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
 double Seconds(TimeNs dt) { return static_cast<double>(dt) * 1e-9; }
@@ -65,7 +65,9 @@ const char* ToString(FilterStatus status) {
 
 const char* ToString(FilterForm form) { return form == FilterForm::kPaper ? "paper" : "error_state"; }
 
-RelativePoseFilter::RelativePoseFilter(const RelativePoseFilterConfig& config) : config_(config) {}
+RelativePoseFilter::RelativePoseFilter(const RelativePoseFilterConfig& config)
+    : config_(config),
+      velocity_(config.form == FilterForm::kErrorState && config.estimate_velocity && config.leg_joint) {}
 
 const RelativePoseFilter::GyroRecord& RelativePoseFilter::Record(int age) const {
   return history_[static_cast<std::size_t>((history_head_ - age + kHistory) % kHistory)];
@@ -95,15 +97,43 @@ void RelativePoseFilter::Predict(State& s, const Eigen::Vector3d& w, TimeNs t_to
     P = (Fx * P * Fx.transpose() + Q).eval();
     return;
   }
-  // Error state: R <- R exp([w - b]x dt); dtheta' = exp(-[w - b]x dt) dtheta - dt dbias.
+  // Error state: R <- R exp([w - b]x dt); dtheta' = exp(-[w - b]x dt) dtheta - dt dbias;
+  // p <- p + v dt; dp' = dp + dt dv.
   const Eigen::Vector3d phi = (w - s.bias) * dt;
   const Eigen::Quaterniond dq = QuaternionExp(phi);
   s.q = (s.q * dq).normalized();
-  Matrix9d F = Matrix9d::Identity();
-  F.block<3, 3>(3, 3) = dq.toRotationMatrix().transpose();
-  if (config_.estimate_gyro_bias) F.block<3, 3>(3, 6) = -Eigen::Matrix3d::Identity() * dt;
-  s.P = (F * s.P * F.transpose()).eval();
-  s.P.block<3, 3>(0, 0).diagonal().array() += qp;
+  const bool vel = velocity_;
+  if (vel) s.p += s.v * dt;
+  // F is identity but for these blocks: P' = F P F^T by blocks costs a third
+  // of the dense 12x12 product (measured in bench/).
+  const Eigen::Matrix3d Fr = dq.toRotationMatrix().transpose();
+  const double bdt = config_.estimate_gyro_bias ? -dt : 0.0, vdt = vel ? dt : 0.0;
+  // Rows: dp' = dp + vdt dv; dtheta' = Fr dtheta + bdt dbias.
+  Eigen::Matrix<double, 3, 12> Fp = s.P.middleRows<3>(0) + vdt * s.P.middleRows<3>(9);
+  Eigen::Matrix<double, 3, 12> Ft = Fr * s.P.middleRows<3>(3) + bdt * s.P.middleRows<3>(6);
+  s.P.middleRows<3>(0) = Fp;
+  s.P.middleRows<3>(3) = Ft;
+  // Columns likewise (P is symmetric).
+  Eigen::Matrix<double, 12, 3> Cp = s.P.middleCols<3>(0) + vdt * s.P.middleCols<3>(9);
+  Eigen::Matrix<double, 12, 3> Ct = s.P.middleCols<3>(3) * Fr.transpose() + bdt * s.P.middleCols<3>(6);
+  s.P.middleCols<3>(0) = Cp;
+  s.P.middleCols<3>(3) = Ct;
+  if (vel) {
+    // Continuous white acceleration: Q = qa [dt^3/3 I, dt^2/2 I; dt^2/2 I, dt I].
+    const double qa = config_.velocity_random_walk * config_.velocity_random_walk;
+    const double pw = config_.velocity_position_random_walk;
+    // The acceleration noise acts along the tangent of B's circle about the leg joint.
+    Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
+    const Eigen::Vector3d t = config_.leg_joint->axis_P.cross(s.p - config_.leg_joint->p_PA);
+    if (t.norm() > 1e-6) A = t.normalized() * t.normalized().transpose();
+    s.P.block<3, 3>(0, 0) += qa * dt * dt * dt / 3 * A;
+    s.P.block<3, 3>(0, 0).diagonal().array() += pw * pw * dt;
+    s.P.block<3, 3>(0, 9) += qa * dt * dt / 2 * A;
+    s.P.block<3, 3>(9, 0) += qa * dt * dt / 2 * A;
+    s.P.block<3, 3>(9, 9) += qa * dt * A;
+  } else {
+    s.P.block<3, 3>(0, 0).diagonal().array() += qp;
+  }
   s.P.block<3, 3>(3, 3).diagonal().array() += qr;
   if (config_.estimate_gyro_bias) {
     s.P.block<3, 3>(6, 6).diagonal().array() += config_.gyro_bias_random_walk * config_.gyro_bias_random_walk * dt;
@@ -142,8 +172,12 @@ void RelativePoseFilter::ResetTo(State& s, TimeNs t_ns, const RelativePose& m) c
     if (config_.estimate_gyro_bias) {
       s.P.block<3, 3>(6, 6).diagonal().setConstant(config_.initial_gyro_bias_sigma * config_.initial_gyro_bias_sigma);
     }
+    if (velocity_) {
+      s.P.block<3, 3>(9, 9).diagonal().setConstant(config_.initial_velocity_sigma * config_.initial_velocity_sigma);
+    }
   }
   s.bias.setZero();
+  s.v.setZero();
 }
 
 bool RelativePoseFilter::Update(State& s, const RelativePose& m, MeasurementOutcome& outcome) const {
@@ -185,13 +219,14 @@ bool RelativePoseFilter::Update(State& s, const RelativePose& m, MeasurementOutc
     s.q = Eigen::Quaterniond(x(3), x(4), x(5), x(6)).normalized();
   } else {
     // H = [I6 0]: K = P H^T S^-1, dx = K r, injected; Joseph form.
-    const Eigen::Matrix<double, 9, 6> PHt = s.P.leftCols<6>();
-    const Eigen::Matrix<double, 9, 6> K = S6_ldlt.solve(PHt.transpose()).transpose();
-    const Eigen::Matrix<double, 9, 1> dx = K * r;
+    const Eigen::Matrix<double, 12, 6> PHt = s.P.leftCols<6>();
+    const Eigen::Matrix<double, 12, 6> K = S6_ldlt.solve(PHt.transpose()).transpose();
+    const Eigen::Matrix<double, 12, 1> dx = K * r;
     s.p += dx.head<3>();
     s.q = (s.q * QuaternionExp(dx.segment<3>(3))).normalized();
-    if (config_.estimate_gyro_bias) s.bias += dx.tail<3>();
-    Matrix9d IKH = Matrix9d::Identity();
+    if (config_.estimate_gyro_bias) s.bias += dx.segment<3>(6);
+    if (velocity_) s.v += dx.segment<3>(9);
+    Matrix12d IKH = Matrix12d::Identity();
     IKH.leftCols<6>() -= K;
     s.P = (IKH * s.P * IKH.transpose() + K * R * K.transpose()).eval();
   }
@@ -334,6 +369,7 @@ FilterEstimate RelativePoseFilter::Estimate(TimeNs t_ns) const {
   e.X_PB = PoseFromPositionQuaternion(s.p, s.q);
   e.covariance = Covariance6(s);
   e.gyro_bias = s.bias;
+  e.v_PB_P = s.v;
   return e;
 }
 

@@ -1,5 +1,6 @@
 #include "fpr/io/sequence.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -65,6 +66,55 @@ std::string MetaYaml(const SequenceMeta& m) {
 
 const char* const kPoseColumns[] = {"px", "py", "pz", "qw", "qx", "qy", "qz"};
 
+// The pose in columns `prefix`px .. `prefix`qz of row r.
+class PoseColumns {
+ public:
+  PoseColumns(const CsvTable& table, const std::string& prefix) : table_(table) {
+    for (int k = 0; k < 7; ++k) cols_[k] = table.Column(prefix + kPoseColumns[k]);
+  }
+  Pose Row(std::size_t r) const {
+    const auto v = [&](int k) { return table_.Double(r, cols_[k]); };
+    const Eigen::Quaterniond q(v(3), v(4), v(5), v(6));
+    if (!(q.norm() > 1e-9)) throw ConfigError(table_.path() + ": row " + std::to_string(r + 1) + ": zero quaternion");
+    return PoseFromPositionQuaternion(Eigen::Vector3d(v(0), v(1), v(2)), q);
+  }
+
+ private:
+  const CsvTable& table_;
+  std::size_t cols_[7];
+};
+
+void AppendPose(std::vector<std::string>& row, const Pose& X) {
+  const PositionQuaternion pq = ToPositionQuaternion(X);
+  for (double v : {pq.p.x(), pq.p.y(), pq.p.z(), pq.q.w(), pq.q.x(), pq.q.y(), pq.q.z()}) {
+    row.push_back(CsvWriter::Num(v));
+  }
+}
+
+std::vector<std::string> PoseHeader(std::vector<std::string> header, const std::string& prefix) {
+  for (const char* c : kPoseColumns) header.push_back(prefix + c);
+  return header;
+}
+
+// Position linear, rotation slerp, a in [0, 1].
+Pose Interpolate(const Pose& a0, const Pose& a1, double a) {
+  Pose X = Pose::Identity();
+  X.translation() = (1 - a) * a0.translation() + a * a1.translation();
+  X.linear() = Eigen::Quaterniond(a0.linear()).slerp(a, Eigen::Quaterniond(a1.linear())).toRotationMatrix();
+  return X;
+}
+
+// The samples around t_ns (by .t_ns) and the fraction between them; nullopt
+// outside the samples.
+template <typename Sample>
+std::optional<std::pair<const Sample*, double>> Bracket(const std::vector<Sample>& v, TimeNs t_ns) {
+  if (v.empty() || t_ns < v.front().t_ns || t_ns > v.back().t_ns) return std::nullopt;
+  const auto hi = std::lower_bound(v.begin(), v.end(), t_ns, [](const Sample& s, TimeNs t) { return s.t_ns < t; });
+  if (hi->t_ns == t_ns) return std::make_pair(&*hi, 0.0);
+  const auto lo = hi - 1;
+  return std::make_pair(&*lo, static_cast<double>(t_ns - lo->t_ns) / static_cast<double>(hi->t_ns - lo->t_ns));
+}
+
 // Creates DIR/images and returns the path of images.csv; refuses a folder that
 // already holds a sequence.
 std::string PrepareFolder(const std::string& dir) {
@@ -108,18 +158,25 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
   if (const fs::path g = fs::path(dir) / "groundtruth.csv"; fs::exists(g)) {
     const CsvTable truth = CsvTable::Load(g.string());
     const std::size_t tc = truth.Column("t_ns");
-    std::size_t cols[7];
-    for (int k = 0; k < 7; ++k) cols[k] = truth.Column(kPoseColumns[k]);
+    const PoseColumns pose(truth, "");
     for (std::size_t r = 0; r < truth.Rows(); ++r) {
-      const Eigen::Vector3d p(truth.Double(r, cols[0]), truth.Double(r, cols[1]), truth.Double(r, cols[2]));
-      const Eigen::Quaterniond q(truth.Double(r, cols[3]), truth.Double(r, cols[4]), truth.Double(r, cols[5]),
-                                 truth.Double(r, cols[6]));
-      if (!(q.norm() > 1e-9)) throw ConfigError(g.string() + ": row " + std::to_string(r + 1) + ": zero quaternion");
-      PoseSample s{truth.Int64(r, tc), PoseFromPositionQuaternion(p, q)};
+      PoseSample s{truth.Int64(r, tc), pose.Row(r)};
       if (!d.groundtruth_.empty() && s.t_ns <= d.groundtruth_.back().t_ns) {
         throw ConfigError(g.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
       }
       d.groundtruth_.push_back(s);
+    }
+  }
+  if (const fs::path m = fs::path(dir) / "mocap.csv"; fs::exists(m)) {
+    const CsvTable mocap = CsvTable::Load(m.string());
+    const std::size_t tc = mocap.Column("t_ns");
+    const PoseColumns body(mocap, "b_"), platform(mocap, "p_");
+    for (std::size_t r = 0; r < mocap.Rows(); ++r) {
+      MocapSample s{mocap.Int64(r, tc), body.Row(r), platform.Row(r)};
+      if (!d.mocap_.empty() && s.t_ns <= d.mocap_.back().t_ns) {
+        throw ConfigError(m.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
+      }
+      d.mocap_.push_back(s);
     }
   }
   if (const fs::path u = fs::path(dir) / "imu.csv"; fs::exists(u)) {
@@ -159,16 +216,18 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
 }
 
 std::optional<Pose> SequenceDataset::GroundTruthAt(TimeNs t_ns) const {
-  if (groundtruth_.empty() || t_ns < groundtruth_.front().t_ns || t_ns > groundtruth_.back().t_ns) return std::nullopt;
-  const auto hi = std::lower_bound(groundtruth_.begin(), groundtruth_.end(), t_ns,
-                                   [](const PoseSample& s, TimeNs t) { return s.t_ns < t; });
-  if (hi->t_ns == t_ns) return hi->X;
-  const auto lo = hi - 1;
-  const double a = static_cast<double>(t_ns - lo->t_ns) / static_cast<double>(hi->t_ns - lo->t_ns);
-  Pose X = Pose::Identity();
-  X.translation() = (1 - a) * lo->X.translation() + a * hi->X.translation();
-  X.linear() = Eigen::Quaterniond(lo->X.linear()).slerp(a, Eigen::Quaterniond(hi->X.linear())).toRotationMatrix();
-  return X;
+  const auto b = Bracket(groundtruth_, t_ns);
+  if (!b) return std::nullopt;
+  if (b->second == 0.0) return b->first->X;
+  return Interpolate(b->first->X, (b->first + 1)->X, b->second);
+}
+
+std::optional<MocapSample> SequenceDataset::MocapAt(TimeNs t_ns) const {
+  const auto b = Bracket(mocap_, t_ns);
+  if (!b) return std::nullopt;
+  if (b->second == 0.0) return *b->first;
+  const MocapSample &lo = *b->first, &hi = *(b->first + 1);
+  return MocapSample{t_ns, Interpolate(lo.X_WB, hi.X_WB, b->second), Interpolate(lo.X_WP, hi.X_WP, b->second)};
 }
 
 std::optional<Pose> SequenceDataset::CameraToMarkerAt(TimeNs t_ns) const {
@@ -234,16 +293,27 @@ void SequenceWriter::AddGroundTruth(TimeNs t_ns, const Pose& X_PB) {
     throw std::invalid_argument("SequenceWriter: ground-truth stamp " + std::to_string(t_ns) + " not after " +
                                 std::to_string(last_truth_));
   }
-  if (!groundtruth_) {
-    groundtruth_.emplace((fs::path(dir_) / "groundtruth.csv").string(),
-                         std::vector<std::string>{"t_ns", "px", "py", "pz", "qw", "qx", "qy", "qz"});
-  }
-  const PositionQuaternion pq = ToPositionQuaternion(X_PB);
-  const auto n = [](double v) { return CsvWriter::Num(v); };
-  groundtruth_->Row({std::to_string(t_ns), n(pq.p.x()), n(pq.p.y()), n(pq.p.z()), n(pq.q.w()), n(pq.q.x()), n(pq.q.y()),
-                     n(pq.q.z())});
+  if (!groundtruth_) groundtruth_.emplace((fs::path(dir_) / "groundtruth.csv").string(), PoseHeader({"t_ns"}, ""));
+  std::vector<std::string> row = {std::to_string(t_ns)};
+  AppendPose(row, X_PB);
+  groundtruth_->Row(row);
   last_truth_ = t_ns;
   any_truth_ = true;
+}
+
+void SequenceWriter::AddMocap(TimeNs t_ns, const Pose& X_WB, const Pose& X_WP) {
+  if (mocap_ && t_ns <= last_mocap_) {
+    throw std::invalid_argument("SequenceWriter: mocap stamp " + std::to_string(t_ns) + " not after " +
+                                std::to_string(last_mocap_));
+  }
+  if (!mocap_) {
+    mocap_.emplace((fs::path(dir_) / "mocap.csv").string(), PoseHeader(PoseHeader({"t_ns"}, "b_"), "p_"));
+  }
+  std::vector<std::string> row = {std::to_string(t_ns)};
+  AppendPose(row, X_WB);
+  AppendPose(row, X_WP);
+  mocap_->Row(row);
+  last_mocap_ = t_ns;
 }
 
 }  // namespace fpr::io

@@ -184,7 +184,9 @@ FlightSequenceSummary WriteFlightSequence(const vision::CameraModel& camera, con
   for (int j = 1; j * dt_imu <= o.duration_s; ++j) {
     const double t = j * dt_imu;
     const Pose X_WB = truth.X_WB(t);
-    writer.AddGroundTruth(NsFromSeconds(t), Compose(Inverse(truth.X_WP(t)), X_WB));
+    const Pose X_WP = truth.X_WP(t);
+    writer.AddGroundTruth(NsFromSeconds(t), Compose(Inverse(X_WP), X_WB));
+    writer.AddMocap(NsFromSeconds(t), X_WB, X_WP);
     for (int k = 0; k < 3; ++k) bias(k) += o.gyro_bias_walk * std::sqrt(dt_imu) * n(rng);
     io::ImuSample s;
     s.t_ns = NsFromSeconds(t);

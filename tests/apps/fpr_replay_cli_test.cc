@@ -54,23 +54,39 @@ TEST(FprReplayCli, PaperLikeFlightMeetsTheTargetsWithBothForms) {
     std::printf("%-15s raw %.4f  paper %.4f  error-state %.4f\n", axis, raw, p, f);
     EXPECT_LT(f, raw) << axis;
     EXPECT_LT(p, raw) << axis;
-    // Targets: 1 cm per position axis, 1 degree per rotation axis.
+    // Targets: 1 cm per position axis, 1 degree per rotation axis; the
+    // error-state form no worse than the paper's on any axis, better on most.
     EXPECT_LT(f, std::string(axis).find("_m") != std::string::npos ? 0.01 : 1.0) << axis;
-    // The error-state form better than the paper's on the three rotation axes
-    // (by 35-50 % here). The issue's target, no worse on any axis, is not met
-    // yet: x and z come out 6-10 % worse (issue 4's notes).
-    better += f < 0.98 * p;
+    EXPECT_LE(f, p) << axis;
+    better += f < 0.9 * p;
   }
-  EXPECT_GE(better, 3);
+  EXPECT_GE(better, 4);
   EXPECT_GT(es["detection_rate"].get<double>(), 0.9);
   EXPECT_EQ(es["lost_seconds"].get<double>(), 0.0);
   EXPECT_LT(es["leg_angle_rmse_deg"].get<double>(), 0.5);
+  // Eq. 23-24 against the platform's true attitude (mocap.csv): the onboard
+  // roll/pitch carry 0.3 degrees of noise, the filtered R_PB adds its own.
+  EXPECT_LT(es["platform_roll_rmse_deg"].get<double>(), 0.6);
+  EXPECT_LT(es["platform_pitch_rmse_deg"].get<double>(), 0.6);
   // estimates.csv: a 50 Hz row per output with the named columns.
   std::ifstream csv(seq + "_replay_error_state/estimates.csv");
   std::string header;
   std::getline(csv, header);
   EXPECT_EQ(header.rfind("t_ns,status,px,py,pz,qw,qx,qy,qz,raw_t_ns,", 0), 0u) << header;
-  EXPECT_NE(header.find("leg_angle_deg,platform_roll_deg,platform_pitch_deg"), std::string::npos);
+  EXPECT_NE(header.find("leg_angle_deg,platform_roll_deg,platform_pitch_deg,vx,vy,vz"), std::string::npos);
+}
+
+TEST(FprReplayCli, LegAngleAndPlatformAttitudeOnOtherLegs) {
+  // Other legs, so other joint axes and other camera views of the marker.
+  for (const char* leg : {"1", "2"}) {
+    const std::string seq =
+        Flight(std::string("flight_leg") + leg, "paper-like", std::string("--duration 6 --seed 5 --leg ") + leg);
+    const nlohmann::json m = Replay(seq, "error_state");
+    EXPECT_LT(m["leg_angle_rmse_deg"].get<double>(), 0.5) << leg;
+    EXPECT_LT(m["platform_roll_rmse_deg"].get<double>(), 0.6) << leg;
+    EXPECT_LT(m["platform_pitch_rmse_deg"].get<double>(), 0.6) << leg;
+    EXPECT_LT(m["filtered"]["x_rmse_m"].get<double>(), 0.01) << leg;
+  }
 }
 
 TEST(FprReplayCli, FivePercentWrongDetectionsAreRejected) {

@@ -60,7 +60,8 @@ TEST(RelativePoseMeasurement, ComposesEquation14AndPropagatesTheCovariance) {
 }
 
 // A flight: the body rocks as under a tuned attitude loop (1-3 Hz, 5-10
-// degrees), the leg drifts slowly, the platform stays level.
+// degrees), the leg drifts slowly about its joint (B on a circle about the
+// joint's axis), the platform stays level.
 struct Flight {
   double duration_s = 20;
   double gyro_sigma = 0.01;  // rad/s per sample at 250 Hz
@@ -73,11 +74,19 @@ struct Flight {
   unsigned seed = 1;
 };
 
+model::JointDescription TestJoint() {
+  model::JointDescription j;
+  j.p_PA = Eigen::Vector3d(0.2, 0.1, 0);
+  j.axis_P = Eigen::Vector3d::UnitY();
+  return j;
+}
+
 Pose TruthAt(double t) {
   const Eigen::Vector3d rpy(8 * kDeg * std::sin(2 * kPi * 1.3 * t), 6 * kDeg * std::sin(2 * kPi * 2.1 * t + 1),
                             0.4 + 5 * kDeg * std::sin(2 * kPi * 0.7 * t));
-  const double leg = 0.05 * std::sin(2 * kPi * 0.1 * t);
-  return PoseFromPositionQuaternion(Eigen::Vector3d(0.6 + leg, 0.1, -0.9 + 0.5 * leg),
+  // The leg of length 0.8 at 50 +- 6 degrees below the platform, about y_P.
+  const double leg = (50 + 6 * std::sin(2 * kPi * 0.1 * t)) * kDeg;
+  return PoseFromPositionQuaternion(TestJoint().p_PA + 0.8 * Eigen::Vector3d(std::cos(leg), 0, -std::sin(leg)),
                                     Eigen::Quaterniond(RotationFromRollPitchYaw(rpy)));
 }
 
@@ -96,6 +105,7 @@ struct Result {
   std::vector<FilterStatus> status;  // at each 50 Hz output
   int injected = 0;                  // wrong detections put in
   double max_error_m = 0;
+  double velocity_rmse = 0, speed_rms = 0;  // of v_PB_P, and of its truth
 };
 
 Result Fly(const Flight& f, RelativePoseFilterConfig config) {
@@ -164,12 +174,17 @@ Result Fly(const Flight& f, RelativePoseFilterConfig config) {
         const auto err = ErrorOf(e.X_PB, TruthAt(ts));
         r.filtered_rmse.array() += err.array().square();
         r.max_error_m = std::max(r.max_error_m, err.head<3>().norm());
+        const Eigen::Vector3d v = (TruthAt(ts + 1e-5).translation() - TruthAt(ts - 1e-5).translation()) / 2e-5;
+        r.velocity_rmse += (e.v_PB_P - v).squaredNorm();
+        r.speed_rms += v.squaredNorm();
         ++out_n;
       }
     }
   }
   r.raw_rmse = (r.raw_rmse / std::max(1, raw_n)).cwiseSqrt();
   r.filtered_rmse = (r.filtered_rmse / std::max(1, out_n)).cwiseSqrt();
+  r.velocity_rmse = std::sqrt(r.velocity_rmse / std::max(1, out_n));
+  r.speed_rms = std::sqrt(r.speed_rms / std::max(1, out_n));
   r.counters = filter.counters();
   return r;
 }
@@ -188,6 +203,7 @@ void Print(const char* what, const Result& r) {
 RelativePoseFilterConfig Form(FilterForm form) {
   RelativePoseFilterConfig c;
   c.form = form;
+  c.leg_joint = TestJoint();  // the paper form does not use it
   return c;
 }
 
@@ -208,6 +224,67 @@ TEST(RelativePoseFilter, BothFormsBeatRawVisionOnEveryAxisAndErrorStateIsNoWorse
     EXPECT_LE(es.filtered_rmse(k), 1.05 * paper.filtered_rmse(k)) << "axis " << k;
   }
   EXPECT_EQ(es.counters.rejected_outliers + es.counters.rejected_gate, 0);
+  // The velocity state follows the leg's motion (the paper form has none):
+  // its error is well below that of v = 0 (the truth's RMS). 0.69 of it
+  // here, where the vision noise (1 cm) is three times the real one's.
+  std::printf("v_PB_P: RMSE %.1f mm/s, the truth's RMS %.1f mm/s\n", 1e3 * es.velocity_rmse, 1e3 * es.speed_rms);
+  EXPECT_LT(es.velocity_rmse, 0.8 * es.speed_rms);
+  // Without the leg joint the error-state form keeps the paper's constant p.
+  RelativePoseFilterConfig no_joint = es_config;
+  no_joint.leg_joint.reset();
+  const Result constant_p = Fly(flight, no_joint);
+  EXPECT_EQ(constant_p.velocity_rmse, constant_p.speed_rms);  // v_PB_P stays zero
+  for (int k = 0; k < 3; ++k) EXPECT_LT(es.filtered_rmse(k), constant_p.filtered_rmse(k)) << "axis " << k;
+}
+
+// The error-state covariance propagation (its F blocks: dp from dv, dtheta
+// from dbias and the rotation's transport) against errors sampled from the
+// initial covariance and propagated through the true dynamics, noise-free.
+TEST(RelativePoseFilter, ErrorStatePropagationMatchesSampledErrors) {
+  RelativePoseFilterConfig c = Form(FilterForm::kErrorState);
+  c.measurement_position_sigma = c.measurement_rotation_sigma = 0;
+  c.rotation_random_walk = c.velocity_random_walk = 1e-12;
+  c.velocity_position_random_walk = c.gyro_bias_random_walk = 0;
+  c.initial_velocity_sigma = 0.05;
+  c.initial_gyro_bias_sigma = 0.05;
+  RelativePoseFilter f(c);
+  std::mt19937 rng(7);
+  RelativePose m;
+  m.X_PB = TruthAt(0);
+  Matrix6d A = Matrix6d::Random();
+  m.covariance = 1e-4 * (A * A.transpose() + 0.1 * Matrix6d::Identity());
+  f.AddGyro(0, Eigen::Vector3d::Zero());
+  ASSERT_EQ(f.AddMeasurement(0, m), MeasurementOutcome::kInitialized);
+  const Eigen::Vector3d w(0.9, -0.6, 1.4);
+  const TimeNs t1 = 400'000'000;
+  for (TimeNs t = 4'000'000; t <= t1; t += 4'000'000) f.AddGyro(t, w);
+  const FilterEstimate e = f.Estimate(t1);
+  const double T = SecondsFromNs(t1);
+  // Sampled: [dp, dtheta] ~ R, dbias, dv ~ their initial sigmas.
+  const Eigen::LLT<Matrix6d> L(m.covariance);
+  std::normal_distribution<double> n(0, 1);
+  const auto randn3 = [&] { return Eigen::Vector3d(n(rng), n(rng), n(rng)); };
+  Matrix6d sample = Matrix6d::Zero();
+  const int N = 20000;
+  for (int i = 0; i < N; ++i) {
+    Eigen::Matrix<double, 6, 1> z;
+    z << randn3(), randn3();
+    const Eigen::Matrix<double, 6, 1> d = L.matrixL() * z;
+    const Eigen::Vector3d bias = c.initial_gyro_bias_sigma * randn3(), v = c.initial_velocity_sigma * randn3();
+    // The truth: rate w - bias (the filter's bias is 0), p moving at v.
+    const Eigen::Quaterniond q =
+        Eigen::Quaterniond(m.X_PB.linear()) * QuaternionExp(d.tail<3>()) * QuaternionExp((w - bias) * T);
+    Pose X;
+    X.linear() = q.toRotationMatrix();
+    X.translation() = m.X_PB.translation() + d.head<3>() + v * T;
+    const Eigen::Matrix<double, 6, 1> err = ErrorOf(X, e.X_PB);
+    sample += err * err.transpose() / N;
+  }
+  const double rel = (sample - e.covariance).norm() / e.covariance.norm();
+  std::printf("propagated covariance vs sampled errors: relative difference %.3f\n", rel);
+  EXPECT_LT(rel, 0.05);
+  // And the velocity state does couple: the position variance grew by T^2 sigma_v^2.
+  EXPECT_GT(e.covariance(0, 0), m.covariance(0, 0) + 0.5 * T * T * c.initial_velocity_sigma * c.initial_velocity_sigma);
 }
 
 TEST(RelativePoseFilter, TheGyroBiasIsEstimatedWhenAsked) {

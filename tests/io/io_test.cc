@@ -131,6 +131,44 @@ TEST(Sequence, WriteThenOpenGivesBackEverything) {
   EXPECT_LT((Compose(Compose(e.X_PM, Inverse(X_CM)), Inverse(e.X_BC)).matrix() - truth[0].matrix()).norm(), 1e-12);
 }
 
+TEST(Sequence, MocapRoundTripsAndInterpolates) {
+  const std::string dir = Fresh("seq_mocap");
+  const vision::CameraModel cam = test::ShippedCamera();
+  std::mt19937 rng(5);
+  std::vector<Pose> body, platform;
+  {
+    SequenceWriter w(dir, Meta(), cam, std::nullopt);
+    w.AddFrame(100, cv::Mat(cam.height, cam.width, CV_8UC1, cv::Scalar(0)));
+    for (int i = 0; i < 3; ++i) {
+      body.push_back(test::RandomMarkerPose(rng, 1.0, 30));
+      platform.push_back(test::RandomMarkerPose(rng, 1.0, 30));
+      w.AddMocap(100 + 10 * i, body.back(), platform.back());
+    }
+    EXPECT_THROW(w.AddMocap(120, body[0], platform[0]), std::invalid_argument);
+  }
+  const SequenceDataset d = SequenceDataset::Open(dir);
+  ASSERT_EQ(d.mocap().size(), 3u);
+  EXPECT_LT((d.mocap()[2].X_WB.matrix() - body[2].matrix()).norm(), 1e-14);
+  EXPECT_LT((d.MocapAt(110)->X_WP.matrix() - platform[1].matrix()).norm(), 1e-14);
+  const MocapSample mid = *d.MocapAt(105);
+  EXPECT_EQ(mid.t_ns, 105);
+  EXPECT_LT((mid.X_WP.translation() - 0.5 * (platform[0].translation() + platform[1].translation())).norm(), 1e-12);
+  const double half = RotationAngleBetween(Eigen::Quaterniond(body[0].linear()), Eigen::Quaterniond(body[1].linear()));
+  EXPECT_NEAR(RotationAngleBetween(Eigen::Quaterniond(mid.X_WB.linear()), Eigen::Quaterniond(body[0].linear())),
+              0.5 * half, 1e-9);
+  EXPECT_FALSE(d.MocapAt(99));
+  EXPECT_FALSE(d.MocapAt(121));
+  // A missing column is named.
+  std::ofstream(dir + "/mocap.csv") << "t_ns,b_px,b_py,b_pz,b_qw,b_qx,b_qy,b_qz,p_px\n1,0,0,0,1,0,0,0,0\n";
+  try {
+    SequenceDataset::Open(dir);
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("mocap.csv"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("p_py"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Sequence, BadDatasetsNameTheFileAndTheProblem) {
   const vision::CameraModel cam = test::ShippedCamera();
   ExpectError([] { (void)SequenceDataset::Open("/no/such/sequence"); }, "no such directory");

@@ -8,9 +8,11 @@
 //     (eq. 21). The measured quaternion is taken on the state's hemisphere and
 //     the quaternion is normalized after each step (eq. 16 asks for a unit
 //     quaternion; the additive update does not keep one).
-//   - kErrorState (default): the same model as an error-state filter on
-//     [dp (P), dtheta (B), gyro bias (optional)], the rotation propagated by
-//     the exact exponential and corrected on the tangent space.
+//   - kErrorState (default): an error-state filter on [dp (P), dtheta (B),
+//     gyro bias, dv (P)] (bias and velocity optional), the rotation propagated
+//     by the exact exponential and corrected on the tangent space. Where the
+//     paper holds p_PB constant between measurements, this form can carry its
+//     rate v_PB_P (constant-velocity model): the leg angle drifts smoothly.
 // Both keep a short history, so that a camera frame, stamped at its exposure
 // and delivered after later gyro samples, is applied at its own time and the
 // gyro re-applied after it. Measurements are gated by the paper's rule (10 cm,
@@ -26,10 +28,12 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "fpr/common/pose.h"
 #include "fpr/common/time.h"
 #include "fpr/estimation/relative_pose_measurement.h"
+#include "fpr/model/robot_description.h"
 
 namespace fpr::estimation {
 
@@ -41,9 +45,28 @@ const char* ToString(FilterForm form);
 struct RelativePoseFilterConfig {
   FilterForm form = FilterForm::kErrorState;
   bool estimate_gyro_bias = true;  // error-state form only
+  // Error-state form with `leg_joint` set: estimate v_PB_P and propagate
+  // p_PB with it, the acceleration noise along the tangent of B's circle
+  // about the joint. With the random walk of the paper's constant-p model
+  // alone, the error-state form's position RMSE on paper-like flights was
+  // 3-10 % above the paper form's; with this model, 35-70 % below it.
+  // Without the joint the model stays constant-p: an isotropic
+  // constant-velocity model was measured too, and it trades the error along
+  // the leg's axis (1.4x the paper form's) for the one in the leg's plane
+  // (0.4x).
+  bool estimate_velocity = true;
   // Process noise, as continuous-time densities.
   double position_random_walk = 0.02;  // m / sqrt(s): p_PB drifts with the leg angle (paper: "slow")
   double rotation_random_walk = 0.02;  // rad / sqrt(s): gyro noise, unmodelled rotation
+  // With the velocity state: white acceleration of p_PB along the leg's
+  // circle (m / s^2 / sqrt(s); 0.1 m/s^2 held for 1 s), and the position
+  // random walk above is replaced by the second one (leg flex, joint play).
+  double velocity_random_walk = 0.1;
+  double velocity_position_random_walk = 0.005;  // m / sqrt(s)
+  double initial_velocity_sigma = 0.05;          // m / s
+  // The quadrotor's leg joint (centre A_i and unit axis y_Li in P), when
+  // known: B moves on a circle about the axis (the leg is rigid).
+  std::optional<model::JointDescription> leg_joint;
   // The bias state sees w_WB_B - w_PB_B: the gyro's bias and also the
   // platform's own rotation, which the paper's hypothesis neglects. A walk
   // fast enough to follow the platform (0.03) cut the rotation RMSE of a
@@ -99,6 +122,7 @@ struct FilterEstimate {
   Pose X_PB = Pose::Identity();
   Matrix6d covariance = Matrix6d::Identity();  // [dp (P), dtheta (B)]
   Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_PB_P = Eigen::Vector3d::Zero();  // zero unless estimated
 };
 
 class RelativePoseFilter {
@@ -127,9 +151,10 @@ class RelativePoseFilter {
     Eigen::Vector3d p = Eigen::Vector3d::Zero();            // p_PB
     Eigen::Quaterniond q = Eigen::Quaterniond::Identity();  // q_PB
     Eigen::Vector3d bias = Eigen::Vector3d::Zero();
+    Eigen::Vector3d v = Eigen::Vector3d::Zero();  // v_PB_P
     // kPaper: the 7x7 covariance of [p, q] in the top-left corner;
-    // kErrorState: of [dp, dtheta, dbias].
-    Eigen::Matrix<double, 9, 9> P = Eigen::Matrix<double, 9, 9>::Identity();
+    // kErrorState: of [dp, dtheta, dbias, dv] (unused blocks stay zero).
+    Eigen::Matrix<double, 12, 12> P = Eigen::Matrix<double, 12, 12>::Identity();
   };
 
  private:
@@ -151,6 +176,7 @@ class RelativePoseFilter {
   GyroRecord& Record(int age);
 
   RelativePoseFilterConfig config_;
+  bool velocity_ = false;  // the velocity state is in use
   FilterCounters counters_;
   State state_;  // at the newest of: last gyro sample, last measurement
   bool initialized_ = false;

@@ -6,6 +6,9 @@
 //   DIR/extrinsics.yaml  X_BC and X_PM (optional for vision-only sequences)
 //   DIR/images.csv       t_ns,file   (file relative to DIR, e.g. images/000000.png)
 //   DIR/groundtruth.csv  t_ns,px,py,pz,qw,qx,qy,qz = X_PB (optional)
+//   DIR/mocap.csv        t_ns,b_px..b_qz,p_px..p_qz = X_WB, X_WP (optional): a motion-capture
+//                        system's view (the simulator's truth), for hand-eye calibration and
+//                        the platform's attitude
 //   DIR/imu.csv          t_ns,wx,wy,wz,roll,pitch,yaw[,vx,vy,vz] (optional): gyro w_WB_B (rad/s),
 //                        the autopilot's attitude (rad, in its own level frame), body velocity (m/s)
 //   DIR/robot.yaml       the robot description (optional; meta.yaml's drone.leg says which leg)
@@ -57,10 +60,16 @@ struct PoseSample {
   Pose X = Pose::Identity();
 };
 
+struct MocapSample {
+  TimeNs t_ns = 0;
+  Pose X_WB = Pose::Identity();
+  Pose X_WP = Pose::Identity();
+};
+
 class SequenceDataset {
  public:
   // Reads and checks meta.yaml, camera.yaml, images.csv and, when present,
-  // extrinsics.yaml and groundtruth.csv. Throws ConfigError naming the file,
+  // extrinsics.yaml, groundtruth.csv, imu.csv and mocap.csv. Throws ConfigError naming the file,
   // line and key (stamps must increase; listed images must exist).
   static SequenceDataset Open(const std::string& dir);
 
@@ -71,6 +80,7 @@ class SequenceDataset {
   const std::vector<SequenceFrame>& frames() const { return frames_; }
   const std::vector<PoseSample>& groundtruth() const { return groundtruth_; }  // X_PB
   const std::vector<ImuSample>& imu() const { return imu_; }
+  const std::vector<MocapSample>& mocap() const { return mocap_; }
   // DIR/robot.yaml when the sequence has one, else empty.
   const std::string& robot_file() const { return robot_file_; }
   std::string ImagePath(const SequenceFrame& frame) const { return dir_ + "/" + frame.file; }
@@ -81,6 +91,9 @@ class SequenceDataset {
   // X_CM = X_CB X_BP X_PM at `t_ns` (eq. 14 read backwards), from the ground
   // truth and the extrinsics; nullopt when either is missing.
   std::optional<Pose> CameraToMarkerAt(TimeNs t_ns) const;
+  // X_WB and X_WP at `t_ns`, interpolated as GroundTruthAt; nullopt outside
+  // the samples or without mocap.csv.
+  std::optional<MocapSample> MocapAt(TimeNs t_ns) const;
 
  private:
   std::string dir_;
@@ -90,6 +103,7 @@ class SequenceDataset {
   std::vector<SequenceFrame> frames_;
   std::vector<PoseSample> groundtruth_;
   std::vector<ImuSample> imu_;
+  std::vector<MocapSample> mocap_;
   std::string robot_file_;
 };
 
@@ -105,6 +119,7 @@ class SequenceWriter {
   void AddFrame(TimeNs t_ns, const cv::Mat& gray);
   void AddGroundTruth(TimeNs t_ns, const Pose& X_PB);
   void AddImu(const ImuSample& sample);
+  void AddMocap(TimeNs t_ns, const Pose& X_WB, const Pose& X_WP);
   // Copies a robot description into the dataset as robot.yaml.
   void CopyRobotFile(const std::string& path);
   int frames() const { return frames_; }
@@ -115,6 +130,8 @@ class SequenceWriter {
   CsvWriter images_;
   std::optional<CsvWriter> groundtruth_;
   std::optional<CsvWriter> imu_;
+  std::optional<CsvWriter> mocap_;
+  TimeNs last_mocap_ = 0;
   bool imu_velocity_ = false;
   TimeNs last_imu_ = 0;
   int frames_ = 0;
