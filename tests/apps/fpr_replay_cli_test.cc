@@ -76,6 +76,37 @@ TEST(FprReplayCli, PaperLikeFlightMeetsTheTargetsWithBothForms) {
   EXPECT_NE(header.find("leg_angle_deg,platform_roll_deg,platform_pitch_deg,vx,vy,vz"), std::string::npos);
 }
 
+TEST(FprReplayCli, TheShippedConfigFileHoldsTheDefaultsAndBadKeysAreNamed) {
+  const std::string seq = Flight("flight_config", "paper-like", "--duration 3 --seed 2");
+  const std::string shipped = std::string(FPR_SOURCE_DIR) + "/data/filters/relative-pose-filter.yaml";
+  const auto run = [&](const std::string& args, const std::string& out) {
+    return RunTool("fpr-replay", "--sequence " + seq + " --out " + seq + out + " " + args);
+  };
+  ASSERT_EQ(run("", "_default").exit_code, 0);
+  const CommandResult with_file = run("--config " + shipped, "_file");
+  ASSERT_EQ(with_file.exit_code, 0) << with_file.err;
+  // Same estimates, byte for byte: the file documents the real defaults.
+  EXPECT_EQ(fpr::test::ReadTextFile(seq + "_default/estimates.csv"),
+            fpr::test::ReadTextFile(seq + "_file/estimates.csv"));
+  // A setting does change them.
+  const std::string changed = seq + "_changed.yaml";
+  std::ofstream(changed) << "form: paper\n";
+  ASSERT_EQ(run("--config " + changed, "_changed").exit_code, 0);
+  EXPECT_NE(fpr::test::ReadTextFile(seq + "_default/estimates.csv"),
+            fpr::test::ReadTextFile(seq + "_changed/estimates.csv"));
+  // An unknown key and a bad value: the file and the key named, exit 2.
+  const std::string bad = seq + "_bad.yaml";
+  std::ofstream(bad) << "gate_chi: 3\n";
+  CommandResult r = run("--config " + bad, "_bad");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("_bad.yaml"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("gate_chi"), std::string::npos) << r.err;
+  std::ofstream(bad) << "lost_after_s: -1\n";
+  r = run("--config " + bad, "_bad");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("lost_after_s"), std::string::npos) << r.err;
+}
+
 TEST(FprReplayCli, LegAngleAndPlatformAttitudeOnOtherLegs) {
   // Other legs, so other joint axes and other camera views of the marker.
   for (const char* leg : {"1", "2"}) {
