@@ -46,6 +46,7 @@ add_subdirectory(model)
 add_subdirectory(vision)
 add_subdirectory(io)
 add_subdirectory(estimation)
+add_subdirectory(control)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

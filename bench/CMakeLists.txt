@@ -21,3 +21,8 @@ fpr_set_warnings(fpr-bench-vision)
 add_executable(fpr-bench-estimation estimation_bench.cc)
 target_link_libraries(fpr-bench-estimation PRIVATE fpr::estimation benchmark::benchmark)
 fpr_set_warnings(fpr-bench-estimation)
+
+add_executable(fpr-bench-control control_bench.cc)
+target_link_libraries(fpr-bench-control PRIVATE fpr::control benchmark::benchmark)
+target_compile_definitions(fpr-bench-control PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-bench-control)

@@ -72,3 +72,16 @@ fpr_add_test(estimation_relative_pose_filter_test SOURCES estimation/relative_po
 fpr_add_test(estimation_reconstruction_test SOURCES estimation/reconstruction_test.cc DEPS fpr::estimation fpr_test_support)
 fpr_add_test(apps_fpr_replay_cli_test SOURCES apps/fpr_replay_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_replay_cli_test fpr-replay fpr-synth-sequence)
+fpr_add_test(control_interaction_vs_mujoco_test SOURCES control/interaction_vs_mujoco_test.cc
+  DEPS fpr::control fpr::sim fpr_test_support)
+fpr_add_test(control_law_test SOURCES control/control_law_test.cc DEPS fpr::control fpr_test_support)
+get_target_property(_control_sources fpr_control SOURCES)
+list(TRANSFORM _control_sources PREPEND "${PROJECT_SOURCE_DIR}/control/")
+fpr_add_test(control_no_allocation_test
+  SOURCES control/no_allocation_test.cc support/random_robot.cc ${_common_sources} ${_model_sources}
+    ${_control_sources}
+  DEPS Eigen3::Eigen yaml-cpp)
+target_include_directories(control_no_allocation_test PRIVATE
+  ${PROJECT_SOURCE_DIR}/common/include ${PROJECT_SOURCE_DIR}/model/include ${PROJECT_SOURCE_DIR}/control/include)
+target_compile_definitions(control_no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+target_compile_options(control_no_allocation_test PRIVATE -UNDEBUG)

@@ -1,0 +1,61 @@
+// The control step (kinematics, dynamics, observer, law, eq. 29 per
+// quadrotor) must not touch the heap once constructed: it runs at 50 Hz on
+// board. Compiled with the model and control sources under
+// EIGEN_RUNTIME_NO_MALLOC, so that an Eigen allocation inside aborts.
+#ifndef EIGEN_RUNTIME_NO_MALLOC
+#error "this test must be compiled with EIGEN_RUNTIME_NO_MALLOC"
+#endif
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "../support/random_robot.h"
+#include "fpr/control/impedance_controller.h"
+#include "fpr/control/thrust_command.h"
+#include "fpr/control/wrench_observer.h"
+
+namespace fpr::control {
+namespace {
+
+TEST(ControlNoAllocationDeathTest, TheGuardIsLive) {
+  EXPECT_DEATH(
+      {
+        Eigen::internal::set_is_malloc_allowed(false);
+        Eigen::VectorXd v(32);
+        v.setZero();
+      },
+      "");
+}
+
+TEST(ControlNoAllocation, AControlStepForThreeToSixLegs) {
+  std::mt19937 rng(5);
+  for (int legs = 3; legs <= 6; ++legs) {
+    const model::RobotModel model(test::RandomRobot(legs, rng));
+    model::ModelWorkspace ws(model);
+    WrenchObserver observer(model, ObserverGains{});
+    ImpedanceController law(model, ImpedanceGains{});
+    const Eigen::VectorXd q = test::RandomConfiguration(model, rng), q_d = model.NominalConfiguration();
+    const Eigen::VectorXd nu = test::RandomVelocity(model, rng), zero = Eigen::VectorXd::Zero(model.nv());
+    Eigen::VectorXd tau = zero;
+    int ok = 0;
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int k = 0; k < 3; ++k) {
+      model.ComputeKinematics(q, ws);
+      model.ComputeDynamics(q, nu, ws);
+      const Eigen::VectorXd& est = observer.Update(20'000'000 * k, nu, ws, tau);
+      ok += law.Compute(q, nu, ws, q_d, zero, zero, est, zero) == ControlStatus::kOk;
+      model::RobotModel::ActuationWrench(ws.J, law.thrust_forces(), tau);
+      for (int i = 0; i < legs; ++i) {
+        const AttitudeThrust a = AttitudeThrustFromForce(law.thrust_forces().segment<3>(3 * i), 0.3, ThrustLimits{});
+        EXPECT_TRUE(a.q_FB.coeffs().allFinite());
+        EXPECT_TRUE(AttitudeInOnboardFrame(a.q_FB, 0.1, 0.2).coeffs().allFinite());
+      }
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(ok, 3) << legs;
+  }
+}
+
+}  // namespace
+}  // namespace fpr::control
