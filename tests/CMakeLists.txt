@@ -85,3 +85,4 @@ target_include_directories(control_no_allocation_test PRIVATE
   ${PROJECT_SOURCE_DIR}/common/include ${PROJECT_SOURCE_DIR}/model/include ${PROJECT_SOURCE_DIR}/control/include)
 target_compile_definitions(control_no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(control_no_allocation_test PRIVATE -UNDEBUG)
+fpr_add_test(sim_closed_loop_test SOURCES sim/closed_loop_test.cc DEPS fpr::sim fpr_test_support)

@@ -42,6 +42,13 @@ AttitudeThrust AttitudeThrustFromForce(const Eigen::Vector3d& f, double yaw_d, c
 // desired yaw in O_i is yaw_O + (yaw_d_F - yaw_F), roll and pitch unchanged.
 Eigen::Quaterniond AttitudeInOnboardFrame(const Eigen::Quaterniond& q_FB_d, double yaw_O, double yaw_F);
 
+// What a PX4 autopilot takes in offboard attitude mode (SET_ATTITUDE_TARGET):
+// an attitude in its own level frame O_i and a normalized thrust.
+struct AutopilotCommand {
+  Eigen::Quaterniond q_OB = Eigen::Quaterniond::Identity();
+  double thrust = 0;  // normalized, [0, 1]
+};
+
 // The motors' static thrust curve, PX4's THR_MDL_FAC model: thrust =
 // max_thrust_n ((1 - k) u + k u^2) for the normalized command u in [0, 1].
 struct ThrustCurve {

@@ -1,0 +1,58 @@
+#include "fpr/control/centralized_controller.h"
+
+#include <cmath>
+
+#include "fpr/common/pose.h"
+
+namespace fpr::control {
+
+CentralizedController::CentralizedController(const model::RobotModel& model, const CentralizedControllerConfig& config)
+    : model_(model),
+      config_(config),
+      ws_(model),
+      observer_(model, config.observer),
+      law_(model, config.impedance),
+      curve_{config.limits.max_thrust_n, config.thrust_curve_factor},
+      tau_applied_(Eigen::VectorXd::Zero(model.nv())),
+      f_applied_(Eigen::VectorXd::Zero(3 * model.num_legs())),
+      zero_(Eigen::VectorXd::Zero(model.nv())),
+      commands_(static_cast<std::size_t>(model.num_legs())),
+      attitude_thrust_(static_cast<std::size_t>(model.num_legs())) {}
+
+double CentralizedController::FacingYaw(const Eigen::Vector3d& p_WB, const Eigen::Vector3d& p_WP) {
+  const Eigen::Vector3d d = p_WP - p_WB;
+  return std::atan2(d.y(), d.x());
+}
+
+ControlStatus CentralizedController::Step(TimeNs t_ns, const Eigen::Ref<const Eigen::VectorXd>& q,
+                                          const Eigen::Ref<const Eigen::VectorXd>& nu,
+                                          const std::vector<QuadrotorMeasurement>& quads, const ControlReference& ref) {
+  const int n = model_.num_legs();
+  model_.ComputeKinematics(q, ws_);
+  model_.ComputeDynamics(q, nu, ws_);
+  // The actuation since the last step: the commanded thrust magnitudes along
+  // the quadrotors' actual thrust axes (what the paper shares, section 4.2).
+  for (int i = 0; i < n; ++i) {
+    f_applied_.segment<3>(3 * i) = attitude_thrust_[static_cast<std::size_t>(i)].thrust_n *
+                                   (quads[static_cast<std::size_t>(i)].q_WB * Eigen::Vector3d::UnitZ());
+  }
+  model::RobotModel::ActuationWrench(ws_.J, f_applied_, tau_applied_);
+  const Eigen::VectorXd& tau_e_hat = observer_.Update(t_ns, nu, ws_, tau_applied_);
+  const ControlStatus status = law_.Compute(q, nu, ws_, ref.q_d, ref.nu_d, ref.nudot_d,
+                                            config_.use_wrench_estimate ? tau_e_hat : zero_, ref.tau_e_d);
+  if (status != ControlStatus::kOk) return status;
+  const Eigen::Vector3d p_WP = q.head<3>();
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const double yaw_d = FacingYaw(ws_.p_WB.segment<3>(3 * i), p_WP);
+    AttitudeThrust& a = attitude_thrust_[k];
+    a = AttitudeThrustFromForce(law_.thrust_forces().segment<3>(3 * i), yaw_d, config_.limits);  // eq. 29
+    if (a.saturated()) ++saturations_;
+    const double yaw_W = RollPitchYawFromRotation(quads[k].q_WB.toRotationMatrix()).z();
+    commands_[k].q_OB = AttitudeInOnboardFrame(a.q_FB, quads[k].yaw_O, yaw_W);  // eq. 30
+    commands_[k].thrust = curve_.Normalized(a.thrust_n);
+  }
+  return status;
+}
+
+}  // namespace fpr::control

@@ -1,0 +1,78 @@
+// The flying parallel robot in MuJoCo as the simulator's plant (issue 5): the
+// platform on a free joint, the legs on their hinges, each quadrotor a rigid
+// body with its own inertia on a ball joint at its leg's tip (its centre of
+// mass, so the joint passes no torque), four rotors each (thrust along z_B and
+// drag torque at the rotor positions, first-order motor lag, saturation),
+// gravity and a ground plane. MuJoCo integrates all of it with its own
+// algorithms: our model (fpr::model) is not used here, so its errors are not
+// hidden.
+//
+// FlightWorld converts at this boundary: our q (7 + n) and nu (6 + n) from
+// MuJoCo's qpos/qvel (which interleave the legs' hinges with the quadrotors'
+// ball joints), quadrotor poses and rates, rotor commands.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fpr/common/pose.h"
+#include "fpr/model/robot_description.h"
+#include "fpr/sim/mujoco_model.h"
+#include "fpr/sim/px4_vehicle.h"
+
+namespace fpr::sim {
+
+struct FlightWorldOptions {
+  double timestep = 0.002;  // s, MuJoCo's step (semi-implicit Euler)
+  VehicleParams vehicle;
+  bool ground = true;
+};
+
+// The MJCF of that world. Robot geoms collide with the world's objects (the
+// ground, boards) but not with each other.
+std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWorldOptions& options);
+
+struct QuadrotorState {
+  Pose X_WB = Pose::Identity();
+  Eigen::Vector3d w_WB_B = Eigen::Vector3d::Zero();  // what a perfect gyro reads
+  Eigen::Vector3d v_WB_W = Eigen::Vector3d::Zero();
+};
+
+class FlightWorld {
+ public:
+  FlightWorld(const model::RobotDescription& robot, const FlightWorldOptions& options);
+
+  // Places the robot at configuration q (7 + n) at rest, each quadrotor level
+  // with ZYX yaw yaw_W[i] in W, rotors at `rotor_thrust_n` each (the motor
+  // state, so that no lag transient starts the run).
+  void Reset(const Eigen::VectorXd& q, const std::vector<double>& yaw_W, double rotor_thrust_n);
+
+  // Our coordinates (fpr::model's): q = [p_WP, q_WP, theta], nu = [v_WP_W, w_WP_P, thetadot].
+  void ReadState(Eigen::Ref<Eigen::VectorXd> q, Eigen::Ref<Eigen::VectorXd> nu) const;
+  QuadrotorState Quadrotor(int i) const;
+  // Actual rotor thrusts (after the motors' lag), N.
+  Eigen::Vector4d RotorThrusts(int i) const;
+
+  void SetRotorCommands(int i, const Eigen::Vector4d& thrust_n);
+  // An external wrench on the platform (force and moment in W, at P) held
+  // until changed.
+  void SetPlatformWrench(const Eigen::Vector3d& force_W, const Eigen::Vector3d& moment_W);
+
+  void Step();  // one MuJoCo step
+  double time() const;
+  int num_legs() const { return n_; }
+  const mjModel* model() const { return mj_.model(); }
+  mjData* data() const { return mj_.data(); }
+
+ private:
+  int n_;
+  MujocoModel mj_;
+  int platform_body_ = 0;
+  int platform_qpos_ = 0, platform_qvel_ = 0;
+  std::vector<int> leg_qpos_, leg_qvel_, quad_body_, quad_qpos_, quad_qvel_, rotor_actuator_;
+  Eigen::Vector3d platform_force_ = Eigen::Vector3d::Zero(), platform_moment_ = Eigen::Vector3d::Zero();
+};
+
+}  // namespace fpr::sim

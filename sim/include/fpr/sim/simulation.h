@@ -1,0 +1,79 @@
+// The closed loop of the simulator: MuJoCo's robot (FlightWorld), one
+// PX4-like autopilot per quadrotor at 250 Hz with its own level frame O_i
+// (a yaw offset and a slow drift, as a real autopilot's heading has), and the
+// centralized interaction controller at 50 Hz on ground truth. Sensors are
+// the truth here; the vision-in-the-loop simulation (issue 6) adds theirs.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "fpr/common/time.h"
+#include "fpr/control/centralized_controller.h"
+#include "fpr/model/robot_model.h"
+#include "fpr/sim/flight_world.h"
+#include "fpr/sim/px4_vehicle.h"
+
+namespace fpr::sim {
+
+struct SimulationConfig {
+  FlightWorldOptions world;
+  control::CentralizedControllerConfig controller;  // limits default to the robot file's
+  double control_rate_hz = 50;
+  double autopilot_rate_hz = 250;
+  // O_i: autopilot i's level frame is W turned by yaw_offset_rad[i] (cycled
+  // if shorter than n) and drifting at yaw_drift_rad_s.
+  std::vector<double> yaw_offset_rad = {0.7, -1.9, 2.6};
+  double yaw_drift_rad_s = 0.002;
+};
+
+// One record per control step.
+struct SimulationSample {
+  double t = 0;
+  Eigen::VectorXd q, nu;          // the truth
+  Eigen::VectorXd q_d, nu_d;      // the reference
+  Eigen::VectorXd tau_e_hat;      // the observer's estimate
+  Eigen::VectorXd thrust_n;       // commanded thrust magnitudes, n
+  Eigen::VectorXd thrust_forces;  // f of eq. 12, 3n (W)
+  long saturations = 0;           // controller (eq. 29) and autopilots (mixer), so far
+};
+
+class Simulation {
+ public:
+  Simulation(const model::RobotDescription& robot, const SimulationConfig& config);
+
+  // Robot at q (7 + n) at rest, each quadrotor level facing the platform,
+  // the rotors at hover thrust.
+  void Reset(const Eigen::VectorXd& q0);
+
+  // Called before each control step with the time (s); fills the reference.
+  using ReferenceFn = std::function<void(double t, control::ControlReference& reference)>;
+  // Runs for `seconds`; `record` gets each control step's sample.
+  void Run(double seconds, const ReferenceFn& reference, const std::function<void(const SimulationSample&)>& record);
+
+  FlightWorld& world() { return world_; }
+  const model::RobotModel& model() const { return model_; }
+  const control::CentralizedController& controller() const { return controller_; }
+  long autopilot_saturations() const;
+  double time() const { return world_.time(); }
+
+ private:
+  double YawOffset(int i, double t) const;
+
+  model::RobotModel model_;
+  SimulationConfig config_;
+  FlightWorld world_;
+  control::CentralizedController controller_;
+  std::vector<Px4LikeVehicle> vehicles_;
+  std::vector<control::QuadrotorMeasurement> measurements_;
+  control::ControlReference reference_;
+  Eigen::VectorXd q_, nu_;
+  SimulationSample sample_;
+};
+
+// The controller's configuration with the robot file's thrust limits.
+control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot);
+
+}  // namespace fpr::sim

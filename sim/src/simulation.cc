@@ -1,0 +1,107 @@
+#include "fpr/sim/simulation.h"
+
+#include <cmath>
+
+#include "fpr/model/statics.h"
+
+namespace fpr::sim {
+
+control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot) {
+  control::CentralizedControllerConfig c;
+  c.limits.min_thrust_n = robot.thrust_min;
+  c.limits.max_thrust_n = robot.thrust_max;
+  return c;
+}
+
+Simulation::Simulation(const model::RobotDescription& robot, const SimulationConfig& config)
+    : model_(robot),
+      config_(config),
+      world_(robot, config.world),
+      controller_(model_, config.controller),
+      q_(model_.nq()),
+      nu_(model_.nv()) {
+  for (int i = 0; i < model_.num_legs(); ++i) {
+    vehicles_.emplace_back(config.world.vehicle, robot.thrust_min, robot.thrust_max);
+  }
+  measurements_.resize(static_cast<std::size_t>(model_.num_legs()));
+  const int nv = model_.nv();
+  reference_.q_d = model_.NominalConfiguration();
+  reference_.nu_d = reference_.nudot_d = reference_.tau_e_d = Eigen::VectorXd::Zero(nv);
+}
+
+double Simulation::YawOffset(int i, double t) const {
+  const auto& o = config_.yaw_offset_rad;
+  const double base = o.empty() ? 0.0 : o[static_cast<std::size_t>(i) % o.size()];
+  return base + config_.yaw_drift_rad_s * t;
+}
+
+long Simulation::autopilot_saturations() const {
+  long s = 0;
+  for (const Px4LikeVehicle& v : vehicles_) s += v.saturation_count();
+  return s;
+}
+
+void Simulation::Reset(const Eigen::VectorXd& q0) {
+  model::ModelWorkspace ws(model_);
+  model_.ComputeIgm(q0, ws);
+  std::vector<double> yaw(static_cast<std::size_t>(model_.num_legs()));
+  for (int i = 0; i < model_.num_legs(); ++i) {
+    yaw[static_cast<std::size_t>(i)] =
+        control::CentralizedController::FacingYaw(ws.p_WB.segment<3>(3 * i), q0.head<3>());
+  }
+  const model::StaticThrusts st = model::ComputeStaticThrusts(model_, q0);
+  world_.Reset(q0, yaw, st.magnitude.mean() / 4);
+  for (Px4LikeVehicle& v : vehicles_) v.Reset();
+}
+
+void Simulation::Run(double seconds, const ReferenceFn& reference,
+                     const std::function<void(const SimulationSample&)>& record) {
+  const int n = model_.num_legs();
+  const double dt_ap = 1.0 / config_.autopilot_rate_hz;
+  const int physics_per_ap = std::max(1, static_cast<int>(std::lround(dt_ap / config_.world.timestep)));
+  const int ap_per_control =
+      std::max(1, static_cast<int>(std::lround(config_.autopilot_rate_hz / config_.control_rate_hz)));
+  const double t_end = world_.time() + seconds - 1e-9;
+  int ap_step = 0;
+  while (world_.time() < t_end) {
+    const double t = world_.time();
+    if (ap_step % ap_per_control == 0) {
+      // Control step: the truth in, a command per autopilot out.
+      world_.ReadState(q_, nu_);
+      for (int i = 0; i < n; ++i) {
+        const QuadrotorState s = world_.Quadrotor(i);
+        control::QuadrotorMeasurement& m = measurements_[static_cast<std::size_t>(i)];
+        m.q_WB = Eigen::Quaterniond(s.X_WB.linear());
+        m.yaw_O = std::remainder(RollPitchYawFromRotation(s.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
+      }
+      if (reference) reference(t, reference_);
+      controller_.Step(NsFromSeconds(t), q_, nu_, measurements_, reference_);
+      if (record) {
+        sample_.t = t;
+        sample_.q = q_;
+        sample_.nu = nu_;
+        sample_.q_d = reference_.q_d;
+        sample_.nu_d = reference_.nu_d;
+        sample_.tau_e_hat = controller_.wrench_estimate();
+        sample_.thrust_forces = controller_.thrust_forces();
+        sample_.thrust_n.resize(n);
+        for (int i = 0; i < n; ++i)
+          sample_.thrust_n(i) = controller_.attitude_thrusts()[static_cast<std::size_t>(i)].thrust_n;
+        sample_.saturations = controller_.saturation_count() + autopilot_saturations();
+        record(sample_);
+      }
+    }
+    // Autopilots: their attitude estimate (the truth, in O_i) and gyro.
+    for (int i = 0; i < n; ++i) {
+      const QuadrotorState s = world_.Quadrotor(i);
+      const Eigen::Quaterniond q_OW(Eigen::AngleAxisd(YawOffset(i, t), Eigen::Vector3d::UnitZ()));
+      const Eigen::Quaterniond q_OB = q_OW * Eigen::Quaterniond(s.X_WB.linear());
+      world_.SetRotorCommands(i, vehicles_[static_cast<std::size_t>(i)].Step(
+                                     dt_ap, controller_.commands()[static_cast<std::size_t>(i)], q_OB, s.w_WB_B));
+    }
+    for (int k = 0; k < physics_per_ap; ++k) world_.Step();
+    ++ap_step;
+  }
+}
+
+}  // namespace fpr::sim
