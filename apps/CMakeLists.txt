@@ -20,3 +20,11 @@ add_executable(fpr-replay fpr_replay.cc)
 target_link_libraries(fpr-replay PRIVATE fpr::estimation fpr::io fpr::vision CLI11::CLI11 nlohmann_json::nlohmann_json)
 fpr_set_warnings(fpr-replay)
 install(TARGETS fpr-replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(fpr-sim fpr_sim.cc)
+target_link_libraries(fpr-sim PRIVATE fpr::sim fpr::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(fpr-sim PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-sim)
+install(TARGETS fpr-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/scenarios ${PROJECT_SOURCE_DIR}/data/robots
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr)

@@ -1,0 +1,48 @@
+// The operator's input chi_d (eq. 27: the platform's velocity in its flat
+// frame H, its yaw rate, its roll and pitch, the leg angles) turned into the
+// references q_d, nu_d, nudot_d of the impedance law (paper section 4.1).
+// Each channel goes through a critically damped second-order low-pass filter,
+// which gives the filtered value and its derivative; the velocity channels
+// are integrated into the desired position and yaw. Time comes in as dt; no
+// allocation after construction.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "fpr/control/centralized_controller.h"
+#include "fpr/model/robot_model.h"
+
+namespace fpr::control {
+
+struct TeleopInput {
+  Eigen::Vector3d v_H = Eigen::Vector3d::Zero();  // platform velocity in H, m/s
+  double yaw_rate = 0;                            // rad/s
+  double roll = 0, pitch = 0;                     // rad
+  Eigen::VectorXd legs;                           // rad, n (empty: keep the current)
+};
+
+class TeleopReference {
+ public:
+  // cutoff_hz: the filters' natural frequency.
+  TeleopReference(const model::RobotModel& model, double cutoff_hz = 1.0);
+
+  // Starts at rest at q (the platform's yaw, roll, pitch and the legs taken from it).
+  void Reset(const Eigen::Ref<const Eigen::VectorXd>& q);
+  // Advances the filters by dt with the operator's input held.
+  void Step(double dt, const TeleopInput& input);
+  // q_d, nu_d, nudot_d (tau_e_d untouched).
+  void Fill(ControlReference& reference) const;
+
+ private:
+  // x'' = w^2 (u - x) - 2 w x' for each channel: [vx, vy, vz, yaw rate, roll, pitch, legs...].
+  int n_;
+  double w_;
+  Eigen::VectorXd x_, xd_, xdd_;
+  Eigen::Vector3d p_ = Eigen::Vector3d::Zero();
+  double yaw_ = 0;
+  Eigen::Vector3d w_prev_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_dot_ = Eigen::Vector3d::Zero();
+  bool started_ = false;
+};
+
+}  // namespace fpr::control

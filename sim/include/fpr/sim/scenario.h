@@ -1,0 +1,58 @@
+// Scenarios for fpr-sim: a robot, a start, the operator's inputs over time
+// (eq. 27), disturbances, controller settings. Format fpr-scenario/1
+// (docs/simulator.md); the shipped ones are in data/scenarios/.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "fpr/common/config.h"
+#include "fpr/control/teleop_reference.h"
+#include "fpr/model/robot_description.h"
+#include "fpr/sim/simulation.h"
+
+namespace fpr::sim {
+
+inline constexpr const char* kScenarioFormat = "fpr-scenario/1";
+
+// The operator's input from from_s to to_s; outside every segment the
+// velocities are zero and the angles nominal (level platform, nominal legs).
+struct TeleopSegment {
+  double from_s = 0, to_s = 0;
+  Eigen::Vector3d v_H = Eigen::Vector3d::Zero();
+  double yaw_rate = 0;
+  double roll = 0, pitch = 0;
+  std::vector<double> legs;  // rad; empty: nominal
+};
+
+// A wrench on the platform (force and moment in W) from from_s to to_s.
+struct Disturbance {
+  double from_s = 0, to_s = 0;
+  Eigen::Vector3d force_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d moment_W = Eigen::Vector3d::Zero();
+};
+
+struct Scenario {
+  std::string name, description, source;
+  std::string robot_file;  // resolved against the scenario's folder
+  model::RobotDescription robot;
+  double duration_s = 30;
+  double metrics_from_s = 2;  // settling before the metrics count
+  Eigen::Vector3d start_position = Eigen::Vector3d(0, 0, 1.5);
+  double start_yaw = 0;
+  Eigen::Vector3d start_offset = Eigen::Vector3d::Zero();  // of the actual start from the reference's
+  double teleop_cutoff_hz = 1.0;
+  std::vector<TeleopSegment> teleop;
+  std::vector<Disturbance> disturbances;
+  SimulationConfig sim;
+};
+
+// Reads and checks a scenario file; errors name the file and key.
+Scenario LoadScenario(const std::string& path);
+
+// The operator's input at t.
+control::TeleopInput TeleopAt(const Scenario& s, double t);
+
+}  // namespace fpr::sim

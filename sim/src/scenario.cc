@@ -1,0 +1,137 @@
+#include "fpr/sim/scenario.h"
+
+#include <cmath>
+#include <filesystem>
+
+namespace fpr::sim {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+void ParseController(const ConfigNode& c, control::CentralizedControllerConfig& out) {
+  c.ExpectOnlyKeys({"impedance", "observer", "use_wrench_estimate", "max_tilt_deg"});
+  if (const auto imp = c.OptionalChild("impedance")) {
+    imp->ExpectOnlyKeys({"position", "orientation", "legs"});
+    const auto group = [&](const char* key, Eigen::Vector3d& m, Eigen::Vector3d& d, Eigen::Vector3d& k) {
+      if (const auto g = imp->OptionalChild(key)) {
+        g->ExpectOnlyKeys({"mass", "damping", "stiffness"});
+        if (g->Has("mass")) m = g->GetVector3("mass", Range::Positive());
+        if (g->Has("damping")) d = g->GetVector3("damping", Range::NonNegative());
+        if (g->Has("stiffness")) k = g->GetVector3("stiffness", Range::NonNegative());
+      }
+    };
+    control::ImpedanceGains& g = out.impedance;
+    group("position", g.position_mass, g.position_damping, g.position_stiffness);
+    group("orientation", g.orientation_mass, g.orientation_damping, g.orientation_stiffness);
+    if (const auto l = imp->OptionalChild("legs")) {
+      l->ExpectOnlyKeys({"mass", "damping", "stiffness"});
+      if (l->Has("mass")) g.leg_mass = l->GetDouble("mass", Range::Positive());
+      if (l->Has("damping")) g.leg_damping = l->GetDouble("damping", Range::NonNegative());
+      if (l->Has("stiffness")) g.leg_stiffness = l->GetDouble("stiffness", Range::NonNegative());
+    }
+  }
+  if (const auto o = c.OptionalChild("observer")) {
+    o->ExpectOnlyKeys({"position", "orientation", "legs"});
+    if (o->Has("position")) out.observer.position = o->GetDouble("position", Range::Positive());
+    if (o->Has("orientation")) out.observer.orientation = o->GetDouble("orientation", Range::Positive());
+    if (o->Has("legs")) out.observer.leg = o->GetDouble("legs", Range::Positive());
+  }
+  if (c.Has("use_wrench_estimate")) out.use_wrench_estimate = c.Child("use_wrench_estimate").AsBool();
+  if (c.Has("max_tilt_deg")) out.limits.max_tilt_rad = c.GetDouble("max_tilt_deg", Range::Open(0, 90)) * kDeg;
+}
+
+std::pair<double, double> Interval(const ConfigNode& e, double duration) {
+  const double from = e.GetDouble("from_s", Range::NonNegative());
+  const double to = e.GetDouble("to_s", Range::NonNegative());
+  if (!(to > from)) e.Child("to_s").Fail("must be after from_s (" + std::to_string(from) + ")");
+  if (from > duration) e.Child("from_s").Fail("is after the scenario's end (" + std::to_string(duration) + " s)");
+  return {from, to};
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  root.ExpectOnlyKeys({"format", "name", "description", "robot", "duration_s", "metrics_from_s", "start", "teleop",
+                       "teleop_cutoff_hz", "disturbances", "controller", "simulator"});
+  const std::string format = root.GetString("format");
+  if (format != kScenarioFormat) {
+    root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kScenarioFormat + ")");
+  }
+  Scenario s;
+  s.source = path;
+  s.name = root.GetString("name");
+  if (root.Has("description")) s.description = root.GetString("description");
+  const std::filesystem::path robot = root.GetString("robot");
+  s.robot_file = (robot.is_absolute() ? robot : std::filesystem::path(path).parent_path() / robot).lexically_normal();
+  if (!std::filesystem::exists(s.robot_file)) root.Child("robot").Fail("no such file: " + s.robot_file);
+  s.robot = model::LoadRobotDescription(s.robot_file);
+  const int n = s.robot.num_legs();
+  s.duration_s = root.GetDouble("duration_s", Range::Positive());
+  if (root.Has("metrics_from_s")) s.metrics_from_s = root.GetDouble("metrics_from_s", Range::NonNegative());
+  if (const auto st = root.OptionalChild("start")) {
+    st->ExpectOnlyKeys({"position", "yaw_deg", "offset"});
+    if (st->Has("position")) s.start_position = st->GetVector3("position");
+    if (st->Has("yaw_deg")) s.start_yaw = st->GetDouble("yaw_deg", Range::Closed(-180, 180)) * kDeg;
+    if (st->Has("offset")) s.start_offset = st->GetVector3("offset", Range::Closed(-1, 1));
+  }
+  if (root.Has("teleop_cutoff_hz")) s.teleop_cutoff_hz = root.GetDouble("teleop_cutoff_hz", Range::Open(0, 10));
+  if (const auto t = root.OptionalChild("teleop")) {
+    for (std::size_t k = 0; k < t->Size(); ++k) {
+      const ConfigNode e = t->At(k);
+      e.ExpectOnlyKeys({"from_s", "to_s", "v_H", "yaw_rate_deg_s", "roll_deg", "pitch_deg", "legs_deg"});
+      TeleopSegment seg;
+      std::tie(seg.from_s, seg.to_s) = Interval(e, s.duration_s);
+      if (e.Has("v_H")) seg.v_H = e.GetVector3("v_H", Range::Closed(-2, 2));
+      if (e.Has("yaw_rate_deg_s")) seg.yaw_rate = e.GetDouble("yaw_rate_deg_s", Range::Closed(-90, 90)) * kDeg;
+      if (e.Has("roll_deg")) seg.roll = e.GetDouble("roll_deg", Range::Closed(-20, 20)) * kDeg;
+      if (e.Has("pitch_deg")) seg.pitch = e.GetDouble("pitch_deg", Range::Closed(-20, 20)) * kDeg;
+      if (e.Has("legs_deg")) {
+        const double lo = s.robot.leg_angle_min / kDeg, hi = s.robot.leg_angle_max / kDeg;
+        const std::vector<double> legs =
+            e.Child("legs_deg").AsDoubleList(Range::Closed(lo, hi), static_cast<std::size_t>(n));
+        for (double v : legs) seg.legs.push_back(v * kDeg);
+      }
+      s.teleop.push_back(seg);
+    }
+  }
+  if (const auto d = root.OptionalChild("disturbances")) {
+    for (std::size_t k = 0; k < d->Size(); ++k) {
+      const ConfigNode e = d->At(k);
+      e.ExpectOnlyKeys({"from_s", "to_s", "platform_force", "platform_moment"});
+      Disturbance dist;
+      std::tie(dist.from_s, dist.to_s) = Interval(e, s.duration_s);
+      if (e.Has("platform_force")) dist.force_W = e.GetVector3("platform_force", Range::Closed(-50, 50));
+      if (e.Has("platform_moment")) dist.moment_W = e.GetVector3("platform_moment", Range::Closed(-10, 10));
+      s.disturbances.push_back(dist);
+    }
+  }
+  s.sim.controller = ControllerConfigFor(s.robot);
+  if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
+  if (const auto m = root.OptionalChild("simulator")) {
+    m->ExpectOnlyKeys({"timestep_s", "yaw_drift_deg_s"});
+    if (m->Has("timestep_s")) s.sim.world.timestep = m->GetDouble("timestep_s", Range::Closed(1e-4, 4e-3));
+    if (m->Has("yaw_drift_deg_s")) s.sim.yaw_drift_rad_s = m->GetDouble("yaw_drift_deg_s", Range::Closed(-5, 5)) * kDeg;
+  }
+  return s;
+}
+
+control::TeleopInput TeleopAt(const Scenario& s, double t) {
+  control::TeleopInput in;
+  in.legs = Eigen::Map<const Eigen::VectorXd>(s.robot.nominal_leg_angles.data(),
+                                              static_cast<Eigen::Index>(s.robot.nominal_leg_angles.size()));
+  for (const TeleopSegment& seg : s.teleop) {
+    if (t < seg.from_s || t >= seg.to_s) continue;
+    in.v_H = seg.v_H;
+    in.yaw_rate = seg.yaw_rate;
+    in.roll = seg.roll;
+    in.pitch = seg.pitch;
+    if (!seg.legs.empty()) {
+      in.legs = Eigen::Map<const Eigen::VectorXd>(seg.legs.data(), static_cast<Eigen::Index>(seg.legs.size()));
+    }
+  }
+  return in;
+}
+
+}  // namespace fpr::sim
