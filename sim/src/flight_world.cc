@@ -1,6 +1,7 @@
 #include "fpr/sim/flight_world.h"
 
 #include <sstream>
+#include <stdexcept>
 
 #include "mjcf_writer.h"
 
@@ -76,7 +77,9 @@ std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWo
 }
 
 FlightWorld::FlightWorld(const model::RobotDescription& robot, const FlightWorldOptions& options)
-    : n_(robot.num_legs()), mj_(BuildFlightMjcf(robot, options)) {
+    : n_(robot.num_legs()),
+      mj_(BuildFlightMjcf(robot, options)),
+      leg_torques_(Eigen::VectorXd::Zero(robot.num_legs())) {
   const mjModel* m = mj_.model();
   const auto id = [&](mjtObj type, const std::string& name) {
     const int k = mj_name2id(m, type, name.c_str());
@@ -177,8 +180,14 @@ void FlightWorld::SetPlatformWrench(const Eigen::Vector3d& force_W, const Eigen:
   platform_moment_ = moment_W;
 }
 
+void FlightWorld::SetLegTorques(const Eigen::VectorXd& torques) {
+  if (torques.size() != n_) throw std::invalid_argument("FlightWorld::SetLegTorques: one torque per leg");
+  leg_torques_ = torques;
+}
+
 void FlightWorld::Step() {
   mjData* d = mj_.data();
+  for (int i = 0; i < n_; ++i) d->qfrc_applied[leg_qvel_[static_cast<std::size_t>(i)]] = leg_torques_(i);
   for (int k = 0; k < 3; ++k) {
     d->xfrc_applied[6 * platform_body_ + k] = platform_force_(k);
     d->xfrc_applied[6 * platform_body_ + 3 + k] = platform_moment_(k);

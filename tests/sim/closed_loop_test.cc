@@ -53,5 +53,67 @@ TEST(ClosedLoop, HoverHoldsPositionAndConfiguration) {
   EXPECT_LT(leg, 1.0);
 }
 
+// The observer in the whole simulator: the autopilots' attitude loops, the
+// rotors' lag and the quadrotors' own inertia are between the law and the
+// robot, and the observer uses the commanded thrust along the actual thrust
+// axes (as the drones share them, section 4.2).
+TEST(ClosedLoop, TheObserverRecoversAConstantExternalWrenchOnEachAxis) {
+  const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
+  SimulationConfig config;
+  config.controller = ControllerConfigFor(robot);
+  for (int axis = 0; axis < 9; ++axis) {
+    Simulation sim(robot, config);
+    const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
+        PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
+    sim.Reset(q_d);
+    Eigen::VectorXd tau_e = Eigen::VectorXd::Zero(9);
+    tau_e(axis) = axis < 3 ? 2.0 : 0.2;  // N, N m
+    // Settle 1 s, then the wrench from t = 1 s.
+    sim.Run(
+        1.0, [&](double, control::ControlReference& r) { r.q_d = q_d; }, nullptr);
+    const double k = axis < 3   ? config.controller.observer.position
+                     : axis < 6 ? config.controller.observer.orientation
+                                : config.controller.observer.leg;
+    double worst = 0, worst_other = 0, worst_shape = 0, worst_late = 0;
+    sim.Run(
+        7.0,
+        [&](double, control::ControlReference& r) {
+          r.q_d = q_d;
+          Eigen::VectorXd q(sim.model().nq()), nu(sim.model().nv());
+          sim.world().ReadState(q, nu);
+          // The moment is given in P; the world takes it in W.
+          const Eigen::Vector3d m_W = model::PlatformQuaternion(q) * Eigen::Vector3d(tau_e.segment<3>(3));
+          sim.world().SetPlatformWrench(tau_e.head<3>(), m_W);
+          sim.world().SetLegTorques(tau_e.tail(3));
+        },
+        [&](const SimulationSample& s) {
+          // The step came on at t = 1 s: eq. 9 is a first-order filter of it.
+          const double ideal = tau_e(axis) * (1 - std::exp(-k * (s.t - 1.0)));
+          worst_shape = std::max(worst_shape, std::abs(s.tau_e_hat(axis) - ideal) / std::abs(tau_e(axis)));
+          if (s.t < 4.0) return;  // from 3 s after the step
+          const Eigen::VectorXd e = s.tau_e_hat - tau_e;
+          worst = std::max(worst, std::abs(e(axis)) / std::abs(tau_e(axis)));
+          if (s.t >= 7.0) worst_late = std::max(worst_late, std::abs(e(axis)) / std::abs(tau_e(axis)));
+          Eigen::VectorXd others = e;
+          others(axis) = 0;
+          worst_other = std::max(worst_other, others.cwiseAbs().maxCoeff() / std::abs(tau_e(axis)));
+        });
+    std::printf(
+        "axis %d (K_O %.0f): from 3 s after the step, error %.2f %% (ideal filter %.2f %%), other axes %.2f %%; "
+        "from 6 s %.2f %%; off the ideal response %.2f %%\n",
+        axis, k, 100 * worst, 100 * std::exp(-3 * k), 100 * worst_other, 100 * worst_late, 100 * worst_shape);
+    // The bound: 5 % after 3 s. With the authors' K_O = 1 (moments,
+    // legs) the ideal first-order filter of eq. 9 is itself at exp(-3) =
+    // 4.98 % at 3 s, and the actuators' lag (the observer takes the commanded
+    // thrust, as the drones share it) adds to that during the transient: there
+    // the bound is the ideal filter's residual plus 1 % of the wrench (with
+    // ideal actuators, control_interaction_vs_mujoco_test holds 5 %). Settled
+    // (6 s after the step, the ideal filter at 0.25 %), 1 % on every axis.
+    EXPECT_LT(worst, std::max(0.05, std::exp(-3 * k) + 0.01)) << "axis " << axis;
+    EXPECT_LT(worst_late, 0.01) << "axis " << axis;
+    EXPECT_LT(worst_other, 0.03) << "axis " << axis;
+  }
+}
+
 }  // namespace
 }  // namespace fpr::sim

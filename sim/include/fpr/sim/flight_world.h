@@ -59,6 +59,8 @@ class FlightWorld {
   // An external wrench on the platform (force and moment in W, at P) held
   // until changed.
   void SetPlatformWrench(const Eigen::Vector3d& force_W, const Eigen::Vector3d& moment_W);
+  // External torques about the legs' hinges (n), held until changed.
+  void SetLegTorques(const Eigen::VectorXd& torques);
 
   void Step();  // one MuJoCo step
   double time() const;
@@ -73,6 +75,7 @@ class FlightWorld {
   int platform_qpos_ = 0, platform_qvel_ = 0;
   std::vector<int> leg_qpos_, leg_qvel_, quad_body_, quad_qpos_, quad_qvel_, rotor_actuator_;
   Eigen::Vector3d platform_force_ = Eigen::Vector3d::Zero(), platform_moment_ = Eigen::Vector3d::Zero();
+  Eigen::VectorXd leg_torques_;
 };
 
 }  // namespace fpr::sim
