@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,11 +63,12 @@ int main(int argc, char** argv) {
   try {
     sim::Scenario sc = sim::LoadScenario(ResolveScenario(scenario_arg, argv[0]));
     if (duration > 0) sc.duration_s = duration;
+    sc.sim.seed = seed;
     sim::Simulation simulation(sc.robot, sc.sim);
     const model::RobotModel& model = simulation.model();
     const int n = model.num_legs();
-    const Eigen::VectorXd q_start = model.NominalConfiguration(
-        PoseFromPositionQuaternion(sc.start_position, Eigen::Quaterniond(Eigen::AngleAxisd(sc.start_yaw, Eigen::Vector3d::UnitZ()))));
+    const Eigen::VectorXd q_start = model.NominalConfiguration(PoseFromPositionQuaternion(
+        sc.start_position, Eigen::Quaterniond(Eigen::AngleAxisd(sc.start_yaw, Eigen::Vector3d::UnitZ()))));
     control::TeleopReference teleop(model, sc.teleop_cutoff_hz);
     teleop.Reset(q_start);
     Eigen::VectorXd q0 = q_start;
@@ -83,10 +85,14 @@ int main(int argc, char** argv) {
     for (int i = 0; i < n; ++i) header.push_back("leg" + std::to_string(i) + "_e");
     for (int i = 0; i < n; ++i) header.push_back("thrust" + std::to_string(i));
     header.push_back("saturations");
+    for (const char* c : {"board_fx", "board_fy", "board_fz", "load_attached"}) header.push_back(c);
     io::CsvWriter log(out_dir + "/log.csv", header);
 
     const double dt_control = 1.0 / sc.sim.control_rate_hz;
-    Rms pos, roll, pitch, yaw, leg;
+    Rms pos, roll, pitch, yaw, leg, contact;
+    double contact_mean = 0;
+    int contact_n = 0;
+    std::optional<double> pickup_t, load_estimate;
     long saturations = 0;
     Eigen::VectorXd last_estimate = Eigen::VectorXd::Zero(model.nv());
     const auto reference = [&](double t, control::ControlReference& r) {
@@ -108,7 +114,21 @@ int main(int argc, char** argv) {
       for (int k = 0; k < model.nv(); ++k) row.push_back(io::CsvWriter::Num(s.tau_e_hat(k)));
       for (int i = 0; i < n; ++i) row.push_back(io::CsvWriter::Num(s.thrust_n(i)));
       row.push_back(std::to_string(s.saturations));
+      for (int k = 0; k < 3; ++k) row.push_back(io::CsvWriter::Num(s.board_force_W(k)));
+      row.push_back(s.load_attached ? "1" : "0");
       log.Row(row);
+      // Contact: the normal force the robot applies to the board (along the
+      // platform normal z_P), against the desired one.
+      if (sc.contact_to_s > 0 && s.t >= sc.contact_from_s && s.t <= sc.contact_to_s) {
+        const Eigen::Vector3d z_P = model::PlatformQuaternion(s.q) * Eigen::Vector3d::UnitZ();
+        const double applied = -s.board_force_W.dot(z_P);
+        contact.Add(applied - sc.contact_force_n);
+        contact_mean += applied;
+        ++contact_n;
+      }
+      // Load: the observer's vertical force 'load_settle_s' after the pickup.
+      if (s.load_attached && !pickup_t) pickup_t = s.t;
+      if (pickup_t && !load_estimate && s.t >= *pickup_t + sc.load_settle_s) load_estimate = s.tau_e_hat(2);
       saturations = s.saturations;
       last_estimate = s.tau_e_hat;
       if (s.t < sc.metrics_from_s) return;
@@ -126,25 +146,41 @@ int main(int argc, char** argv) {
 
     nlohmann::json estimate = nlohmann::json::array();
     for (int k = 0; k < model.nv(); ++k) estimate.push_back(last_estimate(k));
-    const nlohmann::json metrics = {{"scenario", sc.name},
-                                    {"scenario_file", sc.source},
-                                    {"seed", seed},
-                                    {"duration_s", sc.duration_s},
-                                    {"metrics_from_s", sc.metrics_from_s},
-                                    {"pos_err_rmse_m", pos.Value()},
-                                    {"roll_rmse_deg", roll.Value()},
-                                    {"pitch_rmse_deg", pitch.Value()},
-                                    {"yaw_rmse_deg", yaw.Value()},
-                                    {"leg_angle_rmse_deg", leg.Value()},
-                                    {"saturation_count", saturations},
-                                    {"wrench_estimate_final", estimate},
-                                    {"realtime_factor", sc.duration_s / std::max(wall, 1e-9)},
-                                    {"wall_s", wall}};
+    nlohmann::json metrics = {{"scenario", sc.name},
+                              {"scenario_file", sc.source},
+                              {"seed", seed},
+                              {"duration_s", sc.duration_s},
+                              {"metrics_from_s", sc.metrics_from_s},
+                              {"pos_err_rmse_m", pos.Value()},
+                              {"roll_rmse_deg", roll.Value()},
+                              {"pitch_rmse_deg", pitch.Value()},
+                              {"yaw_rmse_deg", yaw.Value()},
+                              {"leg_angle_rmse_deg", leg.Value()},
+                              {"saturation_count", saturations},
+                              {"wrench_estimate_final", estimate},
+                              {"realtime_factor", sc.duration_s / std::max(wall, 1e-9)},
+                              {"wall_s", wall}};
+    if (sc.contact_to_s > 0) {
+      metrics["force_rmse_n"] = contact.Value();
+      metrics["force_mean_n"] = contact_n > 0 ? contact_mean / contact_n : 0.0;
+      metrics["force_desired_n"] = sc.contact_force_n;
+    }
+    if (sc.sim.world.load) {
+      const double weight = -sc.sim.world.load->mass * model::kGravity;  // on the platform, along z
+      metrics["load_picked_up"] = pickup_t.has_value();
+      if (pickup_t) metrics["pickup_time_s"] = *pickup_t;
+      if (load_estimate) {
+        metrics["force_est_n"] = *load_estimate;
+        metrics["force_true_n"] = weight;
+        metrics["force_est_err_n"] = std::abs(*load_estimate - weight);
+      }
+    }
     std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
-    std::printf("%s: %.1f s simulated in %.2f s (%.0fx real time); from %.1f s: position %.3f m, roll %.2f, pitch "
-                "%.2f, legs %.2f deg RMS; %ld saturations\n",
-                sc.name.c_str(), sc.duration_s, wall, sc.duration_s / std::max(wall, 1e-9), sc.metrics_from_s,
-                pos.Value(), roll.Value(), pitch.Value(), leg.Value(), saturations);
+    std::printf(
+        "%s: %.1f s simulated in %.2f s (%.0fx real time); from %.1f s: position %.3f m, roll %.2f, pitch "
+        "%.2f, legs %.2f deg RMS; %ld saturations\n",
+        sc.name.c_str(), sc.duration_s, wall, sc.duration_s / std::max(wall, 1e-9), sc.metrics_from_s, pos.Value(),
+        roll.Value(), pitch.Value(), leg.Value(), saturations);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fpr-sim: %s\n", e.what());
     return 2;

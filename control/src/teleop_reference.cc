@@ -20,9 +20,9 @@ Eigen::Vector3d BodyRate(double roll, double pitch, double roll_rate, double pit
 TeleopReference::TeleopReference(const model::RobotModel& model, double cutoff_hz)
     : n_(model.num_legs()),
       w_(2 * M_PI * cutoff_hz),
-      x_(Eigen::VectorXd::Zero(6 + n_)),
-      xd_(Eigen::VectorXd::Zero(6 + n_)),
-      xdd_(Eigen::VectorXd::Zero(6 + n_)) {}
+      x_(Eigen::VectorXd::Zero(12 + n_)),
+      xd_(Eigen::VectorXd::Zero(12 + n_)),
+      xdd_(Eigen::VectorXd::Zero(12 + n_)) {}
 
 void TeleopReference::Reset(const Eigen::Ref<const Eigen::VectorXd>& q) {
   const Eigen::Vector3d rpy = RollPitchYawFromRotation(model::PlatformQuaternion(q).toRotationMatrix());
@@ -31,7 +31,7 @@ void TeleopReference::Reset(const Eigen::Ref<const Eigen::VectorXd>& q) {
   x_.setZero();
   x_(4) = rpy.x();
   x_(5) = rpy.y();
-  x_.tail(n_) = q.tail(n_);
+  x_.segment(6, n_) = q.tail(n_);
   xd_.setZero();
   xdd_.setZero();
   w_prev_.setZero();
@@ -42,7 +42,7 @@ void TeleopReference::Reset(const Eigen::Ref<const Eigen::VectorXd>& q) {
 void TeleopReference::Step(double dt, const TeleopInput& in) {
   // Semi-implicit Euler on each filter (stable for w dt < 2; at 50 Hz and
   // 1 Hz, w dt = 0.13).
-  for (int k = 0; k < 6 + n_; ++k) {
+  for (int k = 0; k < 12 + n_; ++k) {
     double u;
     if (k < 3) {
       u = in.v_H(k);
@@ -52,8 +52,10 @@ void TeleopReference::Step(double dt, const TeleopInput& in) {
       u = in.roll;
     } else if (k == 5) {
       u = in.pitch;
-    } else {
+    } else if (k < 6 + n_) {
       u = in.legs.size() == n_ ? in.legs(k - 6) : x_(k);
+    } else {
+      u = in.wrench_d(k - 6 - n_);
     }
     xdd_(k) = w_ * w_ * (u - x_(k)) - 2 * w_ * xd_(k);
     xd_(k) += xdd_(k) * dt;
@@ -73,15 +75,17 @@ void TeleopReference::Fill(ControlReference& r) const {
   const Eigen::Quaterniond q_WP(RotationFromRollPitchYaw(Eigen::Vector3d(x_(4), x_(5), yaw_)));
   r.q_d.head<3>() = p_;
   r.q_d.segment<4>(3) << q_WP.w(), q_WP.x(), q_WP.y(), q_WP.z();
-  r.q_d.tail(n_) = x_.tail(n_);
+  r.q_d.tail(n_) = x_.segment(6, n_);
   const Eigen::Matrix3d R_WH = Eigen::AngleAxisd(yaw_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   r.nu_d.head<3>() = R_WH * x_.head<3>();
   r.nu_d.segment<3>(3) = BodyRate(x_(4), x_(5), xd_(4), xd_(5), x_(3));
-  r.nu_d.tail(n_) = xd_.tail(n_);
+  r.nu_d.tail(n_) = xd_.segment(6, n_);
   // d/dt (R_WH v_H) = R_WH (v_H' + yaw_rate e_z x v_H).
   r.nudot_d.head<3>() = R_WH * (xd_.head<3>() + x_(3) * Eigen::Vector3d::UnitZ().cross(x_.head<3>()));
   r.nudot_d.segment<3>(3) = w_dot_;
-  r.nudot_d.tail(n_) = xdd_.tail(n_);
+  r.nudot_d.tail(n_) = xdd_.segment(6, n_);
+  r.tau_e_d.head<6>() = x_.tail<6>();
+  r.tau_e_d.tail(n_).setZero();
 }
 
 }  // namespace fpr::control

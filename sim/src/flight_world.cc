@@ -27,11 +27,33 @@ std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWo
   if (o.ground) {
     x << "    <geom name=\"ground\" type=\"plane\" size=\"20 20 0.1\" contype=\"1\" conaffinity=\"2\"/>\n";
   }
+  for (std::size_t b = 0; b < o.boards.size(); ++b) {
+    const BoardSpec& bd = o.boards[b];
+    x << "    <geom name=\"board" << b << "\" type=\"box\" pos=\"" << Vec(bd.center_W) << "\" quat=\""
+      << Quat(Eigen::Quaterniond(RotationFromRollPitchYaw(bd.rpy))) << "\" size=\"" << Vec(bd.half_size)
+      << "\" contype=\"1\" conaffinity=\"2\" friction=\"" << Num(bd.friction)
+      << " 0.005 0.0001\" rgba=\"0.8 0.7 0.5 1\"/>\n";
+  }
+  if (o.load) {
+    x << "    <site name=\"load_target\" pos=\"" << Vec(o.load->target_W) << "\" size=\"0.03\" rgba=\"1 0 0 0.5\"/>\n";
+  }
   x << "    <body name=\"platform\">\n"
     << "      <freejoint name=\"platform\"/>\n"
     << "      " << Inertial(robot.platform_mass, Eigen::Vector3d::Zero(), robot.platform_inertia_P) << "\n"
     << "      <geom name=\"platform\" type=\"cylinder\" size=\"" << Num(1.2 * robot.joints[0].p_PA.norm())
     << " 0.004\"/>\n";
+  if (o.tool) {
+    x << "      <geom name=\"tool\" type=\"sphere\" pos=\"0 0 " << Num(o.tool_height)
+      << "\" size=\"0.02\" rgba=\"0.9 0.2 0.2 1\"/>\n";
+  }
+  if (o.load) {
+    // Massless until picked up (FlightWorld switches its mass on).
+    x << "      <body name=\"load\" pos=\"" << Vec(o.load->offset_P) << "\">\n"
+      << "        <inertial pos=\"0 0 0\" mass=\"1e-9\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n"
+      << "        <geom name=\"load\" type=\"sphere\" size=\"0.03\" contype=\"0\" conaffinity=\"0\" rgba=\"0.2 0.2 0.9 "
+         "1\"/>\n"
+      << "      </body>\n";
+  }
   const double arm = v.arm_length / std::sqrt(2.0);
   for (int i = 0; i < robot.num_legs(); ++i) {
     const model::JointDescription& j = robot.joints[static_cast<std::size_t>(i)];
@@ -100,14 +122,25 @@ FlightWorld::FlightWorld(const model::RobotDescription& robot, const FlightWorld
     quad_body_.push_back(id(mjOBJ_BODY, "quadrotor" + s));
     rotor_actuator_.push_back(id(mjOBJ_ACTUATOR, "rotor" + s + "_0"));
   }
+  if (options.load) {
+    load_ = options.load;
+    load_body_ = id(mjOBJ_BODY, "load");
+  }
+  if (options.tool) tool_geom_ = id(mjOBJ_GEOM, "tool");
+  for (std::size_t b = 0; b < options.boards.size(); ++b)
+    board_geoms_.push_back(id(mjOBJ_GEOM, "board" + std::to_string(b)));
   // MuJoCo 2.2 keeps the activations of stateful actuators (ours: all, the
   // motor lag) at the end of act, in actuator order.
   if (m->na != m->nu) throw MujocoError("flight world: every rotor actuator must have the motor lag state");
 }
 
 void FlightWorld::Reset(const Eigen::VectorXd& q, const std::vector<double>& yaw_W, double rotor_thrust_n) {
-  const mjModel* m = mj_.model();
+  mjModel* m = mj_.model();
   mjData* d = mj_.data();
+  if (load_body_ >= 0 && load_attached_) {
+    SetLoadMass(1e-9);
+  }
+  load_attached_ = false;
   mj_resetData(m, d);
   for (int k = 0; k < 7; ++k) d->qpos[platform_qpos_ + k] = q(k);
   for (int i = 0; i < n_; ++i) {
@@ -185,14 +218,54 @@ void FlightWorld::SetLegTorques(const Eigen::VectorXd& torques) {
   leg_torques_ = torques;
 }
 
+void FlightWorld::SetLoadMass(double mass) {
+  mjModel* m = mj_.model();
+  m->body_mass[load_body_] = mass;
+  // The model's mass-derived constants (subtree masses) anew. mj_setConst
+  // works in the mjData it is given, so a scratch copy keeps the state.
+  if (!scratch_) scratch_.reset(mj_makeData(m));
+  mj_setConst(m, scratch_.get());
+}
+
+Eigen::Vector3d FlightWorld::BoardForceOnRobot() const {
+  const mjModel* m = mj_.model();
+  const mjData* d = mj_.data();
+  Eigen::Vector3d total = Eigen::Vector3d::Zero();
+  for (int c = 0; c < d->ncon; ++c) {
+    const mjContact& con = d->contact[c];
+    const bool tool1 = con.geom1 == tool_geom_, tool2 = con.geom2 == tool_geom_;
+    if (!tool1 && !tool2) continue;
+    mjtNum f[6];
+    mj_contactForce(m, d, c, f);
+    // In the contact frame (rows of con.frame: the normal, from geom1 to geom2,
+    // then two tangents); the force is the one geom1 applies to geom2.
+    Eigen::Vector3d f_W = Eigen::Vector3d::Zero();
+    for (int r = 0; r < 3; ++r) {
+      f_W += f[r] * Eigen::Vector3d(con.frame[3 * r], con.frame[3 * r + 1], con.frame[3 * r + 2]);
+    }
+    total += tool2 ? f_W : Eigen::Vector3d(-f_W);
+  }
+  return total;
+}
+
 void FlightWorld::Step() {
+  mjModel* m = mj_.model();
   mjData* d = mj_.data();
+  if (load_ && !load_attached_) {
+    const Eigen::Vector3d p_WL(d->xpos[3 * load_body_], d->xpos[3 * load_body_ + 1], d->xpos[3 * load_body_ + 2]);
+    if ((p_WL - load_->target_W).norm() <= load_->pickup_radius) {
+      // Picked up: the load's mass (a point mass) now rides with the platform.
+      SetLoadMass(load_->mass);
+      load_attached_ = true;
+      load_attach_time_ = d->time;
+    }
+  }
   for (int i = 0; i < n_; ++i) d->qfrc_applied[leg_qvel_[static_cast<std::size_t>(i)]] = leg_torques_(i);
   for (int k = 0; k < 3; ++k) {
     d->xfrc_applied[6 * platform_body_ + k] = platform_force_(k);
     d->xfrc_applied[6 * platform_body_ + 3 + k] = platform_moment_(k);
   }
-  mj_step(mj_.model(), d);
+  mj_step(m, d);
 }
 
 double FlightWorld::time() const { return mj_.data()->time; }

@@ -54,7 +54,8 @@ std::pair<double, double> Interval(const ConfigNode& e, double duration) {
 Scenario LoadScenario(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
   root.ExpectOnlyKeys({"format", "name", "description", "robot", "duration_s", "metrics_from_s", "start", "teleop",
-                       "teleop_cutoff_hz", "disturbances", "controller", "simulator"});
+                       "teleop_cutoff_hz", "disturbances", "controller", "simulator", "boards", "tool", "load",
+                       "contact_metrics", "sensors"});
   const std::string format = root.GetString("format");
   if (format != kScenarioFormat) {
     root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kScenarioFormat + ")");
@@ -80,7 +81,8 @@ Scenario LoadScenario(const std::string& path) {
   if (const auto t = root.OptionalChild("teleop")) {
     for (std::size_t k = 0; k < t->Size(); ++k) {
       const ConfigNode e = t->At(k);
-      e.ExpectOnlyKeys({"from_s", "to_s", "v_H", "yaw_rate_deg_s", "roll_deg", "pitch_deg", "legs_deg"});
+      e.ExpectOnlyKeys(
+          {"from_s", "to_s", "v_H", "yaw_rate_deg_s", "roll_deg", "pitch_deg", "legs_deg", "force_d", "moment_d"});
       TeleopSegment seg;
       std::tie(seg.from_s, seg.to_s) = Interval(e, s.duration_s);
       if (e.Has("v_H")) seg.v_H = e.GetVector3("v_H", Range::Closed(-2, 2));
@@ -93,6 +95,8 @@ Scenario LoadScenario(const std::string& path) {
             e.Child("legs_deg").AsDoubleList(Range::Closed(lo, hi), static_cast<std::size_t>(n));
         for (double v : legs) seg.legs.push_back(v * kDeg);
       }
+      if (e.Has("force_d")) seg.wrench_d.head<3>() = e.GetVector3("force_d", Range::Closed(-30, 30));
+      if (e.Has("moment_d")) seg.wrench_d.tail<3>() = e.GetVector3("moment_d", Range::Closed(-5, 5));
       s.teleop.push_back(seg);
     }
   }
@@ -106,6 +110,52 @@ Scenario LoadScenario(const std::string& path) {
       if (e.Has("platform_moment")) dist.moment_W = e.GetVector3("platform_moment", Range::Closed(-10, 10));
       s.disturbances.push_back(dist);
     }
+  }
+  if (const auto b = root.OptionalChild("boards")) {
+    for (std::size_t k = 0; k < b->Size(); ++k) {
+      const ConfigNode e = b->At(k);
+      e.ExpectOnlyKeys({"center", "half_size", "rpy_deg", "friction"});
+      BoardSpec board;
+      board.center_W = e.GetVector3("center");
+      if (e.Has("half_size")) board.half_size = e.GetVector3("half_size", Range::Positive());
+      if (e.Has("rpy_deg")) board.rpy = e.GetVector3("rpy_deg", Range::Closed(-180, 180)) * kDeg;
+      if (e.Has("friction")) board.friction = e.GetDouble("friction", Range::NonNegative());
+      s.sim.world.boards.push_back(board);
+    }
+  }
+  if (const auto t = root.OptionalChild("tool")) {
+    t->ExpectOnlyKeys({"height"});
+    s.sim.world.tool = true;
+    if (t->Has("height")) s.sim.world.tool_height = t->GetDouble("height", Range::Closed(0, 0.5));
+  }
+  if (!s.sim.world.boards.empty() && !s.sim.world.tool) {
+    root.Child("boards").Fail("needs a tool on the platform to push with (add 'tool: {}')");
+  }
+  if (const auto l = root.OptionalChild("load")) {
+    l->ExpectOnlyKeys({"target", "mass", "pickup_radius", "offset_P", "settle_s"});
+    LoadSpec load;
+    load.target_W = l->GetVector3("target");
+    if (l->Has("mass")) load.mass = l->GetDouble("mass", Range::Open(0, 5));
+    if (l->Has("pickup_radius")) load.pickup_radius = l->GetDouble("pickup_radius", Range::Open(0, 1));
+    if (l->Has("offset_P")) load.offset_P = l->GetVector3("offset_P", Range::Closed(-0.5, 0.5));
+    if (l->Has("settle_s")) s.load_settle_s = l->GetDouble("settle_s", Range::Positive());
+    s.sim.world.load = load;
+  }
+  if (const auto c = root.OptionalChild("contact_metrics")) {
+    c->ExpectOnlyKeys({"force_n", "from_s", "to_s"});
+    if (c->Has("force_n")) s.contact_force_n = c->GetDouble("force_n", Range::Positive());
+    std::tie(s.contact_from_s, s.contact_to_s) = Interval(*c, s.duration_s);
+  }
+  if (const auto sn = root.OptionalChild("sensors")) {
+    sn->ExpectOnlyKeys(
+        {"gyro_noise_rad_s", "gyro_bias_rad_s", "gyro_bias_walk", "attitude_noise_deg", "velocity_noise_m_s"});
+    SensorConfig& c = s.sim.sensors;
+    if (sn->Has("gyro_noise_rad_s")) c.gyro_noise_rad_s = sn->GetDouble("gyro_noise_rad_s", Range::NonNegative());
+    if (sn->Has("gyro_bias_rad_s")) c.gyro_bias_rad_s = sn->GetDouble("gyro_bias_rad_s", Range::NonNegative());
+    if (sn->Has("gyro_bias_walk")) c.gyro_bias_walk = sn->GetDouble("gyro_bias_walk", Range::NonNegative());
+    if (sn->Has("attitude_noise_deg"))
+      c.attitude_noise_rad = sn->GetDouble("attitude_noise_deg", Range::NonNegative()) * kDeg;
+    if (sn->Has("velocity_noise_m_s")) c.velocity_noise_m_s = sn->GetDouble("velocity_noise_m_s", Range::NonNegative());
   }
   s.sim.controller = ControllerConfigFor(s.robot);
   if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
@@ -127,6 +177,7 @@ control::TeleopInput TeleopAt(const Scenario& s, double t) {
     in.yaw_rate = seg.yaw_rate;
     in.roll = seg.roll;
     in.pitch = seg.pitch;
+    in.wrench_d = seg.wrench_d;
     if (!seg.legs.empty()) {
       in.legs = Eigen::Map<const Eigen::VectorXd>(seg.legs.data(), static_cast<Eigen::Index>(seg.legs.size()));
     }

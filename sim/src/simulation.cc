@@ -18,6 +18,7 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
       config_(config),
       world_(robot, config.world),
       controller_(model_, config.controller),
+      rng_(config.seed),
       q_(model_.nq()),
       nu_(model_.nv()) {
   for (int i = 0; i < model_.num_legs(); ++i) {
@@ -52,6 +53,11 @@ void Simulation::Reset(const Eigen::VectorXd& q0) {
   const model::StaticThrusts st = model::ComputeStaticThrusts(model_, q0);
   world_.Reset(q0, yaw, st.magnitude.mean() / 4);
   for (Px4LikeVehicle& v : vehicles_) v.Reset();
+  std::uniform_real_distribution<double> u(0, 1);
+  gyro_bias_.assign(static_cast<std::size_t>(model_.num_legs()), Eigen::Vector3d::Zero());
+  for (Eigen::Vector3d& b : gyro_bias_) {
+    for (int k = 0; k < 3; ++k) b(k) = (u(rng_) < 0.5 ? -1 : 1) * config_.sensors.gyro_bias_rad_s;
+  }
 }
 
 void Simulation::Run(double seconds, const ReferenceFn& reference,
@@ -88,16 +94,26 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
         for (int i = 0; i < n; ++i)
           sample_.thrust_n(i) = controller_.attitude_thrusts()[static_cast<std::size_t>(i)].thrust_n;
         sample_.saturations = controller_.saturation_count() + autopilot_saturations();
+        sample_.board_force_W = world_.BoardForceOnRobot();
+        sample_.load_attached = world_.load_attached();
         record(sample_);
       }
     }
-    // Autopilots: their attitude estimate (the truth, in O_i) and gyro.
+    // Autopilots: their attitude estimate (in O_i) and gyro, with noise.
+    std::normal_distribution<double> gauss(0, 1);
+    const auto noise3 = [&](double sigma) {
+      return Eigen::Vector3d(sigma * gauss(rng_), sigma * gauss(rng_), sigma * gauss(rng_));
+    };
+    const SensorConfig& sc = config_.sensors;
     for (int i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
       const QuadrotorState s = world_.Quadrotor(i);
+      gyro_bias_[k] += noise3(sc.gyro_bias_walk * std::sqrt(dt_ap));
+      const Eigen::Vector3d gyro = s.w_WB_B + gyro_bias_[k] + noise3(sc.gyro_noise_rad_s);
       const Eigen::Quaterniond q_OW(Eigen::AngleAxisd(YawOffset(i, t), Eigen::Vector3d::UnitZ()));
-      const Eigen::Quaterniond q_OB = q_OW * Eigen::Quaterniond(s.X_WB.linear());
-      world_.SetRotorCommands(i, vehicles_[static_cast<std::size_t>(i)].Step(
-                                     dt_ap, controller_.commands()[static_cast<std::size_t>(i)], q_OB, s.w_WB_B));
+      const Eigen::Quaterniond q_OB =
+          q_OW * Eigen::Quaterniond(s.X_WB.linear()) * QuaternionExp(noise3(sc.attitude_noise_rad));
+      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, controller_.commands()[k], q_OB, gyro));
     }
     for (int k = 0; k < physics_per_ap; ++k) world_.Step();
     ++ap_step;

@@ -19,6 +19,9 @@ struct TeleopInput {
   double yaw_rate = 0;                            // rad/s
   double roll = 0, pitch = 0;                     // rad
   Eigen::VectorXd legs;                           // rad, n (empty: keep the current)
+  // The desired interaction wrench on the platform (what the robot should
+  // apply to the environment): force in W, moment in P.
+  Eigen::Matrix<double, 6, 1> wrench_d = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
 class TeleopReference {
@@ -30,11 +33,12 @@ class TeleopReference {
   void Reset(const Eigen::Ref<const Eigen::VectorXd>& q);
   // Advances the filters by dt with the operator's input held.
   void Step(double dt, const TeleopInput& input);
-  // q_d, nu_d, nudot_d (tau_e_d untouched).
+  // q_d, nu_d, nudot_d, and tau_e_d's platform part (its leg part zero).
   void Fill(ControlReference& reference) const;
 
  private:
-  // x'' = w^2 (u - x) - 2 w x' for each channel: [vx, vy, vz, yaw rate, roll, pitch, legs...].
+  // x'' = w^2 (u - x) - 2 w x' for each channel: [vx, vy, vz, yaw rate, roll,
+  // pitch, legs..., desired wrench (6)].
   int n_;
   double w_;
   Eigen::VectorXd x_, xd_, xdd_;

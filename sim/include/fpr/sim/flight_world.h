@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,10 +25,36 @@
 
 namespace fpr::sim {
 
+// A rigid board fixed in the world, to push on (contact with friction).
+struct BoardSpec {
+  Eigen::Vector3d center_W = Eigen::Vector3d(0, 0, 2.0);
+  Eigen::Vector3d half_size = Eigen::Vector3d(0.5, 0.5, 0.01);  // m, in the board's frame
+  Eigen::Vector3d rpy = Eigen::Vector3d::Zero();                // rad, the board's attitude
+  double friction = 0.8;
+};
+
+// A load hanging at a target point, picked up by the platform when its centre
+// comes within `pickup_radius`: from then on the load rides at `offset_P`
+// under the platform (a body of the platform whose mass is switched on).
+struct LoadSpec {
+  Eigen::Vector3d target_W = Eigen::Vector3d(0, 0, 1.8);
+  double mass = 0.4;  // kg
+  double pickup_radius = 0.05;
+  Eigen::Vector3d offset_P = Eigen::Vector3d::Zero();
+};
+
 struct FlightWorldOptions {
-  double timestep = 0.002;  // s, MuJoCo's step (semi-implicit Euler)
+  // s, MuJoCo's step (semi-implicit Euler): one per autopilot step. The
+  // shipped scenarios' metrics agree with a 1 ms step to within 1 %
+  // (fpr_sim_cli_test), at four times the speed.
+  double timestep = 0.004;
   VehicleParams vehicle;
   bool ground = true;
+  // A contact tool on top of the platform (a sphere on z_P), for boards.
+  bool tool = false;
+  double tool_height = 0.03;  // m above P
+  std::vector<BoardSpec> boards;
+  std::optional<LoadSpec> load;
 };
 
 // The MJCF of that world. Robot geoms collide with the world's objects (the
@@ -62,6 +89,12 @@ class FlightWorld {
   // External torques about the legs' hinges (n), held until changed.
   void SetLegTorques(const Eigen::VectorXd& torques);
 
+  // The force the boards apply to the robot (on its tool), in W, N.
+  Eigen::Vector3d BoardForceOnRobot() const;
+  // Whether the load has been picked up, and when (s).
+  bool load_attached() const { return load_attached_; }
+  double load_attach_time() const { return load_attach_time_; }
+
   void Step();  // one MuJoCo step
   double time() const;
   int num_legs() const { return n_; }
@@ -76,6 +109,16 @@ class FlightWorld {
   std::vector<int> leg_qpos_, leg_qvel_, quad_body_, quad_qpos_, quad_qvel_, rotor_actuator_;
   Eigen::Vector3d platform_force_ = Eigen::Vector3d::Zero(), platform_moment_ = Eigen::Vector3d::Zero();
   Eigen::VectorXd leg_torques_;
+  void SetLoadMass(double mass);
+  struct DataDeleter {
+    void operator()(mjData* d) const { mj_deleteData(d); }
+  };
+  std::unique_ptr<mjData, DataDeleter> scratch_;
+  std::optional<LoadSpec> load_;
+  int load_body_ = -1, tool_geom_ = -1;
+  std::vector<int> board_geoms_;
+  bool load_attached_ = false;
+  double load_attach_time_ = 0;
 };
 
 }  // namespace fpr::sim

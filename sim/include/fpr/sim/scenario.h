@@ -25,6 +25,9 @@ struct TeleopSegment {
   double yaw_rate = 0;
   double roll = 0, pitch = 0;
   std::vector<double> legs;  // rad; empty: nominal
+  // The wrench the robot should apply to the environment (tau_e_d's
+  // platform part: force in W, moment in P), filtered like the rest.
+  Eigen::Matrix<double, 6, 1> wrench_d = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
 // A wrench on the platform (force and moment in W) from from_s to to_s.
@@ -46,6 +49,13 @@ struct Scenario {
   double teleop_cutoff_hz = 1.0;
   std::vector<TeleopSegment> teleop;
   std::vector<Disturbance> disturbances;
+  // Contact metrics (force_rmse_n): the normal force on the tool against
+  // `contact_force_n` between these times; off when contact_to_s <= 0.
+  double contact_force_n = 5.0;
+  double contact_from_s = 0, contact_to_s = 0;
+  // Load metric (force_est_err_n): the observer's vertical force against the
+  // load's weight this long after the pickup.
+  double load_settle_s = 2.0;
   SimulationConfig sim;
 };
 

@@ -6,8 +6,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <functional>
 #include <memory>
+#include <random>
 #include <vector>
 
 #include "fpr/common/time.h"
@@ -18,6 +20,16 @@
 
 namespace fpr::sim {
 
+// The quadrotors' own sensors, as their autopilots see them (defaults after
+// the paper's appendix and a PX4 attitude estimator's typical noise).
+struct SensorConfig {
+  double gyro_noise_rad_s = 0.005;     // white, per sample at the autopilot rate
+  double gyro_bias_rad_s = 0.01;       // initial, per axis (random sign)
+  double gyro_bias_walk = 5e-4;        // rad/s/sqrt(s)
+  double attitude_noise_rad = 0.0035;  // 0.2 degree, the autopilot's attitude estimate
+  double velocity_noise_m_s = 0.05;    // per axis, the body velocity (paper's appendix)
+};
+
 struct SimulationConfig {
   FlightWorldOptions world;
   control::CentralizedControllerConfig controller;  // limits default to the robot file's
@@ -27,17 +39,21 @@ struct SimulationConfig {
   // if shorter than n) and drifting at yaw_drift_rad_s.
   std::vector<double> yaw_offset_rad = {0.7, -1.9, 2.6};
   double yaw_drift_rad_s = 0.002;
+  SensorConfig sensors;
+  std::uint64_t seed = 1;
 };
 
 // One record per control step.
 struct SimulationSample {
   double t = 0;
-  Eigen::VectorXd q, nu;          // the truth
-  Eigen::VectorXd q_d, nu_d;      // the reference
-  Eigen::VectorXd tau_e_hat;      // the observer's estimate
-  Eigen::VectorXd thrust_n;       // commanded thrust magnitudes, n
-  Eigen::VectorXd thrust_forces;  // f of eq. 12, 3n (W)
-  long saturations = 0;           // controller (eq. 29) and autopilots (mixer), so far
+  Eigen::VectorXd q, nu;                                    // the truth
+  Eigen::VectorXd q_d, nu_d;                                // the reference
+  Eigen::VectorXd tau_e_hat;                                // the observer's estimate
+  Eigen::VectorXd thrust_n;                                 // commanded thrust magnitudes, n
+  Eigen::VectorXd thrust_forces;                            // f of eq. 12, 3n (W)
+  long saturations = 0;                                     // controller (eq. 29) and autopilots (mixer), so far
+  Eigen::Vector3d board_force_W = Eigen::Vector3d::Zero();  // on the robot's tool
+  bool load_attached = false;
 };
 
 class Simulation {
@@ -68,6 +84,8 @@ class Simulation {
   control::CentralizedController controller_;
   std::vector<Px4LikeVehicle> vehicles_;
   std::vector<control::QuadrotorMeasurement> measurements_;
+  std::mt19937_64 rng_;
+  std::vector<Eigen::Vector3d> gyro_bias_;
   control::ControlReference reference_;
   Eigen::VectorXd q_, nu_;
   SimulationSample sample_;
