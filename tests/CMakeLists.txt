@@ -86,3 +86,5 @@ target_include_directories(control_no_allocation_test PRIVATE
 target_compile_definitions(control_no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(control_no_allocation_test PRIVATE -UNDEBUG)
 fpr_add_test(sim_closed_loop_test SOURCES sim/closed_loop_test.cc DEPS fpr::sim fpr_test_support)
+fpr_add_test(apps_fpr_sim_cli_test SOURCES apps/fpr_sim_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
+add_dependencies(apps_fpr_sim_cli_test fpr-sim)

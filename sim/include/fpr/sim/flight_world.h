@@ -45,8 +45,9 @@ struct LoadSpec {
 
 struct FlightWorldOptions {
   // s, MuJoCo's step (semi-implicit Euler): one per autopilot step. The
-  // shipped scenarios' metrics agree with a 1 ms step to within 1 %
-  // (fpr_sim_cli_test), at four times the speed.
+  // teleop scenario's errors agree with a 1 ms step to within 3 % (0.3 mm,
+  // 0.006 degree), the contact force to 0.001 N (fpr_sim_cli_test), at
+  // twice the speed of a 2 ms step.
   double timestep = 0.004;
   VehicleParams vehicle;
   bool ground = true;

@@ -1,0 +1,146 @@
+// fpr-sim as a user runs it: the shipped scenarios against issue 5's targets,
+// saturation reported, reproducibility, the physics step's convergence, and
+// clear errors for bad scenario files.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "../support/command.h"
+
+namespace {
+
+using fpr::test::CommandResult;
+using fpr::test::ReadTextFile;
+using fpr::test::RunTool;
+using fpr::test::TempPath;
+
+const std::string kRobot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
+
+nlohmann::json Sim(const std::string& scenario, const std::string& out, const std::string& extra = "",
+                   CommandResult* result = nullptr) {
+  const std::string dir = TempPath(out);
+  std::filesystem::remove_all(dir);
+  const CommandResult r = RunTool("fpr-sim", "--scenario " + scenario + " --out " + dir + " " + extra);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  if (result) *result = r;
+  return nlohmann::json::parse(ReadTextFile(dir + "/metrics.json"));
+}
+
+// A scenario file in the temp dir (the robot by absolute path).
+std::string Scenario(const std::string& name, const std::string& body) {
+  const std::string path = TempPath(name + ".yaml");
+  std::ofstream(path) << "format: fpr-scenario/1\nname: " << name << "\nrobot: " << kRobot << "\n" << body;
+  return path;
+}
+
+TEST(FprSimCli, HoverAndTeleopMeetTheAttitudeAndLegTargets) {
+  for (const char* name : {"hover", "teleop"}) {
+    CommandResult r;
+    const nlohmann::json m = Sim(name, std::string("sim_") + name, "", &r);
+    std::printf("%s", r.out.c_str());
+    // Targets with ground-truth feedback: roll/pitch and legs <= 1 degree RMS.
+    EXPECT_LT(m["roll_rmse_deg"].get<double>(), 1.0) << name;
+    EXPECT_LT(m["pitch_rmse_deg"].get<double>(), 1.0) << name;
+    EXPECT_LT(m["leg_angle_rmse_deg"].get<double>(), 1.0) << name;
+    EXPECT_LT(m["pos_err_rmse_m"].get<double>(), 0.03) << name;
+    EXPECT_EQ(m["saturation_count"].get<long>(), 0) << name;
+    EXPECT_GT(m["realtime_factor"].get<double>(), 0.0) << name;  // measured, bounded in bench/, not here
+  }
+  // log.csv: a row per 50 Hz control step, columns by name.
+  const std::string log = ReadTextFile(TempPath("sim_hover") + "/log.csv");
+  EXPECT_EQ(log.rfind("t,px,py,pz,qw,qx,qy,qz,theta0,theta1,theta2,px_d,", 0), 0u);
+  EXPECT_NE(log.find("fx_e,fy_e,fz_e,mx_e,my_e,mz_e,leg0_e,leg1_e,leg2_e,thrust0,thrust1,thrust2,saturations"),
+            std::string::npos);
+  EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1 + 30 * 50);
+}
+
+TEST(FprSimCli, ContactTracksFiveNewtons) {
+  CommandResult r;
+  const nlohmann::json m = Sim("contact", "sim_contact", "", &r);
+  std::printf("%s", r.out.c_str());
+  // MuJoCo's contact force on the tool, against 5 N along the platform normal.
+  EXPECT_LT(m["force_rmse_n"].get<double>(), 0.2);
+  EXPECT_NEAR(m["force_mean_n"].get<double>(), 5.0, 0.1);
+}
+
+TEST(FprSimCli, PickupEstimatesTheLoadsWeight) {
+  const nlohmann::json m = Sim("pickup", "sim_pickup");
+  ASSERT_TRUE(m["load_picked_up"].get<bool>());
+  EXPECT_NEAR(m["force_true_n"].get<double>(), -3.924, 1e-9);
+  EXPECT_LT(m["force_est_err_n"].get<double>(), 0.2);
+}
+
+TEST(FprSimCli, SaturationIsReportedNotHidden) {
+  // 40 N pulling the platform down: more than the rotors have left.
+  const std::string s = Scenario("overload",
+                                 "duration_s: 4\nstart: {position: [0, 0, 3]}\n"
+                                 "disturbances:\n  - {from_s: 1, to_s: 2, platform_force: [0, 0, -40]}\n");
+  const nlohmann::json m = Sim(s, "sim_overload");
+  EXPECT_GT(m["saturation_count"].get<long>(), 0);
+  const std::string log = ReadTextFile(TempPath("sim_overload") + "/log.csv");
+  std::istringstream lines(log);
+  std::string first, line, last;
+  std::getline(lines, first);
+  while (std::getline(lines, line)) last = line;
+  // The last column before the board and load columns is the running count.
+  EXPECT_NE(last.find(std::to_string(m["saturation_count"].get<long>())), std::string::npos) << last;
+}
+
+TEST(FprSimCli, SameSeedSameRunAndTheStepIsConverged) {
+  const std::string a = TempPath("sim_seed_a"), b = TempPath("sim_seed_b"), c = TempPath("sim_seed_c");
+  for (const auto& [dir, seed] : {std::pair{a, 1}, std::pair{b, 1}, std::pair{c, 2}}) {
+    std::filesystem::remove_all(dir);
+    ASSERT_EQ(
+        RunTool("fpr-sim", "--scenario hover --duration 3 --out " + dir + " --seed " + std::to_string(seed)).exit_code,
+        0);
+  }
+  EXPECT_EQ(ReadTextFile(a + "/log.csv"), ReadTextFile(b + "/log.csv"));
+  EXPECT_NE(ReadTextFile(a + "/log.csv"), ReadTextFile(c + "/log.csv"));
+  // MuJoCo's step at 1 ms and at the default 4 ms: the teleop scenario's
+  // errors and the contact force agree.
+  const auto body = [](const char* name) {
+    const std::string text = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/scenarios/" + name + ".yaml");
+    return text.substr(text.find("duration_s"));
+  };
+  for (const char* name : {"teleop", "contact"}) {
+    const nlohmann::json fine =
+        Sim(Scenario(std::string(name) + "_1ms", body(name) + "simulator: {timestep_s: 0.001}\n"), "sim_1ms");
+    const nlohmann::json coarse = Sim(Scenario(std::string(name) + "_4ms", body(name)), "sim_4ms");
+    for (const char* key : {"pos_err_rmse_m", "roll_rmse_deg", "pitch_rmse_deg", "leg_angle_rmse_deg"}) {
+      const double f = fine[key], g = coarse[key];
+      std::printf("%s %s: 1 ms %.4f, 4 ms %.4f\n", name, key, f, g);
+      if (std::string(name) == "teleop") {
+        EXPECT_NEAR(g, f, 0.05 * f) << name << " " << key;  // measured: within 3 %
+      }
+    }
+    if (std::string(name) == "contact") {
+      EXPECT_NEAR(coarse["force_mean_n"].get<double>(), fine["force_mean_n"].get<double>(), 0.02);
+      EXPECT_NEAR(coarse["force_rmse_n"].get<double>(), fine["force_rmse_n"].get<double>(), 0.01);
+    }
+  }
+}
+
+TEST(FprSimCli, BadScenariosAreClearErrors) {
+  const auto fails = [](const std::string& args, const std::string& needle) {
+    const CommandResult r = RunTool("fpr-sim", args + " --out " + TempPath("sim_bad"));
+    EXPECT_EQ(r.exit_code, 2) << args;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  };
+  fails("--scenario no-such-scenario", "no scenario named 'no-such-scenario'");
+  fails("--scenario " + Scenario("typo", "duration_s: 3\nteleop:\n  - {from_s: 1, to_s: 2, vH: [0, 0, 1]}\n"), "vH");
+  fails("--scenario " + Scenario("backwards", "duration_s: 3\nteleop:\n  - {from_s: 2, to_s: 1}\n"), "to_s");
+  fails("--scenario " + Scenario("legs", "duration_s: 3\nteleop:\n  - {from_s: 1, to_s: 2, legs_deg: [80, 50, 50]}\n"),
+        "legs_deg");
+  const std::string no_robot = TempPath("norobot.yaml");
+  std::ofstream(no_robot) << "format: fpr-scenario/1\nname: x\nrobot: missing.yaml\nduration_s: 1\n";
+  fails("--scenario " + no_robot, "missing.yaml");
+  const CommandResult help = RunTool("fpr-sim", "--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("--scenario"), std::string::npos);
+}
+
+}  // namespace
