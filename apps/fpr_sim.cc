@@ -95,6 +95,8 @@ int main(int argc, char** argv) {
     std::optional<double> pickup_t, load_estimate;
     long saturations = 0;
     Eigen::VectorXd last_estimate = Eigen::VectorXd::Zero(model.nv());
+    std::optional<sim::WindForce> wind;
+    if (sc.wind) wind.emplace(*sc.wind, seed);
     const auto reference = [&](double t, control::ControlReference& r) {
       teleop.Step(dt_control, sim::TeleopAt(sc, t));
       teleop.Fill(r);
@@ -105,6 +107,7 @@ int main(int argc, char** argv) {
           moment += d.moment_W;
         }
       }
+      if (wind) force += wind->Next(dt_control);
       simulation.world().SetPlatformWrench(force, moment);
     };
     const auto record = [&](const sim::SimulationSample& s) {

@@ -26,3 +26,8 @@ add_executable(fpr-bench-control control_bench.cc)
 target_link_libraries(fpr-bench-control PRIVATE fpr::control benchmark::benchmark)
 target_compile_definitions(fpr-bench-control PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fpr_set_warnings(fpr-bench-control)
+
+add_executable(fpr-bench-sim sim_bench.cc)
+target_link_libraries(fpr-bench-sim PRIVATE fpr::sim benchmark::benchmark)
+target_compile_definitions(fpr-bench-sim PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-bench-sim)

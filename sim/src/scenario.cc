@@ -55,7 +55,7 @@ Scenario LoadScenario(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
   root.ExpectOnlyKeys({"format", "name", "description", "robot", "duration_s", "metrics_from_s", "start", "teleop",
                        "teleop_cutoff_hz", "disturbances", "controller", "simulator", "boards", "tool", "load",
-                       "contact_metrics", "sensors"});
+                       "contact_metrics", "sensors", "wind"});
   const std::string format = root.GetString("format");
   if (format != kScenarioFormat) {
     root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kScenarioFormat + ")");
@@ -157,6 +157,16 @@ Scenario LoadScenario(const std::string& path) {
       c.attitude_noise_rad = sn->GetDouble("attitude_noise_deg", Range::NonNegative()) * kDeg;
     if (sn->Has("velocity_noise_m_s")) c.velocity_noise_m_s = sn->GetDouble("velocity_noise_m_s", Range::NonNegative());
   }
+  if (const auto w = root.OptionalChild("wind")) {
+    w->ExpectOnlyKeys({"mean_force", "gust_sigma_n", "gust_time_constant_s"});
+    Wind wind;
+    if (w->Has("mean_force")) wind.mean_force_W = w->GetVector3("mean_force", Range::Closed(-20, 20));
+    if (w->Has("gust_sigma_n")) wind.gust_sigma_n = w->GetDouble("gust_sigma_n", Range::Closed(0, 10));
+    if (w->Has("gust_time_constant_s")) {
+      wind.gust_time_constant_s = w->GetDouble("gust_time_constant_s", Range::Closed(0.05, 60));
+    }
+    s.wind = wind;
+  }
   s.sim.controller = ControllerConfigFor(s.robot);
   if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
   if (const auto m = root.OptionalChild("simulator")) {
@@ -165,6 +175,17 @@ Scenario LoadScenario(const std::string& path) {
     if (m->Has("yaw_drift_deg_s")) s.sim.yaw_drift_rad_s = m->GetDouble("yaw_drift_deg_s", Range::Closed(-5, 5)) * kDeg;
   }
   return s;
+}
+
+WindForce::WindForce(const Wind& wind, std::uint64_t seed) : wind_(wind), rng_(seed * 2654435761u + 17) {}
+
+Eigen::Vector3d WindForce::Next(double dt) {
+  // x' = a x + sigma sqrt(1 - a^2) n with a = exp(-dt / T): stationary with
+  // standard deviation sigma whatever dt.
+  const double a = std::exp(-dt / wind_.gust_time_constant_s);
+  std::normal_distribution<double> n(0, 1);
+  for (int k = 0; k < 3; ++k) gust_(k) = a * gust_(k) + wind_.gust_sigma_n * std::sqrt(1 - a * a) * n(rng_);
+  return wind_.mean_force_W + gust_;
 }
 
 control::TeleopInput TeleopAt(const Scenario& s, double t) {

@@ -4,7 +4,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,27 @@ struct Disturbance {
   Eigen::Vector3d moment_W = Eigen::Vector3d::Zero();
 };
 
+// Wind on the platform: a mean force plus gusts, a first-order Gauss-Markov
+// process per axis (standard deviation gust_sigma_n, correlation time
+// gust_time_constant_s), seeded by fpr-sim --seed.
+struct Wind {
+  Eigen::Vector3d mean_force_W = Eigen::Vector3d::Zero();
+  double gust_sigma_n = 0;
+  double gust_time_constant_s = 2.0;
+};
+
+// The wind's force at each call, dt apart (exact discretization of the process).
+class WindForce {
+ public:
+  WindForce(const Wind& wind, std::uint64_t seed);
+  Eigen::Vector3d Next(double dt);
+
+ private:
+  Wind wind_;
+  std::mt19937_64 rng_;
+  Eigen::Vector3d gust_ = Eigen::Vector3d::Zero();
+};
+
 struct Scenario {
   std::string name, description, source;
   std::string robot_file;  // resolved against the scenario's folder
@@ -49,6 +72,7 @@ struct Scenario {
   double teleop_cutoff_hz = 1.0;
   std::vector<TeleopSegment> teleop;
   std::vector<Disturbance> disturbances;
+  std::optional<Wind> wind;
   // Contact metrics (force_rmse_n): the normal force on the tool against
   // `contact_force_n` between these times; off when contact_to_s <= 0.
   double contact_force_n = 5.0;

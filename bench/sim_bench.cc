@@ -1,0 +1,69 @@
+// Simulation speed with ground-truth feedback (target: >= 200 times real time
+// on one core): one simulated second of the hover and of the contact
+// scenario's world per iteration, the whole closed loop (MuJoCo at 4 ms,
+// three PX4-like autopilots at 250 Hz with sensor noise, the centralized
+// controller at 50 Hz). Baseline in the same run: MuJoCo alone stepping the
+// same world (without the ground) for a second with the rotors held.
+//
+// Run: build/release/bin/fpr-bench-sim --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// realtime_factor is simulated seconds per wall-clock second.
+#include <benchmark/benchmark.h>
+
+#include "fpr/model/statics.h"
+#include "fpr/sim/simulation.h"
+
+namespace {
+
+using namespace fpr;
+
+model::RobotDescription Robot() { return model::LoadRobotDescription(FPR_SOURCE_DIR "/data/robots/ls2n-fpr.yaml"); }
+
+Eigen::VectorXd Hover(const model::RobotModel& m) {
+  return m.NominalConfiguration(PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
+}
+
+void RunClosedLoop(benchmark::State& st, bool board) {
+  const model::RobotDescription robot = Robot();
+  sim::SimulationConfig config;
+  config.controller = sim::ControllerConfigFor(robot);
+  if (board) {
+    config.world.tool = true;
+    config.world.boards.push_back(sim::BoardSpec{});
+  }
+  sim::Simulation simulation(robot, config);
+  const Eigen::VectorXd q_d = Hover(simulation.model());
+  simulation.Reset(q_d);
+  const auto reference = [&](double, control::ControlReference& r) { r.q_d = q_d; };
+  for (auto _ : st) simulation.Run(1.0, reference, nullptr);
+  st.counters["realtime_factor"] =
+      benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_ClosedLoopHover(benchmark::State& st) { RunClosedLoop(st, false); }
+void BM_ClosedLoopWithBoard(benchmark::State& st) { RunClosedLoop(st, true); }
+
+void BM_BaselineMujocoOnly(benchmark::State& st) {
+  const model::RobotDescription robot = Robot();
+  // Without the ground: held rotors do not hold the robot, and contacts with
+  // the ground would time something else than the free flight.
+  sim::FlightWorldOptions options;
+  options.ground = false;
+  sim::FlightWorld world(robot, options);
+  const model::RobotModel model(robot);
+  const Eigen::VectorXd q = Hover(model);
+  world.Reset(q, {0, 0, 0}, model::ComputeStaticThrusts(model, q).magnitude.mean() / 4);
+  const int steps = static_cast<int>(1.0 / options.timestep);
+  for (auto _ : st) {
+    for (int k = 0; k < steps; ++k) world.Step();
+  }
+  st.counters["realtime_factor"] =
+      benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+
+BENCHMARK(BM_ClosedLoopHover)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedLoopWithBoard)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BaselineMujocoOnly)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
