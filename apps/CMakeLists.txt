@@ -26,5 +26,3 @@ target_link_libraries(fpr-sim PRIVATE fpr::sim fpr::io CLI11::CLI11 nlohmann_jso
 target_compile_definitions(fpr-sim PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fpr_set_warnings(fpr-sim)
 install(TARGETS fpr-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/scenarios ${PROJECT_SOURCE_DIR}/data/robots
-  DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr)
