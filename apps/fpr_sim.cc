@@ -64,6 +64,11 @@ int main(int argc, char** argv) {
     sim::Scenario sc = sim::LoadScenario(ResolveScenario(scenario_arg, argv[0]));
     if (duration > 0) sc.duration_s = duration;
     sc.sim.seed = seed;
+    if (!(sc.duration_s > sc.metrics_from_s)) {
+      throw ConfigError("the duration (" + std::to_string(sc.duration_s) +
+                        " s) must be longer than the scenario's metrics_from_s (" + std::to_string(sc.metrics_from_s) +
+                        " s)");
+    }
     sim::Simulation simulation(sc.robot, sc.sim);
     const model::RobotModel& model = simulation.model();
     const int n = model.num_legs();
@@ -87,6 +92,11 @@ int main(int argc, char** argv) {
     header.push_back("saturations");
     for (const char* c : {"board_fx", "board_fy", "board_fz", "load_attached"}) header.push_back(c);
     io::CsvWriter log(out_dir + "/log.csv", header);
+    // Per quadrotor and control step: the truth and its sensors' readings.
+    io::CsvWriter quads_log(out_dir + "/quadrotors.csv",
+                            {"t",      "quad",   "px",     "py",     "pz",     "qw",     "qx",     "qy",     "qz",
+                             "wx",     "wy",     "wz",     "vx",     "vy",     "vz",     "gyro_x", "gyro_y", "gyro_z",
+                             "att_qw", "att_qx", "att_qy", "att_qz", "vel_bx", "vel_by", "vel_bz"});
 
     const double dt_control = 1.0 / sc.sim.control_rate_hz;
     Rms pos, roll, pitch, yaw, leg, contact;
@@ -120,6 +130,37 @@ int main(int argc, char** argv) {
       for (int k = 0; k < 3; ++k) row.push_back(io::CsvWriter::Num(s.board_force_W(k)));
       row.push_back(s.load_attached ? "1" : "0");
       log.Row(row);
+      for (std::size_t i = 0; i < s.quads.size(); ++i) {
+        const sim::QuadrotorSample& qs = s.quads[i];
+        const PositionQuaternion pq = ToPositionQuaternion(qs.truth.X_WB);
+        std::vector<std::string> qrow = {io::CsvWriter::Num(s.t), std::to_string(i)};
+        for (double v : {pq.p.x(),
+                         pq.p.y(),
+                         pq.p.z(),
+                         pq.q.w(),
+                         pq.q.x(),
+                         pq.q.y(),
+                         pq.q.z(),
+                         qs.truth.w_WB_B.x(),
+                         qs.truth.w_WB_B.y(),
+                         qs.truth.w_WB_B.z(),
+                         qs.truth.v_WB_W.x(),
+                         qs.truth.v_WB_W.y(),
+                         qs.truth.v_WB_W.z(),
+                         qs.gyro.x(),
+                         qs.gyro.y(),
+                         qs.gyro.z(),
+                         qs.q_OB.w(),
+                         qs.q_OB.x(),
+                         qs.q_OB.y(),
+                         qs.q_OB.z(),
+                         qs.v_B.x(),
+                         qs.v_B.y(),
+                         qs.v_B.z()}) {
+          qrow.push_back(io::CsvWriter::Num(v));
+        }
+        quads_log.Row(qrow);
+      }
       // Contact: the normal force the robot applies to the board (along the
       // platform normal z_P), against the desired one.
       if (sc.contact_to_s > 0 && s.t >= sc.contact_from_s && s.t <= sc.contact_to_s) {

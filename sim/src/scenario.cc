@@ -170,7 +170,10 @@ Scenario LoadScenario(const std::string& path) {
   s.sim.controller = ControllerConfigFor(s.robot);
   if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
   if (const auto m = root.OptionalChild("simulator")) {
-    m->ExpectOnlyKeys({"timestep_s", "yaw_drift_deg_s"});
+    m->ExpectOnlyKeys({"timestep_s", "yaw_drift_deg_s", "autopilot_rate_hz", "control_rate_hz"});
+    if (m->Has("autopilot_rate_hz"))
+      s.sim.autopilot_rate_hz = m->GetDouble("autopilot_rate_hz", Range::Closed(50, 1000));
+    if (m->Has("control_rate_hz")) s.sim.control_rate_hz = m->GetDouble("control_rate_hz", Range::Closed(10, 250));
     if (m->Has("timestep_s")) s.sim.world.timestep = m->GetDouble("timestep_s", Range::Closed(1e-4, 4e-3));
     if (m->Has("yaw_drift_deg_s")) s.sim.yaw_drift_rad_s = m->GetDouble("yaw_drift_deg_s", Range::Closed(-5, 5)) * kDeg;
   }

@@ -69,16 +69,35 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
       std::max(1, static_cast<int>(std::lround(config_.autopilot_rate_hz / config_.control_rate_hz)));
   const double t_end = world_.time() + seconds - 1e-9;
   int ap_step = 0;
+  std::normal_distribution<double> gauss(0, 1);
+  const auto noise3 = [&](double sigma) {
+    return Eigen::Vector3d(sigma * gauss(rng_), sigma * gauss(rng_), sigma * gauss(rng_));
+  };
+  const SensorConfig& sc = config_.sensors;
+  quads_.resize(static_cast<std::size_t>(n));
   while (world_.time() < t_end) {
     const double t = world_.time();
-    if (ap_step % ap_per_control == 0) {
-      // Control step: the truth in, a command per autopilot out.
+    const bool control_step = ap_step % ap_per_control == 0;
+    // The quadrotors' sensors: gyro and attitude estimate (in O_i) at the
+    // autopilot rate, body velocity at the control rate.
+    for (int i = 0; i < n; ++i) {
+      QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
+      qs.truth = world_.Quadrotor(i);
+      Eigen::Vector3d& bias = gyro_bias_[static_cast<std::size_t>(i)];
+      bias += noise3(sc.gyro_bias_walk * std::sqrt(dt_ap));
+      qs.gyro = qs.truth.w_WB_B + bias + noise3(sc.gyro_noise_rad_s);
+      const Eigen::Quaterniond q_OW(Eigen::AngleAxisd(YawOffset(i, t), Eigen::Vector3d::UnitZ()));
+      qs.q_OB = q_OW * Eigen::Quaterniond(qs.truth.X_WB.linear()) * QuaternionExp(noise3(sc.attitude_noise_rad));
+      if (control_step) qs.v_B = qs.truth.X_WB.linear().transpose() * qs.truth.v_WB_W + noise3(sc.velocity_noise_m_s);
+    }
+    if (control_step) {
+      // Control step: the truth in (the motion-capture case), a command per autopilot out.
       world_.ReadState(q_, nu_);
       for (int i = 0; i < n; ++i) {
-        const QuadrotorState s = world_.Quadrotor(i);
+        const QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
         control::QuadrotorMeasurement& m = measurements_[static_cast<std::size_t>(i)];
-        m.q_WB = Eigen::Quaterniond(s.X_WB.linear());
-        m.yaw_O = std::remainder(RollPitchYawFromRotation(s.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
+        m.q_WB = Eigen::Quaterniond(qs.truth.X_WB.linear());
+        m.yaw_O = std::remainder(RollPitchYawFromRotation(qs.truth.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
       }
       if (reference) reference(t, reference_);
       controller_.Step(NsFromSeconds(t), q_, nu_, measurements_, reference_);
@@ -91,29 +110,20 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
         sample_.tau_e_hat = controller_.wrench_estimate();
         sample_.thrust_forces = controller_.thrust_forces();
         sample_.thrust_n.resize(n);
-        for (int i = 0; i < n; ++i)
+        for (int i = 0; i < n; ++i) {
           sample_.thrust_n(i) = controller_.attitude_thrusts()[static_cast<std::size_t>(i)].thrust_n;
+        }
         sample_.saturations = controller_.saturation_count() + autopilot_saturations();
         sample_.board_force_W = world_.BoardForceOnRobot();
         sample_.load_attached = world_.load_attached();
+        sample_.quads = quads_;
         record(sample_);
       }
     }
-    // Autopilots: their attitude estimate (in O_i) and gyro, with noise.
-    std::normal_distribution<double> gauss(0, 1);
-    const auto noise3 = [&](double sigma) {
-      return Eigen::Vector3d(sigma * gauss(rng_), sigma * gauss(rng_), sigma * gauss(rng_));
-    };
-    const SensorConfig& sc = config_.sensors;
+    // Autopilots, on their own sensors.
     for (int i = 0; i < n; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
-      const QuadrotorState s = world_.Quadrotor(i);
-      gyro_bias_[k] += noise3(sc.gyro_bias_walk * std::sqrt(dt_ap));
-      const Eigen::Vector3d gyro = s.w_WB_B + gyro_bias_[k] + noise3(sc.gyro_noise_rad_s);
-      const Eigen::Quaterniond q_OW(Eigen::AngleAxisd(YawOffset(i, t), Eigen::Vector3d::UnitZ()));
-      const Eigen::Quaterniond q_OB =
-          q_OW * Eigen::Quaterniond(s.X_WB.linear()) * QuaternionExp(noise3(sc.attitude_noise_rad));
-      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, controller_.commands()[k], q_OB, gyro));
+      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, controller_.commands()[k], quads_[k].q_OB, quads_[k].gyro));
     }
     for (int k = 0; k < physics_per_ap; ++k) world_.Step();
     ++ap_step;

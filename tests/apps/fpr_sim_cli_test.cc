@@ -3,6 +3,7 @@
 // clear errors for bad scenario files.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -55,6 +56,42 @@ TEST(FprSimCli, HoverAndTeleopMeetTheAttitudeAndLegTargets) {
   EXPECT_NE(log.find("fx_e,fy_e,fz_e,mx_e,my_e,mz_e,leg0_e,leg1_e,leg2_e,thrust0,thrust1,thrust2,saturations"),
             std::string::npos);
   EXPECT_EQ(std::count(log.begin(), log.end(), '\n'), 1 + 30 * 50);
+}
+
+TEST(FprSimCli, QuadrotorSensorsCarryTheirConfiguredNoise) {
+  const std::string dir = TempPath("sim_sensors");
+  std::filesystem::remove_all(dir);
+  ASSERT_EQ(RunTool("fpr-sim", "--scenario hover --duration 10 --out " + dir).exit_code, 0);
+  std::istringstream in(ReadTextFile(dir + "/quadrotors.csv"));
+  std::string line;
+  std::getline(in, line);
+  ASSERT_EQ(line.rfind("t,quad,px,py,pz,qw,qx,qy,qz,wx,wy,wz,vx,vy,vz,gyro_x,", 0), 0u) << line;
+  Eigen::Vector3d vel_sq = Eigen::Vector3d::Zero(), gyro_sum = Eigen::Vector3d::Zero(), gyro_sq = gyro_sum;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    std::stringstream cells(line);
+    std::string cell;
+    while (std::getline(cells, cell, ',')) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 25u);
+    if (v[1] != 0) continue;  // quadrotor 0
+    const Eigen::Quaterniond q_WB(v[5], v[6], v[7], v[8]);
+    const Eigen::Vector3d w(v[9], v[10], v[11]), v_W(v[12], v[13], v[14]), gyro(v[15], v[16], v[17]),
+        v_B(v[22], v[23], v[24]);
+    vel_sq += (v_B - q_WB.conjugate() * v_W).cwiseAbs2();
+    gyro_sum += gyro - w;
+    gyro_sq += (gyro - w).cwiseAbs2();
+    ++rows;
+  }
+  ASSERT_EQ(rows, 10 * 50);
+  // Defaults: 0.05 m/s per axis; the gyro 0.005 rad/s white around a 0.01 rad/s bias.
+  const Eigen::Vector3d vel_sigma = (vel_sq / rows).cwiseSqrt();
+  const Eigen::Vector3d mean = gyro_sum / rows, sigma = (gyro_sq / rows - mean.cwiseAbs2()).cwiseSqrt();
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(vel_sigma(k), 0.05, 0.006) << k;
+    EXPECT_NEAR(std::abs(mean(k)), 0.01, 0.003) << k;
+    EXPECT_NEAR(sigma(k), 0.005, 0.001) << k;
+  }
 }
 
 TEST(FprSimCli, ContactTracksFiveNewtons) {
@@ -131,6 +168,7 @@ TEST(FprSimCli, BadScenariosAreClearErrors) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   };
   fails("--scenario no-such-scenario", "no scenario named 'no-such-scenario'");
+  fails("--scenario hover --duration 1", "metrics_from_s");
   fails("--scenario " + Scenario("typo", "duration_s: 3\nteleop:\n  - {from_s: 1, to_s: 2, vH: [0, 0, 1]}\n"), "vH");
   fails("--scenario " + Scenario("backwards", "duration_s: 3\nteleop:\n  - {from_s: 2, to_s: 1}\n"), "to_s");
   fails("--scenario " + Scenario("legs", "duration_s: 3\nteleop:\n  - {from_s: 1, to_s: 2, legs_deg: [80, 50, 50]}\n"),

@@ -11,7 +11,9 @@
 #include <random>
 
 #include "../support/random_robot.h"
+#include "fpr/control/centralized_controller.h"
 #include "fpr/control/impedance_controller.h"
+#include "fpr/control/teleop_reference.h"
 #include "fpr/control/thrust_command.h"
 #include "fpr/control/wrench_observer.h"
 
@@ -54,6 +56,35 @@ TEST(ControlNoAllocation, AControlStepForThreeToSixLegs) {
     }
     Eigen::internal::set_is_malloc_allowed(true);
     EXPECT_EQ(ok, 3) << legs;
+  }
+}
+
+TEST(ControlNoAllocation, TheCentralizedControllerAndTheReferenceFilter) {
+  std::mt19937 rng(6);
+  for (int legs = 3; legs <= 5; ++legs) {
+    const model::RobotModel model(test::RandomRobot(legs, rng));
+    CentralizedControllerConfig config;
+    CentralizedController controller(model, config);
+    TeleopReference teleop(model);
+    const Eigen::VectorXd q = test::RandomConfiguration(model, rng), nu = test::RandomVelocity(model, rng);
+    teleop.Reset(q);
+    ControlReference ref;
+    ref.q_d = q;
+    ref.nu_d = ref.nudot_d = ref.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+    std::vector<QuadrotorMeasurement> quads(static_cast<std::size_t>(legs));
+    TeleopInput in;
+    in.legs = q.tail(legs);
+    in.v_H = Eigen::Vector3d(0.1, 0, 0);
+    int ok = 0;
+    Eigen::internal::set_is_malloc_allowed(false);
+    for (int k = 0; k < 3; ++k) {
+      teleop.Step(0.02, in);
+      teleop.Fill(ref);
+      ok += controller.Step(20'000'000 * k, q, nu, quads, ref) == ControlStatus::kOk;
+    }
+    Eigen::internal::set_is_malloc_allowed(true);
+    EXPECT_EQ(ok, 3) << legs;
+    EXPECT_TRUE(controller.commands()[0].q_OB.coeffs().allFinite());
   }
 }
 

@@ -43,6 +43,14 @@ struct SimulationConfig {
   std::uint64_t seed = 1;
 };
 
+// One quadrotor at a control step: the truth and what its sensors read.
+struct QuadrotorSample {
+  QuadrotorState truth;                                      // X_WB, w_WB_B, v_WB_W
+  Eigen::Vector3d gyro = Eigen::Vector3d::Zero();            // w_WB_B with bias and noise, rad/s
+  Eigen::Quaterniond q_OB = Eigen::Quaterniond::Identity();  // the autopilot's attitude estimate, in O_i
+  Eigen::Vector3d v_B = Eigen::Vector3d::Zero();             // body velocity v_WB_B with noise, m/s
+};
+
 // One record per control step.
 struct SimulationSample {
   double t = 0;
@@ -54,6 +62,7 @@ struct SimulationSample {
   long saturations = 0;                                     // controller (eq. 29) and autopilots (mixer), so far
   Eigen::Vector3d board_force_W = Eigen::Vector3d::Zero();  // on the robot's tool
   bool load_attached = false;
+  std::vector<QuadrotorSample> quads;
 };
 
 class Simulation {
@@ -86,6 +95,7 @@ class Simulation {
   std::vector<control::QuadrotorMeasurement> measurements_;
   std::mt19937_64 rng_;
   std::vector<Eigen::Vector3d> gyro_bias_;
+  std::vector<QuadrotorSample> quads_;  // this autopilot step's truth and readings
   control::ControlReference reference_;
   Eigen::VectorXd q_, nu_;
   SimulationSample sample_;
