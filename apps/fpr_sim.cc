@@ -134,31 +134,17 @@ int main(int argc, char** argv) {
         const sim::QuadrotorSample& qs = s.quads[i];
         const PositionQuaternion pq = ToPositionQuaternion(qs.truth.X_WB);
         std::vector<std::string> qrow = {io::CsvWriter::Num(s.t), std::to_string(i)};
-        for (double v : {pq.p.x(),
-                         pq.p.y(),
-                         pq.p.z(),
-                         pq.q.w(),
-                         pq.q.x(),
-                         pq.q.y(),
-                         pq.q.z(),
-                         qs.truth.w_WB_B.x(),
-                         qs.truth.w_WB_B.y(),
-                         qs.truth.w_WB_B.z(),
-                         qs.truth.v_WB_W.x(),
-                         qs.truth.v_WB_W.y(),
-                         qs.truth.v_WB_W.z(),
-                         qs.gyro.x(),
-                         qs.gyro.y(),
-                         qs.gyro.z(),
-                         qs.q_OB.w(),
-                         qs.q_OB.x(),
-                         qs.q_OB.y(),
-                         qs.q_OB.z(),
-                         qs.v_B.x(),
-                         qs.v_B.y(),
-                         qs.v_B.z()}) {
-          qrow.push_back(io::CsvWriter::Num(v));
-        }
+        const auto add = [&](const auto& v) {
+          for (Eigen::Index k = 0; k < v.size(); ++k) qrow.push_back(io::CsvWriter::Num(v(k)));
+        };
+        const auto add_q = [&](const Eigen::Quaterniond& q) { add(Eigen::Vector4d(q.w(), q.x(), q.y(), q.z())); };
+        add(pq.p);
+        add_q(pq.q);
+        add(qs.truth.w_WB_B);
+        add(qs.truth.v_WB_W);
+        add(qs.gyro);
+        add_q(qs.q_OB);
+        add(qs.v_B);
         quads_log.Row(qrow);
       }
       // Contact: the normal force the robot applies to the board (along the
