@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
   std::string scenario_arg, out_dir;
   unsigned seed = 1;
   double duration = 0;
-  app.add_option("--scenario", scenario_arg, "scenario file, or the name of one in data/scenarios (hover, teleop)")
+  app.add_option("--scenario", scenario_arg,
+                 "scenario file, or the name of one in data/scenarios (hover, teleop, contact, pickup, gusts)")
       ->required();
   app.add_option("--out", out_dir, "folder for log.csv and metrics.json (created)")->required();
   app.add_option("--seed", seed, "random seed (noise and disturbances; same seed, same run)");

@@ -160,6 +160,19 @@ TEST(FprSimCli, SameSeedSameRunAndTheStepIsConverged) {
   }
 }
 
+TEST(FprSimCli, EveryShippedScenarioLoadsAndFlies) {
+  int n = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(FPR_SOURCE_DIR) + "/data/scenarios")) {
+    if (entry.path().extension() != ".yaml") continue;
+    const std::string name = entry.path().stem().string();
+    const nlohmann::json m = Sim(name, "sim_shipped_" + name, "--duration 3");
+    EXPECT_EQ(m["scenario"].get<std::string>(), name) << "the file's name: is the scenario's name";
+    EXPECT_LT(m["roll_rmse_deg"].get<double>(), 5.0) << name;
+    ++n;
+  }
+  EXPECT_GE(n, 5);
+}
+
 TEST(FprSimCli, BadScenariosAreClearErrors) {
   const auto fails = [](const std::string& args, const std::string& needle) {
     const CommandResult r = RunTool("fpr-sim", args + " --out " + TempPath("sim_bad"));
