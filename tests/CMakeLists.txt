@@ -77,12 +77,15 @@ fpr_add_test(control_interaction_vs_mujoco_test SOURCES control/interaction_vs_m
 fpr_add_test(control_law_test SOURCES control/control_law_test.cc DEPS fpr::control fpr_test_support)
 get_target_property(_control_sources fpr_control SOURCES)
 list(TRANSFORM _control_sources PREPEND "${PROJECT_SOURCE_DIR}/control/")
+get_target_property(_estimation_sources fpr_estimation SOURCES)
+list(TRANSFORM _estimation_sources PREPEND "${PROJECT_SOURCE_DIR}/estimation/")
 fpr_add_test(control_no_allocation_test
   SOURCES control/no_allocation_test.cc support/random_robot.cc ${_common_sources} ${_model_sources}
-    ${_control_sources}
+    ${_estimation_sources} ${_control_sources}
   DEPS Eigen3::Eigen yaml-cpp)
 target_include_directories(control_no_allocation_test PRIVATE
-  ${PROJECT_SOURCE_DIR}/common/include ${PROJECT_SOURCE_DIR}/model/include ${PROJECT_SOURCE_DIR}/control/include)
+  ${PROJECT_SOURCE_DIR}/common/include ${PROJECT_SOURCE_DIR}/model/include
+  ${PROJECT_SOURCE_DIR}/estimation/include ${PROJECT_SOURCE_DIR}/control/include)
 target_compile_definitions(control_no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(control_no_allocation_test PRIVATE -UNDEBUG)
 fpr_add_test(sim_closed_loop_test SOURCES sim/closed_loop_test.cc DEPS fpr::sim fpr_test_support)

@@ -13,12 +13,20 @@ control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescr
   return c;
 }
 
+control::DroneAgentConfig AgentConfigFor(const model::RobotDescription& robot) {
+  control::DroneAgentConfig c;
+  c.limits.min_thrust_n = robot.thrust_min;
+  c.limits.max_thrust_n = robot.thrust_max;
+  return c;
+}
+
 Simulation::Simulation(const model::RobotDescription& robot, const SimulationConfig& config)
     : model_(robot),
       config_(config),
       world_(robot, config.world),
       controller_(model_, config.controller),
       rng_(config.seed),
+      bus_(config.bus, robot.num_legs(), config.seed),
       q_(model_.nq()),
       nu_(model_.nv()) {
   for (int i = 0; i < model_.num_legs(); ++i) {
@@ -28,12 +36,21 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
   const int nv = model_.nv();
   reference_.q_d = model_.NominalConfiguration();
   reference_.nu_d = reference_.nudot_d = reference_.tau_e_d = Eigen::VectorXd::Zero(nv);
+  reference_H_ = reference_;
+  if (config.mode == ControllerMode::kDecentralized) {
+    for (int i = 0; i < model_.num_legs(); ++i) agents_.emplace_back(model_, i, config.agent);
+  }
 }
 
 double Simulation::YawOffset(int i, double t) const {
   const auto& o = config_.yaw_offset_rad;
   const double base = o.empty() ? 0.0 : o[static_cast<std::size_t>(i) % o.size()];
   return base + config_.yaw_drift_rad_s * t;
+}
+
+const control::AutopilotCommand& Simulation::Command(int i) const {
+  const std::size_t k = static_cast<std::size_t>(i);
+  return config_.mode == ControllerMode::kDecentralized ? agents_[k].command() : controller_.commands()[k];
 }
 
 long Simulation::autopilot_saturations() const {
@@ -100,20 +117,47 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
         m.yaw_O = std::remainder(RollPitchYawFromRotation(qs.truth.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
       }
       if (reference) reference(t, reference_);
-      controller_.Step(NsFromSeconds(t), q_, nu_, measurements_, reference_);
+      const TimeNs t_ns = NsFromSeconds(t);
+      if (config_.mode == ControllerMode::kCentralized) {
+        controller_.Step(t_ns, q_, nu_, measurements_, reference_);
+      } else {
+        // Each drone on its own: the peers' zeta that have arrived, its noisy
+        // relative pose, its autopilot's attitude, its body velocity.
+        control::FlatReferenceFromWorld(reference_, reference_H_);
+        bus_.DeliverUntil(t_ns, [&](int to, const control::InformationVector& z) {
+          agents_[static_cast<std::size_t>(to)].Receive(z);
+        });
+        const Pose X_WP = PoseFromPositionQuaternion(q_.head<3>(), model::PlatformQuaternion(q_));
+        const NoisyTruthConfig& nt = config_.noisy_truth;
+        for (int i = 0; i < n; ++i) {
+          const QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
+          control::DroneMeasurement dm;
+          dm.X_PB = Compose(Inverse(X_WP), qs.truth.X_WB);
+          dm.X_PB.translation() += noise3(nt.position_sigma_m);
+          dm.X_PB.linear() = dm.X_PB.linear() * QuaternionExp(noise3(nt.rotation_sigma_rad)).toRotationMatrix();
+          dm.rpy_O = RollPitchYawFromRotation(qs.q_OB.toRotationMatrix());
+          dm.v_WB_B = qs.v_B;
+          agents_[static_cast<std::size_t>(i)].Step(t_ns, dm, reference_H_);
+        }
+        for (const control::DroneAgent& a : agents_) bus_.Publish(t_ns, a.zeta());
+      }
       if (record) {
         sample_.t = t;
         sample_.q = q_;
         sample_.nu = nu_;
         sample_.q_d = reference_.q_d;
         sample_.nu_d = reference_.nu_d;
-        sample_.tau_e_hat = controller_.wrench_estimate();
+        const bool central = config_.mode == ControllerMode::kCentralized;
+        sample_.tau_e_hat = central ? controller_.wrench_estimate() : agents_[0].wrench_estimate();
         sample_.thrust_forces = controller_.thrust_forces();
         sample_.thrust_n.resize(n);
+        long saturations = controller_.saturation_count() + autopilot_saturations();
         for (int i = 0; i < n; ++i) {
-          sample_.thrust_n(i) = controller_.attitude_thrusts()[static_cast<std::size_t>(i)].thrust_n;
+          const std::size_t k = static_cast<std::size_t>(i);
+          sample_.thrust_n(i) = central ? controller_.attitude_thrusts()[k].thrust_n : agents_[k].zeta().thrust_n;
+          if (!central) saturations += agents_[k].saturation_count();
         }
-        sample_.saturations = controller_.saturation_count() + autopilot_saturations();
+        sample_.saturations = saturations;
         sample_.board_force_W = world_.BoardForceOnRobot();
         sample_.load_attached = world_.load_attached();
         sample_.quads = quads_;
@@ -123,7 +167,7 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
     // Autopilots, on their own sensors.
     for (int i = 0; i < n; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
-      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, controller_.commands()[k], quads_[k].q_OB, quads_[k].gyro));
+      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, Command(i), quads_[k].q_OB, quads_[k].gyro));
     }
     for (int k = 0; k < physics_per_ap; ++k) world_.Step();
     ++ap_step;

@@ -53,6 +53,45 @@ TEST(ClosedLoop, HoverHoldsPositionAndConfiguration) {
   EXPECT_LT(leg, 1.0);
 }
 
+// The decentralized controller: one agent per drone on its own noisy
+// measurements (the paper's appendix noise on X_PB, the sensors' on attitude
+// and velocity), sharing zeta over the bus.
+TEST(ClosedLoop, DecentralizedAgentsHoverOnNoisyTruth) {
+  const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
+  SimulationConfig config;
+  config.controller = ControllerConfigFor(robot);
+  config.agent = AgentConfigFor(robot);
+  config.mode = ControllerMode::kDecentralized;
+  Simulation sim(robot, config);
+  const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
+      PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
+  sim.Reset(q_d);
+  double roll = 0, pitch = 0, leg = 0, drift = 0;
+  int n = 0;
+  sim.Run(
+      20.0, [&](double, control::ControlReference& r) { r.q_d = q_d; },
+      [&](const SimulationSample& s) {
+        if (s.t < 2) return;
+        const Eigen::Vector3d rpy = RollPitchYawFromRotation(model::PlatformQuaternion(s.q).toRotationMatrix());
+        roll += rpy.x() * rpy.x();
+        pitch += rpy.y() * rpy.y();
+        leg += (s.q.tail(3) - q_d.tail(3)).squaredNorm() / 3;
+        drift = std::max(drift, (s.q.head<3>() - q_d.head<3>()).norm());
+        ++n;
+      });
+  roll = std::sqrt(roll / n) / kDeg;
+  pitch = std::sqrt(pitch / n) / kDeg;
+  leg = std::sqrt(leg / n) / kDeg;
+  std::printf(
+      "decentralized hover, noisy truth, 2-20 s: roll %.2f, pitch %.2f, legs %.2f deg RMS; largest drift "
+      "%.2f m; bus %ld delivered\n",
+      roll, pitch, leg, drift, sim.bus().delivered());
+  EXPECT_LT(roll, 3.0);
+  EXPECT_LT(pitch, 3.0);
+  EXPECT_LT(leg, 3.0);
+  EXPECT_LT(drift, 1.0);  // position is not fed back on board: it may drift, slowly
+}
+
 // The observer in the whole simulator: the autopilots' attitude loops, the
 // rotors' lag and the quadrotors' own inertia are between the law and the
 // robot, and the observer uses the commanded thrust along the actual thrust

@@ -14,8 +14,10 @@
 
 #include "fpr/common/time.h"
 #include "fpr/control/centralized_controller.h"
+#include "fpr/control/drone_agent.h"
 #include "fpr/model/robot_model.h"
 #include "fpr/sim/flight_world.h"
+#include "fpr/sim/message_bus.h"
 #include "fpr/sim/px4_vehicle.h"
 
 namespace fpr::sim {
@@ -30,6 +32,19 @@ struct SensorConfig {
   double velocity_noise_m_s = 0.05;    // per axis, the body velocity (paper's appendix)
 };
 
+enum class ControllerMode {
+  kCentralized,    // one controller on the true state (the motion-capture case)
+  kDecentralized,  // one DroneAgent per quadrotor on its own measurements, zeta over the bus
+};
+
+// What each agent measures in the decentralized mode without cameras
+// ("noisy truth", the paper's appendix): its relative pose X_PB with white
+// noise; its attitude and body velocity come from its sensors (SensorConfig).
+struct NoisyTruthConfig {
+  double position_sigma_m = 0.04;
+  double rotation_sigma_rad = 0.0698;  // 4 degrees
+};
+
 struct SimulationConfig {
   FlightWorldOptions world;
   control::CentralizedControllerConfig controller;  // limits default to the robot file's
@@ -40,6 +55,10 @@ struct SimulationConfig {
   std::vector<double> yaw_offset_rad = {0.7, -1.9, 2.6};
   double yaw_drift_rad_s = 0.002;
   SensorConfig sensors;
+  ControllerMode mode = ControllerMode::kCentralized;
+  control::DroneAgentConfig agent;  // limits default to the robot file's
+  NoisyTruthConfig noisy_truth;
+  BusConfig bus;
   std::uint64_t seed = 1;
 };
 
@@ -82,10 +101,13 @@ class Simulation {
   const model::RobotModel& model() const { return model_; }
   const control::CentralizedController& controller() const { return controller_; }
   long autopilot_saturations() const;
+  const std::vector<control::DroneAgent>& agents() const { return agents_; }
+  const MessageBus& bus() const { return bus_; }
   double time() const { return world_.time(); }
 
  private:
   double YawOffset(int i, double t) const;
+  const control::AutopilotCommand& Command(int i) const;
 
   model::RobotModel model_;
   SimulationConfig config_;
@@ -96,12 +118,15 @@ class Simulation {
   std::mt19937_64 rng_;
   std::vector<Eigen::Vector3d> gyro_bias_;
   std::vector<QuadrotorSample> quads_;  // this autopilot step's truth and readings
-  control::ControlReference reference_;
+  control::ControlReference reference_, reference_H_;
+  std::vector<control::DroneAgent> agents_;
+  MessageBus bus_;
   Eigen::VectorXd q_, nu_;
   SimulationSample sample_;
 };
 
 // The controller's configuration with the robot file's thrust limits.
 control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot);
+control::DroneAgentConfig AgentConfigFor(const model::RobotDescription& robot);
 
 }  // namespace fpr::sim

@@ -1,0 +1,112 @@
+// One quadrotor's share of the decentralized interaction controller (paper
+// section 4): from what this drone knows alone (its filtered relative pose
+// X_PB, its autopilot's attitude, its body velocity) and the information
+// vectors zeta_j of its peers (eq. 28), it reconstructs the robot's state in
+// the platform's flat frame H (eq. 22-26 and the FKM), runs the observer and
+// the impedance law on the whole robot (as every drone does), and applies
+// its own f_i: eq. 29 in H, eq. 30 into its autopilot's frame. It then
+// publishes its own zeta_i.
+//
+// Peers whose last zeta is older than `peer_timeout_s` are replaced by the
+// desired values (the non-communicating controller of Liu et al. 2021): leg
+// angle theta_d, velocity J nu_d, and for the observer the force this
+// drone's own law computed for them. Time comes in as stamps; no allocation
+// after construction.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "fpr/common/pose.h"
+#include "fpr/common/time.h"
+#include "fpr/control/centralized_controller.h"
+#include "fpr/control/impedance_controller.h"
+#include "fpr/control/thrust_command.h"
+#include "fpr/control/wrench_observer.h"
+#include "fpr/estimation/reconstruction.h"
+#include "fpr/model/robot_model.h"
+
+namespace fpr::control {
+
+// Eq. 28: what drone i shares at the control rate.
+struct InformationVector {
+  int drone = -1;
+  TimeNs t_ns = 0;
+  double theta = 0;                                          // its leg angle, rad
+  Eigen::Vector3d v_WB_H = Eigen::Vector3d::Zero();          // its velocity in H, m/s
+  Eigen::Quaterniond q_HB = Eigen::Quaterniond::Identity();  // its attitude in H
+  double thrust_n = 0;                                       // the thrust it last commanded, N
+};
+
+struct DroneAgentConfig {
+  ImpedanceGains impedance = VelocityLevelGains();
+  ObserverGains observer;
+  ThrustLimits limits;
+  double thrust_curve_factor = 0.3;
+  double peer_timeout_s = 0.1;  // five control periods
+  bool use_wrench_estimate = true;
+
+  // The authors' gains with zero stiffness on the platform's position and
+  // yaw, which no drone observes (DESIGN.md section 4).
+  static ImpedanceGains VelocityLevelGains();
+};
+
+// What the drone measures at a control step.
+struct DroneMeasurement {
+  Pose X_PB = Pose::Identity();                      // its filtered relative pose
+  Eigen::Vector3d rpy_O = Eigen::Vector3d::Zero();   // its autopilot's roll, pitch, yaw (in O_i)
+  Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();  // its body velocity
+};
+
+// The operator's reference in W (TeleopReference::Fill) as the drones take
+// it, in the platform's flat frame H: position and yaw zero (neither is
+// observed on board; their stiffness is zero), roll, pitch and legs kept,
+// velocities, accelerations and the desired force turned into H by the
+// desired yaw. As in the paper, the terms of H's own rotation are neglected.
+void FlatReferenceFromWorld(const ControlReference& world, ControlReference& flat);
+
+class DroneAgent {
+ public:
+  DroneAgent(const model::RobotModel& model, int drone, const DroneAgentConfig& config);
+
+  // A peer's information vector (the latest kept; older ones ignored).
+  void Receive(const InformationVector& zeta);
+
+  // One control step at t_ns. `reference` is in H: q_d's position and yaw
+  // are not used (zero stiffness), its roll, pitch and leg angles are;
+  // nu_d's linear part is the platform's velocity in H.
+  ControlStatus Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& reference);
+
+  const AutopilotCommand& command() const { return command_; }
+  const InformationVector& zeta() const { return zeta_; }
+  // The reconstruction of the last step: the robot in H.
+  const Eigen::VectorXd& q_H() const { return q_; }
+  const Eigen::VectorXd& nu_H() const { return nu_; }
+  const Eigen::VectorXd& wrench_estimate() const { return observer_.estimate(); }
+  bool peer_fresh(int j) const { return fresh_[static_cast<std::size_t>(j)]; }
+  long stale_peer_steps() const { return stale_steps_; }  // peer-steps run on desired values
+  long saturation_count() const { return saturations_; }
+  int drone() const { return drone_; }
+
+ private:
+  const model::RobotModel& model_;
+  int drone_, n_;
+  DroneAgentConfig config_;
+  model::ModelWorkspace ws_;
+  estimation::FlatFrameVelocity fkm_;
+  WrenchObserver observer_;
+  ImpedanceController law_;
+  ThrustCurve curve_;
+  std::vector<InformationVector> peers_;
+  std::vector<bool> has_peer_, fresh_;
+  Eigen::VectorXd q_, nu_, theta_, v_H_, f_applied_, tau_, zero_, f_last_;
+  std::vector<Eigen::Quaterniond> q_HB_;
+  std::vector<double> thrust_;
+  AutopilotCommand command_;
+  InformationVector zeta_;
+  double own_thrust_ = 0;
+  long stale_steps_ = 0, saturations_ = 0;
+};
+
+}  // namespace fpr::control

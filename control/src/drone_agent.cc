@@ -1,0 +1,146 @@
+#include "fpr/control/drone_agent.h"
+
+#include <cmath>
+
+namespace fpr::control {
+
+ImpedanceGains DroneAgentConfig::VelocityLevelGains() {
+  ImpedanceGains g;
+  g.position_stiffness.setZero();
+  g.orientation_stiffness.z() = 0;
+  return g;
+}
+
+void FlatReferenceFromWorld(const ControlReference& w, ControlReference& h) {
+  const int n = static_cast<int>(w.q_d.size()) - 7;
+  const Eigen::Vector3d rpy = RollPitchYawFromRotation(model::PlatformQuaternion(w.q_d).toRotationMatrix());
+  const Eigen::Matrix3d R_HW = Eigen::AngleAxisd(-rpy.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Quaterniond q_HP(RotationFromRollPitchYaw(Eigen::Vector3d(rpy.x(), rpy.y(), 0.0)));
+  h.q_d.head<3>().setZero();
+  h.q_d.segment<4>(3) << q_HP.w(), q_HP.x(), q_HP.y(), q_HP.z();
+  h.q_d.tail(n) = w.q_d.tail(n);
+  h.nu_d = w.nu_d;
+  h.nudot_d = w.nudot_d;
+  h.tau_e_d = w.tau_e_d;
+  h.nu_d.head<3>() = R_HW * w.nu_d.head<3>();  // angular parts are in P already
+  h.nudot_d.head<3>() = R_HW * w.nudot_d.head<3>();
+  h.tau_e_d.head<3>() = R_HW * w.tau_e_d.head<3>();
+}
+
+DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAgentConfig& config)
+    : model_(model),
+      drone_(drone),
+      n_(model.num_legs()),
+      config_(config),
+      ws_(model),
+      fkm_(model),
+      observer_(model, config.observer),
+      law_(model, config.impedance),
+      curve_{config.limits.max_thrust_n, config.thrust_curve_factor},
+      peers_(static_cast<std::size_t>(model.num_legs())),
+      has_peer_(static_cast<std::size_t>(model.num_legs()), false),
+      fresh_(static_cast<std::size_t>(model.num_legs()), false),
+      q_(model.nq()),
+      nu_(Eigen::VectorXd::Zero(model.nv())),
+      theta_(model.num_legs()),
+      v_H_(3 * model.num_legs()),
+      f_applied_(3 * model.num_legs()),
+      tau_(model.nv()),
+      zero_(Eigen::VectorXd::Zero(model.nv())),
+      f_last_(Eigen::VectorXd::Zero(3 * model.num_legs())),
+      q_HB_(static_cast<std::size_t>(model.num_legs()), Eigen::Quaterniond::Identity()),
+      thrust_(static_cast<std::size_t>(model.num_legs()), 0.0) {
+  if (drone < 0 || drone >= n_) throw std::invalid_argument("DroneAgent: no drone " + std::to_string(drone));
+  zeta_.drone = drone;
+}
+
+void DroneAgent::Receive(const InformationVector& zeta) {
+  if (zeta.drone < 0 || zeta.drone >= n_ || zeta.drone == drone_) return;
+  const std::size_t j = static_cast<std::size_t>(zeta.drone);
+  if (has_peer_[j] && zeta.t_ns <= peers_[j].t_ns) return;  // late or repeated
+  peers_[j] = zeta;
+  has_peer_[j] = true;
+}
+
+ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref) {
+  const std::size_t self = static_cast<std::size_t>(drone_);
+  // Own reconstruction (eq. 22-26).
+  const model::JointDescription& joint = model_.description().joints[self];
+  const double theta_i = estimation::LegAngle(joint, m.X_PB.translation());
+  const Eigen::Vector2d rp = estimation::PlatformRollPitch(m.rpy_O.x(), m.rpy_O.y(), m.X_PB.linear());
+  const Pose X_HB = estimation::BodyInPlatformFlatFrame(rp, m.X_PB);
+  const Eigen::Vector3d v_i_H = estimation::VelocityInPlatformFlatFrame(X_HB, m.v_WB_B);
+  const Eigen::Matrix3d R_HP = estimation::FlatFromPlatform(rp);
+  const Eigen::Quaterniond q_HP(R_HP), q_HB_i(X_HB.linear());
+
+  // The robot's configuration in H: the platform at H's origin with H's yaw
+  // (position and yaw are what no drone observes), the legs from the peers.
+  const double timeout = config_.peer_timeout_s;
+  for (int j = 0; j < n_; ++j) {
+    const std::size_t k = static_cast<std::size_t>(j);
+    if (j == drone_) {
+      fresh_[k] = true;
+      theta_(j) = theta_i;
+      continue;
+    }
+    fresh_[k] = has_peer_[k] && SecondsFromNs(t_ns - peers_[k].t_ns) <= timeout;
+    theta_(j) = fresh_[k] ? peers_[k].theta : ref.q_d(7 + j);
+    if (!fresh_[k]) ++stale_steps_;
+  }
+  q_.head<3>().setZero();
+  q_.segment<4>(3) << q_HP.w(), q_HP.x(), q_HP.y(), q_HP.z();
+  q_.tail(n_) = theta_;
+  model_.ComputeKinematics(q_, ws_);
+  // Every quadrotor's velocity in H: its own, the peers' shared ones, and
+  // for a silent peer the desired one (J nu_d).
+  for (int j = 0; j < n_; ++j) {
+    const std::size_t k = static_cast<std::size_t>(j);
+    if (j == drone_) {
+      v_H_.segment<3>(3 * j) = v_i_H;
+    } else if (fresh_[k]) {
+      v_H_.segment<3>(3 * j) = peers_[k].v_WB_H;
+    } else {
+      v_H_.segment<3>(3 * j).noalias() = ws_.J.middleRows<3>(3 * j) * ref.nu_d;
+    }
+  }
+  fkm_.Compute(R_HP, theta_, v_H_, nu_);  // eq. 6 in H
+  model_.ComputeDynamics(q_, nu_, ws_);
+
+  // The actuation since the last step: commanded thrusts along the actual
+  // thrust axes (section 4.2); a silent peer's is what this law asked of it.
+  for (int j = 0; j < n_; ++j) {
+    const std::size_t k = static_cast<std::size_t>(j);
+    if (j == drone_) {
+      f_applied_.segment<3>(3 * j) = own_thrust_ * (q_HB_i * Eigen::Vector3d::UnitZ());
+    } else if (fresh_[k]) {
+      f_applied_.segment<3>(3 * j) = peers_[k].thrust_n * (peers_[k].q_HB * Eigen::Vector3d::UnitZ());
+    } else {
+      f_applied_.segment<3>(3 * j) = f_last_.segment<3>(3 * j);
+    }
+  }
+  model::RobotModel::ActuationWrench(ws_.J, f_applied_, tau_);
+  const Eigen::VectorXd& est = observer_.Update(t_ns, nu_, ws_, tau_);
+  const ControlStatus status = law_.Compute(q_, nu_, ws_, ref.q_d, ref.nu_d, ref.nudot_d,
+                                            config_.use_wrench_estimate ? est : zero_, ref.tau_e_d);
+  if (status != ControlStatus::kOk) return status;
+  f_last_ = law_.thrust_forces();
+
+  // Own command: eq. 29 in H, facing the platform's centre (H's origin), then eq. 30.
+  const double yaw_d = CentralizedController::FacingYaw(X_HB.translation(), Eigen::Vector3d::Zero());
+  const AttitudeThrust a = AttitudeThrustFromForce(f_last_.segment<3>(3 * drone_), yaw_d, config_.limits);
+  if (a.saturated()) ++saturations_;
+  const double yaw_H = RollPitchYawFromRotation(X_HB.linear()).z();
+  command_.q_OB = AttitudeInOnboardFrame(a.q_FB, m.rpy_O.z(), yaw_H);
+  command_.thrust = curve_.Normalized(a.thrust_n);
+  own_thrust_ = a.thrust_n;
+
+  // Eq. 28.
+  zeta_.t_ns = t_ns;
+  zeta_.theta = theta_i;
+  zeta_.v_WB_H = v_i_H;
+  zeta_.q_HB = q_HB_i;
+  zeta_.thrust_n = own_thrust_;
+  return status;
+}
+
+}  // namespace fpr::control
