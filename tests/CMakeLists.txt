@@ -92,3 +92,4 @@ fpr_add_test(sim_closed_loop_test SOURCES sim/closed_loop_test.cc DEPS fpr::sim 
 fpr_add_test(apps_fpr_sim_cli_test SOURCES apps/fpr_sim_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_sim_cli_test fpr-sim)
 fpr_add_test(sim_flight_world_test SOURCES sim/flight_world_test.cc DEPS fpr::sim fpr_test_support)
+fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)

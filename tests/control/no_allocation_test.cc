@@ -12,6 +12,7 @@
 
 #include "../support/random_robot.h"
 #include "fpr/control/centralized_controller.h"
+#include "fpr/control/drone_agent.h"
 #include "fpr/control/impedance_controller.h"
 #include "fpr/control/teleop_reference.h"
 #include "fpr/control/thrust_command.h"
@@ -86,6 +87,34 @@ TEST(ControlNoAllocation, TheCentralizedControllerAndTheReferenceFilter) {
     EXPECT_EQ(ok, 3) << legs;
     EXPECT_TRUE(controller.commands()[0].q_OB.coeffs().allFinite());
   }
+}
+
+TEST(ControlNoAllocation, ADroneAgentsStep) {
+  std::mt19937 rng(7);
+  const model::RobotModel model(test::RandomRobot(3, rng));
+  DroneAgentConfig config;
+  DroneAgent agent(model, 1, config);
+  ControlReference ref, flat;
+  ref.q_d = model.NominalConfiguration();
+  ref.nu_d = ref.nudot_d = ref.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+  flat = ref;
+  DroneMeasurement m;
+  m.X_PB.translation() = Eigen::Vector3d(0.5, 0.2, -0.6);
+  InformationVector peer;
+  peer.drone = 0;
+  int ok = 0;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 1; k <= 3; ++k) {
+    peer.t_ns = 20'000'000 * k;
+    agent.Receive(peer);
+    FlatReferenceFromWorld(ref, flat);
+    ok += agent.Step(20'000'000 * k, m, flat) == ControlStatus::kOk;
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(ok, 3);
+  EXPECT_TRUE(agent.peer_fresh(0));
+  EXPECT_FALSE(agent.peer_fresh(2));  // never heard of: on desired values
+  EXPECT_EQ(agent.stale_peer_steps(), 3);
 }
 
 }  // namespace
