@@ -59,12 +59,33 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "folder for log.csv and metrics.json (created)")->required();
   app.add_option("--seed", seed, "random seed (noise and disturbances; same seed, same run)");
   app.add_option("--duration", duration, "override the scenario's duration, s")->check(CLI::PositiveNumber);
+  std::string controller = "centralized";
+  app.add_option("--controller", controller,
+                 "centralized (one controller on the true state) or decentralized (one agent per drone on its "
+                 "own measurements, zeta shared over the simulated network)")
+      ->check(CLI::IsMember({"centralized", "decentralized"}));
+  std::string estimation = "noisy-truth";
+  app.add_option("--estimation", estimation,
+                 "what the decentralized agents measure: noisy-truth (the paper's appendix noise on X_PB: 4 cm, "
+                 "4 degrees)")
+      ->check(CLI::IsMember({"noisy-truth"}));
   CLI11_PARSE(app, argc, argv);
 
   try {
     sim::Scenario sc = sim::LoadScenario(ResolveScenario(scenario_arg, argv[0]));
     if (duration > 0) sc.duration_s = duration;
     sc.sim.seed = seed;
+    if (controller == "decentralized") {
+      sc.sim.mode = sim::ControllerMode::kDecentralized;
+      // The scenario's gains, with no stiffness on what no drone observes
+      // (the platform's position and yaw).
+      sc.sim.agent.impedance = sc.sim.controller.impedance;
+      sc.sim.agent.impedance.position_stiffness.setZero();
+      sc.sim.agent.impedance.orientation_stiffness.z() = 0;
+      sc.sim.agent.observer = sc.sim.controller.observer;
+      sc.sim.agent.limits = sc.sim.controller.limits;
+      sc.sim.agent.use_wrench_estimate = sc.sim.controller.use_wrench_estimate;
+    }
     if (!(sc.duration_s > sc.metrics_from_s)) {
       throw ConfigError("the duration (" + std::to_string(sc.duration_s) +
                         " s) must be longer than the scenario's metrics_from_s (" + std::to_string(sc.metrics_from_s) +
@@ -178,6 +199,7 @@ int main(int argc, char** argv) {
     nlohmann::json estimate = nlohmann::json::array();
     for (int k = 0; k < model.nv(); ++k) estimate.push_back(last_estimate(k));
     nlohmann::json metrics = {{"scenario", sc.name},
+                              {"controller", controller},
                               {"scenario_file", sc.source},
                               {"seed", seed},
                               {"duration_s", sc.duration_s},
