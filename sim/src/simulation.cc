@@ -38,6 +38,9 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
   reference_.nu_d = reference_.nudot_d = reference_.tau_e_d = Eigen::VectorXd::Zero(nv);
   reference_H_ = reference_;
   if (config.mode == ControllerMode::kDecentralized) {
+    // Reserved: moving an agent would copy Eigen's LLT members, whose status
+    // field Eigen leaves unset until the first factorization (UBSan).
+    agents_.reserve(static_cast<std::size_t>(model_.num_legs()));
     for (int i = 0; i < model_.num_legs(); ++i) agents_.emplace_back(model_, i, config.agent);
   }
 }
