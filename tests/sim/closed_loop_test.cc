@@ -92,6 +92,58 @@ TEST(ClosedLoop, DecentralizedAgentsHoverOnNoisyTruth) {
   EXPECT_LT(drift, 1.0);  // position is not fed back on board: it may drift, slowly
 }
 
+// Faults on the network between the agents (issue 6): 20 % loss with 40 ms
+// latency, and a 2 s blackout of every message; the robot keeps flying.
+TEST(ClosedLoop, DecentralizedAgentsSurviveLossLatencyAndABlackout) {
+  const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
+  struct Case {
+    const char* name;
+    BusConfig bus;
+  };
+  BusConfig lossy;
+  lossy.latency_s = 0.04;
+  lossy.jitter_s = 0.01;
+  lossy.loss = 0.2;
+  BusConfig blackout;
+  blackout.blackouts.push_back({5.0, 7.0, -1});
+  for (const Case& c : {Case{"20 % loss, 40 ms latency", lossy}, Case{"2 s blackout", blackout}}) {
+    SimulationConfig config;
+    config.controller = ControllerConfigFor(robot);
+    config.agent = AgentConfigFor(robot);
+    config.mode = ControllerMode::kDecentralized;
+    config.bus = c.bus;
+    Simulation sim(robot, config);
+    const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
+        PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
+    sim.Reset(q_d);
+    double worst_tilt = 0, lowest = 10, roll = 0;
+    int n = 0;
+    sim.Run(
+        12.0, [&](double, control::ControlReference& r) { r.q_d = q_d; },
+        [&](const SimulationSample& s) {
+          const Eigen::Vector3d rpy = RollPitchYawFromRotation(model::PlatformQuaternion(s.q).toRotationMatrix());
+          worst_tilt = std::max(worst_tilt, std::max(std::abs(rpy.x()), std::abs(rpy.y())) / kDeg);
+          lowest = std::min(lowest, s.q(2));
+          if (s.t >= 2) {
+            roll += rpy.x() * rpy.x();
+            ++n;
+          }
+        });
+    long stale = 0;
+    for (const control::DroneAgent& a : sim.agents()) stale += a.stale_peer_steps();
+    std::printf(
+        "%s: worst tilt %.2f deg, roll %.2f deg RMS, lowest platform %.2f m; %ld lost, %ld peer-steps on "
+        "desired values\n",
+        c.name, worst_tilt, std::sqrt(roll / n) / kDeg, lowest, sim.bus().lost(), stale);
+    EXPECT_LT(worst_tilt, 10.0) << c.name;
+    EXPECT_GT(lowest, 1.0) << c.name;  // not fallen
+    if (!c.bus.blackouts.empty()) {
+      // 2 s, less the 0.1 s timeout, per drone and peer: the non-communicating mode ran.
+      EXPECT_GT(stale, 2 * 3 * 90) << c.name;
+    }
+  }
+}
+
 // The observer in the whole simulator: the autopilots' attitude loops, the
 // rotors' lag and the quadrotors' own inertia are between the law and the
 // robot, and the observer uses the commanded thrust along the actual thrust
