@@ -92,6 +92,46 @@ TEST(ClosedLoop, DecentralizedAgentsHoverOnNoisyTruth) {
   EXPECT_LT(drift, 1.0);  // position is not fed back on board: it may drift, slowly
 }
 
+// No ground truth reaches the agents: moved 5 m away from the reference
+// position, they fly exactly as at it (nothing on board observes the
+// platform's position), while the centralized controller, on the true
+// state, flies back.
+TEST(ClosedLoop, TheAgentsUseNoGroundTruthPosition) {
+  const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
+  const Eigen::Vector3d shift(5, -3, 0);
+  const auto fly = [&](ControllerMode mode, const Eigen::Vector3d& offset) {
+    SimulationConfig config;
+    config.controller = ControllerConfigFor(robot);
+    config.agent = AgentConfigFor(robot);
+    config.mode = mode;
+    Simulation sim(robot, config);
+    const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
+        PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
+    Eigen::VectorXd q0 = q_d;
+    q0.head<3>() += offset;
+    sim.Reset(q0);
+    std::vector<Eigen::VectorXd> qs;
+    sim.Run(
+        5.0, [&](double, control::ControlReference& r) { r.q_d = q_d; },
+        [&](const SimulationSample& s) { qs.push_back(s.q); });
+    return qs;
+  };
+  const auto at = fly(ControllerMode::kDecentralized, Eigen::Vector3d::Zero());
+  const auto away = fly(ControllerMode::kDecentralized, shift);
+  ASSERT_EQ(at.size(), away.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < at.size(); ++k) {
+    Eigen::VectorXd d = away[k] - at[k];
+    d.head<3>() -= shift;
+    worst = std::max(worst, d.cwiseAbs().maxCoeff());
+  }
+  std::printf("decentralized, 5 m away: largest difference from the run at the reference %.2g\n", worst);
+  EXPECT_LT(worst, 1e-6);
+  // The centralized controller sees the true position and flies back towards the reference.
+  const auto central = fly(ControllerMode::kCentralized, Eigen::Vector3d(0.5, -0.3, 0));
+  EXPECT_LT((central.back().head<3>() - Eigen::Vector3d(0, 0, 1.5)).norm(), 0.1);
+}
+
 // Faults on the network between the agents (issue 6): 20 % loss with 40 ms
 // latency, and a 2 s blackout of every message; the robot keeps flying.
 TEST(ClosedLoop, DecentralizedAgentsSurviveLossLatencyAndABlackout) {
