@@ -129,8 +129,27 @@ int main(int argc, char** argv) {
     Eigen::VectorXd last_estimate = Eigen::VectorXd::Zero(model.nv());
     std::optional<sim::WindForce> wind;
     if (sc.wind) wind.emplace(*sc.wind, seed);
+    // With a simulated operator, the script alone (a second reference filter)
+    // gives the position the operator keeps the platform at.
+    std::optional<sim::SimulatedOperator> op;
+    control::TeleopReference script(model, sc.teleop_cutoff_hz);
+    script.Reset(q_start);
+    control::ControlReference scripted;
+    scripted.q_d = q_start;
+    scripted.nu_d = scripted.nudot_d = scripted.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+    if (sc.op) op.emplace(*sc.op);
+    Eigen::VectorXd q_true(model.nq()), nu_true(model.nv());
     const auto reference = [&](double t, control::ControlReference& r) {
-      teleop.Step(dt_control, sim::TeleopAt(sc, t));
+      control::TeleopInput in = sim::TeleopAt(sc, t);
+      if (op) {
+        simulation.world().ReadState(q_true, nu_true);
+        const double yaw_P = RollPitchYawFromRotation(model::PlatformQuaternion(q_true).toRotationMatrix()).z();
+        const Eigen::Vector3d v = op->Correction(dt_control, scripted.q_d.head<3>(), q_true.head<3>(), yaw_P);
+        script.Step(dt_control, in);
+        script.Fill(scripted);
+        in.v_H += v;
+      }
+      teleop.Step(dt_control, in);
       teleop.Fill(r);
       Eigen::Vector3d force = Eigen::Vector3d::Zero(), moment = Eigen::Vector3d::Zero();
       for (const sim::Disturbance& d : sc.disturbances) {
@@ -184,7 +203,10 @@ int main(int argc, char** argv) {
       saturations = s.saturations;
       last_estimate = s.tau_e_hat;
       if (s.t < sc.metrics_from_s) return;
-      pos.Add((s.q_d.head<3>() - s.q.head<3>()).norm());
+      // Against the script's position: with a simulated operator the
+      // reference also carries the operator's corrections.
+      const Eigen::Vector3d p_ref = op ? Eigen::Vector3d(scripted.q_d.head<3>()) : Eigen::Vector3d(s.q_d.head<3>());
+      pos.Add((p_ref - s.q.head<3>()).norm());
       const Eigen::Vector3d a = RollPitchYawFromRotation(model::PlatformQuaternion(s.q).toRotationMatrix());
       const Eigen::Vector3d b = RollPitchYawFromRotation(model::PlatformQuaternion(s.q_d).toRotationMatrix());
       roll.Add(std::remainder(a.x() - b.x(), 2 * M_PI) * kRadToDeg);

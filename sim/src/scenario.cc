@@ -55,7 +55,7 @@ Scenario LoadScenario(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
   root.ExpectOnlyKeys({"format", "name", "description", "robot", "duration_s", "metrics_from_s", "start", "teleop",
                        "teleop_cutoff_hz", "disturbances", "controller", "simulator", "boards", "tool", "load",
-                       "contact_metrics", "sensors", "wind"});
+                       "contact_metrics", "sensors", "wind", "operator"});
   const std::string format = root.GetString("format");
   if (format != kScenarioFormat) {
     root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kScenarioFormat + ")");
@@ -167,6 +167,14 @@ Scenario LoadScenario(const std::string& path) {
     }
     s.wind = wind;
   }
+  if (const auto o = root.OptionalChild("operator")) {
+    o->ExpectOnlyKeys({"gain", "integral_gain", "max_speed"});
+    OperatorModel op;
+    if (o->Has("gain")) op.gain = o->GetDouble("gain", Range::Closed(0, 5));
+    if (o->Has("integral_gain")) op.integral_gain = o->GetDouble("integral_gain", Range::Closed(0, 5));
+    if (o->Has("max_speed")) op.max_speed = o->GetDouble("max_speed", Range::Positive());
+    s.op = op;
+  }
   s.sim.controller = ControllerConfigFor(s.robot);
   if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
   if (const auto m = root.OptionalChild("simulator")) {
@@ -189,6 +197,19 @@ Eigen::Vector3d WindForce::Next(double dt) {
   std::normal_distribution<double> n(0, 1);
   for (int k = 0; k < 3; ++k) gust_(k) = a * gust_(k) + wind_.gust_sigma_n * std::sqrt(1 - a * a) * n(rng_);
   return wind_.mean_force_W + gust_;
+}
+
+Eigen::Vector3d SimulatedOperator::Correction(double dt, const Eigen::Vector3d& p_target_W, const Eigen::Vector3d& p_W,
+                                              double yaw) {
+  const Eigen::Matrix3d R_HW = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d e = R_HW * (p_target_W - p_W);
+  integral_ += e * dt;
+  Eigen::Vector3d v = model_.gain * e + model_.integral_gain * integral_;
+  if (v.norm() > model_.max_speed) {
+    v *= model_.max_speed / v.norm();
+    integral_ -= e * dt;  // no wind-up while limited
+  }
+  return v;
 }
 
 control::TeleopInput TeleopAt(const Scenario& s, double t) {

@@ -110,6 +110,24 @@ TEST(FprSimCli, PickupEstimatesTheLoadsWeight) {
   EXPECT_LT(m["force_est_err_n"].get<double>(), 0.2);
 }
 
+TEST(FprSimCli, DecentralizedPickupWithAWatchingOperator) {
+  // On board nothing observes the position, so the load would make the robot
+  // sink; the simulated operator (who sees the platform) holds it up.
+  std::string body = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/scenarios/pickup.yaml");
+  body = body.substr(body.find("duration_s"));
+  const std::string s =
+      Scenario("pickup_operator", body + "operator: {gain: 1.0, integral_gain: 0.3, max_speed: 0.6}\n");
+  CommandResult r;
+  const nlohmann::json m = Sim(s, "sim_pickup_operator", "--controller decentralized", &r);
+  std::printf("%s", r.out.c_str());
+  EXPECT_EQ(m["controller"].get<std::string>(), "decentralized");
+  ASSERT_TRUE(m["load_picked_up"].get<bool>());
+  EXPECT_LT(m["force_est_err_n"].get<double>(), 0.3);
+  EXPECT_LT(m["roll_rmse_deg"].get<double>(), 2.0);
+  EXPECT_LT(m["pitch_rmse_deg"].get<double>(), 2.0);
+  EXPECT_LT(m["pos_err_rmse_m"].get<double>(), 0.3);
+}
+
 TEST(FprSimCli, SaturationIsReportedNotHidden) {
   // 40 N pulling the platform down: more than the rotors have left.
   const std::string s = Scenario("overload",
