@@ -77,14 +77,9 @@ int main(int argc, char** argv) {
     sc.sim.seed = seed;
     if (controller == "decentralized") {
       sc.sim.mode = sim::ControllerMode::kDecentralized;
-      // The scenario's gains, with no stiffness on what no drone observes
+      // The scenario's settings, with no stiffness on what no drone observes
       // (the platform's position and yaw).
-      sc.sim.agent.impedance = sc.sim.controller.impedance;
-      sc.sim.agent.impedance.position_stiffness.setZero();
-      sc.sim.agent.impedance.orientation_stiffness.z() = 0;
-      sc.sim.agent.observer = sc.sim.controller.observer;
-      sc.sim.agent.limits = sc.sim.controller.limits;
-      sc.sim.agent.use_wrench_estimate = sc.sim.controller.use_wrench_estimate;
+      sc.sim.agent = control::DroneAgentConfig::FromController(sc.sim.controller);
     }
     if (!(sc.duration_s > sc.metrics_from_s)) {
       throw ConfigError("the duration (" + std::to_string(sc.duration_s) +

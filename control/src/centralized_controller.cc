@@ -19,11 +19,6 @@ CentralizedController::CentralizedController(const model::RobotModel& model, con
       commands_(static_cast<std::size_t>(model.num_legs())),
       attitude_thrust_(static_cast<std::size_t>(model.num_legs())) {}
 
-double CentralizedController::FacingYaw(const Eigen::Vector3d& p_WB, const Eigen::Vector3d& p_WP) {
-  const Eigen::Vector3d d = p_WP - p_WB;
-  return std::atan2(d.y(), d.x());
-}
-
 ControlStatus CentralizedController::Step(TimeNs t_ns, const Eigen::Ref<const Eigen::VectorXd>& q,
                                           const Eigen::Ref<const Eigen::VectorXd>& nu,
                                           const std::vector<QuadrotorMeasurement>& quads, const ControlReference& ref) {
@@ -49,8 +44,7 @@ ControlStatus CentralizedController::Step(TimeNs t_ns, const Eigen::Ref<const Ei
     a = AttitudeThrustFromForce(law_.thrust_forces().segment<3>(3 * i), yaw_d, config_.limits);  // eq. 29
     if (a.saturated()) ++saturations_;
     const double yaw_W = RollPitchYawFromRotation(quads[k].q_WB.toRotationMatrix()).z();
-    commands_[k].q_OB = AttitudeInOnboardFrame(a.q_FB, quads[k].yaw_O, yaw_W);  // eq. 30
-    commands_[k].thrust = curve_.Normalized(a.thrust_n);
+    commands_[k] = OnboardCommand(a, quads[k].yaw_O, yaw_W, curve_);  // eq. 30
   }
   return status;
 }

@@ -4,11 +4,20 @@
 
 namespace fpr::control {
 
-ImpedanceGains DroneAgentConfig::VelocityLevelGains() {
-  ImpedanceGains g;
+ImpedanceGains VelocityLevel(ImpedanceGains g) {
   g.position_stiffness.setZero();
   g.orientation_stiffness.z() = 0;
   return g;
+}
+
+DroneAgentConfig DroneAgentConfig::FromController(const CentralizedControllerConfig& c) {
+  DroneAgentConfig a;
+  a.impedance = VelocityLevel(c.impedance);
+  a.observer = c.observer;
+  a.limits = c.limits;
+  a.thrust_curve_factor = c.thrust_curve_factor;
+  a.use_wrench_estimate = c.use_wrench_estimate;
+  return a;
 }
 
 void FlatReferenceFromWorld(const ControlReference& w, ControlReference& h) {
@@ -47,9 +56,7 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
       f_applied_(3 * model.num_legs()),
       tau_(model.nv()),
       zero_(Eigen::VectorXd::Zero(model.nv())),
-      f_last_(Eigen::VectorXd::Zero(3 * model.num_legs())),
-      q_HB_(static_cast<std::size_t>(model.num_legs()), Eigen::Quaterniond::Identity()),
-      thrust_(static_cast<std::size_t>(model.num_legs()), 0.0) {
+      f_last_(Eigen::VectorXd::Zero(3 * model.num_legs())) {
   if (drone < 0 || drone >= n_) throw std::invalid_argument("DroneAgent: no drone " + std::to_string(drone));
   zeta_.drone = drone;
 }
@@ -126,12 +133,10 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
   f_last_ = law_.thrust_forces();
 
   // Own command: eq. 29 in H, facing the platform's centre (H's origin), then eq. 30.
-  const double yaw_d = CentralizedController::FacingYaw(X_HB.translation(), Eigen::Vector3d::Zero());
+  const double yaw_d = FacingYaw(X_HB.translation(), Eigen::Vector3d::Zero());
   const AttitudeThrust a = AttitudeThrustFromForce(f_last_.segment<3>(3 * drone_), yaw_d, config_.limits);
   if (a.saturated()) ++saturations_;
-  const double yaw_H = RollPitchYawFromRotation(X_HB.linear()).z();
-  command_.q_OB = AttitudeInOnboardFrame(a.q_FB, m.rpy_O.z(), yaw_H);
-  command_.thrust = curve_.Normalized(a.thrust_n);
+  command_ = OnboardCommand(a, m.rpy_O.z(), RollPitchYawFromRotation(X_HB.linear()).z(), curve_);
   own_thrust_ = a.thrust_n;
 
   // Eq. 28.

@@ -38,6 +38,15 @@ AttitudeThrust AttitudeThrustFromForce(const Eigen::Vector3d& f_in, double yaw_d
   return out;
 }
 
+double FacingYaw(const Eigen::Vector3d& p_B, const Eigen::Vector3d& p_P) {
+  const Eigen::Vector3d d = p_P - p_B;
+  return std::atan2(d.y(), d.x());
+}
+
+AutopilotCommand OnboardCommand(const AttitudeThrust& a, double yaw_O, double yaw_F, const ThrustCurve& curve) {
+  return {AttitudeInOnboardFrame(a.q_FB, yaw_O, yaw_F), curve.Normalized(a.thrust_n)};
+}
+
 Eigen::Quaterniond AttitudeInOnboardFrame(const Eigen::Quaterniond& q_FB_d, double yaw_O, double yaw_F) {
   // R_OF = Rz(yaw_O - yaw_F): F and O_i differ by a rotation about the
   // vertical, so R_OB_d = R_OF R_FB_d keeps roll and pitch (ZYX) and shifts

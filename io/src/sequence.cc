@@ -104,6 +104,15 @@ Pose Interpolate(const Pose& a0, const Pose& a1, double a) {
   return X;
 }
 
+// Appends a sample read from row r of `path`; stamps must increase.
+template <typename Sample>
+void AppendIncreasing(std::vector<Sample>& v, Sample s, const fs::path& path, std::size_t r) {
+  if (!v.empty() && s.t_ns <= v.back().t_ns) {
+    throw ConfigError(path.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
+  }
+  v.push_back(std::move(s));
+}
+
 // The samples around t_ns (by .t_ns) and the fraction between them; nullopt
 // outside the samples.
 template <typename Sample>
@@ -160,11 +169,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
     const std::size_t tc = truth.Column("t_ns");
     const PoseColumns pose(truth, "");
     for (std::size_t r = 0; r < truth.Rows(); ++r) {
-      PoseSample s{truth.Int64(r, tc), pose.Row(r)};
-      if (!d.groundtruth_.empty() && s.t_ns <= d.groundtruth_.back().t_ns) {
-        throw ConfigError(g.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
-      }
-      d.groundtruth_.push_back(s);
+      AppendIncreasing(d.groundtruth_, PoseSample{truth.Int64(r, tc), pose.Row(r)}, g, r);
     }
   }
   if (const fs::path m = fs::path(dir) / "mocap.csv"; fs::exists(m)) {
@@ -172,11 +177,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
     const std::size_t tc = mocap.Column("t_ns");
     const PoseColumns body(mocap, "b_"), platform(mocap, "p_");
     for (std::size_t r = 0; r < mocap.Rows(); ++r) {
-      MocapSample s{mocap.Int64(r, tc), body.Row(r), platform.Row(r)};
-      if (!d.mocap_.empty() && s.t_ns <= d.mocap_.back().t_ns) {
-        throw ConfigError(m.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
-      }
-      d.mocap_.push_back(s);
+      AppendIncreasing(d.mocap_, MocapSample{mocap.Int64(r, tc), body.Row(r), platform.Row(r)}, m, r);
     }
   }
   if (const fs::path u = fs::path(dir) / "imu.csv"; fs::exists(u)) {
@@ -202,10 +203,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
         s.has_velocity = true;
         s.v_WB_B = {imu.Double(r, cv[0]), imu.Double(r, cv[1]), imu.Double(r, cv[2])};
       }
-      if (!d.imu_.empty() && s.t_ns <= d.imu_.back().t_ns) {
-        throw ConfigError(u.string() + ": row " + std::to_string(r + 1) + ": t_ns does not increase");
-      }
-      d.imu_.push_back(s);
+      AppendIncreasing(d.imu_, s, u, r);
     }
   }
   if (const fs::path rf = fs::path(dir) / "robot.yaml"; fs::exists(rf)) d.robot_file_ = rf.string();

@@ -14,10 +14,7 @@ control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescr
 }
 
 control::DroneAgentConfig AgentConfigFor(const model::RobotDescription& robot) {
-  control::DroneAgentConfig c;
-  c.limits.min_thrust_n = robot.thrust_min;
-  c.limits.max_thrust_n = robot.thrust_max;
-  return c;
+  return control::DroneAgentConfig::FromController(ControllerConfigFor(robot));
 }
 
 Simulation::Simulation(const model::RobotDescription& robot, const SimulationConfig& config)
@@ -67,8 +64,7 @@ void Simulation::Reset(const Eigen::VectorXd& q0) {
   model_.ComputeIgm(q0, ws);
   std::vector<double> yaw(static_cast<std::size_t>(model_.num_legs()));
   for (int i = 0; i < model_.num_legs(); ++i) {
-    yaw[static_cast<std::size_t>(i)] =
-        control::CentralizedController::FacingYaw(ws.p_WB.segment<3>(3 * i), q0.head<3>());
+    yaw[static_cast<std::size_t>(i)] = control::FacingYaw(ws.p_WB.segment<3>(3 * i), q0.head<3>());
   }
   const model::StaticThrusts st = model::ComputeStaticThrusts(model_, q0);
   world_.Reset(q0, yaw, st.magnitude.mean() / 4);
@@ -113,15 +109,15 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
     if (control_step) {
       // Control step: the truth in (the motion-capture case), a command per autopilot out.
       world_.ReadState(q_, nu_);
-      for (int i = 0; i < n; ++i) {
-        const QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
-        control::QuadrotorMeasurement& m = measurements_[static_cast<std::size_t>(i)];
-        m.q_WB = Eigen::Quaterniond(qs.truth.X_WB.linear());
-        m.yaw_O = std::remainder(RollPitchYawFromRotation(qs.truth.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
-      }
       if (reference) reference(t, reference_);
       const TimeNs t_ns = NsFromSeconds(t);
       if (config_.mode == ControllerMode::kCentralized) {
+        for (int i = 0; i < n; ++i) {
+          const QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
+          control::QuadrotorMeasurement& m = measurements_[static_cast<std::size_t>(i)];
+          m.q_WB = Eigen::Quaterniond(qs.truth.X_WB.linear());
+          m.yaw_O = std::remainder(RollPitchYawFromRotation(qs.truth.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
+        }
         controller_.Step(t_ns, q_, nu_, measurements_, reference_);
       } else {
         // Each drone on its own: the peers' zeta that have arrived, its noisy
@@ -152,7 +148,7 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
         sample_.nu_d = reference_.nu_d;
         const bool central = config_.mode == ControllerMode::kCentralized;
         sample_.tau_e_hat = central ? controller_.wrench_estimate() : agents_[0].wrench_estimate();
-        sample_.thrust_forces = controller_.thrust_forces();
+        sample_.thrust_forces = central ? controller_.thrust_forces() : agents_[0].thrust_forces();
         sample_.thrust_n.resize(n);
         long saturations = controller_.saturation_count() + autopilot_saturations();
         for (int i = 0; i < n; ++i) {

@@ -56,10 +56,6 @@ class CentralizedController {
   long saturation_count() const { return saturations_; }
   const model::ModelWorkspace& workspace() const { return ws_; }
 
-  // The desired yaw in W of quadrotor i at q: facing the platform's centre,
-  // as the nominal camera mount (the drone looks at the marker under it).
-  static double FacingYaw(const Eigen::Vector3d& p_WB, const Eigen::Vector3d& p_WP);
-
  private:
   const model::RobotModel& model_;
   CentralizedControllerConfig config_;

@@ -39,17 +39,21 @@ struct InformationVector {
   double thrust_n = 0;                                       // the thrust it last commanded, N
 };
 
+// The gains with zero stiffness on the platform's position and yaw, which no
+// drone observes (DESIGN.md section 4).
+ImpedanceGains VelocityLevel(ImpedanceGains gains);
+
 struct DroneAgentConfig {
-  ImpedanceGains impedance = VelocityLevelGains();
+  ImpedanceGains impedance = VelocityLevel(ImpedanceGains{});  // the authors' values, velocity-level
   ObserverGains observer;
   ThrustLimits limits;
   double thrust_curve_factor = 0.3;
   double peer_timeout_s = 0.1;  // five control periods
   bool use_wrench_estimate = true;
 
-  // The authors' gains with zero stiffness on the platform's position and
-  // yaw, which no drone observes (DESIGN.md section 4).
-  static ImpedanceGains VelocityLevelGains();
+  // The centralized controller's settings as the drones run them: the same
+  // observer, limits and thrust curve, its gains made velocity-level.
+  static DroneAgentConfig FromController(const CentralizedControllerConfig& c);
 };
 
 // What the drone measures at a control step.
@@ -84,6 +88,7 @@ class DroneAgent {
   const Eigen::VectorXd& q_H() const { return q_; }
   const Eigen::VectorXd& nu_H() const { return nu_; }
   const Eigen::VectorXd& wrench_estimate() const { return observer_.estimate(); }
+  const Eigen::VectorXd& thrust_forces() const { return f_last_; }  // f of eq. 12, in H
   bool peer_fresh(int j) const { return fresh_[static_cast<std::size_t>(j)]; }
   long stale_peer_steps() const { return stale_steps_; }  // peer-steps run on desired values
   long saturation_count() const { return saturations_; }
@@ -101,8 +106,6 @@ class DroneAgent {
   std::vector<InformationVector> peers_;
   std::vector<bool> has_peer_, fresh_;
   Eigen::VectorXd q_, nu_, theta_, v_H_, f_applied_, tau_, zero_, f_last_;
-  std::vector<Eigen::Quaterniond> q_HB_;
-  std::vector<double> thrust_;
   AutopilotCommand command_;
   InformationVector zeta_;
   double own_thrust_ = 0;

@@ -36,6 +36,10 @@ struct AttitudeThrust {
 // be gravity-aligned: W, or H), and the thrust magnitude.
 AttitudeThrust AttitudeThrustFromForce(const Eigen::Vector3d& f, double yaw_d, const ThrustLimits& limits);
 
+// The desired yaw of a quadrotor at p_B facing the platform's centre p_P
+// (the nominal camera mount looks at the marker under it), in their frame.
+double FacingYaw(const Eigen::Vector3d& p_B, const Eigen::Vector3d& p_P);
+
 // Eq. 30: an attitude expressed in the gravity-aligned frame F into the
 // autopilot's frame O_i, which shares F's roll and pitch but has another yaw.
 // yaw_O and yaw_F are the quadrotor's measured yaw in O_i and in F; the
@@ -58,5 +62,10 @@ struct ThrustCurve {
   // The inverse, clamped to [0, 1].
   double Normalized(double thrust_n) const;
 };
+
+// What the autopilot gets for eq. 29's result: the attitude into O_i (eq.
+// 30, the quadrotor's measured yaw yaw_O in O_i and yaw_F in F) and the
+// thrust through the curve.
+AutopilotCommand OnboardCommand(const AttitudeThrust& a, double yaw_O, double yaw_F, const ThrustCurve& curve);
 
 }  // namespace fpr::control

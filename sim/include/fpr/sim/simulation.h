@@ -77,7 +77,7 @@ struct SimulationSample {
   Eigen::VectorXd q_d, nu_d;                                // the reference
   Eigen::VectorXd tau_e_hat;                                // the observer's estimate
   Eigen::VectorXd thrust_n;                                 // commanded thrust magnitudes, n
-  Eigen::VectorXd thrust_forces;                            // f of eq. 12, 3n (W)
+  Eigen::VectorXd thrust_forces;                            // f of eq. 12, 3n: in W; decentralized, agent 0's in H
   long saturations = 0;                                     // controller (eq. 29) and autopilots (mixer), so far
   Eigen::Vector3d board_force_W = Eigen::Vector3d::Zero();  // on the robot's tool
   bool load_attached = false;
