@@ -55,6 +55,7 @@ std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWo
       << "      </body>\n";
   }
   const double arm = v.arm_length / std::sqrt(2.0);
+  const Px4LikeVehicle layout(v, robot.thrust_min, robot.thrust_max);  // the rotor positions
   for (int i = 0; i < robot.num_legs(); ++i) {
     const model::JointDescription& j = robot.joints[static_cast<std::size_t>(i)];
     const std::string s = std::to_string(i);
@@ -71,7 +72,6 @@ std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWo
       << "\" diaginertia=\"" << Vec(v.inertia) << "\"/>\n"
       << "          <geom name=\"frame" << s << "\" type=\"box\" size=\"" << Num(arm) << " " << Num(arm)
       << " 0.02\"/>\n";
-    const Px4LikeVehicle layout(v, robot.thrust_min, robot.thrust_max);
     for (int k = 0; k < 4; ++k) {
       x << "          <site name=\"rotor" << s << "_" << k << "\" pos=\"" << Vec(layout.RotorPosition(k))
         << "\" size=\"0.06 0.005\" type=\"cylinder\"/>\n";
