@@ -24,8 +24,7 @@
 #include "fpr/io/image_source.h"
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
-#include "fpr/vision/marker_detector.h"
-#include "fpr/vision/marker_pose.h"
+#include "fpr/vision/marker_tracker.h"
 
 namespace {
 
@@ -140,11 +139,7 @@ int main(int argc, char** argv) {
     // circle about it); `use_leg_joint: false` in --config turns that off.
     if (robot && use_leg_joint) fc.leg_joint = robot->joints.at(static_cast<std::size_t>(data.meta().leg));
 
-    vision::DetectorOptions dopt;
-    dopt.dictionary_file = data.meta().marker.dictionary_file;
-    const auto detector = vision::MarkerDetector::Create(data.meta().marker.family, data.camera(), dopt);
-    const int id = data.meta().marker.id;
-    const double size = data.meta().marker.size;
+    vision::MarkerTracker tracker(data.camera(), data.meta().marker);
     estimation::RelativePoseFilter filter(fc);
     std::filesystem::create_directories(out_dir);
     io::CsvWriter csv(out_dir + "/estimates.csv", {"t_ns",
@@ -182,9 +177,7 @@ int main(int argc, char** argv) {
     int leg_n = 0;
     Eigen::Vector2d platform_sq = Eigen::Vector2d::Zero();  // roll, pitch of P against mocap.csv
     int platform_n = 0;
-    int detected = 0, lost_outputs = 0, outputs = 0;
-    std::optional<Pose> prior;
-    std::optional<vision::MarkerCorners> previous;
+    int lost_outputs = 0, outputs = 0;
     std::optional<std::pair<TimeNs, Pose>> last_raw;
     const model::JointDescription* joint =
         robot ? &robot->joints.at(static_cast<std::size_t>(data.meta().leg)) : nullptr;
@@ -243,22 +236,13 @@ int main(int argc, char** argv) {
       const io::SequenceFrame& f = frames[next_frame++];
       const cv::Mat gray = cv::imread(data.ImagePath(f), cv::IMREAD_GRAYSCALE);
       if (gray.empty()) throw ConfigError(data.ImagePath(f) + ": cannot read the image");
-      const auto found = previous ? detector->Track(gray, *previous, id) : detector->Detect(gray);
-      previous.reset();
-      for (const vision::MarkerDetection& d : found) {
-        if (d.id != id) continue;
-        const vision::MarkerPoseResult pose = vision::EstimateMarkerPose(data.camera(), d.corners, size, {}, prior);
-        if (!pose.Trusted()) continue;
-        previous = d.corners;
-        prior = pose.X_CM;
-        ++detected;
+      if (const auto seen = tracker.Process(gray)) {
         const estimation::RelativePose m = estimation::RelativePoseFromMarker(
-            pose.X_CM, pose.covariance, data.extrinsics()->X_BC, data.extrinsics()->X_PM);
+            seen->X_CM, seen->covariance, data.extrinsics()->X_BC, data.extrinsics()->X_PM);
         last_raw = {f.t_ns, m.X_PB};
         if (const auto truth = data.GroundTruthAt(f.t_ns)) raw_rmse.Add(AxisErrors(m.X_PB, *truth));
         filter.AddMeasurement(f.t_ns, m);
       }
-      if (!previous) prior.reset();
     }
 
     const estimation::FilterCounters& c = filter.counters();
@@ -266,7 +250,8 @@ int main(int argc, char** argv) {
         {"sequence", sequence_dir},
         {"filter", estimation::ToString(fc.form)},
         {"frames", frames.size()},
-        {"detection_rate", frames.empty() ? 0.0 : static_cast<double>(detected) / static_cast<double>(frames.size())},
+        {"detection_rate",
+         frames.empty() ? 0.0 : static_cast<double>(tracker.counters().trusted) / static_cast<double>(frames.size())},
         {"rejected_outliers", c.rejected_outliers + c.rejected_gate},
         {"rejected_by_rule", c.rejected_outliers},
         {"rejected_by_gate", c.rejected_gate},

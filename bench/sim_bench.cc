@@ -10,7 +10,10 @@
 #include <benchmark/benchmark.h>
 
 #include "fpr/model/statics.h"
+#include "fpr/sim/flight_sequence.h"
+#include "fpr/sim/marker_renderer.h"
 #include "fpr/sim/simulation.h"
+#include "fpr/vision/camera_io.h"
 
 namespace {
 
@@ -60,6 +63,43 @@ void BM_BaselineMujocoOnly(benchmark::State& st) {
       benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 
+// One camera frame of a quadrotor of the paper's robot at the nominal
+// configuration, ARUCO_MIP_36h12 at 0.109 m, an 8 ms exposure during which
+// the drone turns at 0.5 rad/s: as the vision-in-the-loop simulation renders
+// it (region around the marker, blur poses by image motion, OpenCV's noise),
+// and as the image-sequence tools do (every pixel, 8 blur poses, per-pixel
+// std::normal_distribution), the baseline.
+void RenderFrame(benchmark::State& st, bool in_loop) {
+  const model::RobotDescription robot = Robot();
+  const io::Extrinsics ext = sim::FlightExtrinsics(robot, 0);
+  const vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
+  const sim::MarkerRenderer renderer(vision::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml"),
+                                     vision::MakeMarkerBitmap(marker), marker.size);
+  const model::RobotModel model(robot);
+  model::ModelWorkspace ws(model);
+  model.ComputeIgm(model.NominalConfiguration(), ws);
+  Pose X_PB = Pose::Identity();
+  X_PB.translation() = ws.p_WB.segment<3>(0);
+  const Eigen::Vector3d r = robot.joints[0].p_PA;
+  X_PB.linear() = Eigen::AngleAxisd(std::atan2(-r.y(), -r.x()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Pose X_CM = Compose(Inverse(Compose(X_PB, ext.X_BC)), ext.X_PM);
+  Pose X_CM_end = X_CM;
+  X_CM_end.linear() = Eigen::AngleAxisd(0.004, Eigen::Vector3d::UnitY()).toRotationMatrix() * X_CM.linear();
+  sim::RenderOptions o;
+  o.noise_sigma = 4;
+  if (in_loop) {
+    o.blur_step_px = 0.5;
+    o.fast_noise = true;
+  } else {
+    o.skip_background = false;
+  }
+  for (auto _ : st) benchmark::DoNotOptimize(renderer.Render(X_CM, X_CM_end, o));
+}
+void BM_RenderFrameInLoop(benchmark::State& st) { RenderFrame(st, true); }
+void BM_BaselineRenderFrameForSequences(benchmark::State& st) { RenderFrame(st, false); }
+
+BENCHMARK(BM_RenderFrameInLoop)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BaselineRenderFrameForSequences)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClosedLoopHover)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_ClosedLoopWithBoard)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BaselineMujocoOnly)->Unit(benchmark::kMillisecond);

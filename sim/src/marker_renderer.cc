@@ -66,6 +66,7 @@ MarkerRenderer::MarkerRenderer(vision::CameraModel camera, vision::MarkerBitmap 
   }
   corner_rays_.resize(corners.size());
   camera_.UndistortToNormalized(corners, corner_rays_);
+  for (const Eigen::Vector2d& r : corner_rays_) max_ray_norm_ = std::max(max_ray_norm_, 1.05 * r.norm());
 }
 
 std::optional<std::array<Eigen::Vector2d, 4>> MarkerRenderer::ProjectCorners(const Pose& X_CM) const {
@@ -79,10 +80,58 @@ std::optional<std::array<Eigen::Vector2d, 4>> MarkerRenderer::ProjectCorners(con
   return out;
 }
 
-void MarkerRenderer::AccumulateRadiance(const Pose& X_CM, const RenderOptions& o, double weight,
-                                        cv::Mat& radiance) const {
+cv::Rect MarkerRenderer::MarkerRegion(const Pose& X_CM, const RenderOptions& o) const {
+  // Only the pixels near the carrier's image can see the marker: the others
+  // are background, filled without sampling. The region is the bounding box of
+  // the carrier's outline, sampled densely enough for distortion to bend its
+  // edges, grown by two pixels. Outlines reaching beyond the undistorted
+  // field of view (where plumb_bob folds back) fall back to the whole image.
   const int W = camera_.width;
   const int H = camera_.height;
+  const cv::Rect whole(0, 0, W, H);
+  if (!o.skip_background) return whole;
+  const bool faces_camera = X_CM.linear().col(2).dot(X_CM.translation()) < 0.0;  // printed face towards C
+  if (!faces_camera) return {};
+  const double half_total = 0.5 * module_size_ * bitmap_.modules;
+  double u_min = 1e300, u_max = -1e300, v_min = 1e300, v_max = -1e300;
+  constexpr int kPerEdge = 16;
+  for (int e = 0; e < 4; ++e) {
+    for (int k = 0; k < kPerEdge; ++k) {
+      const double s = -half_total + 2 * half_total * k / kPerEdge;
+      const Eigen::Vector2d ab = e == 0   ? Eigen::Vector2d(s, half_total)
+                                 : e == 1 ? Eigen::Vector2d(half_total, -s)
+                                 : e == 2 ? Eigen::Vector2d(-s, -half_total)
+                                          : Eigen::Vector2d(-half_total, s);
+      const Eigen::Vector3d p_C = X_CM * Eigen::Vector3d(ab.x(), ab.y(), 0.0);
+      if (!(p_C.z() > 1e-6) || p_C.head<2>().norm() / p_C.z() > max_ray_norm_) return whole;
+      const Eigen::Vector2d px = *camera_.Project(p_C);
+      u_min = std::min(u_min, px.x());
+      u_max = std::max(u_max, px.x());
+      v_min = std::min(v_min, px.y());
+      v_max = std::max(v_max, px.y());
+    }
+  }
+  const int i0 = std::clamp(static_cast<int>(std::floor(u_min)) - 2, 0, W);
+  const int i1 = std::clamp(static_cast<int>(std::ceil(u_max)) + 3, i0, W);
+  const int j0 = std::clamp(static_cast<int>(std::floor(v_min)) - 2, 0, H);
+  const int j1 = std::clamp(static_cast<int>(std::ceil(v_max)) + 3, j0, H);
+  return {i0, j0, i1 - i0, j1 - j0};
+}
+
+cv::Mat MarkerRenderer::BackgroundRadiance(const RenderOptions& o, const cv::Rect& region) const {
+  cv::Mat radiance;
+  if (o.background_image) {
+    o.background_image->convertTo(radiance, CV_32FC1);
+  } else {
+    radiance = cv::Mat(camera_.height, camera_.width, CV_32FC1, cv::Scalar(o.background));
+  }
+  radiance(region).setTo(0);
+  return radiance;
+}
+
+void MarkerRenderer::AccumulateRadiance(const Pose& X_CM, const RenderOptions& o, double weight, const cv::Rect& region,
+                                        cv::Mat& radiance) const {
+  const int W = camera_.width;
   Eigen::Matrix3d G;
   G.col(0) = X_CM.linear().col(0);
   G.col(1) = X_CM.linear().col(1);
@@ -107,22 +156,35 @@ void MarkerRenderer::AccumulateRadiance(const Pose& X_CM, const RenderOptions& o
     return bitmap_.cells[static_cast<std::size_t>(cell)] ? o.white_level : o.black_level;
   };
 
-  // Cells at every pixel corner, computed once per pose.
-  std::vector<int> corner_cell(corner_rays_.size());
-  for (std::size_t k = 0; k < corner_rays_.size(); ++k) corner_cell[k] = cell_of(corner_rays_[k]);
+  const int i0 = region.x, i1 = region.x + region.width, j0 = region.y, j1 = region.y + region.height;
+  const auto background_at = [&](int j, int i) {
+    return o.background_image ? static_cast<double>(o.background_image->at<std::uint8_t>(j, i)) : o.background;
+  };
+
+  // Cells at every pixel corner of the region, computed once per pose.
+  const int rw = i1 - i0 + 1;  // corners per region row
+  std::vector<int> corner_cell(static_cast<std::size_t>(rw * (j1 - j0 + 1)));
+  for (int j = j0; j <= j1 && i1 > i0; ++j) {
+    for (int i = i0; i <= i1; ++i) {
+      corner_cell[static_cast<std::size_t>((j - j0) * rw + (i - i0))] =
+          cell_of(corner_rays_[static_cast<std::size_t>(j * (W + 1) + i)]);
+    }
+  }
 
   const std::vector<Eigen::Vector2d> samples = HammersleySamples(std::max(1, o.supersampling * o.supersampling));
-  for (int j = 0; j < H; ++j) {
+  for (int j = j0; j < j1; ++j) {
     float* row = radiance.ptr<float>(j);
-    for (int i = 0; i < W; ++i) {
+    for (int i = i0; i < i1; ++i) {
+      const double bg = background_at(j, i);
       const std::size_t k00 = static_cast<std::size_t>(j * (W + 1) + i);
       const std::size_t k10 = k00 + 1;
       const std::size_t k01 = k00 + static_cast<std::size_t>(W + 1);
       const std::size_t k11 = k01 + 1;
-      const double bg = o.background_image ? o.background_image->at<std::uint8_t>(j, i) : o.background;
-      const int c = corner_cell[k00];
+      const std::size_t r00 = static_cast<std::size_t>((j - j0) * rw + (i - i0));
+      const int c = corner_cell[r00];
       double value;
-      if (c == corner_cell[k10] && c == corner_cell[k01] && c == corner_cell[k11]) {
+      if (c == corner_cell[r00 + 1] && c == corner_cell[r00 + static_cast<std::size_t>(rw)] &&
+          c == corner_cell[r00 + static_cast<std::size_t>(rw) + 1]) {
         // The pixel's footprint lies in one cell (cells are convex and the
         // footprint is nearly a parallelogram): no edge crosses it.
         value = level_of(c, bg);
@@ -148,33 +210,51 @@ void MarkerRenderer::AccumulateRadiance(const Pose& X_CM, const RenderOptions& o
 }
 
 cv::Mat MarkerRenderer::RenderRadiance(const Pose& X_CM, const RenderOptions& options) const {
-  cv::Mat radiance(camera_.height, camera_.width, CV_32FC1, cv::Scalar(0));
-  AccumulateRadiance(X_CM, options, 1.0, radiance);
+  const cv::Rect region = MarkerRegion(X_CM, options);
+  cv::Mat radiance = BackgroundRadiance(options, region);
+  AccumulateRadiance(X_CM, options, 1.0, region, radiance);
   return radiance;
 }
 
 cv::Mat MarkerRenderer::ApplySensor(const cv::Mat& radiance, const RenderOptions& o) const {
-  cv::Mat lit = radiance.clone();
+  cv::Mat lit = radiance;
   if (!o.occluder.empty()) {
+    lit = radiance.clone();
     std::vector<cv::Point> poly;
     // fillPoly works on integer vertices; 8 fractional bits keep sub-pixel placement.
     for (const auto& p : o.occluder) poly.emplace_back(cvRound(p.x() * 256.0), cvRound(p.y() * 256.0));
     cv::fillPoly(lit, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(o.occluder_level), cv::LINE_AA, 8);
   }
   std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> noise(0.0, o.noise_sigma > 0 ? o.noise_sigma : 1.0);
+  std::normal_distribution<double> gauss(0.0, o.noise_sigma > 0 ? o.noise_sigma : 1.0);
+  cv::Mat noise;
+  if (o.noise_sigma > 0 && o.fast_noise) {
+    noise.create(radiance.size(), CV_32FC1);
+    cv::RNG cv_rng(o.seed);
+    cv_rng.fill(noise, cv::RNG::NORMAL, 0.0, o.noise_sigma);
+  }
   const double r_corner2 = std::pow(0.5 * camera_.width, 2) + std::pow(0.5 * camera_.height, 2);
   cv::Mat out(radiance.size(), CV_8UC1);
   for (int j = 0; j < lit.rows; ++j) {
     const float* in = lit.ptr<float>(j);
     std::uint8_t* dst = out.ptr<std::uint8_t>(j);
+    const float* n = noise.empty() ? nullptr : noise.ptr<float>(j);
     for (int i = 0; i < lit.cols; ++i) {
-      const double du = i - camera_.cx;
-      const double dv = j - camera_.cy;
-      const double v = 1.0 - o.vignetting * (du * du + dv * dv) / r_corner2;
-      double value = o.gain * in[i] * v + o.offset;
-      if (o.noise_sigma > 0) value += noise(rng);
-      dst[i] = static_cast<std::uint8_t>(std::clamp(std::lround(value), 0L, 255L));
+      double value = o.gain * in[i];
+      if (o.vignetting != 0) {
+        const double du = i - camera_.cx;
+        const double dv = j - camera_.cy;
+        value *= 1.0 - o.vignetting * (du * du + dv * dv) / r_corner2;
+      }
+      value += o.offset;
+      if (n) {
+        value += n[i];
+      } else if (o.noise_sigma > 0) {
+        value += gauss(rng);
+      }
+      // Rounds half up as std::lround does for these non-negative values,
+      // without its libm call (15 % of a frame's time).
+      dst[i] = static_cast<std::uint8_t>(std::clamp(value + 0.5, 0.0, 255.0));
     }
   }
   return out;
@@ -185,17 +265,29 @@ cv::Mat MarkerRenderer::Render(const Pose& X_CM, const RenderOptions& options) c
 }
 
 cv::Mat MarkerRenderer::Render(const Pose& X_CM_start, const Pose& X_CM_end, const RenderOptions& options) const {
-  const int steps = std::max(1, options.blur_steps);
-  cv::Mat radiance(camera_.height, camera_.width, CV_32FC1, cv::Scalar(0));
+  int steps = std::max(1, options.blur_steps);
+  if (options.blur_step_px > 0) {
+    // As many poses as the fastest corner's image motion needs.
+    const auto a = ProjectCorners(X_CM_start), b = ProjectCorners(X_CM_end);
+    if (a && b) {
+      double motion = 0;
+      for (std::size_t k = 0; k < 4; ++k) motion = std::max(motion, ((*a)[k] - (*b)[k]).norm());
+      steps = std::clamp(static_cast<int>(std::ceil(motion / options.blur_step_px)), 1, steps);
+    }
+  }
   const Eigen::Quaterniond q0(X_CM_start.linear());
   const Eigen::Quaterniond q1(X_CM_end.linear());
+  std::vector<Pose> poses(static_cast<std::size_t>(steps), Pose::Identity());
+  cv::Rect region;  // the union of the poses' regions
   for (int k = 0; k < steps; ++k) {
     const double t = steps == 1 ? 0.0 : (k + 0.5) / steps;  // sample the open shutter evenly
-    Pose X = Pose::Identity();
+    Pose& X = poses[static_cast<std::size_t>(k)];
     X.linear() = q0.slerp(t, q1).toRotationMatrix();
     X.translation() = (1 - t) * X_CM_start.translation() + t * X_CM_end.translation();
-    AccumulateRadiance(X, options, 1.0 / steps, radiance);
+    region |= MarkerRegion(X, options);
   }
+  cv::Mat radiance = BackgroundRadiance(options, region);
+  for (const Pose& X : poses) AccumulateRadiance(X, options, 1.0 / steps, region, radiance);
   return ApplySensor(radiance, options);
 }
 

@@ -184,6 +184,13 @@ TEST(MarkerRenderer, SensorEffectsAreSeededAndBounded) {
   cv::meanStdDev(noisy, mean, sd);
   EXPECT_NEAR(sd[0], 8.0, 0.2);
   EXPECT_NEAR(mean[0], flat.background, 0.2);
+  flat.fast_noise = true;  // OpenCV's generator: the same statistics, its own seeded realization
+  const cv::Mat fast = renderer.Render(MarkerPose(0, 0, {0, 0, -1}), flat);
+  cv::meanStdDev(fast, mean, sd);
+  EXPECT_NEAR(sd[0], 8.0, 0.2);
+  EXPECT_NEAR(mean[0], flat.background, 0.2);
+  EXPECT_EQ(cv::norm(fast, renderer.Render(MarkerPose(0, 0, {0, 0, -1}), flat), cv::NORM_INF), 0.0);
+  EXPECT_GT(cv::norm(fast, noisy, cv::NORM_L1), 0.0);
 
   // Vignetting darkens the corners, not the centre.
   RenderOptions vig;
@@ -205,6 +212,43 @@ TEST(MarkerRenderer, SensorEffectsAreSeededAndBounded) {
   occ.occluder = {{300, 200}, {340, 200}, {340, 260}, {300, 260}};
   const cv::Mat o_img = renderer.Render(X, occ);
   EXPECT_EQ(o_img.at<std::uint8_t>(230, 320), 60);
+}
+
+// Sampling only around the marker's image changes no pixel: the region
+// against every pixel sampled, for poses in the middle, at the image border
+// (partly out of view), tilted under distortion and far out of view.
+TEST(MarkerRenderer, RegionRenderingMatchesTheWholeImage) {
+  const vision::CameraModel cam = Camera();
+  vision::MarkerSpec spec;
+  MarkerRenderer renderer(cam, vision::MakeMarkerBitmap(spec), 0.109);
+  RenderOptions region, whole;
+  whole.skip_background = false;
+  for (const Pose& X :
+       {MarkerPose(20, 10, {0, 0, 1}), MarkerPose(60, -20, {-0.25, 0.15, 0.8}), MarkerPose(5, 40, {0.33, 0.0, 0.7}),
+        MarkerPose(0, 0, {2.0, 0.0, 0.5}), MarkerPose(30, 0, {0.0, -0.24, 0.5})}) {
+    const cv::Mat a = renderer.RenderRadiance(X, region), b = renderer.RenderRadiance(X, whole);
+    EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0) << X.translation().transpose();
+  }
+}
+
+// Adaptive blur: a still exposure renders as the still frame; a moving one
+// uses more poses, up to blur_steps (then it is the fixed-step image).
+TEST(MarkerRenderer, AdaptiveBlurFollowsTheImageMotion) {
+  const vision::CameraModel cam = Camera();
+  vision::MarkerSpec spec;
+  MarkerRenderer renderer(cam, vision::MakeMarkerBitmap(spec), 0.109);
+  const Pose X = MarkerPose(20, 10, {0, 0, 1});
+  RenderOptions fixed, adaptive;
+  adaptive.blur_step_px = 0.5;
+  EXPECT_EQ(cv::norm(renderer.Render(X, X, adaptive), renderer.Render(X, fixed), cv::NORM_INF), 0.0);
+  Pose X_end = X;
+  X_end.translation().x() += 0.02;  // about 10 px: capped at blur_steps
+  EXPECT_EQ(cv::norm(renderer.Render(X, X_end, adaptive), renderer.Render(X, X_end, fixed), cv::NORM_INF), 0.0);
+  Pose X_small = X;
+  X_small.translation().x() += 0.0005;  // about 0.27 px: one pose, the mid-exposure one is not needed
+  const cv::Mat small = renderer.Render(X, X_small, adaptive);
+  EXPECT_LE(cv::norm(small, renderer.Render(X, fixed), cv::NORM_INF), 60.0);
+  EXPECT_GT(cv::norm(renderer.Render(X, X_small, fixed), small, cv::NORM_L1), 0.0);
 }
 
 }  // namespace

@@ -41,8 +41,20 @@ struct RenderOptions {
   double vignetting = 0.0;   // fraction of brightness lost at the image corners (quadratic in radius)
   double noise_sigma = 0.0;  // Gaussian read noise, grey levels
   std::uint64_t seed = 1;    // noise seed: same seed, same image
-  int blur_steps = 8;        // poses averaged between start and end of the exposure (two-pose Render)
-  int supersampling = 8;     // pixels that cross an edge get supersampling^2 samples
+  // OpenCV's vectorized Gaussian fill (cv::RNG) instead of one
+  // std::normal_distribution draw per pixel, which took a quarter of a
+  // frame's rendering time. Off by default: the image tests' bounds were
+  // measured on the std::normal_distribution realizations of their seeds.
+  bool fast_noise = false;
+  int blur_steps = 8;  // poses averaged between start and end of the exposure (two-pose Render)
+  // > 0: fewer poses when the marker moves little, one per this many pixels
+  // of its fastest corner's motion over the exposure (at most blur_steps);
+  // 0: always blur_steps. Vision-in-the-loop simulation uses 0.5 px.
+  double blur_step_px = 0.0;
+  // Only the pixels around the marker's image are sampled; false samples
+  // every pixel (the reference the renderer's tests compare with).
+  bool skip_background = true;
+  int supersampling = 8;  // pixels that cross an edge get supersampling^2 samples
   // Occluder in front of the marker: a polygon in pixels filled with occluder_level.
   std::vector<Eigen::Vector2d> occluder;
   double occluder_level = 60.0;
@@ -71,7 +83,12 @@ class MarkerRenderer {
   std::optional<std::array<Eigen::Vector2d, 4>> ProjectCorners(const Pose& X_CM) const;
 
  private:
-  void AccumulateRadiance(const Pose& X_CM, const RenderOptions& options, double weight, cv::Mat& radiance) const;
+  // The pixels that may see the marker at X_CM (empty when it faces away).
+  cv::Rect MarkerRegion(const Pose& X_CM, const RenderOptions& options) const;
+  // The background's radiance, zero in `region` (which AccumulateRadiance fills).
+  cv::Mat BackgroundRadiance(const RenderOptions& options, const cv::Rect& region) const;
+  void AccumulateRadiance(const Pose& X_CM, const RenderOptions& options, double weight, const cv::Rect& region,
+                          cv::Mat& radiance) const;
   cv::Mat ApplySensor(const cv::Mat& radiance, const RenderOptions& options) const;
 
   vision::CameraModel camera_;
@@ -79,6 +96,7 @@ class MarkerRenderer {
   double marker_size_;
   double module_size_;
   std::vector<Eigen::Vector2d> corner_rays_;  // (W+1) x (H+1) undistorted normalized coordinates
+  double max_ray_norm_ = 0;                   // beyond the image's widest ray, with a margin
 };
 
 }  // namespace fpr::sim
