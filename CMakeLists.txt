@@ -47,6 +47,7 @@ add_subdirectory(vision)
 add_subdirectory(io)
 add_subdirectory(estimation)
 add_subdirectory(control)
+add_subdirectory(onboard)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

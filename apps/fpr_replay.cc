@@ -24,7 +24,7 @@
 #include "fpr/io/image_source.h"
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
-#include "fpr/vision/marker_tracker.h"
+#include "fpr/onboard/relative_pose_estimator.h"
 
 namespace {
 
@@ -139,8 +139,8 @@ int main(int argc, char** argv) {
     // circle about it); `use_leg_joint: false` in --config turns that off.
     if (robot && use_leg_joint) fc.leg_joint = robot->joints.at(static_cast<std::size_t>(data.meta().leg));
 
-    vision::MarkerTracker tracker(data.camera(), data.meta().marker);
-    estimation::RelativePoseFilter filter(fc);
+    onboard::RelativePoseEstimator estimator(data.camera(), data.meta().marker, data.extrinsics()->X_BC,
+                                             data.extrinsics()->X_PM, fc);
     std::filesystem::create_directories(out_dir);
     io::CsvWriter csv(out_dir + "/estimates.csv", {"t_ns",
                                                    "status",
@@ -188,7 +188,7 @@ int main(int argc, char** argv) {
       const TimeNs t_next = std::min(t_imu, t_frame);
       // Outputs due before the next event.
       while (next_out <= t_next && next_out <= imu.back().t_ns) {
-        const estimation::FilterEstimate e = filter.Estimate(next_out);
+        const estimation::FilterEstimate e = estimator.Estimate(next_out);
         ++outputs;
         if (e.status == estimation::FilterStatus::kLost) ++lost_outputs;
         const bool has = e.status != estimation::FilterStatus::kUninitialized;
@@ -228,7 +228,7 @@ int main(int argc, char** argv) {
         next_out += out_step;
       }
       if (t_imu <= t_frame) {
-        filter.AddGyro(imu[next_imu].t_ns, imu[next_imu].w_WB_B);
+        estimator.AddGyro(imu[next_imu].t_ns, imu[next_imu].w_WB_B);
         ++next_imu;
         continue;
       }
@@ -236,22 +236,21 @@ int main(int argc, char** argv) {
       const io::SequenceFrame& f = frames[next_frame++];
       const cv::Mat gray = cv::imread(data.ImagePath(f), cv::IMREAD_GRAYSCALE);
       if (gray.empty()) throw ConfigError(data.ImagePath(f) + ": cannot read the image");
-      if (const auto seen = tracker.Process(gray)) {
-        const estimation::RelativePose m = estimation::RelativePoseFromMarker(
-            seen->X_CM, seen->covariance, data.extrinsics()->X_BC, data.extrinsics()->X_PM);
-        last_raw = {f.t_ns, m.X_PB};
-        if (const auto truth = data.GroundTruthAt(f.t_ns)) raw_rmse.Add(AxisErrors(m.X_PB, *truth));
-        filter.AddMeasurement(f.t_ns, m);
+      const onboard::FrameResult r = estimator.AddFrame(f.t_ns, gray);
+      if (r.measured) {
+        last_raw = {f.t_ns, r.measured->X_PB};
+        if (const auto truth = data.GroundTruthAt(f.t_ns)) raw_rmse.Add(AxisErrors(r.measured->X_PB, *truth));
       }
     }
 
-    const estimation::FilterCounters& c = filter.counters();
+    const estimation::FilterCounters& c = estimator.filter().counters();
     nlohmann::json metrics = {
         {"sequence", sequence_dir},
         {"filter", estimation::ToString(fc.form)},
         {"frames", frames.size()},
-        {"detection_rate",
-         frames.empty() ? 0.0 : static_cast<double>(tracker.counters().trusted) / static_cast<double>(frames.size())},
+        {"detection_rate", frames.empty() ? 0.0
+                                          : static_cast<double>(estimator.vision_counters().trusted) /
+                                                static_cast<double>(frames.size())},
         {"rejected_outliers", c.rejected_outliers + c.rejected_gate},
         {"rejected_by_rule", c.rejected_outliers},
         {"rejected_by_gate", c.rejected_gate},
