@@ -1,6 +1,8 @@
 // fpr-sim: runs a scenario in the simulator (MuJoCo's robot, PX4-like
-// autopilots, the centralized interaction controller on ground truth) and
-// writes log.csv (every control step) and metrics.json.
+// autopilots, and the centralized interaction controller on ground truth or
+// one decentralized agent per drone on its own camera or noisy truth) and
+// writes log.csv (every control step), quadrotors.csv (per drone and control
+// step) and metrics.json.
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
@@ -16,6 +18,7 @@
 #include "fpr/io/csv.h"
 #include "fpr/sim/scenario.h"
 #include "fpr/sim/simulation.h"
+#include "fpr/vision/camera_io.h"
 
 namespace {
 
@@ -23,18 +26,47 @@ using namespace fpr;
 namespace fs = std::filesystem;
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-// A scenario given by name: data/scenarios/NAME.yaml, installed or in the source tree.
-std::string ResolveScenario(const std::string& arg, const char* argv0) {
+// A data file given by name: data/<kind>/NAME.yaml, installed or in the source tree.
+std::string ResolveData(const std::string& arg, const char* kind, const char* noun, const char* argv0) {
   if (fs::exists(arg)) return arg;
   if (arg.find('/') == std::string::npos && arg.find(".yaml") == std::string::npos) {
     const fs::path exe_dir = fs::absolute(argv0).parent_path();
-    for (const fs::path& dir : {exe_dir / "../share/fpr/scenarios", fs::path(FPR_SOURCE_DIR) / "data/scenarios"}) {
+    for (const fs::path& dir : {exe_dir / "../share/fpr" / kind, fs::path(FPR_SOURCE_DIR) / "data" / kind}) {
       if (fs::exists(dir / (arg + ".yaml"))) return (dir / (arg + ".yaml")).lexically_normal().string();
     }
-    throw ConfigError("no scenario named '" + arg + "' (looked for " + arg + ".yaml in data/scenarios)");
+    throw ConfigError(std::string("no ") + noun + " named '" + arg + "' (looked for " + arg + ".yaml in data/" + kind +
+                      ")");
   }
-  throw ConfigError(arg + ": no such scenario file");
+  throw ConfigError(arg + ": no such file");
 }
+
+// Per-axis errors of X_PB: position (m), roll/pitch/yaw (rad) as in eq. 24.
+Eigen::Matrix<double, 6, 1> AxisErrors(const Pose& estimate, const Pose& truth) {
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = estimate.translation() - truth.translation();
+  const Eigen::Vector3d a = RollPitchYawFromRotation(estimate.linear()), b = RollPitchYawFromRotation(truth.linear());
+  for (int k = 0; k < 3; ++k) e(3 + k) = std::remainder(a(k) - b(k), 2 * M_PI);
+  return e;
+}
+
+struct Rms6 {
+  Eigen::Matrix<double, 6, 1> sq = Eigen::Matrix<double, 6, 1>::Zero();
+  int n = 0;
+  void Add(const Eigen::Matrix<double, 6, 1>& e) {
+    sq += e.cwiseAbs2();
+    ++n;
+  }
+  nlohmann::json Json() const {
+    const Eigen::Matrix<double, 6, 1> v = (sq / std::max(1, n)).cwiseSqrt();
+    return {{"x_rmse_m", v(0)},
+            {"y_rmse_m", v(1)},
+            {"z_rmse_m", v(2)},
+            {"roll_rmse_deg", v(3) * kRadToDeg},
+            {"pitch_rmse_deg", v(4) * kRadToDeg},
+            {"yaw_rmse_deg", v(5) * kRadToDeg},
+            {"samples", n}};
+  }
+};
 
 struct Rms {
   double sq = 0;
@@ -59,28 +91,59 @@ int main(int argc, char** argv) {
   app.add_option("--out", out_dir, "folder for log.csv and metrics.json (created)")->required();
   app.add_option("--seed", seed, "random seed (noise and disturbances; same seed, same run)");
   app.add_option("--duration", duration, "override the scenario's duration, s")->check(CLI::PositiveNumber);
-  std::string controller = "centralized";
+  std::string controller, estimation, camera_arg, faults_arg;
   app.add_option("--controller", controller,
                  "centralized (one controller on the true state) or decentralized (one agent per drone on its "
-                 "own measurements, zeta shared over the simulated network)")
+                 "own measurements, zeta shared over the simulated network); default: the scenario's "
+                 "(controller_mode), else centralized")
       ->check(CLI::IsMember({"centralized", "decentralized"}));
-  std::string estimation = "noisy-truth";
   app.add_option("--estimation", estimation,
-                 "what the decentralized agents measure: noisy-truth (the paper's appendix noise on X_PB: 4 cm, "
-                 "4 degrees)")
-      ->check(CLI::IsMember({"noisy-truth"}));
+                 "what the decentralized agents measure: vision (each drone's rendered camera, marker detection "
+                 "and filter) or noisy-truth (the paper's appendix noise on X_PB: 4 cm, 4 degrees); default: the "
+                 "scenario's, else noisy-truth")
+      ->check(CLI::IsMember({"vision", "noisy-truth"}));
+  app.add_option("--camera", camera_arg,
+                 "camera intrinsics (camera_info YAML, or a name in data/cameras) for vision; default: the "
+                 "scenario's, else rpi-v2-640x480");
+  app.add_option("--faults", faults_arg,
+                 "faults file (format fpr-faults/1: frame_drop, camera_blackouts, network latency/jitter/loss/"
+                 "blackouts/silent peers), added to the scenario's");
+  bool quiet = false;
+  app.add_flag("--quiet", quiet, "no progress line on stderr");
   CLI11_PARSE(app, argc, argv);
 
   try {
-    sim::Scenario sc = sim::LoadScenario(ResolveScenario(scenario_arg, argv[0]));
+    sim::Scenario sc = sim::LoadScenario(ResolveData(scenario_arg, "scenarios", "scenario", argv[0]));
     if (duration > 0) sc.duration_s = duration;
     sc.sim.seed = seed;
-    if (controller == "decentralized") {
-      sc.sim.mode = sim::ControllerMode::kDecentralized;
+    if (!controller.empty()) {
+      sc.sim.mode =
+          controller == "decentralized" ? sim::ControllerMode::kDecentralized : sim::ControllerMode::kCentralized;
+    }
+    controller = sc.sim.mode == sim::ControllerMode::kDecentralized ? "decentralized" : "centralized";
+    if (sc.sim.mode == sim::ControllerMode::kDecentralized) {
       // The scenario's settings, with no stiffness on what no drone observes
       // (the platform's position and yaw).
       sc.sim.agent = control::DroneAgentConfig::FromController(sc.sim.controller);
     }
+    if (!estimation.empty()) {
+      sc.sim.estimation = estimation == "vision" ? sim::EstimationMode::kVision : sim::EstimationMode::kNoisyTruth;
+    }
+    const bool vision = sc.sim.estimation == sim::EstimationMode::kVision;
+    estimation = vision ? "vision" : "noisy-truth";
+    if (vision && sc.sim.mode != sim::ControllerMode::kDecentralized) {
+      throw ConfigError(
+          "--estimation vision needs --controller decentralized (the centralized controller flies on "
+          "the truth)");
+    }
+    if (vision) {
+      const std::string camera_file = !camera_arg.empty() ? ResolveData(camera_arg, "cameras", "camera", argv[0])
+                                      : !sc.camera_file.empty()
+                                          ? sc.camera_file
+                                          : ResolveData("rpi-v2-640x480", "cameras", "camera", argv[0]);
+      sc.sim.cameras.camera = vision::LoadCameraInfoYaml(camera_file);
+    }
+    if (!faults_arg.empty()) sim::LoadFaults(faults_arg, sc.robot.num_legs(), sc.duration_s, sc.sim);
     if (!(sc.duration_s > sc.metrics_from_s)) {
       throw ConfigError("the duration (" + std::to_string(sc.duration_s) +
                         " s) must be longer than the scenario's metrics_from_s (" + std::to_string(sc.metrics_from_s) +
@@ -110,13 +173,32 @@ int main(int argc, char** argv) {
     for (const char* c : {"board_fx", "board_fy", "board_fz", "load_attached"}) header.push_back(c);
     io::CsvWriter log(out_dir + "/log.csv", header);
     // Per quadrotor and control step: the truth and its sensors' readings.
-    io::CsvWriter quads_log(out_dir + "/quadrotors.csv",
-                            {"t",      "quad",   "px",     "py",     "pz",     "qw",     "qx",     "qy",     "qz",
-                             "wx",     "wy",     "wz",     "vx",     "vy",     "vz",     "gyro_x", "gyro_y", "gyro_z",
-                             "att_qw", "att_qx", "att_qy", "att_qz", "vel_bx", "vel_by", "vel_bz"});
+    // Decentralized runs add what each agent knew (X_PB: truth, the estimate
+    // it used, the last raw measurement and its truth) and did (its attitude
+    // setpoint in O_i, its mode).
+    std::vector<std::string> quad_header = {
+        "t",      "quad",   "px",     "py",     "pz",     "qw",       "qx",       "qy",       "qz",      "wx",
+        "wy",     "wz",     "vx",     "vy",     "vz",     "gyro_x",   "gyro_y",   "gyro_z",   "att_qw",  "att_qx",
+        "att_qy", "att_qz", "vel_bx", "vel_by", "vel_bz", "att_d_qw", "att_d_qx", "att_d_qy", "att_d_qz"};
+    const bool decentralized = sc.sim.mode == sim::ControllerMode::kDecentralized;
+    if (decentralized) {
+      for (const char* prefix : {"pb_", "pb_est_", "pb_raw_", "pb_raw_true_"}) {
+        for (const char* c : {"px", "py", "pz", "qw", "qx", "qy", "qz"}) quad_header.push_back(std::string(prefix) + c);
+      }
+      for (const char* c : {"has_raw", "tracking", "holding", "failsafe", "operator_stale", "stale_peers"}) {
+        quad_header.push_back(c);
+      }
+    }
+    io::CsvWriter quads_log(out_dir + "/quadrotors.csv", quad_header);
+    std::vector<Rms6> filtered_rmse(static_cast<std::size_t>(n)), raw_rmse(static_cast<std::size_t>(n));
+    std::vector<Rms6> attitude_rmse(static_cast<std::size_t>(n));  // roll, pitch, yaw in the last 3
+    std::vector<long> holding(static_cast<std::size_t>(n), 0), failsafe(static_cast<std::size_t>(n), 0);
+    bool crashed = false;
+    double crash_t = -1, max_tilt_deg = 0;
+    Eigen::Vector3d final_position = Eigen::Vector3d::Zero();
 
     const double dt_control = 1.0 / sc.sim.control_rate_hz;
-    Rms pos, roll, pitch, yaw, leg, contact;
+    Rms pos, roll, pitch, yaw, leg, contact, target_xy;
     double contact_mean = 0;
     int contact_n = 0;
     std::optional<double> pickup_t, load_estimate;
@@ -181,14 +263,52 @@ int main(int argc, char** argv) {
         add(qs.gyro);
         add_q(qs.q_OB);
         add(qs.v_B);
+        add_q(qs.q_OB_d);
+        if (decentralized) {
+          for (const Pose* X : {&qs.X_PB, &qs.X_PB_estimate, &qs.X_PB_raw, &qs.X_PB_raw_truth}) {
+            const PositionQuaternion x = ToPositionQuaternion(*X);
+            add(x.p);
+            add_q(x.q);
+          }
+          for (bool b : {qs.has_raw, qs.tracking, qs.mode.holding, qs.mode.failsafe, qs.mode.operator_stale}) {
+            qrow.push_back(b ? "1" : "0");
+          }
+          qrow.push_back(std::to_string(qs.mode.stale_peers));
+        }
         quads_log.Row(qrow);
+        if (s.t < sc.metrics_from_s) continue;
+        // Table 3: the attitude setpoint against the attitude, both in O_i.
+        const Eigen::Quaterniond q_OW = qs.q_OB * Eigen::Quaterniond(qs.truth.X_WB.linear()).conjugate();
+        Eigen::Matrix<double, 6, 1> att = Eigen::Matrix<double, 6, 1>::Zero();
+        const Eigen::Vector3d rpy_d = RollPitchYawFromRotation(qs.q_OB_d.toRotationMatrix());
+        const Eigen::Vector3d rpy = RollPitchYawFromRotation(
+            (q_OW * Eigen::Quaterniond(qs.truth.X_WB.linear())).normalized().toRotationMatrix());
+        for (int k = 0; k < 3; ++k) att(3 + k) = std::remainder(rpy_d(k) - rpy(k), 2 * M_PI);
+        attitude_rmse[i].Add(att);
+        if (decentralized) {
+          // Table 2: the relative pose, filtered (what the agent used) and raw.
+          if (qs.tracking) filtered_rmse[i].Add(AxisErrors(qs.X_PB_estimate, qs.X_PB));
+          if (qs.has_raw) raw_rmse[i].Add(AxisErrors(qs.X_PB_raw, qs.X_PB_raw_truth));
+          holding[i] += qs.mode.holding;
+          failsafe[i] += qs.mode.failsafe;
+        }
       }
+      // Crashed: the platform at the ground or tilted over 60 degrees.
+      const double tilt_deg =
+          std::acos(std::clamp((model::PlatformQuaternion(s.q) * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0)) * kRadToDeg;
+      max_tilt_deg = std::max(max_tilt_deg, tilt_deg);
+      if (!crashed && (s.q(2) < 0.05 || tilt_deg > 60)) {
+        crashed = true;
+        crash_t = s.t;
+      }
+      final_position = s.q.head<3>();
       // Contact: the normal force the robot applies to the board (along the
       // platform normal z_P), against the desired one.
       if (sc.contact_to_s > 0 && s.t >= sc.contact_from_s && s.t <= sc.contact_to_s) {
         const Eigen::Vector3d z_P = model::PlatformQuaternion(s.q) * Eigen::Vector3d::UnitZ();
         const double applied = -s.board_force_W.dot(z_P);
         contact.Add(applied - sc.contact_force_n);
+        if (sc.target) target_xy.Add((s.q.head<2>() - sc.target->head<2>()).norm());
         contact_mean += applied;
         ++contact_n;
       }
@@ -210,13 +330,30 @@ int main(int argc, char** argv) {
       for (int i = 0; i < n; ++i) leg.Add((s.q(7 + i) - s.q_d(7 + i)) * kRadToDeg);
     };
     const auto wall_start = std::chrono::steady_clock::now();
-    simulation.Run(sc.duration_s, reference, record);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    const auto elapsed = [&] {
+      return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    };
+    // In one-second pieces (a whole number of control periods), with a
+    // progress line for runs longer than a few seconds.
+    const bool progress = !quiet && sc.duration_s > 5;
+    double done = 0, last_report = 0;
+    while (done < sc.duration_s - 1e-9) {
+      const double piece = std::min(1.0, sc.duration_s - done);
+      simulation.Run(piece, reference, record);
+      done += piece;
+      if (progress && (elapsed() - last_report > 2 || done >= sc.duration_s - 1e-9)) {
+        last_report = elapsed();
+        std::fprintf(stderr, "fpr-sim: %s %.0f/%.0f s simulated, %.1fx real time%s\n", sc.name.c_str(), done,
+                     sc.duration_s, done / std::max(elapsed(), 1e-9), crashed ? ", CRASHED" : "");
+      }
+    }
+    const double wall = elapsed();
 
     nlohmann::json estimate = nlohmann::json::array();
     for (int k = 0; k < model.nv(); ++k) estimate.push_back(last_estimate(k));
     nlohmann::json metrics = {{"scenario", sc.name},
                               {"controller", controller},
+                              {"estimation", decentralized ? estimation : "truth"},
                               {"scenario_file", sc.source},
                               {"seed", seed},
                               {"duration_s", sc.duration_s},
@@ -230,6 +367,53 @@ int main(int argc, char** argv) {
                               {"wrench_estimate_final", estimate},
                               {"realtime_factor", sc.duration_s / std::max(wall, 1e-9)},
                               {"wall_s", wall}};
+    metrics["crashed"] = crashed;
+    if (crashed) metrics["crash_time_s"] = crash_t;
+    metrics["max_tilt_deg"] = max_tilt_deg;
+    metrics["final_position"] = {final_position.x(), final_position.y(), final_position.z()};
+    if (sc.target) {
+      const double final_error = (final_position - *sc.target).norm();
+      metrics["final_error_m"] = final_error;
+      if (sc.success_error_m > 0) metrics["success"] = !crashed && final_error <= sc.success_error_m;
+      if (target_xy.n > 0) metrics["target_xy_error_rmse_m"] = target_xy.Value();
+    }
+    nlohmann::json drones = nlohmann::json::array();
+    for (int i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      nlohmann::json d = {{"drone", i}};
+      const nlohmann::json att = attitude_rmse[k].Json();
+      d["attitude_tracking"] = {{"roll_rmse_deg", att["roll_rmse_deg"]},
+                                {"pitch_rmse_deg", att["pitch_rmse_deg"]},
+                                {"yaw_rmse_deg", att["yaw_rmse_deg"]}};
+      if (decentralized) {
+        const control::DroneAgent& a = simulation.agents()[k];
+        d["stale_peer_steps"] = a.stale_peer_steps();
+        d["holding_steps"] = a.holding_steps();
+        d["failsafe_steps"] = a.failsafe_steps();
+        d["operator_stale_steps"] = a.operator_stale_steps();
+        d["relative_pose_filtered"] = filtered_rmse[k].Json();
+      }
+      if (vision) {
+        const sim::CameraCounters& c = simulation.camera_counters(i);
+        d["frames"] = c.frames;
+        d["frames_dropped"] = c.dropped;
+        d["frames_blacked_out"] = c.blacked;
+        d["frames_delivered"] = c.delivered;
+        d["detection_rate"] = c.delivered > 0 ? static_cast<double>(c.detected) / static_cast<double>(c.delivered) : 0;
+        d["relative_pose_raw"] = raw_rmse[k].Json();
+        const estimation::FilterCounters& fc = simulation.estimator(i).filter().counters();
+        d["filter"] = {{"accepted", fc.accepted},
+                       {"rejected_outliers", fc.rejected_outliers + fc.rejected_gate},
+                       {"reacquisitions", fc.reacquisitions}};
+      }
+      drones.push_back(d);
+    }
+    metrics["drones"] = drones;
+    if (decentralized) {
+      metrics["messages"] = {{"published", simulation.bus().published()},
+                             {"delivered", simulation.bus().delivered()},
+                             {"lost", simulation.bus().lost()}};
+    }
     if (sc.contact_to_s > 0) {
       metrics["force_rmse_n"] = contact.Value();
       metrics["force_mean_n"] = contact_n > 0 ? contact_mean / contact_n : 0.0;
@@ -247,10 +431,19 @@ int main(int argc, char** argv) {
     }
     std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
     std::printf(
-        "%s: %.1f s simulated in %.2f s (%.0fx real time); from %.1f s: position %.3f m, roll %.2f, pitch "
-        "%.2f, legs %.2f deg RMS; %ld saturations\n",
-        sc.name.c_str(), sc.duration_s, wall, sc.duration_s / std::max(wall, 1e-9), sc.metrics_from_s, pos.Value(),
-        roll.Value(), pitch.Value(), leg.Value(), saturations);
+        "%s (%s, %s): %.1f s simulated in %.2f s (%.1fx real time); from %.1f s: position %.3f m, roll %.2f, "
+        "pitch %.2f, legs %.2f deg RMS; %ld saturations%s\n",
+        sc.name.c_str(), controller.c_str(), decentralized ? estimation.c_str() : "truth", sc.duration_s, wall,
+        sc.duration_s / std::max(wall, 1e-9), sc.metrics_from_s, pos.Value(), roll.Value(), pitch.Value(), leg.Value(),
+        saturations, crashed ? "; CRASHED" : "");
+    if (vision) {
+      for (int i = 0; i < n; ++i) {
+        const sim::CameraCounters& c = simulation.camera_counters(i);
+        std::printf("  drone %d: marker in %.1f %% of %ld frames\n", i,
+                    c.delivered > 0 ? 100.0 * static_cast<double>(c.detected) / static_cast<double>(c.delivered) : 0.0,
+                    c.delivered);
+      }
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fpr-sim: %s\n", e.what());
     return 2;

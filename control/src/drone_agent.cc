@@ -59,6 +59,36 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
       f_last_(Eigen::VectorXd::Zero(3 * model.num_legs())) {
   if (drone < 0 || drone >= n_) throw std::invalid_argument("DroneAgent: no drone " + std::to_string(drone));
   zeta_.drone = drone;
+  // Before any operator command: hold the nominal configuration, level, still.
+  ControlReference world;
+  world.q_d = model.NominalConfiguration();
+  world.nu_d = world.nudot_d = world.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+  operator_.reference = world;
+  FlatReferenceFromWorld(world, operator_.reference);
+  held_ = failsafe_ref_ = operator_.reference;
+}
+
+void DroneAgent::ReceiveOperator(const OperatorCommand& command) {
+  if (has_operator_ && command.t_ns <= operator_.t_ns) return;  // late or repeated
+  if (command.reference.q_d.size() != model_.nq() || command.reference.nu_d.size() != model_.nv() ||
+      command.reference.nudot_d.size() != model_.nv() || command.reference.tau_e_d.size() != model_.nv()) {
+    return;  // malformed: sizes of another robot
+  }
+  operator_ = command;
+  has_operator_ = true;
+}
+
+ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m) {
+  const bool stale = !has_operator_ || SecondsFromNs(t_ns - operator_.t_ns) > config_.operator_timeout_s;
+  if (!stale) return Step(t_ns, m, operator_.reference);
+  held_.q_d = operator_.reference.q_d;
+  held_.nu_d.setZero();
+  held_.nudot_d.setZero();
+  held_.tau_e_d = operator_.reference.tau_e_d;
+  ++operator_stale_steps_;
+  const ControlStatus status = Step(t_ns, m, held_);
+  mode_.operator_stale = true;
+  return status;
 }
 
 void DroneAgent::Receive(const InformationVector& zeta) {
@@ -69,30 +99,71 @@ void DroneAgent::Receive(const InformationVector& zeta) {
   has_peer_[j] = true;
 }
 
-ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref) {
+ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref_in) {
   const std::size_t self = static_cast<std::size_t>(drone_);
+  mode_ = AgentMode{};
+  // Camera loss: hold the own leg (B's last tracked position in P), keep the
+  // filter's gyro-propagated rotation; the failsafe after camera_hold_s.
+  Pose X_PB = m.X_PB;
+  bool own_failsafe = false;
+  if (m.relative_pose_tracking) {
+    last_tracked_X_PB_ = X_PB;
+    has_tracked_ = true;
+    lost_ = false;
+  } else {
+    if (!lost_) {
+      lost_ = true;
+      lost_since_ns_ = t_ns;
+    }
+    if (has_tracked_) X_PB.translation() = last_tracked_X_PB_.translation();
+    mode_.holding = true;
+    ++holding_steps_;
+    own_failsafe = SecondsFromNs(t_ns - lost_since_ns_) > config_.camera_hold_s;
+  }
+  // Peers' freshness (the non-communicating mode for stale ones).
+  const double timeout = config_.peer_timeout_s;
+  bool failsafe = own_failsafe;
+  for (int j = 0; j < n_; ++j) {
+    const std::size_t k = static_cast<std::size_t>(j);
+    if (j == drone_) {
+      fresh_[k] = true;
+      continue;
+    }
+    fresh_[k] = has_peer_[k] && SecondsFromNs(t_ns - peers_[k].t_ns) <= timeout;
+    if (!fresh_[k]) {
+      ++stale_steps_;
+      ++mode_.stale_peers;
+    } else if (peers_[k].failsafe) {
+      failsafe = true;
+    }
+  }
+  // The failsafe reference: level, legs as commanded, straight down, no force.
+  mode_.failsafe = failsafe;
+  if (failsafe) {
+    ++failsafe_steps_;
+    failsafe_ref_.q_d = ref_in.q_d;
+    failsafe_ref_.q_d.segment<4>(3) << 1, 0, 0, 0;
+    failsafe_ref_.nu_d.setZero();
+    failsafe_ref_.nu_d(2) = -config_.failsafe_descent_m_s;
+    failsafe_ref_.nudot_d.setZero();
+    failsafe_ref_.tau_e_d.setZero();
+  }
+  const ControlReference& ref = failsafe ? failsafe_ref_ : ref_in;
+
   // Own reconstruction (eq. 22-26).
   const model::JointDescription& joint = model_.description().joints[self];
-  const double theta_i = estimation::LegAngle(joint, m.X_PB.translation());
-  const Eigen::Vector2d rp = estimation::PlatformRollPitch(m.rpy_O.x(), m.rpy_O.y(), m.X_PB.linear());
-  const Pose X_HB = estimation::BodyInPlatformFlatFrame(rp, m.X_PB);
+  const double theta_i = estimation::LegAngle(joint, X_PB.translation());
+  const Eigen::Vector2d rp = estimation::PlatformRollPitch(m.rpy_O.x(), m.rpy_O.y(), X_PB.linear());
+  const Pose X_HB = estimation::BodyInPlatformFlatFrame(rp, X_PB);
   const Eigen::Vector3d v_i_H = estimation::VelocityInPlatformFlatFrame(X_HB, m.v_WB_B);
   const Eigen::Matrix3d R_HP = estimation::FlatFromPlatform(rp);
   const Eigen::Quaterniond q_HP(R_HP), q_HB_i(X_HB.linear());
 
   // The robot's configuration in H: the platform at H's origin with H's yaw
   // (position and yaw are what no drone observes), the legs from the peers.
-  const double timeout = config_.peer_timeout_s;
   for (int j = 0; j < n_; ++j) {
     const std::size_t k = static_cast<std::size_t>(j);
-    if (j == drone_) {
-      fresh_[k] = true;
-      theta_(j) = theta_i;
-      continue;
-    }
-    fresh_[k] = has_peer_[k] && SecondsFromNs(t_ns - peers_[k].t_ns) <= timeout;
-    theta_(j) = fresh_[k] ? peers_[k].theta : ref.q_d(7 + j);
-    if (!fresh_[k]) ++stale_steps_;
+    theta_(j) = j == drone_ ? theta_i : fresh_[k] ? peers_[k].theta : ref.q_d(7 + j);
   }
   q_.head<3>().setZero();
   q_.segment<4>(3) << q_HP.w(), q_HP.x(), q_HP.y(), q_HP.z();
@@ -145,6 +216,7 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
   zeta_.v_WB_H = v_i_H;
   zeta_.q_HB = q_HB_i;
   zeta_.thrust_n = own_thrust_;
+  zeta_.failsafe = own_failsafe;
   return status;
 }
 

@@ -51,11 +51,87 @@ std::pair<double, double> Interval(const ConfigNode& e, double duration) {
 
 }  // namespace
 
+void ParseFaults(const ConfigNode& f, int drones, double duration, SimulationConfig& sim) {
+  f.ExpectOnlyKeys({"format", "frame_drop", "camera_blackouts", "network"});
+  if (f.Has("frame_drop")) sim.faults.frame_drop = f.GetDouble("frame_drop", Range::Closed(0, 1));
+  const auto drone_of = [&](const ConfigNode& e) {
+    return e.Has("drone") ? static_cast<int>(e.GetDouble("drone", Range::Closed(-1, drones - 1))) : -1;
+  };
+  if (const auto b = f.OptionalChild("camera_blackouts")) {
+    for (std::size_t k = 0; k < b->Size(); ++k) {
+      const ConfigNode e = b->At(k);
+      e.ExpectOnlyKeys({"drone", "from_s", "to_s"});
+      FaultConfig::Window w;
+      w.drone = drone_of(e);
+      std::tie(w.from_s, w.to_s) = Interval(e, duration);
+      sim.faults.camera_blackouts.push_back(w);
+    }
+  }
+  if (const auto n = f.OptionalChild("network")) {
+    n->ExpectOnlyKeys({"latency_s", "jitter_s", "loss", "blackouts", "silent"});
+    if (n->Has("latency_s")) sim.bus.latency_s = n->GetDouble("latency_s", Range::Closed(0, 5));
+    if (n->Has("jitter_s")) sim.bus.jitter_s = n->GetDouble("jitter_s", Range::Closed(0, 5));
+    if (n->Has("loss")) sim.bus.loss = n->GetDouble("loss", Range::Closed(0, 1));
+    // blackouts: nothing gets through (zeta nor operator); silent: one drone publishes nothing.
+    for (const std::string key : {"blackouts", "silent"}) {
+      const auto b = n->OptionalChild(key);
+      if (!b) continue;
+      for (std::size_t k = 0; k < b->Size(); ++k) {
+        const ConfigNode e = b->At(k);
+        if (key == "silent") {
+          e.ExpectOnlyKeys({"drone", "from_s", "to_s"});
+        } else {
+          e.ExpectOnlyKeys({"from_s", "to_s"});
+        }
+        BusConfig::Blackout w;
+        if (key == "silent") {
+          if (!e.Has("drone")) e.Fail("a silent peer needs its 'drone'");
+          w.drone = drone_of(e);
+          if (w.drone < 0) e.Child("drone").Fail("must name one drone, 0.." + std::to_string(drones - 1));
+        }
+        std::tie(w.from_s, w.to_s) = Interval(e, duration);
+        sim.bus.blackouts.push_back(w);
+      }
+    }
+  }
+}
+
+void LoadFaults(const std::string& path, int drones, double duration, SimulationConfig& sim) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  const std::string format = root.GetString("format");
+  if (format != kFaultsFormat) {
+    root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kFaultsFormat + ")");
+  }
+  ParseFaults(root, drones, duration, sim);
+}
+
 Scenario LoadScenario(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
-  root.ExpectOnlyKeys({"format", "name", "description", "robot", "duration_s", "metrics_from_s", "start", "teleop",
-                       "teleop_cutoff_hz", "disturbances", "controller", "simulator", "boards", "tool", "load",
-                       "contact_metrics", "sensors", "wind", "operator"});
+  root.ExpectOnlyKeys({"format",
+                       "name",
+                       "description",
+                       "robot",
+                       "duration_s",
+                       "metrics_from_s",
+                       "start",
+                       "teleop",
+                       "teleop_cutoff_hz",
+                       "disturbances",
+                       "controller",
+                       "simulator",
+                       "boards",
+                       "tool",
+                       "load",
+                       "contact_metrics",
+                       "sensors",
+                       "wind",
+                       "operator",
+                       "controller_mode",
+                       "estimation",
+                       "faults",
+                       "success",
+                       "beyond_leg_limits",
+                       "target"});
   const std::string format = root.GetString("format");
   if (format != kScenarioFormat) {
     root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kScenarioFormat + ")");
@@ -77,6 +153,7 @@ Scenario LoadScenario(const std::string& path) {
     if (st->Has("yaw_deg")) s.start_yaw = st->GetDouble("yaw_deg", Range::Closed(-180, 180)) * kDeg;
     if (st->Has("offset")) s.start_offset = st->GetVector3("offset", Range::Closed(-1, 1));
   }
+  const bool beyond = root.Has("beyond_leg_limits") && root.Child("beyond_leg_limits").AsBool();
   if (root.Has("teleop_cutoff_hz")) s.teleop_cutoff_hz = root.GetDouble("teleop_cutoff_hz", Range::Open(0, 10));
   if (const auto t = root.OptionalChild("teleop")) {
     for (std::size_t k = 0; k < t->Size(); ++k) {
@@ -90,7 +167,10 @@ Scenario LoadScenario(const std::string& path) {
       if (e.Has("roll_deg")) seg.roll = e.GetDouble("roll_deg", Range::Closed(-20, 20)) * kDeg;
       if (e.Has("pitch_deg")) seg.pitch = e.GetDouble("pitch_deg", Range::Closed(-20, 20)) * kDeg;
       if (e.Has("legs_deg")) {
-        const double lo = s.robot.leg_angle_min / kDeg, hi = s.robot.leg_angle_max / kDeg;
+        // The robot file's limits keep the marker in view; `beyond_leg_limits:
+        // true` lets a scenario command up to 15 degrees past them (wide-legs).
+        const double margin = beyond ? 15.0 : 0.0;
+        const double lo = s.robot.leg_angle_min / kDeg - margin, hi = s.robot.leg_angle_max / kDeg + margin;
         const std::vector<double> legs =
             e.Child("legs_deg").AsDoubleList(Range::Closed(lo, hi), static_cast<std::size_t>(n));
         for (double v : legs) seg.legs.push_back(v * kDeg);
@@ -168,12 +248,43 @@ Scenario LoadScenario(const std::string& path) {
     s.wind = wind;
   }
   if (const auto o = root.OptionalChild("operator")) {
-    o->ExpectOnlyKeys({"gain", "integral_gain", "max_speed"});
+    o->ExpectOnlyKeys({"gain", "integral_gain", "max_speed", "correct_z"});
     OperatorModel op;
+    if (o->Has("correct_z")) op.correct_z = o->Child("correct_z").AsBool();
     if (o->Has("gain")) op.gain = o->GetDouble("gain", Range::Closed(0, 5));
     if (o->Has("integral_gain")) op.integral_gain = o->GetDouble("integral_gain", Range::Closed(0, 5));
     if (o->Has("max_speed")) op.max_speed = o->GetDouble("max_speed", Range::Positive());
     s.op = op;
+  }
+  if (root.Has("controller_mode")) {
+    s.sim.mode = root.Child("controller_mode").AsEnum({"centralized", "decentralized"}) == "centralized"
+                     ? ControllerMode::kCentralized
+                     : ControllerMode::kDecentralized;
+  }
+  if (const auto e = root.OptionalChild("estimation")) {
+    e->ExpectOnlyKeys({"mode", "camera", "marker_size", "camera_rate_hz", "exposure_s", "latency_s", "noise_sigma"});
+    if (e->Has("mode")) {
+      s.sim.estimation = e->Child("mode").AsEnum({"noisy-truth", "vision"}) == "vision" ? EstimationMode::kVision
+                                                                                        : EstimationMode::kNoisyTruth;
+    }
+    if (e->Has("camera")) {
+      const std::filesystem::path cam = e->GetString("camera");
+      s.camera_file = (cam.is_absolute() ? cam : std::filesystem::path(path).parent_path() / cam).lexically_normal();
+      if (!std::filesystem::exists(s.camera_file)) e->Child("camera").Fail("no such file: " + s.camera_file);
+    }
+    CameraSimConfig& c = s.sim.cameras;
+    if (e->Has("marker_size")) c.marker.size = e->GetDouble("marker_size", Range::Open(0, 2));
+    if (e->Has("camera_rate_hz")) c.rate_hz = e->GetDouble("camera_rate_hz", Range::Closed(1, 200));
+    if (e->Has("exposure_s")) c.exposure_s = e->GetDouble("exposure_s", Range::Closed(0, 0.05));
+    if (e->Has("latency_s")) c.latency_s = e->GetDouble("latency_s", Range::Closed(0, 0.25));
+    if (e->Has("noise_sigma")) c.render.noise_sigma = e->GetDouble("noise_sigma", Range::Closed(0, 50));
+  }
+  if (const auto f = root.OptionalChild("faults")) ParseFaults(*f, n, s.duration_s, s.sim);
+  if (root.Has("target")) s.target = root.GetVector3("target");
+  if (const auto sc = root.OptionalChild("success")) {
+    sc->ExpectOnlyKeys({"final_error_m"});
+    if (!s.target) root.Fail("'success' needs the scenario's 'target'");
+    s.success_error_m = sc->GetDouble("final_error_m", Range::Positive());
   }
   s.sim.controller = ControllerConfigFor(s.robot);
   if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
@@ -202,7 +313,8 @@ Eigen::Vector3d WindForce::Next(double dt) {
 Eigen::Vector3d SimulatedOperator::Correction(double dt, const Eigen::Vector3d& p_target_W, const Eigen::Vector3d& p_W,
                                               double yaw) {
   const Eigen::Matrix3d R_HW = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  const Eigen::Vector3d e = R_HW * (p_target_W - p_W);
+  Eigen::Vector3d e = R_HW * (p_target_W - p_W);
+  if (!model_.correct_z) e.z() = 0;
   integral_ += e * dt;
   Eigen::Vector3d v = model_.gain * e + model_.integral_gain * integral_;
   if (v.norm() > model_.max_speed) {

@@ -2,9 +2,20 @@
 
 #include <cmath>
 
+#include "fpr/common/config.h"
 #include "fpr/model/statics.h"
+#include "fpr/sim/flight_sequence.h"
 
 namespace fpr::sim {
+
+RenderOptions CameraSimConfig::InLoopRenderOptions() {
+  RenderOptions r;
+  r.noise_sigma = 4.0;
+  r.fast_noise = true;
+  r.blur_step_px = 0.5;
+  r.supersampling = 4;
+  return r;
+}
 
 control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot) {
   control::CentralizedControllerConfig c;
@@ -40,6 +51,113 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
     agents_.reserve(static_cast<std::size_t>(model_.num_legs()));
     for (int i = 0; i < model_.num_legs(); ++i) agents_.emplace_back(model_, i, config.agent);
   }
+  if (config.estimation == EstimationMode::kVision) {
+    if (config.mode != ControllerMode::kDecentralized) {
+      throw ConfigError(
+          "vision estimation needs the decentralized controller (the centralized one flies on the truth)");
+    }
+    if (!config.cameras.camera) throw ConfigError("vision estimation needs the cameras' intrinsics (cameras.camera)");
+    if (!(config.cameras.rate_hz > 0) || !(config.cameras.exposure_s >= 0) || !(config.cameras.latency_s >= 0)) {
+      throw ConfigError("camera rate must be > 0, exposure and latency >= 0");
+    }
+    renderer_ = std::make_unique<MarkerRenderer>(
+        *config.cameras.camera, vision::MakeMarkerBitmap(config.cameras.marker), config.cameras.marker.size);
+    cameras_.resize(static_cast<std::size_t>(model_.num_legs()));
+    for (int i = 0; i < model_.num_legs(); ++i)
+      cameras_[static_cast<std::size_t>(i)].mount = FlightExtrinsics(robot, i);
+  }
+}
+
+Pose Simulation::MarkerInCamera(int i) const {
+  const Camera& c = cameras_[static_cast<std::size_t>(i)];
+  Eigen::VectorXd q(model_.nq()), nu(model_.nv());
+  world_.ReadState(q, nu);
+  const Pose X_WP = PoseFromPositionQuaternion(q.head<3>(), model::PlatformQuaternion(q));
+  const Pose X_WC = Compose(world_.Quadrotor(i).X_WB, c.mount.X_BC);
+  return Compose(Inverse(X_WC), Compose(X_WP, c.mount.X_PM));
+}
+
+void Simulation::ResetCameras() {
+  if (cameras_.empty()) return;
+  const TimeNs t0 = NsFromSeconds(world_.time());
+  const CameraSimConfig& cc = config_.cameras;
+  const int history = std::max(2, static_cast<int>(std::lround(cc.exposure_s * config_.autopilot_rate_hz)) + 1);
+  frames_in_flight_.clear();
+  for (int i = 0; i < model_.num_legs(); ++i) {
+    Camera& c = cameras_[static_cast<std::size_t>(i)];
+    estimation::RelativePoseFilterConfig fc = config_.filter;
+    fc.leg_joint = model_.description().joints[static_cast<std::size_t>(i)];
+    c.estimator =
+        std::make_unique<onboard::RelativePoseEstimator>(*cc.camera, cc.marker, c.mount.X_BC, c.mount.X_PM, fc);
+    c.X_CM_history.assign(static_cast<std::size_t>(history), MarkerInCamera(i));
+    c.counters = CameraCounters{};
+    c.frame_index = 0;
+    c.has_raw = false;
+    // The drones' frames interleaved over a camera period.
+    c.next_exposure_end_ns = t0 + NsFromSeconds((1.0 + static_cast<double>(i) / model_.num_legs()) / cc.rate_hz);
+    // Before take-off each drone has seen the marker at rest: one still
+    // frame initializes its filter.
+    RenderOptions r = cc.render;
+    r.seed = config_.seed * 1000003u + static_cast<std::uint64_t>(i) * 100003u;
+    c.estimator->AddGyro(t0, Eigen::Vector3d::Zero());
+    c.estimator->AddFrame(t0, renderer_->Render(c.X_CM_history.front(), r));
+  }
+}
+
+void Simulation::StepCameras(TimeNs t_ns) {
+  const CameraSimConfig& cc = config_.cameras;
+  const double t = SecondsFromNs(t_ns);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < model_.num_legs(); ++i) {
+    Camera& c = cameras_[static_cast<std::size_t>(i)];
+    c.estimator->AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].gyro);
+    std::rotate(c.X_CM_history.rbegin(), c.X_CM_history.rbegin() + 1, c.X_CM_history.rend());
+    c.X_CM_history.front() = MarkerInCamera(i);
+    if (t_ns < c.next_exposure_end_ns) continue;
+    // A frame whose exposure ends now: blurred from the pose one exposure ago.
+    c.next_exposure_end_ns += NsFromSeconds(1.0 / cc.rate_hz);
+    ++c.counters.frames;
+    const TimeNs exposure_ns = t_ns - NsFromSeconds(0.5 * cc.exposure_s);
+    if (u(rng_) < config_.faults.frame_drop) {
+      ++c.counters.dropped;
+      continue;
+    }
+    bool blacked = false;
+    for (const FaultConfig::Window& w : config_.faults.camera_blackouts) {
+      blacked = blacked || ((w.drone < 0 || w.drone == i) && t >= w.from_s && t < w.to_s);
+    }
+    cv::Mat image;
+    if (blacked) {
+      ++c.counters.blacked;
+      image = cv::Mat(cc.camera->height, cc.camera->width, CV_8UC1, cv::Scalar(110));
+    } else {
+      RenderOptions r = cc.render;
+      r.seed = config_.seed * 1000003u + static_cast<std::uint64_t>(i) * 100003u +
+               static_cast<std::uint64_t>(++c.frame_index);
+      image = renderer_->Render(c.X_CM_history.back(), c.X_CM_history.front(), r);
+    }
+    const Pose& X_CM_mid = c.X_CM_history[c.X_CM_history.size() / 2];
+    const Pose X_PB_truth = Compose(Compose(c.mount.X_PM, Inverse(X_CM_mid)), Inverse(c.mount.X_BC));
+    frames_in_flight_.push_back(
+        PendingFrame{exposure_ns + NsFromSeconds(cc.latency_s), exposure_ns, i, image, X_PB_truth});
+  }
+  // Frames due: to their drone's estimator (stamped at mid-exposure).
+  for (auto it = frames_in_flight_.begin(); it != frames_in_flight_.end();) {
+    if (it->due_ns > t_ns) {
+      ++it;
+      continue;
+    }
+    Camera& c = cameras_[static_cast<std::size_t>(it->drone)];
+    const onboard::FrameResult r = c.estimator->AddFrame(it->exposure_ns, it->image);
+    ++c.counters.delivered;
+    if (r.marker) ++c.counters.detected;
+    if (r.measured) {
+      c.has_raw = true;
+      c.X_PB_raw = r.measured->X_PB;
+      c.X_PB_raw_truth = it->X_PB_truth;
+    }
+    it = frames_in_flight_.erase(it);
+  }
 }
 
 double Simulation::YawOffset(int i, double t) const {
@@ -50,7 +168,7 @@ double Simulation::YawOffset(int i, double t) const {
 
 const control::AutopilotCommand& Simulation::Command(int i) const {
   const std::size_t k = static_cast<std::size_t>(i);
-  return config_.mode == ControllerMode::kDecentralized ? agents_[k].command() : controller_.commands()[k];
+  return config_.mode == ControllerMode::kDecentralized ? agents_[k].command() : central_commands_[k];
 }
 
 long Simulation::autopilot_saturations() const {
@@ -69,11 +187,13 @@ void Simulation::Reset(const Eigen::VectorXd& q0) {
   const model::StaticThrusts st = model::ComputeStaticThrusts(model_, q0);
   world_.Reset(q0, yaw, st.magnitude.mean() / 4);
   for (Px4LikeVehicle& v : vehicles_) v.Reset();
+  central_commands_ = controller_.commands();
   std::uniform_real_distribution<double> u(0, 1);
   gyro_bias_.assign(static_cast<std::size_t>(model_.num_legs()), Eigen::Vector3d::Zero());
   for (Eigen::Vector3d& b : gyro_bias_) {
     for (int k = 0; k < 3; ++k) b(k) = (u(rng_) < 0.5 ? -1 : 1) * config_.sensors.gyro_bias_rad_s;
   }
+  ResetCameras();
 }
 
 void Simulation::Run(double seconds, const ReferenceFn& reference,
@@ -106,6 +226,7 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
       qs.q_OB = q_OW * Eigen::Quaterniond(qs.truth.X_WB.linear()) * QuaternionExp(noise3(sc.attitude_noise_rad));
       if (control_step) qs.v_B = qs.truth.X_WB.linear().transpose() * qs.truth.v_WB_W + noise3(sc.velocity_noise_m_s);
     }
+    if (!cameras_.empty()) StepCameras(NsFromSeconds(t));
     if (control_step) {
       // Control step: the truth in (the motion-capture case), a command per autopilot out.
       world_.ReadState(q_, nu_);
@@ -119,27 +240,54 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
           m.yaw_O = std::remainder(RollPitchYawFromRotation(qs.truth.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
         }
         controller_.Step(t_ns, q_, nu_, measurements_, reference_);
+        // The commands reach the autopilots unless the link is cut; then
+        // each holds the last setpoint it received.
+        if (!bus_.CutOff(t)) central_commands_ = controller_.commands();
       } else {
         // Each drone on its own: the peers' zeta that have arrived, its noisy
         // relative pose, its autopilot's attitude, its body velocity.
+        // The operator's command and the peers' zeta that have arrived.
         control::FlatReferenceFromWorld(reference_, reference_H_);
-        bus_.DeliverUntil(t_ns, [&](int to, const control::InformationVector& z) {
-          agents_[static_cast<std::size_t>(to)].Receive(z);
-        });
+        operator_command_.t_ns = t_ns;
+        operator_command_.reference = reference_H_;
+        bus_.PublishOperator(t_ns, operator_command_);
+        bus_.DeliverUntil(
+            t_ns,
+            [&](int to, const control::InformationVector& z) { agents_[static_cast<std::size_t>(to)].Receive(z); },
+            [&](int to, const control::OperatorCommand& c) {
+              agents_[static_cast<std::size_t>(to)].ReceiveOperator(c);
+            });
         const Pose X_WP = PoseFromPositionQuaternion(q_.head<3>(), model::PlatformQuaternion(q_));
         const NoisyTruthConfig& nt = config_.noisy_truth;
         for (int i = 0; i < n; ++i) {
-          const QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
+          const std::size_t k = static_cast<std::size_t>(i);
+          QuadrotorSample& qs = quads_[k];
           control::DroneMeasurement dm;
-          dm.X_PB = Compose(Inverse(X_WP), qs.truth.X_WB);
-          dm.X_PB.translation() += noise3(nt.position_sigma_m);
-          dm.X_PB.linear() = dm.X_PB.linear() * QuaternionExp(noise3(nt.rotation_sigma_rad)).toRotationMatrix();
+          qs.X_PB = Compose(Inverse(X_WP), qs.truth.X_WB);
+          if (cameras_.empty()) {
+            dm.X_PB = qs.X_PB;
+            dm.X_PB.translation() += noise3(nt.position_sigma_m);
+            dm.X_PB.linear() = dm.X_PB.linear() * QuaternionExp(noise3(nt.rotation_sigma_rad)).toRotationMatrix();
+          } else {
+            Camera& c = cameras_[k];
+            const estimation::FilterEstimate e = c.estimator->Estimate(t_ns);
+            dm.X_PB = e.X_PB;
+            dm.relative_pose_tracking = e.status == estimation::FilterStatus::kTracking;
+            qs.has_raw = c.has_raw;
+            qs.X_PB_raw = c.X_PB_raw;
+            qs.X_PB_raw_truth = c.X_PB_raw_truth;
+            c.has_raw = false;
+          }
           dm.rpy_O = RollPitchYawFromRotation(qs.q_OB.toRotationMatrix());
           dm.v_WB_B = qs.v_B;
-          agents_[static_cast<std::size_t>(i)].Step(t_ns, dm, reference_H_);
+          agents_[k].Step(t_ns, dm);
+          qs.X_PB_estimate = dm.X_PB;
+          qs.tracking = dm.relative_pose_tracking;
+          qs.mode = agents_[k].mode();
         }
         for (const control::DroneAgent& a : agents_) bus_.Publish(t_ns, a.zeta());
       }
+      for (int i = 0; i < n; ++i) quads_[static_cast<std::size_t>(i)].q_OB_d = Command(i).q_OB;
       if (record) {
         sample_.t = t;
         sample_.q = q_;

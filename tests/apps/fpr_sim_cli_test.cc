@@ -73,8 +73,8 @@ TEST(FprSimCli, QuadrotorSensorsCarryTheirConfiguredNoise) {
     std::stringstream cells(line);
     std::string cell;
     while (std::getline(cells, cell, ',')) v.push_back(std::stod(cell));
-    ASSERT_EQ(v.size(), 25u);
-    if (v[1] != 0) continue;  // quadrotor 0
+    ASSERT_EQ(v.size(), 29u);  // centralized: no agent columns
+    if (v[1] != 0) continue;   // quadrotor 0
     const Eigen::Quaterniond q_WB(v[5], v[6], v[7], v[8]);
     const Eigen::Vector3d w(v[9], v[10], v[11]), v_W(v[12], v[13], v[14]), gyro(v[15], v[16], v[17]),
         v_B(v[22], v[23], v[24]);

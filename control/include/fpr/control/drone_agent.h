@@ -37,6 +37,23 @@ struct InformationVector {
   Eigen::Vector3d v_WB_H = Eigen::Vector3d::Zero();          // its velocity in H, m/s
   Eigen::Quaterniond q_HB = Eigen::Quaterniond::Identity();  // its attitude in H
   double thrust_n = 0;                                       // the thrust it last commanded, N
+  // Not in eq. 28: this drone has lost its relative pose for longer than
+  // DroneAgentConfig::camera_hold_s and asks the robot to descend.
+  bool failsafe = false;
+};
+
+// The operator's reference as the drones take it (FlatReferenceFromWorld), stamped.
+struct OperatorCommand {
+  TimeNs t_ns = 0;
+  ControlReference reference;
+};
+
+// What the agent does this step, besides the normal law.
+struct AgentMode {
+  bool holding = false;         // own relative pose lost: its last position held, the filter's rotation used
+  bool failsafe = false;        // descending: own loss beyond camera_hold_s, or a fresh peer's failsafe flag
+  bool operator_stale = false;  // no operator command within operator_timeout_s: hold, velocities zero
+  int stale_peers = 0;          // peers run on desired values this step
 };
 
 // The gains with zero stiffness on the platform's position and yaw, which no
@@ -49,6 +66,16 @@ struct DroneAgentConfig {
   ThrustLimits limits;
   double thrust_curve_factor = 0.3;
   double peer_timeout_s = 0.1;  // five control periods
+  // Camera loss: the filter reports its relative pose lost. For this long the
+  // agent holds its own leg angle (the last tracked position of B in P) and
+  // keeps the filter's gyro-propagated rotation; after it, the robot-wide
+  // failsafe: the agent flags it in zeta and every drone seeing the flag
+  // flies the platform level, legs as commanded, down at failsafe_descent_m_s.
+  double camera_hold_s = 1.0;
+  double failsafe_descent_m_s = 0.3;
+  // Operator commands older than this (or none yet): the last reference is
+  // held with zero velocity, so that a lost link does not keep the robot moving.
+  double operator_timeout_s = 0.5;
   bool use_wrench_estimate = true;
 
   // The centralized controller's settings as the drones run them: the same
@@ -61,6 +88,7 @@ struct DroneMeasurement {
   Pose X_PB = Pose::Identity();                      // its filtered relative pose
   Eigen::Vector3d rpy_O = Eigen::Vector3d::Zero();   // its autopilot's roll, pitch, yaw (in O_i)
   Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();  // its body velocity
+  bool relative_pose_tracking = true;                // false: the filter reports the marker lost (X_PB predicted)
 };
 
 // The operator's reference in W (TeleopReference::Fill) as the drones take
@@ -76,11 +104,17 @@ class DroneAgent {
 
   // A peer's information vector (the latest kept; older ones ignored).
   void Receive(const InformationVector& zeta);
+  // The operator's command (the latest kept), for Step without a reference.
+  void ReceiveOperator(const OperatorCommand& command);
 
   // One control step at t_ns. `reference` is in H: q_d's position and yaw
   // are not used (zero stiffness), its roll, pitch and leg angles are;
   // nu_d's linear part is the platform's velocity in H.
   ControlStatus Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& reference);
+  // The same on the last operator command received (held with zero
+  // velocity once older than operator_timeout_s; the nominal configuration
+  // before any).
+  ControlStatus Step(TimeNs t_ns, const DroneMeasurement& m);
 
   const AutopilotCommand& command() const { return command_; }
   const InformationVector& zeta() const { return zeta_; }
@@ -91,6 +125,10 @@ class DroneAgent {
   const Eigen::VectorXd& thrust_forces() const { return f_last_; }  // f of eq. 12, in H
   bool peer_fresh(int j) const { return fresh_[static_cast<std::size_t>(j)]; }
   long stale_peer_steps() const { return stale_steps_; }  // peer-steps run on desired values
+  const AgentMode& mode() const { return mode_; }
+  long holding_steps() const { return holding_steps_; }
+  long failsafe_steps() const { return failsafe_steps_; }
+  long operator_stale_steps() const { return operator_stale_steps_; }
   long saturation_count() const { return saturations_; }
   int drone() const { return drone_; }
 
@@ -109,7 +147,15 @@ class DroneAgent {
   AutopilotCommand command_;
   InformationVector zeta_;
   double own_thrust_ = 0;
-  long stale_steps_ = 0, saturations_ = 0;
+  long stale_steps_ = 0, saturations_ = 0, holding_steps_ = 0, failsafe_steps_ = 0, operator_stale_steps_ = 0;
+  AgentMode mode_;
+  Pose last_tracked_X_PB_ = Pose::Identity();
+  bool has_tracked_ = false;
+  TimeNs lost_since_ns_ = 0;
+  bool lost_ = false;
+  OperatorCommand operator_;
+  bool has_operator_ = false;
+  ControlReference held_, failsafe_ref_;
 };
 
 }  // namespace fpr::control

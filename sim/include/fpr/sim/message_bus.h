@@ -1,7 +1,9 @@
-// The simulator's stand-in for the network between the drones: each published
-// information vector (eq. 28) reaches every other drone after a latency with
-// jitter, or is lost; blackouts drop everything in a time window. Seeded, so
-// the same seed gives the same deliveries. Time comes in as stamps.
+// The simulator's stand-in for the network between the drones and the
+// operator (control::Transport): each published information vector (eq. 28)
+// reaches every other drone, and each operator command every drone, after a
+// latency with jitter, or is lost; blackouts drop everything in a time window
+// (one drone's messages, or everyone's and the operator's). Seeded, so the
+// same seed gives the same deliveries. Time comes in as stamps.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +14,7 @@
 
 #include "fpr/common/time.h"
 #include "fpr/control/drone_agent.h"
+#include "fpr/control/transport.h"
 
 namespace fpr::sim {
 
@@ -21,19 +24,28 @@ struct BusConfig {
   double loss = 0.0;      // probability that one delivery is lost
   struct Blackout {
     double from_s = 0, to_s = 0;
-    int drone = -1;  // whose messages are dropped; -1: everyone's
+    int drone = -1;  // whose messages are dropped; -1: everyone's, the operator's too
   };
   std::vector<Blackout> blackouts;
 };
 
-class MessageBus {
+class MessageBus : public control::Transport {
  public:
   MessageBus(const BusConfig& config, int drones, std::uint64_t seed);
 
   // Drone zeta.drone publishes at t_ns: one delivery per other drone.
-  void Publish(TimeNs t_ns, const control::InformationVector& zeta);
-  // Hands every delivery due by t_ns to `deliver(to, zeta)`, in time order.
-  void DeliverUntil(TimeNs t_ns, const std::function<void(int to, const control::InformationVector&)>& deliver);
+  void Publish(TimeNs t_ns, const control::InformationVector& zeta) override;
+  // The operator publishes at t_ns: one delivery per drone.
+  void PublishOperator(TimeNs t_ns, const control::OperatorCommand& command) override;
+  // Hands every delivery due by t_ns over, in time order.
+  void DeliverUntil(TimeNs t_ns, const std::function<void(int to, const control::InformationVector&)>& zeta,
+                    const std::function<void(int to, const control::OperatorCommand&)>& command) override;
+  // Only the information vectors (operator commands due are dropped).
+  void DeliverUntil(TimeNs t_ns, const std::function<void(int to, const control::InformationVector&)>& zeta);
+
+  // An everyone blackout at t (s): nothing gets through. The centralized
+  // baseline's link to the drones is cut by the same windows.
+  bool CutOff(double t) const { return Blacked(t, -2); }
 
   long published() const { return published_; }
   long delivered() const { return delivered_; }
@@ -43,8 +55,13 @@ class MessageBus {
   struct Pending {
     TimeNs due;
     int to;
+    bool is_operator;
     control::InformationVector zeta;
+    control::OperatorCommand command;
   };
+  bool Blacked(double t, int drone) const;
+  // Queues one delivery, or counts it lost.
+  void Queue(TimeNs t_ns, Pending p);
   BusConfig config_;
   int drones_;
   std::mt19937_64 rng_;

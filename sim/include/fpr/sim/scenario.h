@@ -18,6 +18,7 @@
 namespace fpr::sim {
 
 inline constexpr const char* kScenarioFormat = "fpr-scenario/1";
+inline constexpr const char* kFaultsFormat = "fpr-faults/1";
 
 // The operator's input from from_s to to_s; outside every segment the
 // velocities are zero and the angles nominal (level platform, nominal legs).
@@ -69,6 +70,9 @@ struct OperatorModel {
   double gain = 1.0;           // 1/s
   double integral_gain = 0.3;  // 1/s^2
   double max_speed = 0.3;      // m/s, of the correction
+  // false: the operator leaves the height to the script (experiment 2: the
+  // contact's height is the board's, the force is commanded).
+  bool correct_z = true;
 };
 
 class SimulatedOperator {
@@ -104,11 +108,27 @@ struct Scenario {
   // Load metric (force_est_err_n): the observer's vertical force against the
   // load's weight this long after the pickup.
   double load_settle_s = 2.0;
+  // The task's target (W): metrics report the platform's distance to it
+  // (target_error_m, and target_xy_error_rmse_m over the contact window).
+  std::optional<Eigen::Vector3d> target;
+  // Success (experiment 1): the platform within success_error_m of the
+  // target at the end, not crashed; off when success_error_m <= 0.
+  double success_error_m = 0;
+  // The cameras' intrinsics for vision estimation (`estimation: camera:`),
+  // resolved against the scenario's folder; empty: the caller's default.
+  std::string camera_file;
   SimulationConfig sim;
 };
 
 // Reads and checks a scenario file; errors name the file and key.
 Scenario LoadScenario(const std::string& path);
+
+// Faults (`faults:` in a scenario, or a file of format fpr-faults/1 for
+// fpr-sim --faults): frame_drop, camera_blackouts [{drone, from_s, to_s}],
+// network {latency_s, jitter_s, loss, blackouts [{from_s, to_s}], silent
+// [{drone, from_s, to_s}]}. Added to what `sim` has; errors name the key.
+void ParseFaults(const ConfigNode& faults, int drones, double duration, SimulationConfig& sim);
+void LoadFaults(const std::string& path, int drones, double duration, SimulationConfig& sim);
 
 // The operator's input at t.
 control::TeleopInput TeleopAt(const Scenario& s, double t);

@@ -1,22 +1,31 @@
 // The closed loop of the simulator: MuJoCo's robot (FlightWorld), one
 // PX4-like autopilot per quadrotor at 250 Hz with its own level frame O_i
-// (a yaw offset and a slow drift, as a real autopilot's heading has), and the
-// centralized interaction controller at 50 Hz on ground truth. Sensors are
-// the truth here; the vision-in-the-loop simulation (issue 6) adds theirs.
+// (a yaw offset and a slow drift, as a real autopilot's heading has), and
+// either the centralized interaction controller at 50 Hz on ground truth or
+// one DroneAgent per quadrotor on its own measurements, zeta and the
+// operator's commands over the simulated network (MessageBus). The agents'
+// relative pose is the truth with the paper's appendix noise, or comes from
+// their own cameras: each renders the marker under the simulated platform
+// (exposure blur, sensor noise), delivered after its latency to the onboard
+// estimator (marker tracker, eq. 14-15, the relative-pose filter on the gyro).
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <random>
 #include <vector>
 
 #include "fpr/common/time.h"
 #include "fpr/control/centralized_controller.h"
 #include "fpr/control/drone_agent.h"
+#include "fpr/io/extrinsics.h"
 #include "fpr/model/robot_model.h"
+#include "fpr/onboard/relative_pose_estimator.h"
 #include "fpr/sim/flight_world.h"
+#include "fpr/sim/marker_renderer.h"
 #include "fpr/sim/message_bus.h"
 #include "fpr/sim/px4_vehicle.h"
 
@@ -45,6 +54,37 @@ struct NoisyTruthConfig {
   double rotation_sigma_rad = 0.0698;  // 4 degrees
 };
 
+enum class EstimationMode {
+  kNoisyTruth,  // X_PB = the truth with NoisyTruthConfig's white noise
+  kVision,      // X_PB from each drone's rendered camera frames and its filter
+};
+
+// The quadrotors' cameras (paper section 5: Raspberry Pi V2 cameras at 20 Hz,
+// ARUCO_MIP_36h12 id 0, 0.109 m). The mount is FlightExtrinsics' (the camera
+// 5 cm ahead of and above B, aimed at the marker at the nominal
+// configuration); the estimators use it as their calibration.
+struct CameraSimConfig {
+  std::optional<vision::CameraModel> camera;  // intrinsics, required with kVision
+  vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
+  double rate_hz = 20.0;
+  double exposure_s = 0.008;
+  double latency_s = 0.05;  // from mid-exposure to the estimator
+  RenderOptions render = InLoopRenderOptions();
+  // Noise 4 grey levels, OpenCV's noise generator, blur poses by image
+  // motion (0.5 px), 4x4 samples on edge pixels (edges placed to 0.03 px).
+  static RenderOptions InLoopRenderOptions();
+};
+
+// Faults injected on the drones' side (network faults are in BusConfig).
+struct FaultConfig {
+  double frame_drop = 0.0;  // probability that a frame never reaches the estimator
+  struct Window {
+    int drone = -1;  // -1: every drone
+    double from_s = 0, to_s = 0;
+  };
+  std::vector<Window> camera_blackouts;  // frames that show no marker (lens covered, glare)
+};
+
 struct SimulationConfig {
   FlightWorldOptions world;
   control::CentralizedControllerConfig controller;  // limits default to the robot file's
@@ -58,6 +98,11 @@ struct SimulationConfig {
   ControllerMode mode = ControllerMode::kCentralized;
   control::DroneAgentConfig agent;  // limits default to the robot file's
   NoisyTruthConfig noisy_truth;
+  EstimationMode estimation = EstimationMode::kNoisyTruth;
+  CameraSimConfig cameras;
+  // The drones' filters; each gets its own leg joint (the velocity model).
+  estimation::RelativePoseFilterConfig filter;
+  FaultConfig faults;
   BusConfig bus;
   std::uint64_t seed = 1;
 };
@@ -68,6 +113,24 @@ struct QuadrotorSample {
   Eigen::Vector3d gyro = Eigen::Vector3d::Zero();            // w_WB_B with bias and noise, rad/s
   Eigen::Quaterniond q_OB = Eigen::Quaterniond::Identity();  // the autopilot's attitude estimate, in O_i
   Eigen::Vector3d v_B = Eigen::Vector3d::Zero();             // body velocity v_WB_B with noise, m/s
+  // Decentralized: what the agent knew and did at this control step.
+  Pose X_PB = Pose::Identity();            // the truth
+  Pose X_PB_estimate = Pose::Identity();   // what its agent used (noisy truth, or its filter's estimate)
+  bool tracking = true;                    // vision: its filter's status is tracking
+  bool has_raw = false;                    // vision: a measurement arrived since the last control step
+  Pose X_PB_raw = Pose::Identity();        // ... the last of them (eq. 15, before the filter)
+  Pose X_PB_raw_truth = Pose::Identity();  // ... and the truth at its exposure
+  Eigen::Quaterniond q_OB_d = Eigen::Quaterniond::Identity();  // the attitude setpoint sent to its autopilot
+  control::AgentMode mode;
+};
+
+// One drone's camera in the vision mode, counted.
+struct CameraCounters {
+  long frames = 0;     // exposed
+  long dropped = 0;    // lost before the estimator (FaultConfig::frame_drop)
+  long blacked = 0;    // exposed during a camera blackout
+  long delivered = 0;  // processed by the estimator
+  long detected = 0;   // the marker found and trusted
 };
 
 // One record per control step.
@@ -103,10 +166,18 @@ class Simulation {
   long autopilot_saturations() const;
   const std::vector<control::DroneAgent>& agents() const { return agents_; }
   const MessageBus& bus() const { return bus_; }
+  const CameraCounters& camera_counters(int i) const { return cameras_[static_cast<std::size_t>(i)].counters; }
+  const onboard::RelativePoseEstimator& estimator(int i) const {
+    return *cameras_[static_cast<std::size_t>(i)].estimator;
+  }
   double time() const { return world_.time(); }
 
  private:
   double YawOffset(int i, double t) const;
+  void ResetCameras();
+  // Vision mode, one autopilot step: gyro to the estimators, frames exposed and delivered.
+  void StepCameras(TimeNs t_ns);
+  Pose MarkerInCamera(int i) const;  // X_CM of drone i now, from the world's truth
   const control::AutopilotCommand& Command(int i) const;
 
   model::RobotModel model_;
@@ -121,6 +192,28 @@ class Simulation {
   control::ControlReference reference_, reference_H_;
   std::vector<control::DroneAgent> agents_;
   MessageBus bus_;
+  // Vision mode.
+  struct Camera {
+    io::Extrinsics mount;
+    std::unique_ptr<onboard::RelativePoseEstimator> estimator;
+    std::vector<Pose> X_CM_history;  // the last poses, newest first, one per autopilot step
+    TimeNs next_exposure_end_ns = 0;
+    long frame_index = 0;
+    bool has_raw = false;
+    Pose X_PB_raw = Pose::Identity(), X_PB_raw_truth = Pose::Identity();
+    CameraCounters counters;
+  };
+  struct PendingFrame {
+    TimeNs due_ns, exposure_ns;
+    int drone;
+    cv::Mat image;
+    Pose X_PB_truth;  // at mid-exposure
+  };
+  std::unique_ptr<MarkerRenderer> renderer_;
+  std::vector<Camera> cameras_;
+  std::vector<PendingFrame> frames_in_flight_;
+  control::OperatorCommand operator_command_;
+  std::vector<control::AutopilotCommand> central_commands_;  // what the autopilots hold (centralized)
   Eigen::VectorXd q_, nu_;
   SimulationSample sample_;
 };
