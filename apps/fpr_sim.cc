@@ -126,6 +126,9 @@ int main(int argc, char** argv) {
       // (the platform's position and yaw).
       sc.sim.agent = control::DroneAgentConfig::FromController(sc.sim.controller);
     }
+    if (controller == "centralized" && estimation.empty()) {
+      estimation = "noisy-truth";  // the baseline flies on the truth, whatever the scenario's agents measure
+    }
     if (!estimation.empty()) {
       sc.sim.estimation = estimation == "vision" ? sim::EstimationMode::kVision : sim::EstimationMode::kNoisyTruth;
     }
@@ -185,7 +188,7 @@ int main(int argc, char** argv) {
       for (const char* prefix : {"pb_", "pb_est_", "pb_raw_", "pb_raw_true_"}) {
         for (const char* c : {"px", "py", "pz", "qw", "qx", "qy", "qz"}) quad_header.push_back(std::string(prefix) + c);
       }
-      for (const char* c : {"has_raw", "tracking", "holding", "failsafe", "operator_stale", "stale_peers"}) {
+      for (const char* c : {"has_raw", "tracking", "holding", "failsafe", "landed", "operator_stale", "stale_peers"}) {
         quad_header.push_back(c);
       }
     }
@@ -270,7 +273,8 @@ int main(int argc, char** argv) {
             add(x.p);
             add_q(x.q);
           }
-          for (bool b : {qs.has_raw, qs.tracking, qs.mode.holding, qs.mode.failsafe, qs.mode.operator_stale}) {
+          for (bool b :
+               {qs.has_raw, qs.tracking, qs.mode.holding, qs.mode.failsafe, qs.mode.landed, qs.mode.operator_stale}) {
             qrow.push_back(b ? "1" : "0");
           }
           qrow.push_back(std::to_string(qs.mode.stale_peers));
@@ -293,11 +297,11 @@ int main(int argc, char** argv) {
           failsafe[i] += qs.mode.failsafe;
         }
       }
-      // Crashed: the platform at the ground or tilted over 60 degrees.
+      // Crashed: the platform below the ground or tilted over 60 degrees.
       const double tilt_deg =
           std::acos(std::clamp((model::PlatformQuaternion(s.q) * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0)) * kRadToDeg;
       max_tilt_deg = std::max(max_tilt_deg, tilt_deg);
-      if (!crashed && (s.q(2) < 0.05 || tilt_deg > 60)) {
+      if (!crashed && (s.q(2) < 0 || tilt_deg > 60)) {
         crashed = true;
         crash_t = s.t;
       }
@@ -337,9 +341,17 @@ int main(int argc, char** argv) {
     // progress line for runs longer than a few seconds.
     const bool progress = !quiet && sc.duration_s > 5;
     double done = 0, last_report = 0;
-    while (done < sc.duration_s - 1e-9) {
+    std::string diverged;
+    while (done < sc.duration_s - 1e-9 && diverged.empty()) {
       const double piece = std::min(1.0, sc.duration_s - done);
-      simulation.Run(piece, reference, record);
+      try {
+        simulation.Run(piece, reference, record);
+      } catch (const sim::SimulationDiverged& e) {
+        // The robot went out of control: the run ends here, reported as a crash.
+        diverged = e.what();
+        crashed = true;
+        if (crash_t < 0) crash_t = simulation.time();
+      }
       done += piece;
       if (progress && (elapsed() - last_report > 2 || done >= sc.duration_s - 1e-9)) {
         last_report = elapsed();
@@ -368,6 +380,7 @@ int main(int argc, char** argv) {
                               {"realtime_factor", sc.duration_s / std::max(wall, 1e-9)},
                               {"wall_s", wall}};
     metrics["crashed"] = crashed;
+    if (!diverged.empty()) metrics["diverged"] = diverged;
     if (crashed) metrics["crash_time_s"] = crash_t;
     metrics["max_tilt_deg"] = max_tilt_deg;
     metrics["final_position"] = {final_position.x(), final_position.y(), final_position.z()};
@@ -390,6 +403,7 @@ int main(int argc, char** argv) {
         d["stale_peer_steps"] = a.stale_peer_steps();
         d["holding_steps"] = a.holding_steps();
         d["failsafe_steps"] = a.failsafe_steps();
+        d["landed"] = a.mode().landed;
         d["operator_stale_steps"] = a.operator_stale_steps();
         d["relative_pose_filtered"] = filtered_rmse[k].Json();
       }
@@ -430,6 +444,7 @@ int main(int argc, char** argv) {
       }
     }
     std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
+    if (!diverged.empty()) std::fprintf(stderr, "fpr-sim: %s\n", diverged.c_str());
     std::printf(
         "%s (%s, %s): %.1f s simulated in %.2f s (%.1fx real time); from %.1f s: position %.3f m, roll %.2f, "
         "pitch %.2f, legs %.2f deg RMS; %ld saturations%s\n",

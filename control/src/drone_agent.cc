@@ -42,6 +42,7 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
       n_(model.num_legs()),
       config_(config),
       ws_(model),
+      hold_ws_(model),
       fkm_(model),
       observer_(model, config.observer),
       law_(model, config.impedance),
@@ -66,6 +67,8 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
   operator_.reference = world;
   FlatReferenceFromWorld(world, operator_.reference);
   held_ = failsafe_ref_ = operator_.reference;
+  nominal_legs_ = world.q_d.tail(n_);
+  hold_q_ = model.NominalConfiguration();  // the platform at P's origin, level
 }
 
 void DroneAgent::ReceiveOperator(const OperatorCommand& command) {
@@ -102,27 +105,24 @@ void DroneAgent::Receive(const InformationVector& zeta) {
 ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref_in) {
   const std::size_t self = static_cast<std::size_t>(drone_);
   mode_ = AgentMode{};
-  // Camera loss: hold the own leg (B's last tracked position in P), keep the
-  // filter's gyro-propagated rotation; the failsafe after camera_hold_s.
+  // Camera loss (the filter reports the marker lost): the own leg is run on
+  // its desired angle, as a silent peer's would be (B placed where that angle
+  // puts it), with the filter's gyro-propagated rotation; the failsafe after
+  // camera_hold_s.
   Pose X_PB = m.X_PB;
-  bool own_failsafe = false;
   if (m.relative_pose_tracking) {
-    last_tracked_X_PB_ = X_PB;
-    has_tracked_ = true;
     lost_ = false;
   } else {
     if (!lost_) {
       lost_ = true;
       lost_since_ns_ = t_ns;
     }
-    if (has_tracked_) X_PB.translation() = last_tracked_X_PB_.translation();
     mode_.holding = true;
     ++holding_steps_;
-    own_failsafe = SecondsFromNs(t_ns - lost_since_ns_) > config_.camera_hold_s;
+    if (SecondsFromNs(t_ns - lost_since_ns_) > config_.camera_hold_s) own_failsafe_ = true;
   }
   // Peers' freshness (the non-communicating mode for stale ones).
   const double timeout = config_.peer_timeout_s;
-  bool failsafe = own_failsafe;
   for (int j = 0; j < n_; ++j) {
     const std::size_t k = static_cast<std::size_t>(j);
     if (j == drone_) {
@@ -134,21 +134,31 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
       ++stale_steps_;
       ++mode_.stale_peers;
     } else if (peers_[k].failsafe) {
-      failsafe = true;
+      failsafe_ = true;
     }
   }
-  // The failsafe reference: level, legs as commanded, straight down, no force.
-  mode_.failsafe = failsafe;
-  if (failsafe) {
+  // The failsafe, latched until the flight ends (a landing, as an
+  // autopilot's failsafe is): level, legs back to nominal (where the marker
+  // is in view), straight down, no force.
+  failsafe_ = failsafe_ || own_failsafe_;
+  mode_.failsafe = failsafe_;
+  if (failsafe_) {
     ++failsafe_steps_;
-    failsafe_ref_.q_d = ref_in.q_d;
+    failsafe_ref_.q_d.head<3>() = ref_in.q_d.head<3>();
     failsafe_ref_.q_d.segment<4>(3) << 1, 0, 0, 0;
+    failsafe_ref_.q_d.tail(n_) = nominal_legs_;
     failsafe_ref_.nu_d.setZero();
     failsafe_ref_.nu_d(2) = -config_.failsafe_descent_m_s;
     failsafe_ref_.nudot_d.setZero();
     failsafe_ref_.tau_e_d.setZero();
   }
-  const ControlReference& ref = failsafe ? failsafe_ref_ : ref_in;
+  const ControlReference& ref = failsafe_ ? failsafe_ref_ : ref_in;
+  if (mode_.holding && config_.hold_on_desired_leg) {
+    // B where the desired leg angle puts it (eq. 2-3 with the platform at P's origin).
+    hold_q_.tail(n_) = ref.q_d.tail(n_);
+    model_.ComputeIgm(hold_q_, hold_ws_);
+    X_PB.translation() = hold_ws_.p_WB.segment<3>(3 * drone_);
+  }
 
   // Own reconstruction (eq. 22-26).
   const model::JointDescription& joint = model_.description().joints[self];
@@ -205,8 +215,17 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
 
   // Own command: eq. 29 in H, facing the platform's centre (H's origin), then eq. 30.
   const double yaw_d = FacingYaw(X_HB.translation(), Eigen::Vector3d::Zero());
+  // Touchdown in the failsafe (a land detector, as an autopilot has): the
+  // ground pushes the robot up while it is told to descend. Then level at
+  // minimum thrust: the robot rests on its quadrotors.
+  if (failsafe_ && !landed_) {
+    touchdown_steps_ = est(2) > config_.land_force_n ? touchdown_steps_ + 1 : 0;
+    if (touchdown_steps_ >= 15) landed_ = true;  // 0.3 s at 50 Hz
+  }
+  mode_.landed = landed_;
+  if (landed_) f_last_.segment<3>(3 * drone_) = Eigen::Vector3d(0, 0, config_.limits.min_thrust_n);
   const AttitudeThrust a = AttitudeThrustFromForce(f_last_.segment<3>(3 * drone_), yaw_d, config_.limits);
-  if (a.saturated()) ++saturations_;
+  if (a.saturated() && !landed_) ++saturations_;  // landed, minimum thrust is the command
   command_ = OnboardCommand(a, m.rpy_O.z(), RollPitchYawFromRotation(X_HB.linear()).z(), curve_);
   own_thrust_ = a.thrust_n;
 
@@ -216,7 +235,7 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
   zeta_.v_WB_H = v_i_H;
   zeta_.q_HB = q_HB_i;
   zeta_.thrust_n = own_thrust_;
-  zeta_.failsafe = own_failsafe;
+  zeta_.failsafe = own_failsafe_;
   return status;
 }
 

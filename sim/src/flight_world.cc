@@ -265,7 +265,17 @@ void FlightWorld::Step() {
     d->xfrc_applied[6 * platform_body_ + k] = platform_force_(k);
     d->xfrc_applied[6 * platform_body_ + 3 + k] = platform_moment_(k);
   }
+  const double t = d->time;
+  const int before =
+      d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQPOS].number;
   mj_step(m, d);
+  // MuJoCo answers a diverging state by resetting the data (time back to 0)
+  // and counting a warning: a run that went on would be silently wrong.
+  if (d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQPOS].number >
+      before) {
+    throw SimulationDiverged("MuJoCo's state diverged at t = " + std::to_string(t) +
+                             " s (bad accelerations, velocities or positions); the robot was out of control");
+  }
 }
 
 double FlightWorld::time() const { return mj_.data()->time; }

@@ -50,8 +50,9 @@ struct OperatorCommand {
 
 // What the agent does this step, besides the normal law.
 struct AgentMode {
-  bool holding = false;         // own relative pose lost: its last position held, the filter's rotation used
+  bool holding = false;         // own relative pose lost: its leg on the desired angle, the filter's rotation
   bool failsafe = false;        // descending: own loss beyond camera_hold_s, or a fresh peer's failsafe flag
+  bool landed = false;          // the failsafe's touchdown: minimum thrust
   bool operator_stale = false;  // no operator command within operator_timeout_s: hold, velocities zero
   int stale_peers = 0;          // peers run on desired values this step
 };
@@ -67,12 +68,17 @@ struct DroneAgentConfig {
   double thrust_curve_factor = 0.3;
   double peer_timeout_s = 0.1;  // five control periods
   // Camera loss: the filter reports its relative pose lost. For this long the
-  // agent holds its own leg angle (the last tracked position of B in P) and
-  // keeps the filter's gyro-propagated rotation; after it, the robot-wide
-  // failsafe: the agent flags it in zeta and every drone seeing the flag
-  // flies the platform level, legs as commanded, down at failsafe_descent_m_s.
+  // agent runs its own leg on the desired angle (as for a silent peer) with
+  // the filter's gyro-propagated rotation; after it, the robot-wide failsafe,
+  // latched for the rest of the flight: the agent flags it in zeta and every
+  // drone seeing the flag flies the platform level, legs back to nominal
+  // (where the marker is in view), down at failsafe_descent_m_s.
   double camera_hold_s = 1.0;
+  bool hold_on_desired_leg = false;
   double failsafe_descent_m_s = 0.3;
+  // Touchdown: the observer's upward force on the platform (in H) above this
+  // for 0.3 s while descending in the failsafe; then minimum thrust, level.
+  double land_force_n = 2.0;
   // Operator commands older than this (or none yet): the last reference is
   // held with zero velocity, so that a lost link does not keep the robot moving.
   double operator_timeout_s = 0.5;
@@ -136,7 +142,7 @@ class DroneAgent {
   const model::RobotModel& model_;
   int drone_, n_;
   DroneAgentConfig config_;
-  model::ModelWorkspace ws_;
+  model::ModelWorkspace ws_, hold_ws_;
   estimation::FlatFrameVelocity fkm_;
   WrenchObserver observer_;
   ImpedanceController law_;
@@ -149,10 +155,10 @@ class DroneAgent {
   double own_thrust_ = 0;
   long stale_steps_ = 0, saturations_ = 0, holding_steps_ = 0, failsafe_steps_ = 0, operator_stale_steps_ = 0;
   AgentMode mode_;
-  Pose last_tracked_X_PB_ = Pose::Identity();
-  bool has_tracked_ = false;
+  Eigen::VectorXd hold_q_, nominal_legs_;
   TimeNs lost_since_ns_ = 0;
-  bool lost_ = false;
+  bool lost_ = false, own_failsafe_ = false, failsafe_ = false, landed_ = false;
+  int touchdown_steps_ = 0;
   OperatorCommand operator_;
   bool has_operator_ = false;
   ControlReference held_, failsafe_ref_;

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,13 @@ struct FlightWorldOptions {
 // The MJCF of that world. Robot geoms collide with the world's objects (the
 // ground, boards) but not with each other.
 std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWorldOptions& options);
+
+// Thrown by FlightWorld::Step when MuJoCo's state diverges (the robot out
+// of control beyond what the integrator can follow).
+class SimulationDiverged : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct QuadrotorState {
   Pose X_WB = Pose::Identity();
