@@ -26,3 +26,10 @@ target_link_libraries(fpr-sim PRIVATE fpr::sim fpr::io CLI11::CLI11 nlohmann_jso
 target_compile_definitions(fpr-sim PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fpr_set_warnings(fpr-sim)
 install(TARGETS fpr-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(fpr-report fpr_report.cc)
+target_link_libraries(fpr-report PRIVATE fpr::common CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_compile_definitions(fpr-report PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-report)
+install(TARGETS fpr-report RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/fpr_plot_run.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr/scripts)

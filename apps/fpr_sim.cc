@@ -204,7 +204,12 @@ int main(int argc, char** argv) {
     Rms pos, roll, pitch, yaw, leg, contact, target_xy;
     double contact_mean = 0;
     int contact_n = 0;
-    std::optional<double> pickup_t, load_estimate;
+    std::optional<double> pickup_t;
+    // The load estimate: the observer's vertical force averaged over 5 s
+    // from load_settle_s after the pickup (with vision its 50 Hz output
+    // fluctuates by about 0.25 N; one sample would report that noise).
+    double load_sum = 0, load_sq = 0;
+    int load_n = 0;
     long saturations = 0;
     Eigen::VectorXd last_estimate = Eigen::VectorXd::Zero(model.nv());
     std::optional<sim::WindForce> wind;
@@ -318,7 +323,11 @@ int main(int argc, char** argv) {
       }
       // Load: the observer's vertical force 'load_settle_s' after the pickup.
       if (s.load_attached && !pickup_t) pickup_t = s.t;
-      if (pickup_t && !load_estimate && s.t >= *pickup_t + sc.load_settle_s) load_estimate = s.tau_e_hat(2);
+      if (pickup_t && s.t >= *pickup_t + sc.load_settle_s && s.t < *pickup_t + sc.load_settle_s + 5.0) {
+        load_sum += s.tau_e_hat(2);
+        load_sq += s.tau_e_hat(2) * s.tau_e_hat(2);
+        ++load_n;
+      }
       saturations = s.saturations;
       last_estimate = s.tau_e_hat;
       if (s.t < sc.metrics_from_s) return;
@@ -385,6 +394,7 @@ int main(int argc, char** argv) {
     metrics["max_tilt_deg"] = max_tilt_deg;
     metrics["final_position"] = {final_position.x(), final_position.y(), final_position.z()};
     if (sc.target) {
+      metrics["target"] = {sc.target->x(), sc.target->y(), sc.target->z()};
       const double final_error = (final_position - *sc.target).norm();
       metrics["final_error_m"] = final_error;
       if (sc.success_error_m > 0) metrics["success"] = !crashed && final_error <= sc.success_error_m;
@@ -437,10 +447,13 @@ int main(int argc, char** argv) {
       const double weight = -sc.sim.world.load->mass * model::kGravity;  // on the platform, along z
       metrics["load_picked_up"] = pickup_t.has_value();
       if (pickup_t) metrics["pickup_time_s"] = *pickup_t;
-      if (load_estimate) {
-        metrics["force_est_n"] = *load_estimate;
+      if (load_n > 0) {
+        const double load_estimate = load_sum / load_n;
+        metrics["force_est_n"] = load_estimate;
+        metrics["force_est_std_n"] = std::sqrt(std::max(0.0, load_sq / load_n - load_estimate * load_estimate));
+        metrics["force_est_window_s"] = load_n / sc.sim.control_rate_hz;
         metrics["force_true_n"] = weight;
-        metrics["force_est_err_n"] = std::abs(*load_estimate - weight);
+        metrics["force_est_err_n"] = std::abs(load_estimate - weight);
       }
     }
     std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";

@@ -1,9 +1,10 @@
-// Simulation speed with ground-truth feedback (target: >= 200 times real time
-// on one core): one simulated second of the hover and of the contact
-// scenario's world per iteration, the whole closed loop (MuJoCo at 4 ms,
-// three PX4-like autopilots at 250 Hz with sensor noise, the centralized
-// controller at 50 Hz). Baseline in the same run: MuJoCo alone stepping the
-// same world (without the ground) for a second with the rotors held.
+// Simulation speed on one core (targets: >= 200 times real time with
+// ground-truth feedback; >= 5 with three rendered cameras and >= 100 on
+// noisy truth, issue 6): one simulated second of the hover and of the
+// contact scenario's world per iteration, the whole closed loop (MuJoCo at
+// 4 ms, three PX4-like autopilots at 250 Hz with sensor noise, the
+// centralized controller at 50 Hz, or the three decentralized agents). Baseline in the same run: MuJoCo alone stepping
+// the same world (without the ground) for a second with the rotors held.
 //
 // Run: build/release/bin/fpr-bench-sim --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 // realtime_factor is simulated seconds per wall-clock second.
@@ -41,6 +42,34 @@ void RunClosedLoop(benchmark::State& st, bool board) {
   st.counters["realtime_factor"] =
       benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
+
+// The decentralized loop (issue 6): three agents sharing zeta over the bus,
+// each on noisy truth or on its own rendered 640x480 camera at 20 Hz (the
+// marker detected and tracked, the filter on the gyro). One simulated second
+// of hover per iteration, after a second of settling.
+void RunDecentralized(benchmark::State& st, bool vision) {
+  const model::RobotDescription robot = Robot();
+  sim::SimulationConfig config;
+  config.controller = sim::ControllerConfigFor(robot);
+  config.agent = sim::AgentConfigFor(robot);
+  config.mode = sim::ControllerMode::kDecentralized;
+  if (vision) {
+    config.estimation = sim::EstimationMode::kVision;
+    config.cameras.camera = vision::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml");
+  }
+  sim::Simulation simulation(robot, config);
+  const Eigen::VectorXd q_d = Hover(simulation.model());
+  simulation.Reset(q_d);
+  const auto reference = [&](double, control::ControlReference& r) { r.q_d = q_d; };
+  simulation.Run(1.0, reference, nullptr);
+  for (auto _ : st) simulation.Run(1.0, reference, nullptr);
+  st.counters["realtime_factor"] =
+      benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+}
+void BM_DecentralizedVisionHover(benchmark::State& st) { RunDecentralized(st, true); }
+void BM_DecentralizedNoisyTruthHover(benchmark::State& st) { RunDecentralized(st, false); }
+BENCHMARK(BM_DecentralizedVisionHover)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DecentralizedNoisyTruthHover)->Unit(benchmark::kMillisecond);
 
 void BM_ClosedLoopHover(benchmark::State& st) { RunClosedLoop(st, false); }
 void BM_ClosedLoopWithBoard(benchmark::State& st) { RunClosedLoop(st, true); }

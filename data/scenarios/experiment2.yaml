@@ -22,8 +22,14 @@ boards:
   - {center: [0.3, 0.1, 1.75], half_size: [0.15, 0.15, 0.01], friction: 0.8}
 operator: {gain: 1.0, integral_gain: 0.3, max_speed: 0.3, correct_z: false}
 teleop:
-  # Under the target (the operator's x/y), up at 0.1 m/s to the board, then 5 N.
+  # Under the target (the operator's x/y), up at 0.1 m/s to 3 cm below the
+  # board, slowly into contact (as a careful operator does: an impact shakes
+  # the legs), then the force in two steps. A single 0 -> 5 N step makes
+  # the legs sag by 5 degrees for 3 s while the observer follows (leg-angle
+  # RMSE 1.55 instead of 1.35 degrees over the run, seed 1).
   - {from_s: 2, to_s: 8, v_H: [0.05, 0.0167, 0]}
-  - {from_s: 9, to_s: 11, v_H: [0, 0, 0.1]}
-  - {from_s: 11, to_s: 30, force_d: [0, 0, 5]}
+  - {from_s: 9, to_s: 10.7, v_H: [0, 0, 0.1]}
+  - {from_s: 10.7, to_s: 13, v_H: [0, 0, 0.03]}
+  - {from_s: 13, to_s: 15, force_d: [0, 0, 2.5]}
+  - {from_s: 15, to_s: 30, force_d: [0, 0, 5]}
 contact_metrics: {force_n: 5, from_s: 16, to_s: 30}

@@ -67,6 +67,10 @@ MarkerRenderer::MarkerRenderer(vision::CameraModel camera, vision::MarkerBitmap 
   corner_rays_.resize(corners.size());
   camera_.UndistortToNormalized(corners, corner_rays_);
   for (const Eigen::Vector2d& r : corner_rays_) max_ray_norm_ = std::max(max_ray_norm_, 1.05 * r.norm());
+  // Unit Gaussian noise for four frames, drawn once (RenderOptions::fast_noise).
+  noise_bank_.create(1, 4 * W * H, CV_32FC1);
+  cv::RNG bank_rng(0x5eed);
+  bank_rng.fill(noise_bank_, cv::RNG::NORMAL, 0.0, 1.0);
 }
 
 std::optional<std::array<Eigen::Vector2d, 4>> MarkerRenderer::ProjectCorners(const Pose& X_CM) const {
@@ -224,6 +228,21 @@ cv::Mat MarkerRenderer::ApplySensor(const cv::Mat& radiance, const RenderOptions
     // fillPoly works on integer vertices; 8 fractional bits keep sub-pixel placement.
     for (const auto& p : o.occluder) poly.emplace_back(cvRound(p.x() * 256.0), cvRound(p.y() * 256.0));
     cv::fillPoly(lit, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(o.occluder_level), cv::LINE_AA, 8);
+  }
+  if (o.fast_noise && o.vignetting == 0) {
+    // The loop's path: vectorized, the noise a seeded window of the bank.
+    cv::Mat value;
+    lit.convertTo(value, CV_32FC1, o.gain, o.offset);
+    if (o.noise_sigma > 0) {
+      const int pixels = radiance.rows * radiance.cols;
+      std::mt19937_64 pick(o.seed);
+      const int start = static_cast<int>(pick() % static_cast<std::uint64_t>(noise_bank_.cols - pixels));
+      const cv::Mat window = noise_bank_.colRange(start, start + pixels).reshape(1, radiance.rows);
+      cv::scaleAdd(window, o.noise_sigma, value, value);
+    }
+    cv::Mat out;
+    value.convertTo(out, CV_8UC1);  // rounds and saturates to [0, 255]
+    return out;
   }
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> gauss(0.0, o.noise_sigma > 0 ? o.noise_sigma : 1.0);

@@ -115,6 +115,22 @@ TEST(ControlNoAllocation, ADroneAgentsStep) {
   EXPECT_TRUE(agent.peer_fresh(0));
   EXPECT_FALSE(agent.peer_fresh(2));  // never heard of: on desired values
   EXPECT_EQ(agent.stale_peer_steps(), 3);
+
+  // The marker lost (the hold, then the failsafe) on the operator's commands.
+  OperatorCommand command;
+  command.reference = flat;
+  m.relative_pose_tracking = false;
+  ok = 0;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 4; k <= 60; ++k) {
+    command.t_ns = 20'000'000 * k;
+    agent.ReceiveOperator(command);
+    ok += agent.Step(20'000'000 * k, m) == ControlStatus::kOk;
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(ok, 57);
+  EXPECT_EQ(agent.holding_steps(), 57);
+  EXPECT_TRUE(agent.mode().failsafe);
 }
 
 }  // namespace

@@ -41,9 +41,13 @@ struct RenderOptions {
   double vignetting = 0.0;   // fraction of brightness lost at the image corners (quadratic in radius)
   double noise_sigma = 0.0;  // Gaussian read noise, grey levels
   std::uint64_t seed = 1;    // noise seed: same seed, same image
-  // OpenCV's vectorized Gaussian fill (cv::RNG) instead of one
-  // std::normal_distribution draw per pixel, which took a quarter of a
-  // frame's rendering time. Off by default: the image tests' bounds were
+  // The simulator's fast path instead of one std::normal_distribution draw
+  // per pixel (a quarter of a frame's time): without vignetting, each frame's
+  // noise is a window, chosen by the seed, of four frames' worth of Gaussian
+  // noise drawn once by OpenCV (cv::RNG), applied with vectorized OpenCV
+  // calls; with vignetting, cv::RNG draws per frame. Each frame's noise is
+  // Gaussian with noise_sigma; frames' windows overlap in their values but
+  // not in their placement. Off by default: the image tests' bounds were
   // measured on the std::normal_distribution realizations of their seeds.
   bool fast_noise = false;
   int blur_steps = 8;  // poses averaged between start and end of the exposure (two-pose Render)
@@ -96,6 +100,7 @@ class MarkerRenderer {
   double marker_size_;
   double module_size_;
   std::vector<Eigen::Vector2d> corner_rays_;  // (W+1) x (H+1) undistorted normalized coordinates
+  cv::Mat noise_bank_;                        // 1 x 4WH unit Gaussian samples (fast_noise)
   double max_ray_norm_ = 0;                   // beyond the image's widest ray, with a margin
 };
 

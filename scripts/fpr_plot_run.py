@@ -1,0 +1,190 @@
+#!/usr/bin/python3
+"""Plots of one fpr-sim run (called by fpr-report; needs Debian's python3-matplotlib).
+
+Usage: fpr_plot_run.py RUN_DIR OUT_DIR
+
+Reads RUN_DIR/log.csv, quadrotors.csv and metrics.json (columns by name) and
+writes, as the paper's figures:
+  relative_pose.png   X_PB of each drone: raw vision, filtered, truth (Fig. 6)
+  force_z.png         the observer's vertical force estimate (Fig. 8)
+  attitude.png        each drone's attitude setpoint and attitude in O_i (Fig. 9)
+  position_error.png  the platform's distance to the target (Fig. 7 / 10)
+  contact_force.png   the normal force on the board against the desired (Fig. 11)
+Figures whose data the run does not have are skipped.
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return {}
+    return {k: [float(r[k]) if r[k] != "" else math.nan for r in rows] for k in rows[0]}
+
+
+def rpy(qw, qx, qy, qz):
+    """ZYX roll, pitch, yaw in degrees (eq. 24's convention)."""
+    roll = math.atan2(2 * (qw * qx + qy * qz), 1 - 2 * (qx * qx + qy * qy))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (qw * qy - qz * qx))))
+    yaw = math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz))
+    return [math.degrees(a) for a in (roll, pitch, yaw)]
+
+
+def per_drone(q):
+    drones = sorted(set(int(d) for d in q["quad"]))
+    out = {}
+    for d in drones:
+        idx = [k for k, v in enumerate(q["quad"]) if int(v) == d]
+        out[d] = {key: [vals[k] for k in idx] for key, vals in q.items()}
+    return out
+
+
+def unwrap_deg(series):
+    """Angles in degrees made continuous (a yaw near 180 degrees would jump by 360)."""
+    out, offset = [], 0.0
+    for k, v in enumerate(series):
+        if k > 0 and not math.isnan(v) and not math.isnan(series[k - 1]):
+            step = v - series[k - 1]
+            offset -= 360.0 * round(step / 360.0)
+        out.append(v + offset)
+    return out
+
+
+def pose_series(d, prefix):
+    p = [d[prefix + c] for c in ("px", "py", "pz")]
+    angles = [rpy(*quat) for quat in zip(*(d[prefix + c] for c in ("qw", "qx", "qy", "qz")))]
+    return p + [unwrap_deg(list(a)) for a in zip(*angles)]
+
+
+def plot_relative_pose(drones, out):
+    if "pb_px" not in next(iter(drones.values())):
+        return False
+    names = ["x (m)", "y (m)", "z (m)", "roll (deg)", "pitch (deg)", "yaw (deg)"]
+    fig, axes = plt.subplots(6, len(drones), figsize=(4.5 * len(drones), 12), sharex=True, squeeze=False)
+    for col, (i, d) in enumerate(sorted(drones.items())):
+        truth, est = pose_series(d, "pb_"), pose_series(d, "pb_est_")
+        raw = pose_series(d, "pb_raw_")
+        has = [k for k, v in enumerate(d["has_raw"]) if v > 0.5]
+        for row in range(6):
+            ax = axes[row][col]
+            if has:
+                ax.plot([d["t"][k] for k in has], [raw[row][k] for k in has], ".", ms=2, color="0.6", label="raw")
+            ax.plot(d["t"], est[row], lw=1, label="filtered")
+            ax.plot(d["t"], truth[row], lw=1, ls="--", color="k", label="truth")
+            if col == 0:
+                ax.set_ylabel(names[row])
+        axes[0][col].set_title(f"drone {i}: X_PB")
+        axes[-1][col].set_xlabel("t (s)")
+    axes[0][0].legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "relative_pose.png"), dpi=90)
+    plt.close(fig)
+    return True
+
+
+def plot_force_z(log, metrics, out):
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(log["t"], log["fz_e"], lw=1, label="estimate (agent 0's observer)")
+    if "force_true_n" in metrics:
+        ax.axhline(metrics["force_true_n"], ls="--", color="k", label="the load's weight")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("f_z on the platform (N)")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "force_z.png"), dpi=90)
+    plt.close(fig)
+
+
+def plot_attitude(drones, out):
+    fig, axes = plt.subplots(3, len(drones), figsize=(4.5 * len(drones), 7), sharex=True, squeeze=False)
+    for col, (i, d) in enumerate(sorted(drones.items())):
+        setpoint = [rpy(*q) for q in zip(*(d["att_d_" + c] for c in ("qw", "qx", "qy", "qz")))]
+        actual = [rpy(*q) for q in zip(*(d["att_" + c] for c in ("qw", "qx", "qy", "qz")))]
+        for row, name in enumerate(("roll", "pitch", "yaw")):
+            ax = axes[row][col]
+            ax.plot(d["t"], [a[row] for a in setpoint], lw=1, label="setpoint")
+            ax.plot(d["t"], [a[row] for a in actual], lw=1, ls="--", label="attitude")
+            if col == 0:
+                ax.set_ylabel(name + " (deg)")
+        axes[0][col].set_title(f"drone {i}, in its frame O_i")
+        axes[-1][col].set_xlabel("t (s)")
+    axes[0][0].legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "attitude.png"), dpi=90)
+    plt.close(fig)
+
+
+def plot_target(log, metrics, scenario_target, out):
+    if scenario_target is None:
+        return False
+    tx, ty, tz = scenario_target
+    err = [math.dist((x, y, z), (tx, ty, tz)) for x, y, z in zip(log["px"], log["py"], log["pz"])]
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(log["t"], err, lw=1, label="platform to target")
+    if "success" in metrics:
+        ax.axhline(0.15, ls="--", color="k", label="success criterion (15 cm)")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("distance (m)")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "position_error.png"), dpi=90)
+    plt.close(fig)
+    return True
+
+
+def plot_contact(log, metrics, out):
+    if "force_desired_n" not in metrics:
+        return False
+    normal = []
+    for k in range(len(log["t"])):
+        qw, qx, qy, qz = (log[c][k] for c in ("qw", "qx", "qy", "qz"))
+        z_p = (2 * (qx * qz + qw * qy), 2 * (qy * qz - qw * qx), 1 - 2 * (qx * qx + qy * qy))
+        normal.append(-sum(a * b for a, b in zip(z_p, (log["board_fx"][k], log["board_fy"][k], log["board_fz"][k]))))
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(log["t"], normal, lw=1, label="normal force on the board (MuJoCo)")
+    ax.axhline(metrics["force_desired_n"], ls="--", color="k", label="desired")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("force (N)")
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "contact_force.png"), dpi=90)
+    plt.close(fig)
+    return True
+
+
+def main():
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    run, out = sys.argv[1], sys.argv[2]
+    os.makedirs(out, exist_ok=True)
+    log = read_csv(os.path.join(run, "log.csv"))
+    drones = per_drone(read_csv(os.path.join(run, "quadrotors.csv")))
+    with open(os.path.join(run, "metrics.json")) as f:
+        metrics = json.load(f)
+    target = metrics.get("target")
+    written = []
+    if plot_relative_pose(drones, out):
+        written.append("relative_pose.png")
+    plot_force_z(log, metrics, out)
+    written.append("force_z.png")
+    plot_attitude(drones, out)
+    written.append("attitude.png")
+    if plot_target(log, metrics, target, out):
+        written.append("position_error.png")
+    if plot_contact(log, metrics, out):
+        written.append("contact_force.png")
+    print(" ".join(written))
+
+
+if __name__ == "__main__":
+    main()
