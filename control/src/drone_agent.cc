@@ -42,7 +42,6 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
       n_(model.num_legs()),
       config_(config),
       ws_(model),
-      hold_ws_(model),
       fkm_(model),
       observer_(model, config.observer),
       law_(model, config.impedance),
@@ -68,7 +67,6 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
   FlatReferenceFromWorld(world, operator_.reference);
   held_ = failsafe_ref_ = operator_.reference;
   nominal_legs_ = world.q_d.tail(n_);
-  hold_q_ = model.NominalConfiguration();  // the platform at P's origin, level
 }
 
 void DroneAgent::ReceiveOperator(const OperatorCommand& command) {
@@ -105,11 +103,10 @@ void DroneAgent::Receive(const InformationVector& zeta) {
 ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref_in) {
   const std::size_t self = static_cast<std::size_t>(drone_);
   mode_ = AgentMode{};
-  // Camera loss (the filter reports the marker lost): the own leg is run on
-  // its desired angle, as a silent peer's would be (B placed where that angle
-  // puts it), with the filter's gyro-propagated rotation; the failsafe after
-  // camera_hold_s.
-  Pose X_PB = m.X_PB;
+  // Camera loss (the filter reports the marker lost): its prediction is
+  // used as it comes (the gyro's rotation, the leg-circle velocity model's
+  // position); the failsafe after camera_hold_s.
+  const Pose& X_PB = m.X_PB;
   if (m.relative_pose_tracking) {
     lost_ = false;
   } else {
@@ -153,12 +150,6 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
     failsafe_ref_.tau_e_d.setZero();
   }
   const ControlReference& ref = failsafe_ ? failsafe_ref_ : ref_in;
-  if (mode_.holding && config_.hold_on_desired_leg) {
-    // B where the desired leg angle puts it (eq. 2-3 with the platform at P's origin).
-    hold_q_.tail(n_) = ref.q_d.tail(n_);
-    model_.ComputeIgm(hold_q_, hold_ws_);
-    X_PB.translation() = hold_ws_.p_WB.segment<3>(3 * drone_);
-  }
 
   // Own reconstruction (eq. 22-26).
   const model::JointDescription& joint = model_.description().joints[self];

@@ -50,7 +50,7 @@ struct OperatorCommand {
 
 // What the agent does this step, besides the normal law.
 struct AgentMode {
-  bool holding = false;         // own relative pose lost: its leg on the desired angle, the filter's rotation
+  bool holding = false;         // own relative pose lost: on the filter's prediction
   bool failsafe = false;        // descending: own loss beyond camera_hold_s, or a fresh peer's failsafe flag
   bool landed = false;          // the failsafe's touchdown: minimum thrust
   bool operator_stale = false;  // no operator command within operator_timeout_s: hold, velocities zero
@@ -68,13 +68,12 @@ struct DroneAgentConfig {
   double thrust_curve_factor = 0.3;
   double peer_timeout_s = 0.1;  // five control periods
   // Camera loss: the filter reports its relative pose lost. For this long the
-  // agent runs its own leg on the desired angle (as for a silent peer) with
-  // the filter's gyro-propagated rotation; after it, the robot-wide failsafe,
+  // agent flies on the filter's prediction (docs/control.md says why not on
+  // a held or a desired leg angle); after it, the robot-wide failsafe,
   // latched for the rest of the flight: the agent flags it in zeta and every
   // drone seeing the flag flies the platform level, legs back to nominal
   // (where the marker is in view), down at failsafe_descent_m_s.
   double camera_hold_s = 1.0;
-  bool hold_on_desired_leg = false;
   double failsafe_descent_m_s = 0.3;
   // Touchdown: the observer's upward force on the platform (in H) above this
   // for 0.3 s while descending in the failsafe; then minimum thrust, level.
@@ -142,7 +141,7 @@ class DroneAgent {
   const model::RobotModel& model_;
   int drone_, n_;
   DroneAgentConfig config_;
-  model::ModelWorkspace ws_, hold_ws_;
+  model::ModelWorkspace ws_;
   estimation::FlatFrameVelocity fkm_;
   WrenchObserver observer_;
   ImpedanceController law_;
@@ -155,7 +154,7 @@ class DroneAgent {
   double own_thrust_ = 0;
   long stale_steps_ = 0, saturations_ = 0, holding_steps_ = 0, failsafe_steps_ = 0, operator_stale_steps_ = 0;
   AgentMode mode_;
-  Eigen::VectorXd hold_q_, nominal_legs_;
+  Eigen::VectorXd nominal_legs_;
   TimeNs lost_since_ns_ = 0;
   bool lost_ = false, own_failsafe_ = false, failsafe_ = false, landed_ = false;
   int touchdown_steps_ = 0;
