@@ -25,6 +25,7 @@
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/onboard/relative_pose_estimator.h"
+#include "pose_rmse.h"
 
 namespace {
 
@@ -66,36 +67,6 @@ estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, e
   num("max_measurement_age_s", c.max_measurement_age_s, Range::Positive());
   num("lost_after_s", c.lost_after_s, Range::Positive());
   return c;
-}
-
-// Per-axis errors of X_PB: position, and roll/pitch/yaw as in eq. 24.
-Eigen::Matrix<double, 6, 1> AxisErrors(const Pose& estimate, const Pose& truth) {
-  Eigen::Matrix<double, 6, 1> e;
-  e.head<3>() = estimate.translation() - truth.translation();
-  const Eigen::Vector3d a = RollPitchYawFromRotation(estimate.linear()), b = RollPitchYawFromRotation(truth.linear());
-  for (int k = 0; k < 3; ++k) e(3 + k) = std::remainder(a(k) - b(k), 2 * std::numbers::pi);
-  return e;
-}
-
-struct Rmse {
-  Eigen::Matrix<double, 6, 1> sq = Eigen::Matrix<double, 6, 1>::Zero();
-  int n = 0;
-  void Add(const Eigen::Matrix<double, 6, 1>& e) {
-    sq += e.cwiseAbs2();
-    ++n;
-  }
-  Eigen::Matrix<double, 6, 1> Value() const { return (sq / std::max(1, n)).cwiseSqrt(); }
-};
-
-nlohmann::json RmseJson(const Rmse& r) {
-  const auto v = r.Value();
-  return {{"x_rmse_m", v(0)},
-          {"y_rmse_m", v(1)},
-          {"z_rmse_m", v(2)},
-          {"roll_rmse_deg", v(3) * kRadToDeg},
-          {"pitch_rmse_deg", v(4) * kRadToDeg},
-          {"yaw_rmse_deg", v(5) * kRadToDeg},
-          {"samples", r.n}};
 }
 
 // Appends p and q of X (or 7 empty fields).
@@ -172,7 +143,7 @@ int main(int argc, char** argv) {
     const auto& frames = data.frames();
     std::size_t next_imu = 0, next_frame = 0;
     TimeNs next_out = (imu.front().t_ns / out_step + 1) * out_step;
-    Rmse raw_rmse, filtered_rmse;
+    apps::PoseRmse raw_rmse, filtered_rmse;
     double leg_sq = 0;
     int leg_n = 0;
     Eigen::Vector2d platform_sq = Eigen::Vector2d::Zero();  // roll, pitch of P against mocap.csv
@@ -213,7 +184,7 @@ int main(int argc, char** argv) {
         csv.Row(row);
         if (e.status == estimation::FilterStatus::kTracking) {
           if (const auto truth = data.GroundTruthAt(next_out)) {
-            filtered_rmse.Add(AxisErrors(e.X_PB, *truth));
+            filtered_rmse.Add(apps::AxisErrors(e.X_PB, *truth));
             if (joint) {
               leg_sq += std::pow(leg_angle - estimation::LegAngle(*joint, truth->translation()), 2);
               ++leg_n;
@@ -239,7 +210,7 @@ int main(int argc, char** argv) {
       const onboard::FrameResult r = estimator.AddFrame(f.t_ns, gray);
       if (r.measured) {
         last_raw = {f.t_ns, r.measured->X_PB};
-        if (const auto truth = data.GroundTruthAt(f.t_ns)) raw_rmse.Add(AxisErrors(r.measured->X_PB, *truth));
+        if (const auto truth = data.GroundTruthAt(f.t_ns)) raw_rmse.Add(apps::AxisErrors(r.measured->X_PB, *truth));
       }
     }
 
@@ -260,8 +231,8 @@ int main(int argc, char** argv) {
         {"reacquisitions", c.reacquisitions},
         {"lost_seconds", lost_outputs * 0.02},
         {"outputs", outputs}};
-    if (raw_rmse.n > 0) metrics["raw"] = RmseJson(raw_rmse);
-    if (filtered_rmse.n > 0) metrics["filtered"] = RmseJson(filtered_rmse);
+    if (raw_rmse.n > 0) metrics["raw"] = raw_rmse.Json();
+    if (filtered_rmse.n > 0) metrics["filtered"] = filtered_rmse.Json();
     const double leg_rmse_deg = std::sqrt(leg_sq / std::max(1, leg_n)) * kRadToDeg;
     if (leg_n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse_deg;
     const Eigen::Vector2d platform_rmse_deg = (platform_sq / std::max(1, platform_n)).cwiseSqrt() * kRadToDeg;

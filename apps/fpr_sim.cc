@@ -19,6 +19,7 @@
 #include "fpr/sim/scenario.h"
 #include "fpr/sim/simulation.h"
 #include "fpr/vision/camera_io.h"
+#include "pose_rmse.h"
 
 namespace {
 
@@ -39,34 +40,6 @@ std::string ResolveData(const std::string& arg, const char* kind, const char* no
   }
   throw ConfigError(arg + ": no such file");
 }
-
-// Per-axis errors of X_PB: position (m), roll/pitch/yaw (rad) as in eq. 24.
-Eigen::Matrix<double, 6, 1> AxisErrors(const Pose& estimate, const Pose& truth) {
-  Eigen::Matrix<double, 6, 1> e;
-  e.head<3>() = estimate.translation() - truth.translation();
-  const Eigen::Vector3d a = RollPitchYawFromRotation(estimate.linear()), b = RollPitchYawFromRotation(truth.linear());
-  for (int k = 0; k < 3; ++k) e(3 + k) = std::remainder(a(k) - b(k), 2 * M_PI);
-  return e;
-}
-
-struct Rms6 {
-  Eigen::Matrix<double, 6, 1> sq = Eigen::Matrix<double, 6, 1>::Zero();
-  int n = 0;
-  void Add(const Eigen::Matrix<double, 6, 1>& e) {
-    sq += e.cwiseAbs2();
-    ++n;
-  }
-  nlohmann::json Json() const {
-    const Eigen::Matrix<double, 6, 1> v = (sq / std::max(1, n)).cwiseSqrt();
-    return {{"x_rmse_m", v(0)},
-            {"y_rmse_m", v(1)},
-            {"z_rmse_m", v(2)},
-            {"roll_rmse_deg", v(3) * kRadToDeg},
-            {"pitch_rmse_deg", v(4) * kRadToDeg},
-            {"yaw_rmse_deg", v(5) * kRadToDeg},
-            {"samples", n}};
-  }
-};
 
 struct Rms {
   double sq = 0;
@@ -193,8 +166,8 @@ int main(int argc, char** argv) {
       }
     }
     io::CsvWriter quads_log(out_dir + "/quadrotors.csv", quad_header);
-    std::vector<Rms6> filtered_rmse(static_cast<std::size_t>(n)), raw_rmse(static_cast<std::size_t>(n));
-    std::vector<Rms6> attitude_rmse(static_cast<std::size_t>(n));  // roll, pitch, yaw in the last 3
+    std::vector<apps::PoseRmse> filtered_rmse(static_cast<std::size_t>(n)), raw_rmse(static_cast<std::size_t>(n));
+    std::vector<apps::PoseRmse> attitude_rmse(static_cast<std::size_t>(n));  // roll, pitch, yaw in the last 3
     std::vector<long> holding(static_cast<std::size_t>(n), 0), failsafe(static_cast<std::size_t>(n), 0);
     bool crashed = false;
     double crash_t = -1, max_tilt_deg = 0;
@@ -296,8 +269,8 @@ int main(int argc, char** argv) {
         attitude_rmse[i].Add(att);
         if (decentralized) {
           // Table 2: the relative pose, filtered (what the agent used) and raw.
-          if (qs.tracking) filtered_rmse[i].Add(AxisErrors(qs.X_PB_estimate, qs.X_PB));
-          if (qs.has_raw) raw_rmse[i].Add(AxisErrors(qs.X_PB_raw, qs.X_PB_raw_truth));
+          if (qs.tracking) filtered_rmse[i].Add(apps::AxisErrors(qs.X_PB_estimate, qs.X_PB));
+          if (qs.has_raw) raw_rmse[i].Add(apps::AxisErrors(qs.X_PB_raw, qs.X_PB_raw_truth));
           holding[i] += qs.mode.holding;
           failsafe[i] += qs.mode.failsafe;
         }

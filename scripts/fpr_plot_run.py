@@ -92,17 +92,25 @@ def plot_relative_pose(drones, out):
     return True
 
 
-def plot_force_z(log, metrics, out):
+def time_plot(out, name, t, series, ylabel, reference=None):
+    """One curve (or more) against time, an optional dashed reference line."""
     fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(log["t"], log["fz_e"], lw=1, label="estimate (agent 0's observer)")
-    if "force_true_n" in metrics:
-        ax.axhline(metrics["force_true_n"], ls="--", color="k", label="the load's weight")
+    for values, label in series:
+        ax.plot(t, values, lw=1, label=label)
+    if reference is not None:
+        ax.axhline(reference[0], ls="--", color="k", label=reference[1])
     ax.set_xlabel("t (s)")
-    ax.set_ylabel("f_z on the platform (N)")
+    ax.set_ylabel(ylabel)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "force_z.png"), dpi=90)
+    fig.savefig(os.path.join(out, name), dpi=90)
     plt.close(fig)
+
+
+def plot_force_z(log, metrics, out):
+    weight = (metrics["force_true_n"], "the load's weight") if "force_true_n" in metrics else None
+    time_plot(out, "force_z.png", log["t"], [(log["fz_e"], "estimate (agent 0's observer)")],
+              "f_z on the platform (N)", weight)
 
 
 def plot_attitude(drones, out):
@@ -129,16 +137,8 @@ def plot_target(log, metrics, scenario_target, out):
         return False
     tx, ty, tz = scenario_target
     err = [math.dist((x, y, z), (tx, ty, tz)) for x, y, z in zip(log["px"], log["py"], log["pz"])]
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(log["t"], err, lw=1, label="platform to target")
-    if "success" in metrics:
-        ax.axhline(0.15, ls="--", color="k", label="success criterion (15 cm)")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("distance (m)")
-    ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "position_error.png"), dpi=90)
-    plt.close(fig)
+    criterion = (0.15, "success criterion (15 cm)") if "success" in metrics else None
+    time_plot(out, "position_error.png", log["t"], [(err, "platform to target")], "distance (m)", criterion)
     return True
 
 
@@ -150,15 +150,8 @@ def plot_contact(log, metrics, out):
         qw, qx, qy, qz = (log[c][k] for c in ("qw", "qx", "qy", "qz"))
         z_p = (2 * (qx * qz + qw * qy), 2 * (qy * qz - qw * qx), 1 - 2 * (qx * qx + qy * qy))
         normal.append(-sum(a * b for a, b in zip(z_p, (log["board_fx"][k], log["board_fy"][k], log["board_fz"][k]))))
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(log["t"], normal, lw=1, label="normal force on the board (MuJoCo)")
-    ax.axhline(metrics["force_desired_n"], ls="--", color="k", label="desired")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("force (N)")
-    ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "contact_force.png"), dpi=90)
-    plt.close(fig)
+    time_plot(out, "contact_force.png", log["t"], [(normal, "normal force on the board (MuJoCo)")], "force (N)",
+              (metrics["force_desired_n"], "desired"))
     return True
 
 
