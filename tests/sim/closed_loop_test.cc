@@ -9,6 +9,7 @@
 #include "../support/random_robot.h"
 #include "fpr/control/impedance_controller.h"
 #include "fpr/sim/simulation.h"
+#include "fpr/vision/camera_io.h"
 
 namespace fpr::sim {
 namespace {
@@ -130,6 +131,47 @@ TEST(ClosedLoop, TheAgentsUseNoGroundTruthPosition) {
   // The centralized controller sees the true position and flies back towards the reference.
   const auto central = fly(ControllerMode::kCentralized, Eigen::Vector3d(0.5, -0.3, 0));
   EXPECT_LT((central.back().head<3>() - Eigen::Vector3d(0, 0, 1.5)).norm(), 0.1);
+}
+
+// The same with vision in the loop: each agent's inputs are its rendered
+// frames, gyro, attitude and body velocity, none of which depends on where
+// the robot is in W; 5 m away the agents fly as at the reference.
+TEST(ClosedLoop, TheVisionAgentsUseNoGroundTruthPosition) {
+  const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
+  const Eigen::Vector3d shift(5, -3, 0);
+  const auto fly = [&](const Eigen::Vector3d& offset) {
+    SimulationConfig config;
+    config.controller = ControllerConfigFor(robot);
+    config.agent = AgentConfigFor(robot);
+    config.mode = ControllerMode::kDecentralized;
+    config.estimation = EstimationMode::kVision;
+    config.cameras.camera = vision::LoadCameraInfoYaml(test::SourcePath("data/cameras/rpi-v2-640x480.yaml"));
+    Simulation sim(robot, config);
+    const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
+        PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
+    Eigen::VectorXd q0 = q_d;
+    q0.head<3>() += offset;
+    sim.Reset(q0);
+    std::vector<Eigen::VectorXd> qs;
+    sim.Run(
+        3.0, [&](double, control::ControlReference& r) { r.q_d = q_d; },
+        [&](const SimulationSample& s) { qs.push_back(s.q); });
+    long detected = 0;
+    for (int i = 0; i < 3; ++i) detected += sim.camera_counters(i).detected;
+    EXPECT_GT(detected, 3 * 55);  // 60 frames each in 3 s, less the first in flight
+    return qs;
+  };
+  const auto at = fly(Eigen::Vector3d::Zero());
+  const auto away = fly(shift);
+  ASSERT_EQ(at.size(), away.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < at.size(); ++k) {
+    Eigen::VectorXd d = away[k] - at[k];
+    d.head<3>() -= shift;
+    worst = std::max(worst, d.cwiseAbs().maxCoeff());
+  }
+  std::printf("vision agents, 5 m away: largest difference from the run at the reference %.2g\n", worst);
+  EXPECT_LT(worst, 1e-6);  // measured 7e-15: the same images, the same detections
 }
 
 // Faults on the network between the agents (issue 6): 20 % loss with 40 ms
