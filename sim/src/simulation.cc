@@ -101,6 +101,12 @@ void Simulation::ResetCameras() {
     r.seed = config_.seed * 1000003u + static_cast<std::uint64_t>(i) * 100003u;
     c.estimator->AddGyro(t0, Eigen::Vector3d::Zero());
     c.estimator->AddFrame(t0, renderer_->Render(c.X_CM_history.front(), r));
+    // As a real drone would refuse to take off without its relative pose.
+    if (c.estimator->Estimate(t0).status != estimation::FilterStatus::kTracking) {
+      throw ConfigError("drone " + std::to_string(i) + " does not see the marker at the start (camera '" +
+                        cc.camera->name + "', marker " + cc.marker.family + " id " + std::to_string(cc.marker.id) +
+                        "): check the camera, the marker and the start configuration");
+    }
   }
 }
 

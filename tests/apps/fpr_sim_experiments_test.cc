@@ -160,6 +160,25 @@ TEST(FprSimExperiments, VisionRunsAreDeterministic) {
   EXPECT_NE(a, ReadTextFile(TempPath("sim_det_c") + "/quadrotors.csv"));
 }
 
+// A camera that cannot see the marker at the start: refused before the
+// flight, naming the drone (a real drone would not take off without its
+// relative pose).
+TEST(FprSimExperiments, ADroneBlindAtTheStartIsAClearError) {
+  const std::string camera = TempPath("narrow_camera.yaml");
+  std::string yaml = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  // 10x the focal length: a 6 degree field of view that misses the marker.
+  const std::string k = "data: [530.0, 0.0, 319.5, 0.0, 530.0, 239.5, 0.0, 0.0, 1.0]";
+  ASSERT_NE(yaml.find(k), std::string::npos);
+  yaml.replace(yaml.find(k), k.size(), "data: [5300.0, 0.0, 319.5, 0.0, 5300.0, 239.5, 0.0, 0.0, 1.0]");
+  std::ofstream(camera) << yaml;
+  const CommandResult r = RunTool("fpr-sim",
+                                  "--scenario hover --duration 3 --controller decentralized --estimation "
+                                  "vision --camera " +
+                                      camera + " --out " + TempPath("sim_blind"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("does not see the marker at the start"), std::string::npos) << r.err;
+}
+
 TEST(FprSimExperiments, VisionNeedsTheDecentralizedController) {
   const CommandResult r = RunTool(
       "fpr-sim", "--scenario hover --controller centralized --estimation vision --out " + TempPath("sim_bad_vision"));

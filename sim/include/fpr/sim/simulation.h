@@ -153,6 +153,8 @@ class Simulation {
 
   // Robot at q (7 + n) at rest, each quadrotor level facing the platform,
   // the rotors at hover thrust.
+  // With vision each drone's filter starts from one still frame; throws
+  // ConfigError when a drone does not see its marker there.
   void Reset(const Eigen::VectorXd& q0);
 
   // Called before each control step with the time (s); fills the reference.
