@@ -48,6 +48,7 @@ add_subdirectory(io)
 add_subdirectory(estimation)
 add_subdirectory(control)
 add_subdirectory(onboard)
+add_subdirectory(calib)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

@@ -98,3 +98,5 @@ fpr_add_test(apps_fpr_report_cli_test SOURCES apps/fpr_report_cli_test.cc DEPS f
 add_dependencies(apps_fpr_report_cli_test fpr-sim fpr-report)
 fpr_add_test(sim_flight_world_test SOURCES sim/flight_world_test.cc DEPS fpr::sim fpr_test_support)
 fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)
+
+fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc DEPS fpr::calib fpr::sim)

@@ -1,0 +1,77 @@
+// Hand-eye calibration of one quadrotor's two fixed transforms of eq. 14:
+// the camera in the body X_BC and the marker in the platform X_PM, from views
+// in which the camera sees the marker while motion capture gives X_WB and
+// X_WP. Per view X_CM = X_CB X_BP X_PM with X_BP = X_WB^-1 X_WP: the AX = ZB
+// problem (X = X_PM, Z = X_BC).
+//
+// The start is OpenCV's closed form (calibrateRobotWorldHandEye, Shah's
+// method) on the views' marker poses; the result refines both transforms
+// jointly with Ceres on the marker corners' reprojection error through the
+// full camera model (Huber loss, quaternions on their manifold), the 8
+// residuals of a view weighed by the corner noise. Closed forms fit poses,
+// which weighs a far, foreshortened marker's poorly known depth and tilt as
+// much as a near one's; the corners carry their own accuracy.
+//
+// The motion-capture poses are not taken as exact: each view's X_WB and X_WP
+// get corrections, estimated with the mocap noise as their prior (errors in
+// the variables), eliminated by the Schur complement; the covariance of the
+// result then carries both noises.
+//
+// Issue 7, first step: degenerate motions are not yet rejected, no time
+// offset is estimated, and the CLI is still to come.
+#pragma once
+
+#include <Eigen/Core>
+#include <span>
+#include <vector>
+
+#include "fpr/common/pose.h"
+#include "fpr/vision/camera_model.h"
+#include "fpr/vision/corner_refinement.h"
+
+namespace fpr::calib {
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+
+struct HandEyeView {
+  Pose X_WB = Pose::Identity();  // motion capture
+  Pose X_WP = Pose::Identity();
+  vision::MarkerCorners corners = vision::ZeroCorners();  // the marker's corners in the image, px (M's order)
+};
+
+struct HandEyeOptions {
+  double corner_sigma_px = 0.1;  // the corners' noise, for the weights and the covariance's floor
+  double huber_px = 1.0;         // robust loss threshold on a corner's residual, px
+  // The motion capture's noise per pose (both X_WB and X_WP): each view's
+  // two poses are estimated with it as their prior (errors in the variables).
+  double mocap_position_sigma_m = 0.0005;
+  double mocap_rotation_sigma_rad = 0.05 * 3.14159265358979323846 / 180;
+  int max_iterations = 100;
+};
+
+struct HandEyeSolution {
+  Pose X_BC = Pose::Identity();
+  Pose X_PM = Pose::Identity();
+  // Covariances of [dp (3), dtheta (3)]: p = p_hat + dp, R = exp([dtheta]x) R_hat
+  // (a left perturbation: in B for X_BC, in P for X_PM). Zero for the closed form.
+  Matrix6d covariance_BC = Matrix6d::Zero();
+  Matrix6d covariance_PM = Matrix6d::Zero();
+  double reprojection_rms_px = 0;  // over every corner of the views used
+};
+
+struct HandEyeResult {
+  HandEyeSolution closed_form;  // Shah's method on the views' marker poses
+  HandEyeSolution refined;      // the joint reprojection refinement
+  int views = 0;                // with a trusted marker pose
+  bool converged = false;
+};
+
+// Throws std::invalid_argument with fewer than 3 usable views.
+HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
+                               std::span<const HandEyeView> views, const HandEyeOptions& options = {});
+
+// The reprojection of view v's corners by a solution (px), for checks.
+vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, double marker_size,
+                                           const HandEyeView& view, const Pose& X_BC, const Pose& X_PM);
+
+}  // namespace fpr::calib

@@ -1,0 +1,222 @@
+#include "fpr/calib/hand_eye.h"
+
+#include <ceres/ceres.h>
+#include <ceres/normal_prior.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+#include <stdexcept>
+#include <string>
+
+#include "fpr/vision/marker.h"
+#include "fpr/vision/marker_pose.h"
+
+namespace fpr::calib {
+
+namespace {
+
+// One corner's reprojection through the camera model (pinhole + plumb_bob,
+// vision::CameraModel's), templated for Ceres's automatic derivatives. The
+// view's two motion-capture poses carry corrections (the errors in the
+// variables): delta = [dp_B, w_B, dp_P, w_P] with X_W*' = (Exp(w), dp) X_W*
+// (left perturbations, in W), held to zero by their prior.
+struct CornerCost {
+  CornerCost(const vision::CameraModel& camera, const HandEyeView& view, const Eigen::Vector3d& p_M,
+             const Eigen::Vector2d& uv, double sigma)
+      : camera_(camera),
+        R_WB_(view.X_WB.linear()),
+        p_WB_(view.X_WB.translation()),
+        R_WP_(view.X_WP.linear()),
+        p_WP_(view.X_WP.translation()),
+        p_M_(p_M),
+        uv_(uv),
+        sigma_(sigma) {}
+
+  template <typename T>
+  bool operator()(const T* q_BC, const T* p_BC, const T* q_PM, const T* p_PM, const T* delta, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> R_BC(q_BC), R_PM(q_PM);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t_BC(p_BC), t_PM(p_PM);
+    const Eigen::Matrix<T, 3, 1> p_P = R_PM * p_M_.cast<T>() + t_PM;
+    // In W through the corrected X_WP, back into B through the corrected X_WB.
+    const Eigen::Matrix<T, 3, 1> r_P = R_WP_.cast<T>() * p_P;
+    Eigen::Matrix<T, 3, 1> p_W;
+    ceres::AngleAxisRotatePoint(delta + 9, r_P.data(), p_W.data());
+    p_W += p_WP_.cast<T>() + Eigen::Map<const Eigen::Matrix<T, 3, 1>>(delta + 6);
+    const Eigen::Matrix<T, 3, 1> d_W = p_W - p_WB_.cast<T>() - Eigen::Map<const Eigen::Matrix<T, 3, 1>>(delta);
+    const T minus_w_B[3] = {-delta[3], -delta[4], -delta[5]};
+    Eigen::Matrix<T, 3, 1> u_W;
+    ceres::AngleAxisRotatePoint(minus_w_B, d_W.data(), u_W.data());
+    const Eigen::Matrix<T, 3, 1> p_B = R_WB_.transpose().cast<T>() * u_W;
+    const Eigen::Matrix<T, 3, 1> p_C = R_BC.conjugate() * (p_B - t_BC);
+    if (!(p_C.z() > T(1e-6))) return false;  // behind the camera: the step is refused
+    const T x = p_C.x() / p_C.z(), y = p_C.y() / p_C.z();
+    const auto& d = camera_.distortion;  // k1, k2, p1, p2, k3
+    const T r2 = x * x + y * y;
+    const T radial = T(1) + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
+    const T xd = x * radial + T(2 * d[2]) * x * y + d[3] * (r2 + T(2) * x * x);
+    const T yd = y * radial + d[2] * (r2 + T(2) * y * y) + T(2 * d[3]) * x * y;
+    residual[0] = (camera_.fx * xd + camera_.cx - uv_.x()) / sigma_;
+    residual[1] = (camera_.fy * yd + camera_.cy - uv_.y()) / sigma_;
+    return true;
+  }
+
+  const vision::CameraModel& camera_;
+  Eigen::Matrix3d R_WB_;
+  Eigen::Vector3d p_WB_;
+  Eigen::Matrix3d R_WP_;
+  Eigen::Vector3d p_WP_, p_M_;
+  Eigen::Vector2d uv_;
+  double sigma_;
+};
+
+cv::Mat ToCv(const Eigen::Matrix3d& R) {
+  cv::Mat m(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m.at<double>(r, c) = R(r, c);
+  }
+  return m;
+}
+
+cv::Mat ToCv(const Eigen::Vector3d& p) { return (cv::Mat_<double>(3, 1) << p.x(), p.y(), p.z()); }
+
+Pose FromCv(const cv::Mat& R, const cv::Mat& t) {
+  Pose X = Pose::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) X.linear()(r, c) = R.at<double>(r, c);
+    X.translation()(r) = t.at<double>(r);
+  }
+  return X;
+}
+
+// A pose's [dp, dtheta] covariance from Ceres's blocks: the quaternion
+// manifold's tangent delta is half the rotation vector (q = [cos|d|, sin|d| d/|d|] q_hat).
+Matrix6d PoseCovariance(const ceres::Covariance& cov, const double* q, const double* p) {
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> qq, pp, pq;
+  cov.GetCovarianceBlockInTangentSpace(q, q, qq.data());
+  cov.GetCovarianceBlockInTangentSpace(p, p, pp.data());
+  cov.GetCovarianceBlockInTangentSpace(p, q, pq.data());
+  Matrix6d out;
+  out.topLeftCorner<3, 3>() = pp;
+  out.bottomRightCorner<3, 3>() = 4.0 * qq;
+  out.topRightCorner<3, 3>() = 2.0 * pq;
+  out.bottomLeftCorner<3, 3>() = 2.0 * pq.transpose();
+  return out;
+}
+
+double ReprojectionRms(const vision::CameraModel& camera, double size, std::span<const HandEyeView> views,
+                       const std::vector<std::size_t>& used, const Pose& X_BC, const Pose& X_PM) {
+  double sq = 0;
+  for (std::size_t k : used) {
+    const vision::MarkerCorners c = ProjectMarkerCorners(camera, size, views[k], X_BC, X_PM);
+    for (int j = 0; j < 4; ++j) sq += (c[j] - views[k].corners[j]).squaredNorm();
+  }
+  return std::sqrt(sq / static_cast<double>(std::max<std::size_t>(1, 4 * used.size())));
+}
+
+}  // namespace
+
+vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, double marker_size,
+                                           const HandEyeView& view, const Pose& X_BC, const Pose& X_PM) {
+  const Pose X_CM = Compose(Compose(Inverse(X_BC), Compose(Inverse(view.X_WB), view.X_WP)), X_PM);
+  const std::array<Eigen::Vector3d, 4> p_M = vision::MarkerCornersInM(marker_size);
+  vision::MarkerCorners out = vision::ZeroCorners();
+  for (int j = 0; j < 4; ++j) {
+    const auto px = camera.Project(X_CM * p_M[static_cast<std::size_t>(j)]);
+    out[j] = px ? *px : Eigen::Vector2d::Constant(std::nan(""));
+  }
+  return out;
+}
+
+HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
+                               std::span<const HandEyeView> views, const HandEyeOptions& options) {
+  // The views' marker poses, for the closed form.
+  std::vector<cv::Mat> R_CM, t_CM, R_BP, t_BP;
+  std::vector<std::size_t> used;
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    const vision::MarkerPoseResult pose = vision::EstimateMarkerPose(camera, views[k].corners, marker_size);
+    if (!pose.Trusted()) continue;
+    const Pose X_BP = Compose(Inverse(views[k].X_WB), views[k].X_WP);
+    R_CM.push_back(ToCv(Eigen::Matrix3d(pose.X_CM.linear())));
+    t_CM.push_back(ToCv(Eigen::Vector3d(pose.X_CM.translation())));
+    R_BP.push_back(ToCv(Eigen::Matrix3d(X_BP.linear())));
+    t_BP.push_back(ToCv(Eigen::Vector3d(X_BP.translation())));
+    used.push_back(k);
+  }
+  if (used.size() < 3) {
+    throw std::invalid_argument("hand-eye calibration needs at least 3 views with a trusted marker pose, got " +
+                                std::to_string(used.size()) + " of " + std::to_string(views.size()));
+  }
+  HandEyeResult result;
+  result.views = static_cast<int>(used.size());
+  // OpenCV's AX = ZB: cTw wTb = cTg gTb with w = M, b = P, g = B (cTw = X_CM,
+  // gTb = X_BP): it returns wTb = X_MP and cTg = X_CB.
+  cv::Mat R_MP, t_MP, R_CB, t_CB;
+  cv::calibrateRobotWorldHandEye(R_CM, t_CM, R_BP, t_BP, R_MP, t_MP, R_CB, t_CB, cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH);
+  result.closed_form.X_PM = Inverse(FromCv(R_MP, t_MP));
+  result.closed_form.X_BC = Inverse(FromCv(R_CB, t_CB));
+  result.closed_form.reprojection_rms_px =
+      ReprojectionRms(camera, marker_size, views, used, result.closed_form.X_BC, result.closed_form.X_PM);
+
+  // Joint refinement on the corners.
+  Eigen::Quaterniond q_BC(result.closed_form.X_BC.linear()), q_PM(result.closed_form.X_PM.linear());
+  Eigen::Vector3d p_BC = result.closed_form.X_BC.translation(), p_PM = result.closed_form.X_PM.translation();
+  ceres::Problem problem;
+  const double sigma = options.corner_sigma_px;
+  const std::array<Eigen::Vector3d, 4> corners_M = vision::MarkerCornersInM(marker_size);
+  // Per view: the corrections of its two mocap poses, and their prior.
+  std::vector<Eigen::Matrix<double, 12, 1>> deltas(used.size(), Eigen::Matrix<double, 12, 1>::Zero());
+  Eigen::Matrix<double, 12, 12> prior = Eigen::Matrix<double, 12, 12>::Zero();
+  for (int k = 0; k < 12; ++k) {
+    prior(k, k) = 1.0 / ((k % 6) < 3 ? options.mocap_position_sigma_m : options.mocap_rotation_sigma_rad);
+  }
+  auto* ordering = new ceres::ParameterBlockOrdering;
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    const HandEyeView& v = views[used[i]];
+    double* delta = deltas[i].data();
+    for (int j = 0; j < 4; ++j) {
+      auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 2, 4, 3, 4, 3, 12>(
+          new CornerCost(camera, v, corners_M[static_cast<std::size_t>(j)], v.corners[j], sigma));
+      problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_px / sigma), q_BC.coeffs().data(), p_BC.data(),
+                               q_PM.coeffs().data(), p_PM.data(), delta);
+    }
+    problem.AddResidualBlock(new ceres::NormalPrior(ceres::Matrix(prior), ceres::Vector::Zero(12)), nullptr, delta);
+    ordering->AddElementToGroup(delta, 0);  // eliminated first (Schur)
+  }
+  for (double* b : {q_BC.coeffs().data(), p_BC.data(), q_PM.coeffs().data(), p_PM.data()}) {
+    ordering->AddElementToGroup(b, 1);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.linear_solver_ordering.reset(ordering);
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  HandEyeSolution& r = result.refined;
+  r.X_BC = PoseFromPositionQuaternion(p_BC, q_BC.normalized());
+  r.X_PM = PoseFromPositionQuaternion(p_PM, q_PM.normalized());
+  r.reprojection_rms_px = ReprojectionRms(camera, marker_size, views, used, r.X_BC, r.X_PM);
+
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  ceres::Covariance covariance(co);
+  const std::vector<std::pair<const double*, const double*>> blocks = {
+      {q_BC.coeffs().data(), q_BC.coeffs().data()}, {p_BC.data(), p_BC.data()}, {p_BC.data(), q_BC.coeffs().data()},
+      {q_PM.coeffs().data(), q_PM.coeffs().data()}, {p_PM.data(), p_PM.data()}, {p_PM.data(), q_PM.coeffs().data()}};
+  if (covariance.Compute(blocks, &problem)) {
+    // A posteriori: the residuals' own variance when above the assumed one.
+    const double dof =
+        std::max(1.0, 8.0 * static_cast<double>(used.size()) - 12.0);  // the priors add as many as their parameters
+    const double scale = std::max(1.0, 2.0 * summary.final_cost / dof);
+    r.covariance_BC = scale * PoseCovariance(covariance, q_BC.coeffs().data(), p_BC.data());
+    r.covariance_PM = scale * PoseCovariance(covariance, q_PM.coeffs().data(), p_PM.data());
+  }
+  return result;
+}
+
+}  // namespace fpr::calib
