@@ -93,6 +93,44 @@ TEST(ClosedLoop, DecentralizedAgentsHoverOnNoisyTruth) {
   EXPECT_LT(drift, 1.0);  // position is not fed back on board: it may drift, slowly
 }
 
+// A hover of `seconds` from the nominal configuration at (0, 0, 1.5) m
+// moved by `offset`, the reference staying there: the platform's q per
+// control step.
+std::vector<Eigen::VectorXd> HoverFrom(const model::RobotDescription& robot, SimulationConfig config,
+                                       const Eigen::Vector3d& offset, double seconds) {
+  config.controller = ControllerConfigFor(robot);
+  config.agent = AgentConfigFor(robot);
+  Simulation sim(robot, config);
+  const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
+      PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
+  Eigen::VectorXd q0 = q_d;
+  q0.head<3>() += offset;
+  sim.Reset(q0);
+  std::vector<Eigen::VectorXd> qs;
+  sim.Run(
+      seconds, [&](double, control::ControlReference& r) { r.q_d = q_d; },
+      [&](const SimulationSample& s) { qs.push_back(s.q); });
+  if (config.estimation == EstimationMode::kVision) {
+    long detected = 0;
+    for (int i = 0; i < sim.model().num_legs(); ++i) detected += sim.camera_counters(i).detected;
+    EXPECT_GT(detected, 3 * (20 * seconds - 5));  // 20 Hz each, less the first in flight
+  }
+  return qs;
+}
+
+// The largest difference between two runs, the second's position taken back by `shift`.
+double LargestShiftedDifference(const std::vector<Eigen::VectorXd>& at, const std::vector<Eigen::VectorXd>& away,
+                                const Eigen::Vector3d& shift) {
+  EXPECT_EQ(at.size(), away.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < std::min(at.size(), away.size()); ++k) {
+    Eigen::VectorXd d = away[k] - at[k];
+    d.head<3>() -= shift;
+    worst = std::max(worst, d.cwiseAbs().maxCoeff());
+  }
+  return worst;
+}
+
 // No ground truth reaches the agents: moved 5 m away from the reference
 // position, they fly exactly as at it (nothing on board observes the
 // platform's position), while the centralized controller, on the true
@@ -100,36 +138,15 @@ TEST(ClosedLoop, DecentralizedAgentsHoverOnNoisyTruth) {
 TEST(ClosedLoop, TheAgentsUseNoGroundTruthPosition) {
   const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
   const Eigen::Vector3d shift(5, -3, 0);
-  const auto fly = [&](ControllerMode mode, const Eigen::Vector3d& offset) {
-    SimulationConfig config;
-    config.controller = ControllerConfigFor(robot);
-    config.agent = AgentConfigFor(robot);
-    config.mode = mode;
-    Simulation sim(robot, config);
-    const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
-        PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
-    Eigen::VectorXd q0 = q_d;
-    q0.head<3>() += offset;
-    sim.Reset(q0);
-    std::vector<Eigen::VectorXd> qs;
-    sim.Run(
-        5.0, [&](double, control::ControlReference& r) { r.q_d = q_d; },
-        [&](const SimulationSample& s) { qs.push_back(s.q); });
-    return qs;
-  };
-  const auto at = fly(ControllerMode::kDecentralized, Eigen::Vector3d::Zero());
-  const auto away = fly(ControllerMode::kDecentralized, shift);
-  ASSERT_EQ(at.size(), away.size());
-  double worst = 0;
-  for (std::size_t k = 0; k < at.size(); ++k) {
-    Eigen::VectorXd d = away[k] - at[k];
-    d.head<3>() -= shift;
-    worst = std::max(worst, d.cwiseAbs().maxCoeff());
-  }
+  SimulationConfig config;
+  config.mode = ControllerMode::kDecentralized;
+  const double worst = LargestShiftedDifference(HoverFrom(robot, config, Eigen::Vector3d::Zero(), 5.0),
+                                                HoverFrom(robot, config, shift, 5.0), shift);
   std::printf("decentralized, 5 m away: largest difference from the run at the reference %.2g\n", worst);
   EXPECT_LT(worst, 1e-6);
   // The centralized controller sees the true position and flies back towards the reference.
-  const auto central = fly(ControllerMode::kCentralized, Eigen::Vector3d(0.5, -0.3, 0));
+  config.mode = ControllerMode::kCentralized;
+  const auto central = HoverFrom(robot, config, Eigen::Vector3d(0.5, -0.3, 0), 5.0);
   EXPECT_LT((central.back().head<3>() - Eigen::Vector3d(0, 0, 1.5)).norm(), 0.1);
 }
 
@@ -139,37 +156,12 @@ TEST(ClosedLoop, TheAgentsUseNoGroundTruthPosition) {
 TEST(ClosedLoop, TheVisionAgentsUseNoGroundTruthPosition) {
   const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
   const Eigen::Vector3d shift(5, -3, 0);
-  const auto fly = [&](const Eigen::Vector3d& offset) {
-    SimulationConfig config;
-    config.controller = ControllerConfigFor(robot);
-    config.agent = AgentConfigFor(robot);
-    config.mode = ControllerMode::kDecentralized;
-    config.estimation = EstimationMode::kVision;
-    config.cameras.camera = vision::LoadCameraInfoYaml(test::SourcePath("data/cameras/rpi-v2-640x480.yaml"));
-    Simulation sim(robot, config);
-    const Eigen::VectorXd q_d = sim.model().NominalConfiguration(
-        PoseFromPositionQuaternion(Eigen::Vector3d(0, 0, 1.5), Eigen::Quaterniond::Identity()));
-    Eigen::VectorXd q0 = q_d;
-    q0.head<3>() += offset;
-    sim.Reset(q0);
-    std::vector<Eigen::VectorXd> qs;
-    sim.Run(
-        3.0, [&](double, control::ControlReference& r) { r.q_d = q_d; },
-        [&](const SimulationSample& s) { qs.push_back(s.q); });
-    long detected = 0;
-    for (int i = 0; i < 3; ++i) detected += sim.camera_counters(i).detected;
-    EXPECT_GT(detected, 3 * 55);  // 60 frames each in 3 s, less the first in flight
-    return qs;
-  };
-  const auto at = fly(Eigen::Vector3d::Zero());
-  const auto away = fly(shift);
-  ASSERT_EQ(at.size(), away.size());
-  double worst = 0;
-  for (std::size_t k = 0; k < at.size(); ++k) {
-    Eigen::VectorXd d = away[k] - at[k];
-    d.head<3>() -= shift;
-    worst = std::max(worst, d.cwiseAbs().maxCoeff());
-  }
+  SimulationConfig config;
+  config.mode = ControllerMode::kDecentralized;
+  config.estimation = EstimationMode::kVision;
+  config.cameras.camera = vision::LoadCameraInfoYaml(test::SourcePath("data/cameras/rpi-v2-640x480.yaml"));
+  const double worst = LargestShiftedDifference(HoverFrom(robot, config, Eigen::Vector3d::Zero(), 3.0),
+                                                HoverFrom(robot, config, shift, 3.0), shift);
   std::printf("vision agents, 5 m away: largest difference from the run at the reference %.2g\n", worst);
   EXPECT_LT(worst, 1e-6);  // measured 7e-15: the same images, the same detections
 }
