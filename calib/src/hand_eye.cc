@@ -91,18 +91,28 @@ Pose FromCv(const cv::Mat& R, const cv::Mat& t) {
   return X;
 }
 
-// A pose's [dp, dtheta] covariance from Ceres's blocks: the quaternion
-// manifold's tangent delta is half the rotation vector (q = [cos|d|, sin|d| d/|d|] q_hat).
+// A pose's [dp, dtheta] covariance from Ceres's blocks, taken in the
+// quaternion's ambient space and mapped to the left rotation vector
+// (dtheta = 2 vec(dq q^-1)), whatever the manifold's own tangent convention.
 Matrix6d PoseCovariance(const ceres::Covariance& cov, const double* q, const double* p) {
-  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> qq, pp, pq;
-  cov.GetCovarianceBlockInTangentSpace(q, q, qq.data());
-  cov.GetCovarianceBlockInTangentSpace(p, p, pp.data());
-  cov.GetCovarianceBlockInTangentSpace(p, q, pq.data());
+  Eigen::Matrix<double, 4, 4, Eigen::RowMajor> qq;
+  Eigen::Matrix<double, 3, 3, Eigen::RowMajor> pp;
+  Eigen::Matrix<double, 3, 4, Eigen::RowMajor> pq;
+  cov.GetCovarianceBlock(q, q, qq.data());
+  cov.GetCovarianceBlock(p, p, pp.data());
+  cov.GetCovarianceBlock(p, q, pq.data());
+  const Eigen::Quaterniond q_inv = Eigen::Map<const Eigen::Quaterniond>(q).conjugate();
+  Eigen::Matrix<double, 3, 4> G;  // d(dtheta) / d(q's x, y, z, w)
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Quaterniond e(0, 0, 0, 0);
+    e.coeffs()(k) = 1;
+    G.col(k) = 2 * (e * q_inv).vec();
+  }
   Matrix6d out;
   out.topLeftCorner<3, 3>() = pp;
-  out.bottomRightCorner<3, 3>() = 4.0 * qq;
-  out.topRightCorner<3, 3>() = 2.0 * pq;
-  out.bottomLeftCorner<3, 3>() = 2.0 * pq.transpose();
+  out.bottomRightCorner<3, 3>() = G * qq * G.transpose();
+  out.topRightCorner<3, 3>() = pq * G.transpose();
+  out.bottomLeftCorner<3, 3>() = out.topRightCorner<3, 3>().transpose();
   return out;
 }
 
@@ -193,7 +203,8 @@ HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_
   so.linear_solver_ordering.reset(ordering);
   so.max_num_iterations = options.max_iterations;
   so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-14;
+  so.gradient_tolerance = 1e-16;
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   result.converged = summary.termination_type == ceres::CONVERGENCE;

@@ -144,11 +144,38 @@ TEST(HandEye, RefinementReachesMillimetresAndBeatsTheClosedForm) {
     worst_ratio = std::min(
         {worst_ratio, (c.bc_mm + c.pm_mm) / (e.bc_mm + e.pm_mm), (c.bc_deg + c.pm_deg) / (e.bc_deg + e.pm_deg)});
   }
-  // Issue 7 asks for 2x lower errors than Shah's closed form, and for the
-  // true error inside the reported 3-sigma bound: neither is met yet (this
-  // first step measured 0.5-1.9x, and a rotation sigma 3-4x below the error),
-  // so they are printed, not asserted, until the solver gets there.
+  // Issue 7 asks for 2x lower errors than Shah's closed form: with the
+  // motion capture's noise dominating the residuals (1 px against the
+  // corners' 0.1), both are near the data's limit and this measured
+  // 0.5-1.9x; with the corners' noise alone the refinement is 2-10x better
+  // (not a test). Printed, not asserted, until the issue's data (35
+  // degrees) or solver gets there.
   std::printf("closed-form error over refined error, worst of position and rotation over 3 seeds: %.1f\n", worst_ratio);
+}
+
+// The reported covariance is honest: over seeded trials the true error of
+// each transform, as a 6-vector [dp, dtheta] in the covariance's own
+// convention, lies within the 3-sigma ellipsoid (chi^2, 6 degrees of
+// freedom, 99.7 %: 20.06) in at least 95 % of the cases.
+TEST(HandEye, TheTrueErrorIsInsideTheReportedThreeSigma) {
+  int inside = 0, trials = 0;
+  for (std::uint64_t seed = 100; seed < 112; ++seed) {
+    const Data d = MakeData(40, 20, 0.1, 0.0005, 0.05, seed);
+    const HandEyeResult r = CalibrateHandEye(d.camera, kSize, d.views);
+    for (int which = 0; which < 2; ++which) {
+      const Pose& est = which == 0 ? r.refined.X_BC : r.refined.X_PM;
+      const Pose& truth = which == 0 ? d.X_BC : d.X_PM;
+      const Matrix6d& cov = which == 0 ? r.refined.covariance_BC : r.refined.covariance_PM;
+      Eigen::Matrix<double, 6, 1> e;
+      e.head<3>() = est.translation() - truth.translation();
+      e.tail<3>() = QuaternionLog(Eigen::Quaterniond(est.linear()) * Eigen::Quaterniond(truth.linear()).conjugate());
+      const double m2 = e.dot(cov.ldlt().solve(e));
+      inside += m2 <= 20.06;
+      ++trials;
+    }
+  }
+  std::printf("true error inside the reported 3-sigma ellipsoid: %d of %d\n", inside, trials);
+  EXPECT_GE(inside, (95 * trials + 99) / 100);
 }
 
 TEST(HandEye, TooFewViewsAreRefused) {
