@@ -72,7 +72,8 @@ std::string Tables(const json& m) {
     o << "\n";
   }
   if (!drones.empty()) {
-    o << "## Attitude tracking RMSE per drone, setpoint against attitude in O_i (cf. Table 3)\n\n"
+    o << "## Attitude tracking RMSE per drone, setpoint against the autopilot's attitude estimate in O_i (cf. Table "
+         "3)\n\n"
       << "| drone | roll (deg) | pitch (deg) | yaw (deg) |\n|---|---|---|---|\n";
     for (const json& d : drones) {
       const json a = d.value("attitude_tracking", json::object());

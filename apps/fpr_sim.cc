@@ -259,12 +259,11 @@ int main(int argc, char** argv) {
         }
         quads_log.Row(qrow);
         if (s.t < sc.metrics_from_s) continue;
-        // Table 3: the attitude setpoint against the attitude, both in O_i.
-        const Eigen::Quaterniond q_OW = qs.q_OB * Eigen::Quaterniond(qs.truth.X_WB.linear()).conjugate();
+        // Table 3: the attitude setpoint against the autopilot's attitude
+        // estimate, both in O_i (the paper's are from the onboard estimates too).
         Eigen::Matrix<double, 6, 1> att = Eigen::Matrix<double, 6, 1>::Zero();
         const Eigen::Vector3d rpy_d = RollPitchYawFromRotation(qs.q_OB_d.toRotationMatrix());
-        const Eigen::Vector3d rpy = RollPitchYawFromRotation(
-            (q_OW * Eigen::Quaterniond(qs.truth.X_WB.linear())).normalized().toRotationMatrix());
+        const Eigen::Vector3d rpy = RollPitchYawFromRotation(qs.q_OB.toRotationMatrix());
         for (int k = 0; k < 3; ++k) att(3 + k) = std::remainder(rpy_d(k) - rpy(k), 2 * M_PI);
         attitude_rmse[i].Add(att);
         if (decentralized) {

@@ -68,11 +68,13 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
   }
 }
 
-Pose Simulation::MarkerInCamera(int i) const {
+Pose Simulation::PlatformPose() {
+  world_.ReadState(q_, nu_);
+  return PoseFromPositionQuaternion(q_.head<3>(), model::PlatformQuaternion(q_));
+}
+
+Pose Simulation::MarkerInCamera(int i, const Pose& X_WP) const {
   const Camera& c = cameras_[static_cast<std::size_t>(i)];
-  Eigen::VectorXd q(model_.nq()), nu(model_.nv());
-  world_.ReadState(q, nu);
-  const Pose X_WP = PoseFromPositionQuaternion(q.head<3>(), model::PlatformQuaternion(q));
   const Pose X_WC = Compose(world_.Quadrotor(i).X_WB, c.mount.X_BC);
   return Compose(Inverse(X_WC), Compose(X_WP, c.mount.X_PM));
 }
@@ -83,13 +85,14 @@ void Simulation::ResetCameras() {
   const CameraSimConfig& cc = config_.cameras;
   const int history = std::max(2, static_cast<int>(std::lround(cc.exposure_s * config_.autopilot_rate_hz)) + 1);
   frames_in_flight_.clear();
+  const Pose X_WP = PlatformPose();
   for (int i = 0; i < model_.num_legs(); ++i) {
     Camera& c = cameras_[static_cast<std::size_t>(i)];
     estimation::RelativePoseFilterConfig fc = config_.filter;
     fc.leg_joint = model_.description().joints[static_cast<std::size_t>(i)];
     c.estimator =
         std::make_unique<onboard::RelativePoseEstimator>(*cc.camera, cc.marker, c.mount.X_BC, c.mount.X_PM, fc);
-    c.X_CM_history.assign(static_cast<std::size_t>(history), MarkerInCamera(i));
+    c.X_CM_history.assign(static_cast<std::size_t>(history), MarkerInCamera(i, X_WP));
     c.counters = CameraCounters{};
     c.frame_index = 0;
     c.has_raw = false;
@@ -114,11 +117,12 @@ void Simulation::StepCameras(TimeNs t_ns) {
   const CameraSimConfig& cc = config_.cameras;
   const double t = SecondsFromNs(t_ns);
   std::uniform_real_distribution<double> u(0, 1);
+  const Pose X_WP = PlatformPose();
   for (int i = 0; i < model_.num_legs(); ++i) {
     Camera& c = cameras_[static_cast<std::size_t>(i)];
     c.estimator->AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].gyro);
     std::rotate(c.X_CM_history.rbegin(), c.X_CM_history.rbegin() + 1, c.X_CM_history.rend());
-    c.X_CM_history.front() = MarkerInCamera(i);
+    c.X_CM_history.front() = MarkerInCamera(i, X_WP);
     if (t_ns < c.next_exposure_end_ns) continue;
     // A frame whose exposure ends now: blurred from the pose one exposure ago.
     c.next_exposure_end_ns += NsFromSeconds(1.0 / cc.rate_hz);

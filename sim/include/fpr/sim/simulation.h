@@ -179,7 +179,8 @@ class Simulation {
   void ResetCameras();
   // Vision mode, one autopilot step: gyro to the estimators, frames exposed and delivered.
   void StepCameras(TimeNs t_ns);
-  Pose MarkerInCamera(int i) const;  // X_CM of drone i now, from the world's truth
+  Pose PlatformPose();                                 // X_WP now (reads the world into q_, nu_)
+  Pose MarkerInCamera(int i, const Pose& X_WP) const;  // X_CM of drone i now, from the world's truth
   const control::AutopilotCommand& Command(int i) const;
 
   model::RobotModel model_;
