@@ -99,4 +99,10 @@ add_dependencies(apps_fpr_report_cli_test fpr-sim fpr-report)
 fpr_add_test(sim_flight_world_test SOURCES sim/flight_world_test.cc DEPS fpr::sim fpr_test_support)
 fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)
 
-fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc DEPS fpr::calib fpr::sim)
+# Label prebuilt-ceres: the binary links Debian's static libceres.a, whose
+# Eigen instantiations were compiled without ASan; under ASan Eigen switches
+# to its own aligned allocator (Memory.h: not with __SANITIZE_ADDRESS__), and
+# the linker mixes the two, so the asan test preset (which excludes this
+# label) would report a heap overflow in any Eigen free of such a binary. The
+# other builds use one allocator throughout.
+fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc DEPS fpr::calib fpr::sim LABELS prebuilt-ceres)
