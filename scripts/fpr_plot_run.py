@@ -66,6 +66,12 @@ def pose_series(d, prefix):
     return p + [unwrap_deg(list(a)) for a in zip(*angles)]
 
 
+def save_figure(fig, out, name):
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, name), dpi=90)
+    plt.close(fig)
+
+
 def plot_relative_pose(drones, out):
     if "pb_px" not in next(iter(drones.values())):
         return False
@@ -86,9 +92,7 @@ def plot_relative_pose(drones, out):
         axes[0][col].set_title(f"drone {i}: X_PB")
         axes[-1][col].set_xlabel("t (s)")
     axes[0][0].legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "relative_pose.png"), dpi=90)
-    plt.close(fig)
+    save_figure(fig, out, "relative_pose.png")
     return True
 
 
@@ -102,9 +106,7 @@ def time_plot(out, name, t, series, ylabel, reference=None):
     ax.set_xlabel("t (s)")
     ax.set_ylabel(ylabel)
     ax.legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, name), dpi=90)
-    plt.close(fig)
+    save_figure(fig, out, name)
 
 
 def plot_force_z(log, metrics, out):
@@ -127,9 +129,7 @@ def plot_attitude(drones, out):
         axes[0][col].set_title(f"drone {i}, in its frame O_i")
         axes[-1][col].set_xlabel("t (s)")
     axes[0][0].legend(loc="best", fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "attitude.png"), dpi=90)
-    plt.close(fig)
+    save_figure(fig, out, "attitude.png")
 
 
 def plot_target(log, metrics, scenario_target, out):

@@ -229,10 +229,24 @@ cv::Mat MarkerRenderer::ApplySensor(const cv::Mat& radiance, const RenderOptions
     for (const auto& p : o.occluder) poly.emplace_back(cvRound(p.x() * 256.0), cvRound(p.y() * 256.0));
     cv::fillPoly(lit, std::vector<std::vector<cv::Point>>{poly}, cv::Scalar(o.occluder_level), cv::LINE_AA, 8);
   }
-  if (o.fast_noise && o.vignetting == 0) {
+  const double r_corner2 = std::pow(0.5 * camera_.width, 2) + std::pow(0.5 * camera_.height, 2);
+  const auto vignetting_at = [&](int i, int j) {
+    const double du = i - camera_.cx;
+    const double dv = j - camera_.cy;
+    return 1.0 - o.vignetting * (du * du + dv * dv) / r_corner2;
+  };
+  if (o.fast_noise) {
     // The loop's path: vectorized, the noise a seeded window of the bank.
     cv::Mat value;
-    lit.convertTo(value, CV_32FC1, o.gain, o.offset);
+    lit.convertTo(value, CV_32FC1, o.gain);
+    if (o.vignetting != 0) {
+      cv::Mat gain(radiance.size(), CV_32FC1);
+      for (int j = 0; j < gain.rows; ++j) {
+        for (int i = 0; i < gain.cols; ++i) gain.at<float>(j, i) = static_cast<float>(vignetting_at(i, j));
+      }
+      value = value.mul(gain);
+    }
+    value += o.offset;
     if (o.noise_sigma > 0) {
       const int pixels = radiance.rows * radiance.cols;
       std::mt19937_64 pick(o.seed);
@@ -246,31 +260,15 @@ cv::Mat MarkerRenderer::ApplySensor(const cv::Mat& radiance, const RenderOptions
   }
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> gauss(0.0, o.noise_sigma > 0 ? o.noise_sigma : 1.0);
-  cv::Mat noise;
-  if (o.noise_sigma > 0 && o.fast_noise) {
-    noise.create(radiance.size(), CV_32FC1);
-    cv::RNG cv_rng(o.seed);
-    cv_rng.fill(noise, cv::RNG::NORMAL, 0.0, o.noise_sigma);
-  }
-  const double r_corner2 = std::pow(0.5 * camera_.width, 2) + std::pow(0.5 * camera_.height, 2);
   cv::Mat out(radiance.size(), CV_8UC1);
   for (int j = 0; j < lit.rows; ++j) {
     const float* in = lit.ptr<float>(j);
     std::uint8_t* dst = out.ptr<std::uint8_t>(j);
-    const float* n = noise.empty() ? nullptr : noise.ptr<float>(j);
     for (int i = 0; i < lit.cols; ++i) {
       double value = o.gain * in[i];
-      if (o.vignetting != 0) {
-        const double du = i - camera_.cx;
-        const double dv = j - camera_.cy;
-        value *= 1.0 - o.vignetting * (du * du + dv * dv) / r_corner2;
-      }
+      if (o.vignetting != 0) value *= vignetting_at(i, j);
       value += o.offset;
-      if (n) {
-        value += n[i];
-      } else if (o.noise_sigma > 0) {
-        value += gauss(rng);
-      }
+      if (o.noise_sigma > 0) value += gauss(rng);
       // Rounds half up as std::lround does for these non-negative values,
       // without its libm call (15 % of a frame's time).
       dst[i] = static_cast<std::uint8_t>(std::clamp(value + 0.5, 0.0, 255.0));

@@ -42,12 +42,11 @@ struct RenderOptions {
   double noise_sigma = 0.0;  // Gaussian read noise, grey levels
   std::uint64_t seed = 1;    // noise seed: same seed, same image
   // The simulator's fast path instead of one std::normal_distribution draw
-  // per pixel (a quarter of a frame's time): without vignetting, each frame's
-  // noise is a window, chosen by the seed, of four frames' worth of Gaussian
-  // noise drawn once by OpenCV (cv::RNG), applied with vectorized OpenCV
-  // calls; with vignetting, cv::RNG draws per frame. Each frame's noise is
-  // Gaussian with noise_sigma; frames' windows overlap in their values but
-  // not in their placement. Off by default: the image tests' bounds were
+  // per pixel (a quarter of a frame's time): each frame's noise is a window,
+  // chosen by the seed, of four frames' worth of Gaussian noise drawn once by
+  // OpenCV (cv::RNG), the sensor model applied with vectorized OpenCV calls.
+  // Each frame's noise is Gaussian with noise_sigma; frames' windows overlap
+  // in their values but not in their placement. Off by default: the image tests' bounds were
   // measured on the std::normal_distribution realizations of their seeds.
   bool fast_noise = false;
   int blur_steps = 8;  // poses averaged between start and end of the exposure (two-pose Render)
