@@ -4,8 +4,10 @@
 #include <ceres/normal_prior.h>
 #include <ceres/rotation.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <stdexcept>
@@ -126,7 +128,112 @@ double ReprojectionRms(const vision::CameraModel& camera, double size, std::span
   return std::sqrt(sq / static_cast<double>(std::max<std::size_t>(1, 4 * used.size())));
 }
 
+std::string AxisText(const Eigen::Vector3d& a) {
+  static const char* kNames[3] = {"x", "y", "z"};
+  int k = 0;
+  a.cwiseAbs().maxCoeff(&k);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "[%.2f, %.2f, %.2f] (nearest B's %s)", a.x(), a.y(), a.z(), kNames[k]);
+  return buf;
+}
+
 }  // namespace
+
+DegenerateMotionError::DegenerateMotionError(MotionDiagnostics diagnostics)
+    : std::invalid_argument([&] {
+        std::string m = "degenerate hand-eye data: ";
+        for (std::size_t i = 0; i < diagnostics.problems.size(); ++i) m += (i ? "; " : "") + diagnostics.problems[i];
+        return m;
+      }()),
+      diagnostics_(std::move(diagnostics)) {}
+
+MotionDiagnostics AnalyzeHandEyeMotions(std::span<const Pose> X_BP, const HandEyeOptions& options) {
+  MotionDiagnostics d;
+  d.views = static_cast<int>(X_BP.size());
+  if (X_BP.empty()) {
+    d.problems.push_back("no views");
+    return d;
+  }
+  constexpr double kDeg = 3.14159265358979323846 / 180;
+  // The mean rotation (Karcher: a few fixed-point steps), then the spread
+  // of the rotation vectors about it, as left perturbations (in B).
+  std::vector<Eigen::Quaterniond> q;
+  q.reserve(X_BP.size());
+  for (const Pose& X : X_BP) q.emplace_back(X.linear());
+  Eigen::Quaterniond mean = q.front();
+  std::vector<Eigen::Vector3d> w(q.size());
+  for (int it = 0; it < 10; ++it) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < q.size(); ++i) sum += (w[i] = QuaternionLog(q[i] * mean.conjugate()));
+    const Eigen::Vector3d step = sum / static_cast<double>(q.size());
+    mean = (QuaternionExp(step) * mean).normalized();
+    if (step.norm() < 1e-12) break;
+  }
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const Eigen::Vector3d wi = QuaternionLog(q[i] * mean.conjugate());
+    S += wi * wi.transpose();
+  }
+  S /= static_cast<double>(q.size());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(S);  // ascending
+  for (int k = 0; k < 3; ++k) {
+    d.spread_deg(k) = std::sqrt(std::max(0.0, eig.eigenvalues()(2 - k))) / kDeg;
+    d.axes_B.col(k) = eig.eigenvectors().col(2 - k);
+  }
+  // Pairs.
+  std::size_t pairs = 0, informative = 0, half_turn = 0;
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    for (std::size_t j = i + 1; j < q.size(); ++j) {
+      const double a = RotationAngleBetween(q[i], q[j]) / kDeg;
+      d.max_pair_deg = std::max(d.max_pair_deg, a);
+      ++pairs;
+      informative += a >= options.min_pair_deg && a <= 180 - options.min_pair_deg;
+      half_turn += a > 180 - options.min_pair_deg;
+    }
+  }
+  if (pairs > 0) {
+    d.informative_pair_fraction = static_cast<double>(informative) / static_cast<double>(pairs);
+    d.near_half_turn_pair_fraction = static_cast<double>(half_turn) / static_cast<double>(pairs);
+  }
+  char buf[512];
+  if (d.spread_deg(0) < options.min_rotation_spread_deg) {
+    std::snprintf(buf, sizeof buf,
+                  "too little rotation: the views turn the platform relative to the drone by %.1f deg rms "
+                  "(at least %.1f needed); add views with the drone turned about its joint and the platform "
+                  "tilted, +-15 degrees or more about two different axes",
+                  d.spread_deg(0), options.min_rotation_spread_deg);
+    d.problems.emplace_back(buf);
+  } else if (d.spread_deg(1) < options.min_second_axis_spread_deg) {
+    std::snprintf(buf, sizeof buf,
+                  "near-parallel rotation axes: the views turn about one axis, %s, by %.1f deg rms and about "
+                  "any other by %.1f (at least %.1f needed); add views turned about %s and %s",
+                  AxisText(d.axes_B.col(0)).c_str(), d.spread_deg(0), d.spread_deg(1),
+                  options.min_second_axis_spread_deg, AxisText(d.axes_B.col(1)).c_str(),
+                  AxisText(d.axes_B.col(2)).c_str());
+    d.problems.emplace_back(buf);
+  } else if (d.spread_deg(2) < options.min_second_axis_spread_deg) {
+    std::snprintf(buf, sizeof buf,
+                  "weak third rotation axis: %.1f deg rms about %s; views turned about it would tighten "
+                  "the result",
+                  d.spread_deg(2), AxisText(d.axes_B.col(2)).c_str());
+    d.warnings.emplace_back(buf);
+  }
+  if (pairs > 0 && d.informative_pair_fraction < options.min_informative_pair_fraction) {
+    std::snprintf(buf, sizeof buf,
+                  "%.0f %% of view pairs are near-zero (< %.1f deg) or near-180 degree relative motions (at "
+                  "most %.0f %% allowed); add views at intermediate turns (10-90 degrees from the others)",
+                  100 * (1 - d.informative_pair_fraction), options.min_pair_deg,
+                  100 * (1 - options.min_informative_pair_fraction));
+    d.problems.emplace_back(buf);
+  }
+  if (d.near_half_turn_pair_fraction > 0.1) {
+    std::snprintf(buf, sizeof buf,
+                  "%.0f %% of view pairs are near-180 degree relative motions, whose axes are ill-defined",
+                  100 * d.near_half_turn_pair_fraction);
+    d.warnings.emplace_back(buf);
+  }
+  return d;
+}
 
 vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, double marker_size,
                                            const HandEyeView& view, const Pose& X_BC, const Pose& X_PM) {
@@ -161,6 +268,14 @@ HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_
   }
   HandEyeResult result;
   result.views = static_cast<int>(used.size());
+  result.used = used;
+  {
+    std::vector<Pose> X_BP;
+    X_BP.reserve(used.size());
+    for (std::size_t k : used) X_BP.push_back(Compose(Inverse(views[k].X_WB), views[k].X_WP));
+    result.motions = AnalyzeHandEyeMotions(X_BP, options);
+    if (result.motions.Degenerate() && !options.allow_degenerate) throw DegenerateMotionError(result.motions);
+  }
   // OpenCV's AX = ZB: cTw wTb = cTg gTb with w = M, b = P, g = B (cTw = X_CM,
   // gTb = X_BP): it returns wTb = X_MP and cTg = X_CB.
   cv::Mat R_MP, t_MP, R_CB, t_CB;

@@ -44,7 +44,8 @@ Pose Perturbed(const Pose& X, std::mt19937_64& rng, double position_sigma, doubl
 
 // `count` views with the drone turned up to `turn_deg` about B (kept when
 // the marker is in view), corner noise `corner_px`, mocap noise.
-Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, double mocap_deg, std::uint64_t seed) {
+Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, double mocap_deg, std::uint64_t seed,
+              const Eigen::Vector3d& turn_axes = Eigen::Vector3d::Ones()) {
   const model::RobotDescription robot =
       model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
   const model::RobotModel model(robot);
@@ -67,7 +68,7 @@ Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, doub
     Pose X_PB = Pose::Identity();
     X_PB.translation() = ws.p_WB.segment<3>(0);
     X_PB.linear() = (Eigen::AngleAxisd(face, Eigen::Vector3d::UnitZ()) *
-                     QuaternionExp(Eigen::Vector3d(u(rng), u(rng), u(rng)) * turn_deg * kDeg))
+                     QuaternionExp(Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(turn_axes) * turn_deg * kDeg))
                         .toRotationMatrix();
     Pose X_WP = Pose::Identity();
     X_WP.translation() = Eigen::Vector3d(u(rng), u(rng), 1.5 + 0.3 * u(rng));
@@ -176,6 +177,73 @@ TEST(HandEye, TheTrueErrorIsInsideTheReportedThreeSigma) {
   }
   std::printf("true error inside the reported 3-sigma ellipsoid: %d of %d\n", inside, trials);
   EXPECT_GE(inside, (95 * trials + 99) / 100);
+}
+
+// Degenerate motions are refused before solving, with the motions to add.
+TEST(HandEye, NoRotationIsRefusedWithAdvice) {
+  const Data d = MakeData(30, 0.0, 0.1, 0.0005, 0.05, 7);
+  try {
+    CalibrateHandEye(d.camera, kSize, d.views);
+    FAIL() << "no rotation accepted";
+  } catch (const DegenerateMotionError& e) {
+    EXPECT_LT(e.diagnostics().spread_deg(0), 1.0);
+    EXPECT_NE(std::string(e.what()).find("too little rotation"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("add views"), std::string::npos) << e.what();
+  }
+}
+
+TEST(HandEye, RotationsAboutOneAxisAreRefusedNamingTheAxesToAdd) {
+  // Turns about B's z only (yaw of the drone about its joint).
+  const Data d = MakeData(30, 20, 0.1, 0.0005, 0.05, 8, Eigen::Vector3d(0, 0, 1));
+  try {
+    CalibrateHandEye(d.camera, kSize, d.views);
+    FAIL() << "rotations about one axis accepted";
+  } catch (const DegenerateMotionError& e) {
+    const MotionDiagnostics& m = e.diagnostics();
+    EXPECT_GT(m.spread_deg(0), 5.0);
+    EXPECT_LT(m.spread_deg(1), 0.5);
+    // The axis found is the turn's: z of B in the face-rotated frame, i.e.
+    // X_PB's z; X_BP's rotation vectors are in B, whose z it is.
+    EXPECT_GT(std::abs(m.axes_B.col(0).z()), 0.99);
+    EXPECT_NE(std::string(e.what()).find("near-parallel rotation axes"), std::string::npos) << e.what();
+  }
+  // Allowed, it solves, and the rotation about that axis is what suffers.
+  HandEyeOptions o;
+  o.allow_degenerate = true;
+  EXPECT_NO_THROW(CalibrateHandEye(d.camera, kSize, d.views, o));
+}
+
+TEST(HandEye, GoodDataHasNoProblemsAndTheSpreadOfItsTurns) {
+  const Data d = MakeData(60, 20, 0.1, 0.0005, 0.05, 9);
+  const HandEyeResult r = CalibrateHandEye(d.camera, kSize, d.views);
+  EXPECT_FALSE(r.motions.Degenerate());
+  EXPECT_TRUE(r.motions.warnings.empty());
+  // Uniform turns within +-20 degrees per axis: rms 20/sqrt(3) = 11.5 deg
+  // per axis before the views that lose the marker are dropped (which
+  // narrows the turns about the axes that sweep the marker out of view).
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT(r.motions.spread_deg(k), 6.0);
+    EXPECT_LT(r.motions.spread_deg(k), 15.0);
+  }
+  EXPECT_GT(r.motions.informative_pair_fraction, 0.9);
+}
+
+TEST(HandEye, PairsAllNearAHalfTurnAreRefused) {
+  // Two clusters of rotations 180 degrees apart about x, tiny spread within each.
+  std::vector<Pose> X_BP;
+  for (int i = 0; i < 20; ++i) {
+    Pose X = Pose::Identity();
+    X.linear() = (Eigen::AngleAxisd(i % 2 ? std::numbers::pi : 0.0, Eigen::Vector3d::UnitX()) *
+                  Eigen::AngleAxisd(0.002 * i, Eigen::Vector3d::UnitY()))
+                     .toRotationMatrix();
+    X_BP.push_back(X);
+  }
+  const MotionDiagnostics m = AnalyzeHandEyeMotions(X_BP);
+  ASSERT_TRUE(m.Degenerate());
+  EXPECT_GT(m.near_half_turn_pair_fraction, 0.4);
+  bool pair_problem = false;
+  for (const std::string& p : m.problems) pair_problem = pair_problem || p.find("near-180") != std::string::npos;
+  EXPECT_TRUE(pair_problem);
 }
 
 TEST(HandEye, TooFewViewsAreRefused) {

@@ -17,12 +17,17 @@
 // the variables), eliminated by the Schur complement; the covariance of the
 // result then carries both noises.
 //
-// Issue 7, first step: degenerate motions are not yet rejected, no time
-// offset is estimated, and the CLI is still to come.
+// Degenerate data (too little rotation, rotations about one axis, views
+// all near 0 or 180 degrees apart) is refused before solving, with the
+// motions to add (AnalyzeHandEyeMotions): on such data both solutions are
+// determined by noise, and a covariance from a near-singular problem is not
+// a trustworthy warning.
 #pragma once
 
 #include <Eigen/Core>
 #include <span>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "fpr/common/pose.h"
@@ -47,6 +52,44 @@ struct HandEyeOptions {
   double mocap_position_sigma_m = 0.0005;
   double mocap_rotation_sigma_rad = 0.05 * 3.14159265358979323846 / 180;
   int max_iterations = 100;
+  // Degenerate-motion thresholds (AnalyzeHandEyeMotions): the rms rotation
+  // of X_BP about its principal axes must reach these (degrees), the
+  // largest and the second: with one axis only, the rotation about it of
+  // both transforms cannot be told apart.
+  double min_rotation_spread_deg = 5.0;
+  double min_second_axis_spread_deg = 2.0;
+  // A pair of views is informative when its relative rotation lies within
+  // [min_pair_deg, 180 - min_pair_deg]; at least this fraction must be.
+  double min_pair_deg = 2.0;
+  double min_informative_pair_fraction = 0.2;
+  bool allow_degenerate = false;  // solve anyway (tests of the closed form's failure)
+};
+
+// What the views' relative motions X_BP say about the data's sufficiency.
+struct MotionDiagnostics {
+  int views = 0;
+  // rms rotation of X_BP about its mean, about each principal axis (largest first), degrees,
+  // and the axes (columns, in B).
+  Eigen::Vector3d spread_deg = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d axes_B = Eigen::Matrix3d::Identity();
+  double max_pair_deg = 0;                  // the largest relative rotation between two views
+  double informative_pair_fraction = 0;     // pairs within [min_pair_deg, 180 - min_pair_deg]
+  double near_half_turn_pair_fraction = 0;  // pairs beyond 180 - min_pair_deg
+  std::vector<std::string> problems;        // why the data cannot calibrate, with the motions to add
+  std::vector<std::string> warnings;        // weak but usable
+  bool Degenerate() const { return !problems.empty(); }
+};
+
+MotionDiagnostics AnalyzeHandEyeMotions(std::span<const Pose> X_BP, const HandEyeOptions& options = {});
+
+// Thrown by CalibrateHandEye on degenerate data; what() joins the problems.
+class DegenerateMotionError : public std::invalid_argument {
+ public:
+  explicit DegenerateMotionError(MotionDiagnostics diagnostics);
+  const MotionDiagnostics& diagnostics() const { return diagnostics_; }
+
+ private:
+  MotionDiagnostics diagnostics_;
 };
 
 struct HandEyeSolution {
@@ -60,13 +103,16 @@ struct HandEyeSolution {
 };
 
 struct HandEyeResult {
-  HandEyeSolution closed_form;  // Shah's method on the views' marker poses
-  HandEyeSolution refined;      // the joint reprojection refinement
-  int views = 0;                // with a trusted marker pose
+  HandEyeSolution closed_form;    // Shah's method on the views' marker poses
+  HandEyeSolution refined;        // the joint reprojection refinement
+  int views = 0;                  // with a trusted marker pose
+  std::vector<std::size_t> used;  // their indices in the input
   bool converged = false;
+  MotionDiagnostics motions;
 };
 
-// Throws std::invalid_argument with fewer than 3 usable views.
+// Throws std::invalid_argument with fewer than 3 usable views,
+// DegenerateMotionError on degenerate motions (unless allowed).
 HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
                                std::span<const HandEyeView> views, const HandEyeOptions& options = {});
 
