@@ -106,3 +106,4 @@ fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)
 # label) would report a heap overflow in any Eigen free of such a binary. The
 # other builds use one allocator throughout.
 fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc DEPS fpr::calib fpr::sim LABELS prebuilt-ceres)
+fpr_add_test(calib_intrinsics_test SOURCES calib/intrinsics_test.cc DEPS fpr::calib fpr::sim)

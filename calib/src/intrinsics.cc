@@ -1,0 +1,193 @@
+#include "fpr/calib/intrinsics.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <opencv2/calib3d.hpp>
+#include <stdexcept>
+
+namespace fpr::calib {
+
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+std::string Fmt(const char* format, double a, double b = 0, double c = 0) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf, format, a, b, c);
+  return buf;
+}
+
+// The regions of a 3 x 3 split of the image without a used point, by name.
+std::vector<std::string> EmptyRegions(const std::vector<Eigen::Vector2d>& points, int width, int height) {
+  static const char* kNames[3][3] = {{"top-left corner", "top edge", "top-right corner"},
+                                     {"left edge", "centre", "right edge"},
+                                     {"bottom-left corner", "bottom edge", "bottom-right corner"}};
+  bool hit[3][3] = {};
+  for (const Eigen::Vector2d& p : points) {
+    const int c = std::clamp(static_cast<int>(3 * (p.x() + 0.5) / width), 0, 2);
+    const int r = std::clamp(static_cast<int>(3 * (p.y() + 0.5) / height), 0, 2);
+    hit[r][c] = true;
+  }
+  std::vector<std::string> out;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) {
+      if (!hit[r][c]) out.emplace_back(kNames[r][c]);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int height,
+                                     std::span<const BoardObservation> views, std::span<const std::string> names,
+                                     const IntrinsicsOptions& options) {
+  if (width <= 0 || height <= 0) throw std::invalid_argument("image size must be positive");
+  IntrinsicsResult result;
+  const std::vector<Eigen::Vector3d> object = BoardPoints(board);
+  result.views.resize(views.size());
+  std::vector<double> sharpness;
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    ViewReport& r = result.views[k];
+    r.name = k < names.size() ? names[k] : "view " + std::to_string(k);
+    r.points = static_cast<int>(views[k].pixels.size());
+    r.sharpness = views[k].sharpness;
+    if (!views[k].found) {
+      r.reason = views[k].reason.empty() ? "board not found" : views[k].reason;
+    } else if (r.points < options.min_points) {
+      r.reason = "too few points (" + std::to_string(r.points) + " < " + std::to_string(options.min_points) + ")";
+    } else {
+      r.used = true;
+      sharpness.push_back(r.sharpness);
+    }
+  }
+  const double median_sharpness = Median(sharpness);
+  for (ViewReport& r : result.views) {
+    if (r.used && r.sharpness < options.blur_ratio * median_sharpness) {
+      r.used = false;
+      r.reason = Fmt("blurred (sharpness %.0f, %.0f %% of the views' median)", r.sharpness,
+                     100 * r.sharpness / median_sharpness);
+    }
+  }
+
+  cv::Mat K, dist, std_intr, std_extr, per_view;
+  std::vector<cv::Mat> rvecs, tvecs;
+  std::vector<std::size_t> used;
+  int flags = 0;
+  if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
+  if (options.fix_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  for (;;) {
+    used.clear();
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> img;
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      if (!result.views[k].used) continue;
+      used.push_back(k);
+      obj.emplace_back();
+      img.emplace_back();
+      for (std::size_t i = 0; i < views[k].ids.size(); ++i) {
+        const Eigen::Vector3d& P = object.at(static_cast<std::size_t>(views[k].ids[i]));
+        obj.back().emplace_back(static_cast<float>(P.x()), static_cast<float>(P.y()), static_cast<float>(P.z()));
+        img.back().emplace_back(static_cast<float>(views[k].pixels[i].x()), static_cast<float>(views[k].pixels[i].y()));
+      }
+    }
+    if (static_cast<int>(used.size()) < options.min_views) {
+      std::string why = "intrinsics need at least " + std::to_string(options.min_views) + " usable views, got " +
+                        std::to_string(used.size()) + " of " + std::to_string(views.size());
+      int listed = 0;
+      for (const ViewReport& r : result.views) {
+        if (!r.used && listed++ < 5) why += "; " + r.name + ": " + r.reason;
+      }
+      throw std::invalid_argument(why);
+    }
+    result.rms_px =
+        cv::calibrateCamera(obj, img, cv::Size(width, height), K, dist, rvecs, tvecs, std_intr, std_extr, per_view,
+                            flags, cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+    std::vector<double> rms;
+    for (std::size_t i = 0; i < used.size(); ++i) rms.push_back(per_view.at<double>(static_cast<int>(i)));
+    const double median = Median(rms);
+    const auto worst = std::max_element(rms.begin(), rms.end());
+    const double limit = std::max(options.outlier_factor * median, options.outlier_min_px);
+    if (*worst <= limit || static_cast<int>(used.size()) <= options.min_views) break;
+    ViewReport& r = result.views[used[static_cast<std::size_t>(worst - rms.begin())]];
+    r.used = false;
+    r.rms_px = *worst;
+    r.reason = Fmt("outlier residuals (rms %.2f px against a median of %.2f)", *worst, median);
+  }
+
+  vision::CameraModel& cam = result.camera;
+  cam.width = width;
+  cam.height = height;
+  cam.fx = K.at<double>(0, 0);
+  cam.fy = K.at<double>(1, 1);
+  cam.cx = K.at<double>(0, 2);
+  cam.cy = K.at<double>(1, 2);
+  for (int i = 0; i < 5; ++i) cam.distortion[static_cast<std::size_t>(i)] = dist.at<double>(i);
+  // OpenCV's order: fx, fy, cx, cy, k1, k2, p1, p2, k3, ...
+  for (int i = 0; i < 9; ++i) result.std_dev[static_cast<std::size_t>(i)] = std_intr.at<double>(i);
+  result.used_views = static_cast<int>(used.size());
+
+  result.coverage_map = cv::Mat::zeros(options.coverage_rows, options.coverage_cols, CV_32S);
+  std::vector<Eigen::Vector2d> all_points;
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    ViewReport& r = result.views[used[i]];
+    r.rms_px = per_view.at<double>(static_cast<int>(i));
+    cv::Mat R;
+    cv::Rodrigues(rvecs[i], R);
+    for (int a = 0; a < 3; ++a) {
+      for (int b = 0; b < 3; ++b) r.X_CG.linear()(a, b) = R.at<double>(a, b);
+      r.X_CG.translation()(a) = tvecs[i].at<double>(a);
+    }
+    Eigen::Vector3d n = r.X_CG.linear().col(2);
+    if (n.z() < 0) n = -n;
+    r.tilt_deg = Eigen::Vector2d(std::atan2(n.y(), n.z()), std::atan2(n.x(), n.z())) / kDeg;
+    result.max_tilt_deg = result.max_tilt_deg.cwiseMax(r.tilt_deg.cwiseAbs());
+    for (const Eigen::Vector2d& p : views[used[i]].pixels) {
+      all_points.push_back(p);
+      const int c =
+          std::clamp(static_cast<int>(options.coverage_cols * (p.x() + 0.5) / width), 0, options.coverage_cols - 1);
+      const int rr =
+          std::clamp(static_cast<int>(options.coverage_rows * (p.y() + 0.5) / height), 0, options.coverage_rows - 1);
+      ++result.coverage_map.at<int>(rr, c);
+    }
+  }
+  result.coverage =
+      static_cast<double>(cv::countNonZero(result.coverage_map)) / static_cast<double>(result.coverage_map.total());
+
+  if (result.coverage < options.min_coverage) {
+    std::string w =
+        Fmt("the points cover %.0f %% of the image (%.0f %% wanted): the distortion is extrapolated "
+            "where there are none",
+            100 * result.coverage, 100 * options.min_coverage);
+    const std::vector<std::string> empty = EmptyRegions(all_points, width, height);
+    if (!empty.empty()) {
+      w += "; add views with the board in the image's";
+      for (std::size_t i = 0; i < empty.size(); ++i) w += (i ? ", " : " ") + empty[i];
+    }
+    result.warnings.push_back(w);
+  }
+  if (result.max_tilt_deg.x() < options.min_tilt_deg) {
+    result.warnings.push_back(
+        Fmt("the board is tilted at most %.0f degrees about the image's horizontal axis "
+            "(%.0f wanted): add views with it tilted 30-45 degrees top towards and away "
+            "from the camera, to separate the focal length from the distance",
+            result.max_tilt_deg.x(), options.min_tilt_deg));
+  }
+  if (result.max_tilt_deg.y() < options.min_tilt_deg) {
+    result.warnings.push_back(
+        Fmt("the board is tilted at most %.0f degrees about the image's vertical axis "
+            "(%.0f wanted): add views with it turned 30-45 degrees left and right",
+            result.max_tilt_deg.y(), options.min_tilt_deg));
+  }
+  return result;
+}
+
+}  // namespace fpr::calib

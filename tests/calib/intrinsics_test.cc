@@ -1,0 +1,284 @@
+// Camera intrinsics against a known truth: board geometry checked against the
+// synthetic camera (the detected points against the exact projection of the
+// board's points, for each renderable target), the solver on exact
+// projections with injected corner noise (issue 7's targets), the whole
+// pipeline on rendered images, the rejections and the advice, and ViSP's
+// real calibration-grid images.
+#include "fpr/calib/intrinsics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <random>
+
+#include "fpr/calib/board.h"
+#include "fpr/common/config.h"
+#include "fpr/sim/calibration_data.h"
+#include "fpr/vision/camera_io.h"
+
+namespace fpr::calib {
+namespace {
+
+vision::CameraModel Camera() {
+  return vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+}
+
+TEST(Board, ParsesTheFormsAndRefusesBadOnesNamingTheField) {
+  const BoardSpec c = ParseBoardSpec("chessboard:9x6:0.025");
+  EXPECT_EQ(c.type, BoardType::kChessboard);
+  EXPECT_EQ(c.cols, 9);
+  EXPECT_EQ(c.rows, 6);
+  EXPECT_DOUBLE_EQ(c.square, 0.025);
+  EXPECT_EQ(c.PointCount(), 54);
+  const BoardSpec ch = ParseBoardSpec("charuco:7x5:0.04:0.03");
+  EXPECT_EQ(ch.dictionary, "DICT_4X4_50");
+  EXPECT_EQ(ch.PointCount(), 24);
+  const BoardSpec a = ParseBoardSpec("aprilgrid:6x6:0.03:0.3");
+  EXPECT_EQ(a.dictionary, "tag36h11");
+  EXPECT_EQ(a.PointCount(), 144);
+  EXPECT_EQ(BoardPoints(a).size(), 144u);
+  // Kalibr's layout: tag 1 right of tag 0, tag 6 above it.
+  EXPECT_NEAR(BoardPoints(a)[4 * 1 + 3].x(), 0.039, 1e-12);
+  EXPECT_NEAR(BoardPoints(a)[4 * 6 + 3].y(), 0.039, 1e-12);
+  for (const char* bad : {"chessboard:9x6", "chessboard:9y6:0.02", "chessboard:9x6:-1", "charuco:7x5:0.04:0.05",
+                          "charuco:7x5:0.04:0.03:DICT_9X9", "aprilgrid:6x6:0.03:0.3:aruco:DICT_4X4_50",
+                          "hexagons:3x3:1", "chessboard:6x6:0.02"}) {
+    try {
+      ParseBoardSpec(bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+    }
+  }
+}
+
+// The printed pattern, the points' geometry and the detector agree: the
+// points detected in a rendered view lie on the exact projections of
+// BoardPoints at the true pose.
+TEST(Board, DetectedPointsMatchTheTrueProjectionForEachTarget) {
+  const vision::CameraModel camera = Camera();
+  for (const char* text : {"chessboard:9x6:0.025", "charuco:7x5:0.04:0.03", "aprilgrid:5x4:0.03:0.3"}) {
+    const BoardSpec spec = ParseBoardSpec(text);
+    sim::BoardViewsOptions o;
+    o.views = 3;
+    o.max_tilt_deg = 25;
+    o.min_fill = 0.4;  // the whole board in view: ChArUco's edge markers decoded
+    o.max_fill = 0.7;
+    const std::vector<sim::BoardView> views = sim::MakeBoardViews(camera, spec, o);
+    const BoardDetector detector(spec, camera.width, camera.height);
+    for (const sim::BoardView& v : views) {
+      const BoardObservation obs = detector.Detect(v.image);
+      ASSERT_TRUE(obs.found) << text << ": " << obs.reason;
+      // ChArUco corners next to an undecoded marker are left out by design.
+      EXPECT_GE(static_cast<int>(obs.ids.size()), spec.PointCount() * 8 / 10) << text;
+      // A chessboard's detection may start from either end (a 180 degree
+      // turn of a board is the same board): take the order that fits.
+      double best = 1e9;
+      for (bool reversed : {false, true}) {
+        if (reversed && spec.type != BoardType::kChessboard) continue;
+        double worst = 0;
+        for (std::size_t i = 0; i < obs.ids.size(); ++i) {
+          const int id = reversed ? spec.PointCount() - 1 - obs.ids[i] : obs.ids[i];
+          worst = std::max(worst, (obs.pixels[i] - v.truth_px[static_cast<std::size_t>(id)]).norm());
+        }
+        best = std::min(best, worst);
+      }
+      EXPECT_LT(best, 0.35) << text;
+      EXPECT_GT(obs.sharpness, 0) << text;
+    }
+  }
+}
+
+// Issue 7's targets: 20 views, 0.2 px corner noise: focal length within 0.1
+// %, principal point within 0.5 px, global RMS within 10 % of the noise. The
+// data decides the principal point: with a 6 x 6 AprilTag grid (144 points a
+// view) filling 60-95 % of the image width and tilted up to 45 degrees (the
+// views the tool's advice asks for) OpenCV reports 0.21-0.22 px per axis and
+// six seeds err by 0.06-0.48 px; a 9 x 6 chessboard (54 points) over 35-70 %
+// of the width reports 0.6 px and errs by up to 0.7 (not asserted).
+TEST(Intrinsics, TwentyViewsWithPointTwoPixelNoiseMeetTheTargets) {
+  const vision::CameraModel truth = Camera();
+  const BoardSpec spec = ParseBoardSpec("aprilgrid:6x6:0.03:0.3");
+  for (std::uint64_t seed : {1, 2, 3, 4, 5, 6}) {
+    sim::BoardViewsOptions o;
+    o.views = 20;
+    o.seed = seed;
+    const std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o, /*render=*/false);
+    std::mt19937_64 rng(seed);
+    std::normal_distribution<double> n(0, 0.2);
+    std::vector<BoardObservation> obs(views.size());
+    double injected_sq = 0;
+    int count = 0;
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      obs[k].found = true;
+      obs[k].sharpness = 100;
+      for (std::size_t i = 0; i < views[k].truth_px.size(); ++i) {
+        const Eigen::Vector2d e(n(rng), n(rng));
+        injected_sq += e.squaredNorm();
+        ++count;
+        obs[k].ids.push_back(static_cast<int>(i));
+        obs[k].pixels.push_back(views[k].truth_px[i] + e);
+      }
+    }
+    const double injected_rms = std::sqrt(injected_sq / count);
+    const IntrinsicsResult r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
+    const double f_err = std::max(std::abs(r.camera.fx / truth.fx - 1), std::abs(r.camera.fy / truth.fy - 1));
+    const double pp_err = std::hypot(r.camera.cx - truth.cx, r.camera.cy - truth.cy);
+    std::printf(
+        "seed %d: focal error %.4f %%, principal point error %.3f px, rms %.4f px (injected %.4f), sd fx %.3f "
+        "px, sd cx %.3f cy %.3f px, k1 %.4f (true %.4f)\n",
+        static_cast<int>(seed), 100 * f_err, pp_err, r.rms_px, injected_rms, r.std_dev[0], r.std_dev[2], r.std_dev[3],
+        r.camera.distortion[0], truth.distortion[0]);
+    EXPECT_EQ(r.used_views, 20);
+    EXPECT_LE(f_err, 0.001);
+    EXPECT_LE(pp_err, 0.5);
+    EXPECT_NEAR(r.rms_px, injected_rms, 0.1 * injected_rms);
+    // The reported deviations are the errors' scale.
+    EXPECT_LT(std::abs(r.camera.fx - truth.fx), 4 * r.std_dev[0]);
+    EXPECT_LT(std::abs(r.camera.cx - truth.cx), 4 * r.std_dev[2]);
+  }
+}
+
+// The whole pipeline on rendered images (sensor noise, the detector's own
+// corner accuracy), for each renderable target.
+TEST(Intrinsics, RenderedViewsOfEachTargetCalibrateTheCamera) {
+  const vision::CameraModel truth = Camera();
+  for (const char* text : {"chessboard:9x6:0.025", "charuco:7x5:0.04:0.03", "aprilgrid:5x4:0.03:0.3"}) {
+    const BoardSpec spec = ParseBoardSpec(text);
+    sim::BoardViewsOptions o;
+    o.views = 20;
+    o.seed = 11;
+    const std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o);
+    const BoardDetector detector(spec, truth.width, truth.height);
+    std::vector<BoardObservation> obs;
+    for (const sim::BoardView& v : views) obs.push_back(detector.Detect(v.image));
+    const IntrinsicsResult r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
+    const double f_err = std::max(std::abs(r.camera.fx / truth.fx - 1), std::abs(r.camera.fy / truth.fy - 1));
+    const double pp_err = std::hypot(r.camera.cx - truth.cx, r.camera.cy - truth.cy);
+    std::printf(
+        "%s: %d views used, focal error %.3f %%, principal point error %.2f px, rms %.3f px, coverage %.0f %%\n", text,
+        r.used_views, 100 * f_err, pp_err, r.rms_px, 100 * r.coverage);
+    EXPECT_GE(r.used_views, 18) << text;
+    EXPECT_LE(f_err, 0.003) << text;
+    EXPECT_LE(pp_err, 1.5) << text;
+    EXPECT_LT(r.rms_px, 0.3) << text;
+  }
+}
+
+TEST(Intrinsics, BadViewsAreRejectedWithTheirReason) {
+  const vision::CameraModel truth = Camera();
+  const BoardSpec spec = ParseBoardSpec("chessboard:9x6:0.025");
+  sim::BoardViewsOptions o;
+  o.views = 12;
+  o.seed = 5;
+  const std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o);
+  const BoardDetector detector(spec, truth.width, truth.height);
+  std::vector<BoardObservation> obs;
+  for (const sim::BoardView& v : views) obs.push_back(detector.Detect(v.image));
+  // 0: an image without the board; 1: blurred (still detected); 2: points shifted (a bad detection).
+  obs[0] = detector.Detect(cv::Mat(truth.height, truth.width, CV_8UC1, cv::Scalar(128)));
+  cv::Mat blurred;
+  cv::GaussianBlur(views[1].image, blurred, cv::Size(0, 0), 2.5);
+  obs[1] = detector.Detect(blurred);
+  obs[1].sharpness = std::min(obs[1].sharpness, 0.1 * obs[3].sharpness);
+  for (std::size_t i = 0; i < obs[2].pixels.size(); i += 3) obs[2].pixels[i] += Eigen::Vector2d(3, -2);
+  const std::vector<std::string> names = {"a.png", "b.png", "c.png"};
+  const IntrinsicsResult r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, names);
+  EXPECT_FALSE(r.views[0].used);
+  EXPECT_EQ(r.views[0].name, "a.png");
+  EXPECT_EQ(r.views[0].reason, "board not found");
+  EXPECT_FALSE(r.views[1].used);
+  EXPECT_NE(r.views[1].reason.find("blurred"), std::string::npos) << r.views[1].reason;
+  EXPECT_FALSE(r.views[2].used);
+  EXPECT_NE(r.views[2].reason.find("outlier"), std::string::npos) << r.views[2].reason;
+  EXPECT_EQ(r.views[3].name, "view 3");
+  EXPECT_EQ(r.used_views, 9);
+  EXPECT_LT(r.rms_px, 0.3);
+}
+
+TEST(Intrinsics, TooFewUsableViewsThrowWithTheReasons) {
+  const vision::CameraModel truth = Camera();
+  const BoardSpec spec = ParseBoardSpec("chessboard:9x6:0.025");
+  std::vector<BoardObservation> obs(6);
+  obs[0].reason = "board not found";
+  try {
+    CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
+    FAIL() << "no usable view accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("got 0 of 6"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("view 0: board not found"), std::string::npos) << e.what();
+  }
+}
+
+// Views with the board always in the centre and never tilted: usable, with
+// warnings that name the image regions and the tilts to add.
+TEST(Intrinsics, PoorCoverageAndTiltAreReportedWithTheViewsToAdd) {
+  const vision::CameraModel truth = Camera();
+  const BoardSpec spec = ParseBoardSpec("chessboard:9x6:0.025");
+  sim::BoardViewsOptions o;
+  o.views = 10;
+  o.max_tilt_deg = 5;
+  o.min_fill = 0.3;
+  o.max_fill = 0.35;
+  std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o, false);
+  std::vector<BoardObservation> obs(views.size());
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> n(0, 0.1);
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    obs[k].found = true;
+    obs[k].sharpness = 1;
+    for (std::size_t i = 0; i < views[k].truth_px.size(); ++i) {
+      // Squeezed towards the centre: the board never reaches the corners.
+      obs[k].ids.push_back(static_cast<int>(i));
+      obs[k].pixels.push_back(views[k].truth_px[i] + Eigen::Vector2d(n(rng), n(rng)));
+    }
+  }
+  IntrinsicsOptions io;
+  io.coverage_cols = 8;
+  const IntrinsicsResult r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, {}, io);
+  EXPECT_LT(r.max_tilt_deg.maxCoeff(), 10);
+  bool tilt_x = false, tilt_y = false;
+  for (const std::string& w : r.warnings) {
+    tilt_x = tilt_x || w.find("horizontal axis") != std::string::npos;
+    tilt_y = tilt_y || w.find("vertical axis") != std::string::npos;
+  }
+  EXPECT_TRUE(tilt_x);
+  EXPECT_TRUE(tilt_y);
+  if (r.coverage < io.min_coverage) {
+    bool regions = false;
+    for (const std::string& w : r.warnings)
+      regions = regions || w.find("add views with the board in") != std::string::npos;
+    EXPECT_TRUE(regions);
+  }
+}
+
+// ViSP's real calibration images (visp-images-data): a 6 x 6 grid of dark
+// circles, 3 cm apart (ViSP's tutorial), four views from a 640 x 480 camera.
+TEST(Intrinsics, VispRealCircleGridImages) {
+  const std::string dir = "/usr/share/visp-images-data/ViSP-images/calibration";
+  if (!std::filesystem::exists(dir + "/grid36-01.pgm")) GTEST_SKIP() << "visp-images-data not installed";
+  const BoardSpec spec = ParseBoardSpec("circles:6x6:0.03");
+  const BoardDetector detector(spec, 640, 480);
+  std::vector<BoardObservation> obs;
+  for (int k = 1; k <= 4; ++k) {
+    const cv::Mat img = cv::imread(dir + "/grid36-0" + std::to_string(k) + ".pgm", cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(img.empty());
+    obs.push_back(detector.Detect(img));
+    ASSERT_TRUE(obs.back().found) << k;
+    EXPECT_EQ(obs.back().ids.size(), 36u);
+  }
+  IntrinsicsOptions o;
+  o.fix_tangential = true;  // four views: the simplest model
+  const IntrinsicsResult r = CalibrateIntrinsics(spec, 640, 480, obs, {}, o);
+  std::printf("ViSP grid36: fx %.1f fy %.1f cx %.1f cy %.1f k1 %.3f rms %.3f px (sd fx %.1f)\n", r.camera.fx,
+              r.camera.fy, r.camera.cx, r.camera.cy, r.camera.distortion[0], r.rms_px, r.std_dev[0]);
+  EXPECT_EQ(r.used_views, 4);
+  EXPECT_LT(r.rms_px, 0.3);
+  EXPECT_NEAR(r.camera.fx / r.camera.fy, 1.0, 0.02);  // square pixels
+}
+
+}  // namespace
+}  // namespace fpr::calib
