@@ -33,3 +33,9 @@ target_compile_definitions(fpr-report PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_D
 fpr_set_warnings(fpr-report)
 install(TARGETS fpr-report RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/fpr_plot_run.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr/scripts)
+
+add_executable(fpr-calibrate fpr_calibrate.cc)
+target_link_libraries(fpr-calibrate PRIVATE fpr::calib fpr::sim fpr::io CLI11::CLI11 opencv_imgcodecs)
+target_compile_definitions(fpr-calibrate PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-calibrate)
+install(TARGETS fpr-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

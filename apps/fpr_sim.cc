@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "data_path.h"
 #include "fpr/control/teleop_reference.h"
 #include "fpr/io/csv.h"
 #include "fpr/sim/scenario.h"
@@ -27,19 +28,7 @@ using namespace fpr;
 namespace fs = std::filesystem;
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-// A data file given by name: data/<kind>/NAME.yaml, installed or in the source tree.
-std::string ResolveData(const std::string& arg, const char* kind, const char* noun, const char* argv0) {
-  if (fs::exists(arg)) return arg;
-  if (arg.find('/') == std::string::npos && arg.find(".yaml") == std::string::npos) {
-    const fs::path exe_dir = fs::absolute(argv0).parent_path();
-    for (const fs::path& dir : {exe_dir / "../share/fpr" / kind, fs::path(FPR_SOURCE_DIR) / "data" / kind}) {
-      if (fs::exists(dir / (arg + ".yaml"))) return (dir / (arg + ".yaml")).lexically_normal().string();
-    }
-    throw ConfigError(std::string("no ") + noun + " named '" + arg + "' (looked for " + arg + ".yaml in data/" + kind +
-                      ")");
-  }
-  throw ConfigError(arg + ": no such file");
-}
+using apps::ResolveData;
 
 struct Rms {
   double sq = 0;

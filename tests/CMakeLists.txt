@@ -107,3 +107,6 @@ fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)
 # other builds use one allocator throughout.
 fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc DEPS fpr::calib fpr::sim LABELS prebuilt-ceres)
 fpr_add_test(calib_intrinsics_test SOURCES calib/intrinsics_test.cc DEPS fpr::calib fpr::sim)
+fpr_add_test(apps_fpr_calibrate_cli_test SOURCES apps/fpr_calibrate_cli_test.cc
+  DEPS fpr_test_support fpr::io fpr::vision opencv_imgcodecs opencv_imgproc LABELS prebuilt-ceres)
+add_dependencies(apps_fpr_calibrate_cli_test fpr-calibrate)

@@ -289,23 +289,33 @@ struct BoardDetector::Impl {
   std::unique_ptr<vision::MarkerDetector> tags;
 };
 
+namespace {
+
+// A pinhole guess without distortion, before the intrinsics are known.
+vision::CameraModel PinholeGuess(int width, int height) {
+  vision::CameraModel guess;
+  guess.width = width;
+  guess.height = height;
+  guess.fx = guess.fy = std::max(width, height);
+  guess.cx = 0.5 * (width - 1);
+  guess.cy = 0.5 * (height - 1);
+  return guess;
+}
+
+}  // namespace
+
 BoardDetector::BoardDetector(BoardSpec spec, int width, int height)
+    : BoardDetector(std::move(spec), PinholeGuess(width, height)) {}
+
+BoardDetector::BoardDetector(BoardSpec spec, const vision::CameraModel& camera)
     : spec_(std::move(spec)), impl_(std::make_unique<Impl>()) {
   if (spec_.type == BoardType::kCharuco) {
     impl_->charuco = MakeCharuco(spec_);
     impl_->aruco_params = cv::aruco::DetectorParameters::create();
   } else if (spec_.type == BoardType::kAprilGrid) {
-    // The refinement fits each edge locally; a pinhole guess without
-    // distortion serves before the intrinsics are known.
-    vision::CameraModel guess;
-    guess.width = width;
-    guess.height = height;
-    guess.fx = guess.fy = std::max(width, height);
-    guess.cx = 0.5 * (width - 1);
-    guess.cy = 0.5 * (height - 1);
     vision::DetectorOptions o;
     o.decimation = 1;
-    impl_->tags = vision::MarkerDetector::Create(spec_.dictionary, guess, o);
+    impl_->tags = vision::MarkerDetector::Create(spec_.dictionary, camera, o);
   }
 }
 

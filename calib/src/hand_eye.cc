@@ -235,6 +235,47 @@ MotionDiagnostics AnalyzeHandEyeMotions(std::span<const Pose> X_BP, const HandEy
   return d;
 }
 
+std::vector<std::string> HandEyeAdvice(const HandEyeResult& r, double target_position_m, double target_rotation_deg) {
+  constexpr double kDeg = 3.14159265358979323846 / 180;
+  std::vector<std::string> out;
+  const std::pair<const char*, const Matrix6d*> items[] = {{"X_BC", &r.refined.covariance_BC},
+                                                           {"X_PM", &r.refined.covariance_PM}};
+  for (const auto& [name, cov] : items) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ep(cov->topLeftCorner<3, 3>());
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> er(cov->bottomRightCorner<3, 3>());
+    const double sp = std::sqrt(std::max(0.0, ep.eigenvalues()(2)));
+    const double sr = std::sqrt(std::max(0.0, er.eigenvalues()(2)));
+    const char* frame = name[3] == 'C' ? "B" : "P";
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "%s: 1-sigma %.2f mm (along [%.2f, %.2f, %.2f] in %s), %.3f deg (about [%.2f, %.2f, %.2f])", name,
+                  1e3 * sp, ep.eigenvectors()(0, 2), ep.eigenvectors()(1, 2), ep.eigenvectors()(2, 2), frame, sr / kDeg,
+                  er.eigenvectors()(0, 2), er.eigenvectors()(1, 2), er.eigenvectors()(2, 2));
+    std::string line = buf;
+    const double ratio = std::max(sp / target_position_m, sr / (target_rotation_deg * kDeg));
+    if (ratio <= 1.0) {
+      std::snprintf(buf, sizeof buf, ": within the target (%.1f mm, %.2f deg)", 1e3 * target_position_m,
+                    target_rotation_deg);
+      line += buf;
+    } else {
+      const int needed = static_cast<int>(std::ceil(r.views * ratio * ratio));
+      std::snprintf(buf, sizeof buf,
+                    ": above the target (%.1f mm, %.2f deg); about %d views of the same kind would reach it (the "
+                    "sigma falls as 1/sqrt(views)), or wider turns",
+                    1e3 * target_position_m, target_rotation_deg, needed);
+      line += buf;
+      if (r.motions.spread_deg(2) < 0.5 * r.motions.spread_deg(0)) {
+        std::snprintf(buf, sizeof buf, ", above all about [%.2f, %.2f, %.2f] in B (%.1f deg rms against %.1f)",
+                      r.motions.axes_B(0, 2), r.motions.axes_B(1, 2), r.motions.axes_B(2, 2), r.motions.spread_deg(2),
+                      r.motions.spread_deg(0));
+        line += buf;
+      }
+    }
+    out.push_back(line);
+  }
+  return out;
+}
+
 vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, double marker_size,
                                            const HandEyeView& view, const Pose& X_BC, const Pose& X_PM) {
   const Pose X_CM = Compose(Compose(Inverse(X_BC), Compose(Inverse(view.X_WB), view.X_WP)), X_PM);
@@ -320,6 +361,16 @@ HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_
   so.function_tolerance = 1e-12;
   so.parameter_tolerance = 1e-14;
   so.gradient_tolerance = 1e-16;
+  struct Callback : ceres::IterationCallback {
+    explicit Callback(const std::function<void(int, double)>& f) : fn(f) {}
+    ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+      fn(s.iteration, s.cost);
+      return ceres::SOLVER_CONTINUE;
+    }
+    const std::function<void(int, double)>& fn;
+  };
+  Callback callback(options.on_iteration);
+  if (options.on_iteration) so.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
   result.converged = summary.termination_type == ceres::CONVERGENCE;

@@ -190,4 +190,28 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   return result;
 }
 
+double BoardViewResidualRms(const vision::CameraModel& camera, const BoardSpec& board, const BoardObservation& view) {
+  if (view.ids.size() < 4) throw std::invalid_argument("a board view needs at least 4 points for its pose");
+  const std::vector<Eigen::Vector3d> object = BoardPoints(board);
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  for (std::size_t i = 0; i < view.ids.size(); ++i) {
+    const Eigen::Vector3d& P = object.at(static_cast<std::size_t>(view.ids[i]));
+    obj.emplace_back(P.x(), P.y(), P.z());
+    img.emplace_back(view.pixels[i].x(), view.pixels[i].y());
+  }
+  const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  const std::vector<double> dist(camera.distortion.begin(), camera.distortion.end());
+  cv::Mat rvec, tvec;
+  cv::solvePnP(obj, img, K, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE);
+  std::vector<cv::Point2d> back;
+  cv::projectPoints(obj, rvec, tvec, K, dist, back);
+  double sq = 0;
+  for (std::size_t i = 0; i < back.size(); ++i) {
+    const cv::Point2d d = back[i] - img[i];
+    sq += d.dot(d);
+  }
+  return std::sqrt(sq / static_cast<double>(back.size()));
+}
+
 }  // namespace fpr::calib

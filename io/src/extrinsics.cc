@@ -31,13 +31,14 @@ Extrinsics LoadExtrinsics(const std::string& path) {
   return e;
 }
 
-void SaveExtrinsics(const Extrinsics& e, const std::string& path) {
+void SaveExtrinsics(const Extrinsics& e, const std::string& path, const std::string& calibration) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw ConfigError(path + ": cannot write extrinsics file");
   out << "# X_BC: camera C in the quadrotor body B; X_PM: marker M in the platform P (eq. 14).\n"
       << "# p in metres, q = [qw, qx, qy, qz].\n"
       << "X_BC: " << PoseToYaml(e.X_BC) << "\n"
       << "X_PM: " << PoseToYaml(e.X_PM) << "\n";
+  if (!calibration.empty()) out << "calibration:\n" << calibration << (calibration.back() == '\n' ? "" : "\n");
   if (!out) throw ConfigError(path + ": write error");
 }
 

@@ -145,14 +145,16 @@ HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vi
 }
 
 HandEyeSynthData WriteHandEyeDataset(const std::string& dir, const model::RobotDescription& robot,
-                                     const vision::CameraModel& camera, const HandEyeSynthOptions& o) {
+                                     const vision::CameraModel& camera, const HandEyeSynthOptions& o,
+                                     const std::string& robot_file) {
   const HandEyeSynthData d = MakeHandEyeViews(robot, camera, o);
   io::SequenceMeta meta;
   meta.marker = o.marker;
   meta.camera_rate_hz = 1.0;
-  meta.leg = o.leg;
+  if (!robot_file.empty()) meta.leg = o.leg;
   meta.description = "synthetic hand-eye dataset, seed " + std::to_string(o.seed) + "; truth in truth/extrinsics.yaml";
   io::SequenceWriter writer(dir, meta, camera, std::nullopt);
+  if (!robot_file.empty()) writer.CopyRobotFile(robot_file);
   const MarkerRenderer renderer(camera, vision::MakeMarkerBitmap(o.marker), o.marker.size);
   for (std::size_t k = 0; k < d.views.size(); ++k) {
     const TimeNs t = NsFromSeconds(1.0 + static_cast<double>(k));

@@ -155,7 +155,15 @@ TEST(Intrinsics, RenderedViewsOfEachTargetCalibrateTheCamera) {
     const BoardDetector detector(spec, truth.width, truth.height);
     std::vector<BoardObservation> obs;
     for (const sim::BoardView& v : views) obs.push_back(detector.Detect(v.image));
-    const IntrinsicsResult r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
+    IntrinsicsResult r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
+    if (spec.type == BoardType::kAprilGrid) {
+      // The second pass: tag corners refined through the first calibration's distortion.
+      const double first = r.camera.fx / truth.fx - 1;
+      const BoardDetector second(spec, r.camera);
+      for (std::size_t k = 0; k < views.size(); ++k) obs[k] = second.Detect(views[k].image);
+      r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
+      std::printf("%s: first pass focal error %.3f %%\n", text, 100 * first);
+    }
     const double f_err = std::max(std::abs(r.camera.fx / truth.fx - 1), std::abs(r.camera.fy / truth.fy - 1));
     const double pp_err = std::hypot(r.camera.cx - truth.cx, r.camera.cy - truth.cy);
     std::printf(

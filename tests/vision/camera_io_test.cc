@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "../support/command.h"
@@ -140,6 +141,34 @@ TEST(VispXml, ReadsTheDistortionModelAsPlumbBobK1) {
   EXPECT_DOUBLE_EQ(right.fx, 300.0);
   EXPECT_FALSE(right.HasDistortion());
   EXPECT_EQ(LoadCamera(path).name, "Left");  // .xml dispatch, first camera
+}
+
+// Written through ViSP's own saver, read back through its parser.
+TEST(VispXml, WriteThenReadKeepsThePinholeAndFitsTheRadialTerm) {
+  CameraModel cam = LoadCamera(Path("data/cameras/rpi-v2-640x480.yaml"));
+  // One radial term only: ViSP's kud is then plumb_bob's k1 exactly.
+  cam.distortion = {0.17, 0, 0, 0, 0};
+  const std::string path = test::TempPath("cam_visp.xml");
+  const VispXmlFit exact = SaveVispXml(cam, path);
+  EXPECT_NEAR(exact.kud, 0.17, 1e-9);
+  EXPECT_LT(exact.max_error_kud_px, 1e-6);
+  EXPECT_GT(exact.max_error_kdu_px, 0);  // the inverse of one term is not one term
+  const CameraModel back = LoadVispXml(path);
+  EXPECT_EQ(back.name, cam.name);
+  EXPECT_EQ(back.width, 640);
+  EXPECT_NEAR(back.fx, cam.fx, 1e-6);
+  EXPECT_NEAR(back.cy, cam.cy, 1e-6);
+  EXPECT_NEAR(back.distortion[0], 0.17, 1e-6);
+  // The shipped lens (k1 and k2): the fit is approximate and says how much.
+  cam = LoadCamera(Path("data/cameras/rpi-v2-640x480.yaml"));
+  const VispXmlFit approx = SaveVispXml(cam, path);
+  EXPECT_GT(approx.max_error_kud_px, 0.01);
+  // Checked independently at the image corner: ViSP's model against plumb_bob.
+  const Eigen::Vector2d corner = cam.UndistortToNormalized(Eigen::Vector2d(-0.5, -0.5));
+  const Eigen::Vector2d visp = corner * (1 + approx.kud * corner.squaredNorm());
+  const Eigen::Vector2d plumb = cam.Distort(corner);
+  EXPECT_LE(std::hypot(cam.fx * (visp - plumb).x(), cam.fy * (visp - plumb).y()), approx.max_error_kud_px + 1e-9);
+  EXPECT_NEAR(LoadVispXml(path).distortion[0], approx.kud, 1e-6);
 }
 
 TEST(VispXml, MissingCameraOrFileIsAnError) {

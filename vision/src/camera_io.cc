@@ -134,6 +134,61 @@ CameraModel LoadVispXml(const std::string& path, const std::string& camera_name)
   return cam;
 }
 
+VispXmlFit SaveVispXml(const CameraModel& camera, const std::string& path) {
+  camera.Validate(path);
+  VispXmlFit fit;
+  internal::VispCameraXml xml;
+  xml.name = camera.name;
+  xml.width = static_cast<unsigned>(camera.width);
+  xml.height = static_cast<unsigned>(camera.height);
+  xml.px = camera.fx;
+  xml.py = camera.fy;
+  xml.u0 = camera.cx;
+  xml.v0 = camera.cy;
+  xml.has_distortion = camera.HasDistortion();
+  if (xml.has_distortion) {
+    // Pixels on a grid over the image: their undistorted normalized
+    // coordinates (exact inverse), and the distorted ones (K^-1 only).
+    std::vector<Eigen::Vector2d> pixels, undistorted;
+    constexpr int kSteps = 24;
+    for (int j = 0; j <= kSteps; ++j) {
+      for (int i = 0; i <= kSteps; ++i) {
+        pixels.emplace_back(-0.5 + camera.width * i / double(kSteps), -0.5 + camera.height * j / double(kSteps));
+      }
+    }
+    undistorted.resize(pixels.size());
+    camera.UndistortToNormalized(pixels, undistorted);
+    double num_ud = 0, den_ud = 0, num_du = 0, den_du = 0;
+    std::vector<Eigen::Vector2d> distorted(pixels.size());
+    for (std::size_t k = 0; k < pixels.size(); ++k) {
+      const Eigen::Vector2d& xu = undistorted[k];
+      const Eigen::Vector2d xd((pixels[k].x() - camera.cx) / camera.fx, (pixels[k].y() - camera.cy) / camera.fy);
+      distorted[k] = xd;
+      const Eigen::Vector2d a = xu * xu.squaredNorm();  // kud's regressor: xd = xu + kud a
+      num_ud += a.dot(xd - xu);
+      den_ud += a.squaredNorm();
+      const Eigen::Vector2d b = xd * xd.squaredNorm();  // kdu's: xu = xd + kdu b
+      num_du += b.dot(xu - xd);
+      den_du += b.squaredNorm();
+    }
+    fit.kud = den_ud > 0 ? num_ud / den_ud : 0;
+    fit.kdu = den_du > 0 ? num_du / den_du : 0;
+    for (std::size_t k = 0; k < pixels.size(); ++k) {
+      const Eigen::Vector2d& xu = undistorted[k];
+      const Eigen::Vector2d& xd = distorted[k];
+      const Eigen::Vector2d e_ud = xu * (1 + fit.kud * xu.squaredNorm()) - xd;
+      const Eigen::Vector2d e_du = xd * (1 + fit.kdu * xd.squaredNorm()) - xu;
+      fit.max_error_kud_px = std::max(fit.max_error_kud_px, std::hypot(camera.fx * e_ud.x(), camera.fy * e_ud.y()));
+      fit.max_error_kdu_px = std::max(fit.max_error_kdu_px, std::hypot(camera.fx * e_du.x(), camera.fy * e_du.y()));
+    }
+    xml.kud = fit.kud;
+    xml.kdu = fit.kdu;
+  }
+  std::string error;
+  if (!internal::WriteVispCameraXml(path, xml, error)) throw ConfigError(path + ": " + error);
+  return fit;
+}
+
 CameraModel LoadCamera(const std::string& path) {
   if (EndsWith(path, ".yaml") || EndsWith(path, ".yml")) return LoadCameraInfoYaml(path);
   if (EndsWith(path, ".xml")) return LoadVispXml(path);

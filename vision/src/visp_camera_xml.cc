@@ -4,6 +4,7 @@
 #include <visp3/core/vpCameraParameters.h>
 #include <visp3/core/vpXmlParserCamera.h>
 
+#include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -76,6 +77,27 @@ bool ReadVispCameraXml(const std::string& path, const std::string& requested_nam
   out.u0 = cam.get_u0();
   out.v0 = cam.get_v0();
   out.kud = out.has_distortion ? cam.get_kud() : 0.0;
+  return true;
+}
+
+bool WriteVispCameraXml(const std::string& path, const VispCameraXml& c, std::string& error) {
+  SilenceStdout silence;
+  std::remove(path.c_str());  // save() appends to an existing file
+  vpXmlParserCamera parser;
+  vpCameraParameters plain;
+  plain.initPersProjWithoutDistortion(c.px, c.py, c.u0, c.v0);
+  if (parser.save(plain, path, c.name, c.width, c.height) != vpXmlParserCamera::SEQUENCE_OK) {
+    error = "ViSP could not write the file";
+    return false;
+  }
+  if (c.has_distortion) {
+    vpCameraParameters dist;
+    dist.initPersProjWithDistortion(c.px, c.py, c.u0, c.v0, c.kud, c.kdu);
+    if (parser.save(dist, path, c.name, c.width, c.height) != vpXmlParserCamera::SEQUENCE_OK) {
+      error = "ViSP could not write the model with distortion";
+      return false;
+    }
+  }
   return true;
 }
 

@@ -15,9 +15,14 @@ struct VispCameraXml {
   double px = 0.0, py = 0.0, u0 = 0.0, v0 = 0.0;
   bool has_distortion = false;
   double kud = 0.0;  // undistorted -> distorted radial coefficient
+  double kdu = 0.0;  // distorted -> undistorted (written only)
 };
 
 // False with `error` set when no perspective model can be read.
+// Writes both of ViSP's perspective models (without and with distortion)
+// through vpXmlParserCamera::save. False with `error` set on failure.
+bool WriteVispCameraXml(const std::string& path, const VispCameraXml& camera, std::string& error);
+
 bool ReadVispCameraXml(const std::string& path, const std::string& camera_name, VispCameraXml& out, std::string& error);
 
 }  // namespace fpr::vision::internal

@@ -79,6 +79,11 @@ class BoardDetector {
   // The image size fixes nothing but the AprilTag refinement's camera (a
   // pinhole guess: its corner refinement fits edges locally).
   BoardDetector(BoardSpec spec, int width, int height);
+  // With a camera (a first calibration), the AprilTag grid's corner
+  // refinement fits the tags' edges as the straight lines they are after
+  // undistortion; without, lens curvature over a tag biases them (a second
+  // pass of detection and calibration removes most of that bias).
+  BoardDetector(BoardSpec spec, const vision::CameraModel& camera);
   ~BoardDetector();
   BoardDetector(const BoardDetector&) = delete;
   BoardDetector& operator=(const BoardDetector&) = delete;

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -63,6 +64,8 @@ struct HandEyeOptions {
   double min_pair_deg = 2.0;
   double min_informative_pair_fraction = 0.2;
   bool allow_degenerate = false;  // solve anyway (tests of the closed form's failure)
+  // Called after each iteration of the refinement (progress display).
+  std::function<void(int iteration, double cost)> on_iteration;
 };
 
 // What the views' relative motions X_BP say about the data's sufficiency.
@@ -115,6 +118,13 @@ struct HandEyeResult {
 // DegenerateMotionError on degenerate motions (unless allowed).
 HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
                                std::span<const HandEyeView> views, const HandEyeOptions& options = {});
+
+// What the result's uncertainty says, one line per transform: its 1-sigma
+// position and rotation (largest direction), against a target; when above it,
+// the data that would reach it (views scale the sigma as 1/sqrt(n); a weak
+// rotation axis names the turns to add).
+std::vector<std::string> HandEyeAdvice(const HandEyeResult& result, double target_position_m = 0.003,
+                                       double target_rotation_deg = 0.2);
 
 // The reprojection of view v's corners by a solution (px), for checks.
 vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, double marker_size,

@@ -62,4 +62,10 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
                                      std::span<const BoardObservation> views, std::span<const std::string> names,
                                      const IntrinsicsOptions& options = {});
 
+// A view's reprojection RMS (px) with given intrinsics: the board's pose by
+// PnP (OpenCV's iterative solver), then its points projected back. For
+// checking an old calibration on new views. Throws std::invalid_argument
+// with fewer than 4 points.
+double BoardViewResidualRms(const vision::CameraModel& camera, const BoardSpec& board, const BoardObservation& view);
+
 }  // namespace fpr::calib

@@ -18,8 +18,10 @@ struct Extrinsics {
 
 // Throws ConfigError naming the file, line and key.
 Extrinsics LoadExtrinsics(const std::string& path);
-// Throws ConfigError when the file cannot be written.
-void SaveExtrinsics(const Extrinsics& extrinsics, const std::string& path);
+// Throws ConfigError when the file cannot be written. `calibration`, when
+// not empty, is written under a `calibration:` key as given (YAML lines, each
+// indented by two spaces): the residuals and covariances of a calibration.
+void SaveExtrinsics(const Extrinsics& extrinsics, const std::string& path, const std::string& calibration = "");
 
 // {p: [..], q: [qw, qx, qy, qz]}: q must be non-zero (it is normalized).
 Pose PoseFromNode(const ConfigNode& node);

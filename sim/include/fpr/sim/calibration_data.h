@@ -90,7 +90,9 @@ HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vi
 // images, mocap.csv with the noisy poses at the image stamps, one view a
 // second) and writes the truth to DIR/truth/extrinsics.yaml, outside what the
 // calibration reads. Returns the data.
+// `robot_file`, when given, is copied in as robot.yaml (and meta.yaml names the leg).
 HandEyeSynthData WriteHandEyeDataset(const std::string& dir, const model::RobotDescription& robot,
-                                     const vision::CameraModel& camera, const HandEyeSynthOptions& options);
+                                     const vision::CameraModel& camera, const HandEyeSynthOptions& options,
+                                     const std::string& robot_file = "");
 
 }  // namespace fpr::sim

@@ -25,6 +25,17 @@ std::string CameraInfoToYaml(const CameraModel& camera);
 // Kannala-Brandt models are rejected (not plumb_bob).
 CameraModel LoadVispXml(const std::string& path, const std::string& camera_name = "");
 
+// Writes ViSP camera XML, both perspective models. ViSP's distortion has one
+// radial term each way (u = u0 + px x (1 + kud r^2) from undistorted x, and
+// kdu for the inverse), plumb_bob has five: kud and kdu are least-squares
+// fits over the image, and the largest pixel error of each fit is returned
+// (0 without distortion). Throws ConfigError if the file cannot be written.
+struct VispXmlFit {
+  double kud = 0, kdu = 0;
+  double max_error_kud_px = 0, max_error_kdu_px = 0;
+};
+VispXmlFit SaveVispXml(const CameraModel& camera, const std::string& path);
+
 // By extension: .yaml / .yml -> camera_info, .xml -> ViSP.
 CameraModel LoadCamera(const std::string& path);
 

@@ -1,0 +1,591 @@
+// fpr-calibrate: the calibration wizard a lab runs once per drone.
+//
+//   intrinsics  board views (folder, files, video or camera) -> camera_info YAML (+ ViSP XML)
+//   handeye     hand-eye dataset (images + mocap.csv)        -> extrinsics.yaml (X_BC, X_PM)
+//   synth       synthetic board views or hand-eye datasets with a known truth
+//   check       an old calibration against a dataset: reprojection residuals
+//
+// Bad input ends with a one-line reason on stderr and exit code 2; the
+// calibrations write nothing when they fail.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "data_path.h"
+#include "fpr/calib/board.h"
+#include "fpr/calib/hand_eye.h"
+#include "fpr/calib/intrinsics.h"
+#include "fpr/common/config.h"
+#include "fpr/io/csv.h"
+#include "fpr/io/extrinsics.h"
+#include "fpr/io/image_source.h"
+#include "fpr/io/sequence.h"
+#include "fpr/model/robot_description.h"
+#include "fpr/sim/calibration_data.h"
+#include "fpr/vision/camera_io.h"
+#include "fpr/vision/marker.h"
+#include "fpr/vision/marker_detector.h"
+
+namespace {
+
+using namespace fpr;
+namespace fs = std::filesystem;
+constexpr double kDeg = std::numbers::pi / 180;
+
+// A progress bar on stderr when it is a terminal, else one line at the end.
+class Progress {
+ public:
+  Progress(std::string label, int total, bool quiet)
+      : label_(std::move(label)), total_(total), tty_(!quiet && isatty(2)), quiet_(quiet) {}
+  void Step(int done, const std::string& note = "") {
+    if (!tty_) return;
+    const int width = 30;
+    const int filled = total_ > 0 ? std::min(width, width * done / total_) : width;
+    std::fprintf(stderr, "\r%s [%s%s] %d/%d %s\033[K", label_.c_str(), std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), done, total_, note.c_str());
+  }
+  void Done(const std::string& summary) {
+    if (quiet_) return;
+    if (tty_) std::fprintf(stderr, "\r\033[K");
+    std::fprintf(stderr, "%s: %s\n", label_.c_str(), summary.c_str());
+  }
+
+ private:
+  std::string label_;
+  int total_;
+  bool tty_, quiet_;
+};
+
+std::string Fmt(const char* format, ...) __attribute__((format(printf, 1, 2)));
+std::string Fmt(const char* format, ...) {
+  char buf[1024];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(buf, sizeof buf, format, args);
+  va_end(args);
+  return buf;
+}
+
+void WriteText(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  if (!out) throw ConfigError(path + ": cannot write");
+  out << text;
+  if (!out) throw ConfigError(path + ": write error");
+}
+
+std::string YamlList(const double* v, int n) {
+  std::string s = "[";
+  for (int i = 0; i < n; ++i) s += (i ? ", " : "") + io::CsvWriter::Num(v[i]);
+  return s + "]";
+}
+
+std::string YamlQuoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += (c == '"' || c == '\\') ? std::string("\\") + c : std::string(1, c);
+  return out + "\"";
+}
+
+// ---------------------------------------------------------------- intrinsics
+
+struct IntrinsicsArgs {
+  std::string board, folder, video, device, out, visp_xml, report, name = "camera";
+  std::vector<std::string> images;
+  int every = 1, max_views = 60, device_frames = 400;
+  bool fit_k3 = false, quiet = false, live = false;
+};
+
+std::string IntrinsicsReport(const calib::BoardSpec& board, const calib::IntrinsicsResult& r) {
+  const vision::CameraModel& c = r.camera;
+  std::string s = "# Camera intrinsics\n\n";
+  s += "Board `" + board.text + "`; " + std::to_string(r.used_views) + " of " + std::to_string(r.views.size()) +
+       " views used.\n\n";
+  s += "| parameter | value | 1-sigma |\n|---|---|---|\n";
+  const char* names[9] = {"fx (px)", "fy (px)", "cx (px)", "cy (px)", "k1", "k2", "p1", "p2", "k3"};
+  const double values[9] = {
+      c.fx, c.fy, c.cx, c.cy, c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.distortion[4]};
+  for (int i = 0; i < 9; ++i) {
+    s += Fmt("| %s | %.6g | %.3g |\n", names[i], values[i], r.std_dev[static_cast<std::size_t>(i)]);
+  }
+  s +=
+      Fmt("\nGlobal reprojection RMS %.3f px. Image coverage %.0f %% of %dx%d cells; largest tilts %.0f deg about the "
+          "image's horizontal axis, %.0f deg about its vertical axis.\n\n",
+          r.rms_px, 100 * r.coverage, r.coverage_map.cols, r.coverage_map.rows, r.max_tilt_deg.x(), r.max_tilt_deg.y());
+  s += "Coverage (points per cell, image top at the top):\n\n```\n";
+  for (int row = 0; row < r.coverage_map.rows; ++row) {
+    for (int col = 0; col < r.coverage_map.cols; ++col) s += Fmt("%5d", r.coverage_map.at<int>(row, col));
+    s += "\n";
+  }
+  s += "```\n\n| view | used | points | rms (px) | sharpness | tilt x, y (deg) | reason "
+       "|\n|---|---|---|---|---|---|---|\n";
+  for (const calib::ViewReport& v : r.views) {
+    s += Fmt("| %s | %s | %d | %.3f | %.0f | %.0f, %.0f | %s |\n", v.name.c_str(), v.used ? "yes" : "no", v.points,
+             v.rms_px, v.sharpness, v.tilt_deg.x(), v.tilt_deg.y(), v.reason.c_str());
+  }
+  if (!r.warnings.empty()) {
+    s += "\n## Warnings\n\n";
+    for (const std::string& w : r.warnings) s += "- " + w + "\n";
+  }
+  return s;
+}
+
+int RunIntrinsics(const IntrinsicsArgs& a) {
+  const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
+  std::unique_ptr<io::ImageSource> source;
+  if (!a.folder.empty()) {
+    source = io::OpenFolderSource(a.folder, 1.0);
+  } else if (!a.video.empty()) {
+    source = io::OpenVideoSource(a.video);
+  } else if (!a.device.empty()) {
+    source = io::OpenV4l2Source(a.device, 640, 480, 30);
+  } else if (!a.images.empty()) {
+    source = io::OpenFileListSource(a.images, 1.0);
+  } else {
+    throw ConfigError("no input: give --folder, --video, --device or image files");
+  }
+  std::vector<calib::BoardObservation> views;
+  std::vector<std::string> names;
+  std::vector<cv::Mat> kept;  // the images, for the AprilTag grid's second pass
+  std::optional<calib::BoardDetector> detector;
+  int width = 0, height = 0, found = 0, read = 0;
+  io::StampedImage frame;
+  Progress progress("detecting " + board.text, a.images.empty() ? 0 : static_cast<int>(a.images.size()), a.quiet);
+  for (int k = 0; source->Next(frame); ++k) {
+    if (!a.device.empty() && k >= a.device_frames) break;
+    if (k % a.every != 0) continue;
+    if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
+    if (width == 0) {
+      width = frame.gray.cols;
+      height = frame.gray.rows;
+      detector.emplace(board, width, height);
+    } else if (frame.gray.cols != width || frame.gray.rows != height) {
+      throw ConfigError(Fmt("%s: image is %dx%d but the first was %dx%d (one camera, one size)", frame.name.c_str(),
+                            frame.gray.cols, frame.gray.rows, width, height));
+    }
+    views.push_back(detector->Detect(frame.gray));
+    names.push_back(frame.name);
+    kept.push_back(board.type == calib::BoardType::kAprilGrid && views.back().found ? frame.gray.clone() : cv::Mat());
+    found += views.back().found;
+    progress.Step(++read, Fmt("board in %d", found));
+    if (found >= a.max_views) break;
+  }
+  if (views.empty()) throw ConfigError(source->Describe() + ": no images");
+  progress.Done(Fmt("board in %d of %d images", found, read));
+  calib::IntrinsicsOptions o;
+  o.fix_k3 = !a.fit_k3;
+  calib::IntrinsicsResult r = calib::CalibrateIntrinsics(board, width, height, views, names, o);
+  if (board.type == calib::BoardType::kAprilGrid) {
+    // Second pass: the tags' edges are straight only after undistortion;
+    // refined through the first calibration, the corners lose the lens's
+    // bias (calib_intrinsics_test: focal error 0.12 % -> 0.01 %).
+    const calib::BoardDetector second(board, r.camera);
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      if (!kept[k].empty()) views[k] = second.Detect(kept[k]);
+    }
+    r = calib::CalibrateIntrinsics(board, width, height, views, names, o);
+  }
+  r.camera.name = a.name;
+  const std::string report = IntrinsicsReport(board, r);
+  vision::SaveCameraInfoYaml(r.camera, a.out);
+  std::printf("%s\n", report.c_str());
+  if (!a.visp_xml.empty()) {
+    const vision::VispXmlFit fit = vision::SaveVispXml(r.camera, a.visp_xml);
+    std::printf("ViSP XML %s: one radial term each way, kud %.5f (largest error %.3f px), kdu %.5f (%.3f px)\n",
+                a.visp_xml.c_str(), fit.kud, fit.max_error_kud_px, fit.kdu, fit.max_error_kdu_px);
+  }
+  if (!a.report.empty()) WriteText(a.report, report);
+  std::printf("wrote %s\n", a.out.c_str());
+  return 0;
+}
+
+// ------------------------------------------------------------------ handeye
+
+struct MarkerArgs {
+  std::string camera, family, dictionary;
+  double size = 0;
+  int id = -1;
+};
+
+// The marker options with the dataset's meta.yaml as defaults.
+void FillMarker(MarkerArgs& m, const io::SequenceDataset& d, vision::CameraModel& camera) {
+  const vision::MarkerSpec& spec = d.meta().marker;
+  if (m.family.empty()) {
+    m.family = spec.family;
+    if (m.dictionary.empty()) m.dictionary = spec.dictionary_file;
+  }
+  if (m.size == 0) m.size = spec.size;
+  if (m.id < 0) m.id = spec.id;
+  camera = m.camera.empty() ? d.camera() : vision::LoadCamera(m.camera);
+  if (camera.width <= 0) throw ConfigError(d.dir() + ": no camera (give --camera)");
+}
+
+struct DatasetViews {
+  std::vector<calib::HandEyeView> views;
+  std::vector<std::string> names;
+  int images = 0;
+};
+
+// Detects the marker in every image and pairs it with the motion capture at
+// the image's stamp.
+DatasetViews ReadHandEyeViews(const io::SequenceDataset& d, const vision::CameraModel& camera, const MarkerArgs& m,
+                              bool quiet) {
+  if (d.mocap().empty()) throw ConfigError(d.dir() + "/mocap.csv: missing (a hand-eye dataset needs X_WB and X_WP)");
+  int unmatched = 0;
+  std::string first_unmatched;
+  for (const io::SequenceFrame& f : d.frames()) {
+    if (!d.MocapAt(f.t_ns)) {
+      if (unmatched++ == 0) first_unmatched = f.file;
+    }
+  }
+  if (unmatched > 0) {
+    throw ConfigError(
+        Fmt("%s/mocap.csv: %d of %zu images have no motion-capture pose at their stamp (first: %s; mocap "
+            "covers %.3f-%.3f s)",
+            d.dir().c_str(), unmatched, d.frames().size(), first_unmatched.c_str(),
+            SecondsFromNs(d.mocap().front().t_ns), SecondsFromNs(d.mocap().back().t_ns)));
+  }
+  vision::DetectorOptions o;
+  o.dictionary_file = m.dictionary;
+  const auto detector = vision::MarkerDetector::Create(m.family, camera, o);
+  DatasetViews out;
+  const auto source = io::OpenSequenceSource(d);
+  io::StampedImage frame;
+  Progress progress("detecting the marker", static_cast<int>(d.frames().size()), quiet);
+  while (source->Next(frame)) {
+    ++out.images;
+    if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
+    if (frame.gray.cols != camera.width || frame.gray.rows != camera.height) {
+      throw ConfigError(Fmt("%s: image is %dx%d but the camera is %dx%d", frame.name.c_str(), frame.gray.cols,
+                            frame.gray.rows, camera.width, camera.height));
+    }
+    for (const vision::MarkerDetection& det : detector->Detect(frame.gray)) {
+      if (det.id != m.id) continue;
+      const io::MocapSample s = *d.MocapAt(frame.t_ns);
+      calib::HandEyeView v;
+      v.X_WB = s.X_WB;
+      v.X_WP = s.X_WP;
+      v.corners = det.corners;
+      out.views.push_back(v);
+      out.names.push_back(frame.name);
+      break;
+    }
+    progress.Step(out.images, Fmt("marker in %zu", out.views.size()));
+  }
+  progress.Done(Fmt("marker %s id %d in %zu of %d images", m.family.c_str(), m.id, out.views.size(), out.images));
+  return out;
+}
+
+struct HandEyeArgs {
+  MarkerArgs marker;
+  std::string dataset, out, report;
+  double corner_sigma_px = 0.1, mocap_mm = 0.5, mocap_deg = 0.05;
+  bool allow_degenerate = false, quiet = false;
+};
+
+std::string CalibrationYaml(const calib::HandEyeResult& r, const HandEyeArgs& a, int images) {
+  std::string s;
+  s += "  method: shah-closed-form+ceres-joint-reprojection\n";
+  s += Fmt("  images: %d\n  views: %d\n", images, r.views);
+  s += "  reprojection_rms_px: " + io::CsvWriter::Num(r.refined.reprojection_rms_px) + "\n";
+  s += "  closed_form_reprojection_rms_px: " + io::CsvWriter::Num(r.closed_form.reprojection_rms_px) + "\n";
+  s += "  assumed: {corner_sigma_px: " + io::CsvWriter::Num(a.corner_sigma_px) +
+       ", mocap_position_sigma_m: " + io::CsvWriter::Num(a.mocap_mm * 1e-3) +
+       ", mocap_rotation_sigma_deg: " + io::CsvWriter::Num(a.mocap_deg) + "}\n";
+  s += "  rotation_spread_deg: " + YamlList(r.motions.spread_deg.data(), 3) + "\n";
+  s += "  # 6x6 covariances of [dp (m), dtheta (rad)], row-major; R = exp([dtheta]x) R_hat (left, in B / in P)\n";
+  s += "  covariance_BC: " + YamlList(r.refined.covariance_BC.data(), 36) + "\n";
+  s += "  covariance_PM: " + YamlList(r.refined.covariance_PM.data(), 36) + "\n";
+  s += "  closed_form: {X_BC: " + io::PoseToYaml(r.closed_form.X_BC) + ", X_PM: " + io::PoseToYaml(r.closed_form.X_PM) +
+       "}\n";
+  if (!r.motions.warnings.empty()) {
+    s += "  warnings:\n";
+    for (const std::string& w : r.motions.warnings) s += "    - " + YamlQuoted(w) + "\n";
+  }
+  return s;
+}
+
+int RunHandEye(HandEyeArgs a) {
+  const io::SequenceDataset d = io::SequenceDataset::Open(a.dataset);
+  vision::CameraModel camera;
+  FillMarker(a.marker, d, camera);
+  const DatasetViews data = ReadHandEyeViews(d, camera, a.marker, a.quiet);
+  calib::HandEyeOptions o;
+  o.corner_sigma_px = a.corner_sigma_px;
+  o.mocap_position_sigma_m = a.mocap_mm * 1e-3;
+  o.mocap_rotation_sigma_rad = a.mocap_deg * kDeg;
+  o.allow_degenerate = a.allow_degenerate;
+  Progress progress("refining X_BC and X_PM", o.max_iterations, a.quiet);
+  o.on_iteration = [&](int it, double cost) { progress.Step(it, Fmt("cost %.4g", cost)); };
+  const calib::HandEyeResult r = calib::CalibrateHandEye(camera, a.marker.size, data.views, o);
+  progress.Done(r.converged ? "converged" : "stopped before convergence");
+
+  std::string report = "# Hand-eye calibration\n\n";
+  report += Fmt("Dataset `%s`: marker in %zu of %d images, %d views with a trusted pose.\n\n", a.dataset.c_str(),
+                data.views.size(), data.images, r.views);
+  const auto pose_line = [](const char* name, const Pose& X) {
+    const PositionQuaternion pq = ToPositionQuaternion(X);
+    const Eigen::Vector3d rpy = RollPitchYawFromRotation(X.linear()) / kDeg;
+    return Fmt("| %s | %.4f, %.4f, %.4f | %.2f, %.2f, %.2f |\n", name, pq.p.x(), pq.p.y(), pq.p.z(), rpy.x(), rpy.y(),
+               rpy.z());
+  };
+  report += "| transform | p (m) | roll, pitch, yaw (deg) |\n|---|---|---|\n";
+  report += pose_line("X_BC", r.refined.X_BC) + pose_line("X_PM", r.refined.X_PM);
+  report += pose_line("X_BC (Shah)", r.closed_form.X_BC) + pose_line("X_PM (Shah)", r.closed_form.X_PM);
+  report +=
+      Fmt("\nReprojection RMS %.3f px refined, %.3f px closed form (assumed corner noise %.2f px, motion capture "
+          "%.2f mm / %.3f deg).\n",
+          r.refined.reprojection_rms_px, r.closed_form.reprojection_rms_px, a.corner_sigma_px, a.mocap_mm, a.mocap_deg);
+  report += Fmt("Rotation diversity of X_BP: %.1f, %.1f, %.1f deg rms about its principal axes.\n\n",
+                r.motions.spread_deg(0), r.motions.spread_deg(1), r.motions.spread_deg(2));
+  report += "## Uncertainty\n\n";
+  for (const std::string& line : calib::HandEyeAdvice(r)) report += "- " + line + "\n";
+  if (!r.motions.warnings.empty()) {
+    report += "\n## Warnings\n\n";
+    for (const std::string& w : r.motions.warnings) report += "- " + w + "\n";
+  }
+  if (!r.converged) report += "\nThe refinement stopped before converging: treat the result with care.\n";
+  io::SaveExtrinsics({r.refined.X_BC, r.refined.X_PM}, a.out, CalibrationYaml(r, a, data.images));
+  if (!a.report.empty()) WriteText(a.report, report);
+  std::printf("%s\nwrote %s\n", report.c_str(), a.out.c_str());
+  return 0;
+}
+
+// -------------------------------------------------------------------- check
+
+struct CheckArgs {
+  MarkerArgs marker;
+  std::string dataset, extrinsics, board, folder;
+  bool quiet = false;
+};
+
+int RunCheck(CheckArgs a) {
+  if (!a.board.empty()) {
+    // Intrinsics: each view's board pose by PnP with the given camera, then its residuals.
+    if (a.folder.empty() || a.marker.camera.empty()) throw ConfigError("check --board needs --folder and --camera");
+    const vision::CameraModel camera = vision::LoadCamera(a.marker.camera);
+    const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
+    const calib::BoardDetector detector(board, camera.width, camera.height);
+    const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
+    const auto source = io::OpenFolderSource(a.folder, 1.0);
+    io::StampedImage frame;
+    double sq = 0;
+    int n = 0, views = 0, images = 0;
+    while (source->Next(frame)) {
+      ++images;
+      if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
+      if (frame.gray.cols != camera.width || frame.gray.rows != camera.height) {
+        throw ConfigError(Fmt("%s: image is %dx%d but the camera is %dx%d", frame.name.c_str(), frame.gray.cols,
+                              frame.gray.rows, camera.width, camera.height));
+      }
+      const calib::BoardObservation obs = detector.Detect(frame.gray);
+      if (!obs.found || obs.ids.size() < 6) {
+        std::printf("%s: board not found\n", frame.name.c_str());
+        continue;
+      }
+      const double rms = calib::BoardViewResidualRms(camera, board, obs);
+      std::printf("%s: %zu points, rms %.3f px\n", frame.name.c_str(), obs.ids.size(), rms);
+      sq += rms * rms * static_cast<double>(obs.ids.size());
+      n += static_cast<int>(obs.ids.size());
+      ++views;
+    }
+    if (views == 0) throw ConfigError(a.folder + ": the board is in none of the " + std::to_string(images) + " images");
+    std::printf("%s: board in %d of %d images, reprojection rms %.3f px with %s\n", a.folder.c_str(), views, images,
+                std::sqrt(sq / n), a.marker.camera.c_str());
+    return 0;
+  }
+  if (a.dataset.empty()) throw ConfigError("check needs --dataset (hand-eye) or --board with --folder (intrinsics)");
+  const io::SequenceDataset d = io::SequenceDataset::Open(a.dataset);
+  vision::CameraModel camera;
+  FillMarker(a.marker, d, camera);
+  const std::string ext_path = a.extrinsics.empty() ? a.dataset + "/extrinsics.yaml" : a.extrinsics;
+  if (!fs::exists(ext_path)) throw ConfigError(ext_path + ": no such file (give --extrinsics)");
+  const io::Extrinsics e = io::LoadExtrinsics(ext_path);
+  const DatasetViews data = ReadHandEyeViews(d, camera, a.marker, a.quiet);
+  if (data.views.empty()) throw ConfigError(a.dataset + ": the marker is in none of the images");
+  double sq = 0, worst = 0;
+  for (std::size_t k = 0; k < data.views.size(); ++k) {
+    const vision::MarkerCorners c = calib::ProjectMarkerCorners(camera, a.marker.size, data.views[k], e.X_BC, e.X_PM);
+    double v = 0;
+    for (int j = 0; j < 4; ++j) v += (c[j] - data.views[k].corners[j]).squaredNorm();
+    sq += v;
+    worst = std::max(worst, std::sqrt(v / 4));
+    std::printf("%s: rms %.3f px\n", data.names[k].c_str(), std::sqrt(v / 4));
+  }
+  std::printf("%s: %zu views, reprojection rms %.3f px (worst view %.3f px) with %s\n", a.dataset.c_str(),
+              data.views.size(), std::sqrt(sq / (4.0 * static_cast<double>(data.views.size()))), worst,
+              ext_path.c_str());
+  return 0;
+}
+
+// -------------------------------------------------------------------- synth
+
+struct SynthArgs {
+  std::string out, board, camera = "rpi-v2-640x480", robot = "ls2n-fpr", family = "aruco:ARUCO_MIP_36h12";
+  int views = 0, leg = 0;
+  std::uint64_t seed = 1;
+  double noise = 2.0, size = 0.109, turn_deg = 20, mocap_mm = 0.5, mocap_deg = 0.05;
+};
+
+int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
+  const vision::CameraModel camera = vision::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
+  const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
+  sim::BoardViewsOptions o;
+  o.views = a.views > 0 ? a.views : 20;
+  o.seed = a.seed;
+  o.render.noise_sigma = a.noise;
+  if (fs::exists(a.out + "/images")) throw ConfigError(a.out + "/images: exists (nothing is overwritten)");
+  fs::create_directories(a.out + "/images");
+  fs::create_directories(a.out + "/truth");
+  const std::vector<sim::BoardView> views = sim::MakeBoardViews(camera, board, o);
+  io::CsvWriter poses(a.out + "/truth/poses.csv", {"file", "px", "py", "pz", "qw", "qx", "qy", "qz"});
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    const std::string name = Fmt("view_%03zu.png", k);
+    if (!cv::imwrite(a.out + "/images/" + name, views[k].image))
+      throw ConfigError(a.out + "/images/" + name + ": cannot write");
+    const PositionQuaternion pq = ToPositionQuaternion(views[k].X_CG);
+    poses.Row({name, io::CsvWriter::Num(pq.p.x()), io::CsvWriter::Num(pq.p.y()), io::CsvWriter::Num(pq.p.z()),
+               io::CsvWriter::Num(pq.q.w()), io::CsvWriter::Num(pq.q.x()), io::CsvWriter::Num(pq.q.y()),
+               io::CsvWriter::Num(pq.q.z())});
+  }
+  vision::SaveCameraInfoYaml(camera, a.out + "/truth/camera.yaml");
+  WriteText(a.out + "/truth/board.txt", board.text + "\n");
+  std::printf("wrote %zu views of %s to %s/images (truth: %s/truth/camera.yaml, poses.csv = X_CG)\n", views.size(),
+              board.text.c_str(), a.out.c_str(), a.out.c_str());
+  return 0;
+}
+
+int RunSynthHandEye(const SynthArgs& a, const char* argv0) {
+  const vision::CameraModel camera = vision::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
+  const std::string robot_file = apps::ResolveData(a.robot, "robots", "robot", argv0);
+  const model::RobotDescription robot = model::LoadRobotDescription(robot_file);
+  sim::HandEyeSynthOptions o;
+  o.marker.family = a.family;
+  o.marker.size = a.size;
+  o.leg = a.leg;
+  o.views = a.views > 0 ? a.views : 100;
+  o.seed = a.seed;
+  o.turn_deg = a.turn_deg;
+  o.mocap_position_sigma_m = a.mocap_mm * 1e-3;
+  o.mocap_rotation_sigma_deg = a.mocap_deg;
+  o.render.noise_sigma = a.noise;
+  const sim::HandEyeSynthData d = sim::WriteHandEyeDataset(a.out, robot, camera, o, robot_file);
+  std::printf("wrote a hand-eye dataset of %zu views to %s (truth: %s/truth/extrinsics.yaml)\n", d.views.size(),
+              a.out.c_str(), a.out.c_str());
+  return 0;
+}
+
+void AddMarkerOptions(CLI::App* app, MarkerArgs& m) {
+  app->add_option("--camera", m.camera, "camera intrinsics, camera_info .yaml or ViSP .xml (default: the dataset's)");
+  app->add_option("--marker", m.family, "marker family as in fpr-detect (default: the dataset's meta.yaml)");
+  app->add_option("--size", m.size, "side of the marker's black square, m (default: meta.yaml)")
+      ->check(CLI::PositiveNumber);
+  app->add_option("--id", m.id, "marker id (default: meta.yaml)")->check(CLI::NonNegativeNumber);
+  app->add_option("--dictionary", m.dictionary, "ArUco dictionary file (OpenCV readDictionary YAML)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "The calibration wizard: camera intrinsics, and the camera-in-body X_BC and marker-in-platform X_PM "
+      "transforms of each quadrotor (hand-eye).",
+      "fpr-calibrate"};
+  app.require_subcommand(1);
+  const std::string board_help =
+      "calibration target: chessboard:COLSxROWS:SQUARE (inner corners), charuco:COLSxROWS:SQUARE:MARKER[:DICT], "
+      "aprilgrid:COLSxROWS:TAG[:SPACING[:FAMILY]] (Kalibr's layout), circles:COLSxROWS:SPACING; sizes in metres";
+
+  IntrinsicsArgs ia;
+  CLI::App* intr = app.add_subcommand("intrinsics", "camera intrinsics (pinhole + plumb_bob) from views of a board");
+  intr->add_option("--board", ia.board, board_help)->required();
+  auto* f1 = intr->add_option("--folder", ia.folder, "every image of a folder, in name order");
+  auto* f2 = intr->add_option("--video", ia.video, "a video file");
+  auto* f3 = intr->add_option("--device", ia.device, "a V4L2 camera, e.g. /dev/video0");
+  auto* f4 = intr->add_option("images", ia.images, "image files");
+  for (auto* x : {f1, f2, f3, f4}) {
+    for (auto* y : {f1, f2, f3, f4}) {
+      if (x != y) x->excludes(y);
+    }
+  }
+  intr->add_option("--every", ia.every, "take one frame in this many (videos)")->check(CLI::PositiveNumber);
+  intr->add_option("--max-views", ia.max_views, "stop after this many views with the board")
+      ->check(CLI::PositiveNumber);
+  intr->add_option("--frames", ia.device_frames, "frames to read from --device")->check(CLI::PositiveNumber);
+  intr->add_option("--out", ia.out, "camera_info YAML to write")->required();
+  intr->add_option("--visp-xml", ia.visp_xml, "also write ViSP camera XML");
+  intr->add_option("--report", ia.report, "also write the report (Markdown) to this file");
+  intr->add_option("--name", ia.name, "camera_name in the output");
+  intr->add_flag("--fit-k3", ia.fit_k3, "estimate k3 too (wide lenses; it over-fits narrow ones)");
+  intr->add_flag("--quiet", ia.quiet, "no progress on stderr");
+
+  HandEyeArgs ha;
+  CLI::App* he = app.add_subcommand("handeye", "X_BC and X_PM from a hand-eye dataset (images + mocap.csv)");
+  he->add_option("--dataset", ha.dataset, "hand-eye dataset folder (DESIGN.md section 5)")->required();
+  AddMarkerOptions(he, ha.marker);
+  he->add_option("--out", ha.out, "extrinsics YAML to write")->required();
+  he->add_option("--report", ha.report, "also write the report (Markdown) to this file");
+  he->add_option("--corner-sigma", ha.corner_sigma_px, "the corners' noise, px")->check(CLI::PositiveNumber);
+  he->add_option("--mocap-mm", ha.mocap_mm, "motion-capture position noise per pose, mm")->check(CLI::PositiveNumber);
+  he->add_option("--mocap-deg", ha.mocap_deg, "motion-capture rotation noise per pose, deg")
+      ->check(CLI::PositiveNumber);
+  he->add_flag("--allow-degenerate", ha.allow_degenerate, "solve even when the motions are degenerate");
+  he->add_flag("--quiet", ha.quiet, "no progress on stderr");
+
+  CheckArgs ca;
+  CLI::App* check = app.add_subcommand(
+      "check", "reprojection residuals of a dataset with given calibration files (verify an old calibration)");
+  check->add_option("--dataset", ca.dataset, "hand-eye dataset: checks --extrinsics (default DATASET/extrinsics.yaml)");
+  check->add_option("--extrinsics", ca.extrinsics, "extrinsics YAML to check");
+  check->add_option("--board", ca.board, "with --folder and --camera: checks the intrinsics on board views");
+  check->add_option("--folder", ca.folder, "board images");
+  AddMarkerOptions(check, ca.marker);
+  check->add_flag("--quiet", ca.quiet, "no progress on stderr");
+
+  SynthArgs sa;
+  CLI::App* synth = app.add_subcommand("synth", "synthetic calibration data with a known truth");
+  synth->require_subcommand(1);
+  CLI::App* s_intr = synth->add_subcommand("intrinsics", "board views: OUT/images/*.png, OUT/truth/camera.yaml");
+  s_intr->add_option("--board", sa.board, board_help)->required();
+  CLI::App* s_he = synth->add_subcommand("handeye", "a hand-eye dataset; truth in OUT/truth/extrinsics.yaml");
+  s_he->add_option("--robot", sa.robot, "robot description (name in data/robots or a file)");
+  s_he->add_option("--leg", sa.leg, "which quadrotor")->check(CLI::NonNegativeNumber);
+  s_he->add_option("--marker", sa.family, "marker family");
+  s_he->add_option("--size", sa.size, "marker size, m")->check(CLI::PositiveNumber);
+  s_he->add_option("--turn-deg", sa.turn_deg, "the drone turned about B by up to this, per axis")
+      ->check(CLI::PositiveNumber);
+  s_he->add_option("--mocap-mm", sa.mocap_mm, "motion-capture position noise, mm")->check(CLI::NonNegativeNumber);
+  s_he->add_option("--mocap-deg", sa.mocap_deg, "motion-capture rotation noise, deg")->check(CLI::NonNegativeNumber);
+  for (CLI::App* s : {s_intr, s_he}) {
+    s->add_option("--out", sa.out, "folder to create")->required();
+    s->add_option("--camera", sa.camera, "camera (name in data/cameras or a file)");
+    s->add_option("--views", sa.views, "views (default 20 boards, 100 hand-eye)")->check(CLI::PositiveNumber);
+    s->add_option("--seed", sa.seed, "random seed");
+    s->add_option("--noise", sa.noise, "sensor noise, grey levels")->check(CLI::NonNegativeNumber);
+  }
+
+  CLI11_PARSE(app, argc, argv);
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+  try {
+    if (intr->parsed()) return RunIntrinsics(ia);
+    if (he->parsed()) return RunHandEye(ha);
+    if (check->parsed()) return RunCheck(ca);
+    if (s_intr->parsed()) return RunSynthIntrinsics(sa, argv[0]);
+    if (s_he->parsed()) return RunSynthHandEye(sa, argv[0]);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "fpr-calibrate: %s\n", e.what());
+    return 2;
+  }
+  return 2;
+}

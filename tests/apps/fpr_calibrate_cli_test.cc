@@ -1,0 +1,166 @@
+// fpr-calibrate as a user runs it: synthetic data with a known truth in,
+// calibration files out, checked against the truth; bad input refused with
+// a one-line reason and exit code 2.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "../support/command.h"
+#include "fpr/common/pose.h"
+#include "fpr/io/extrinsics.h"
+#include "fpr/vision/camera_io.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using fpr::test::CommandResult;
+using fpr::test::TempPath;
+
+CommandResult Calibrate(const std::string& args) { return fpr::test::RunTool("fpr-calibrate", args); }
+
+// A fresh folder path (removed if left by an earlier run).
+std::string Fresh(const std::string& name) {
+  const std::string p = TempPath(name);
+  fs::remove_all(p);
+  return p;
+}
+
+bool OneLineError(const CommandResult& r) {
+  return r.exit_code == 2 && r.err.find("fpr-calibrate: ") == 0 && r.err.find('\n') == r.err.size() - 1;
+}
+
+TEST(FprCalibrateCli, HelpOnEachSubcommand) {
+  for (const char* sub : {"", "intrinsics", "handeye", "check", "synth", "synth intrinsics", "synth handeye"}) {
+    const CommandResult r = Calibrate(std::string(sub) + " --help");
+    EXPECT_EQ(r.exit_code, 0) << sub << r.err;
+    EXPECT_NE(r.out.find("--"), std::string::npos) << sub;
+  }
+  EXPECT_NE(Calibrate("intrinsics --help").out.find("aprilgrid:COLSxROWS"), std::string::npos);
+  EXPECT_NE(Calibrate("").exit_code, 0);  // a subcommand is required
+}
+
+TEST(FprCalibrateCli, IntrinsicsFromSyntheticBoardViews) {
+  const std::string dir = Fresh("intr");
+  const std::string board = "aprilgrid:6x6:0.03:0.3";
+  ASSERT_EQ(Calibrate("synth intrinsics --board " + board + " --views 20 --out " + dir).exit_code, 0);
+  const std::string cam = dir + "/camera.yaml", xml = dir + "/camera.xml", report = dir + "/report.md";
+  const CommandResult r = Calibrate("intrinsics --quiet --board " + board + " --folder " + dir + "/images --out " +
+                                    cam + " --visp-xml " + xml + " --report " + report + " --name test_cam");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("20 of 20 views used"), std::string::npos) << r.out;
+  const fpr::vision::CameraModel truth = fpr::vision::LoadCamera(dir + "/truth/camera.yaml");
+  const fpr::vision::CameraModel got = fpr::vision::LoadCamera(cam);
+  EXPECT_EQ(got.name, "test_cam");
+  EXPECT_LT(std::abs(got.fx / truth.fx - 1), 0.001);
+  EXPECT_LT(std::abs(got.fy / truth.fy - 1), 0.001);
+  EXPECT_LT(std::hypot(got.cx - truth.cx, got.cy - truth.cy), 0.5);
+  EXPECT_NEAR(fpr::vision::LoadVispXml(xml).fx, got.fx, 1e-6);
+  EXPECT_NE(fpr::test::ReadTextFile(report).find("| fx (px) |"), std::string::npos);
+  // check: the new calibration on the same views.
+  const CommandResult c = Calibrate("check --board " + board + " --folder " + dir + "/images --camera " + cam);
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.out.find("board in 20 of 20 images"), std::string::npos) << c.out;
+}
+
+TEST(FprCalibrateCli, IntrinsicsBadInput) {
+  const std::string dir = Fresh("intr_bad");
+  fs::create_directories(dir + "/blank");
+  fs::create_directories(dir + "/sizes");
+  const cv::Mat blank(480, 640, CV_8UC1, cv::Scalar(128));
+  for (int k = 0; k < 5; ++k) cv::imwrite(dir + "/blank/" + std::to_string(k) + ".png", blank);
+  cv::imwrite(dir + "/sizes/a.png", blank);
+  cv::imwrite(dir + "/sizes/b.png", cv::Mat(240, 320, CV_8UC1, cv::Scalar(128)));
+  const std::string board = " --board chessboard:9x6:0.025 --out " + dir + "/cam.yaml --quiet";
+  CommandResult r = Calibrate("intrinsics --folder " + dir + "/blank" + board);
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("got 0 of 5"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("board not found"), std::string::npos) << r.err;
+  r = Calibrate("intrinsics --folder " + dir + "/sizes" + board);
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("320x240 but the first was 640x480"), std::string::npos) << r.err;
+  r = Calibrate("intrinsics --folder " + dir + "/missing" + board);
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  r = Calibrate("intrinsics --folder " + dir + "/blank --board chessboard:9x6 --out x.yaml");
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("chessboard:9x6"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/cam.yaml"));  // nothing written on failure
+}
+
+double AngleDeg(const fpr::Pose& a, const fpr::Pose& b) {
+  return fpr::RotationAngleBetween(Eigen::Quaterniond(a.linear()), Eigen::Quaterniond(b.linear())) * 180 /
+         std::numbers::pi;
+}
+
+// Rendered images of the prototype's marker, 100 views, 0.5 mm / 0.05 degree
+// motion capture: within issue 7's 3 mm / 0.2 degree.
+TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
+  const std::string dir = Fresh("he");
+  ASSERT_EQ(Calibrate("synth handeye --views 100 --seed 3 --out " + dir).exit_code, 0);
+  const std::string out = dir + "/extrinsics_calibrated.yaml", report = dir + "/report.md";
+  const CommandResult r = Calibrate("handeye --quiet --dataset " + dir + " --out " + out + " --report " + report);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fpr::io::Extrinsics truth = fpr::io::LoadExtrinsics(dir + "/truth/extrinsics.yaml");
+  const fpr::io::Extrinsics got = fpr::io::LoadExtrinsics(out);
+  const double bc_mm = 1e3 * (got.X_BC.translation() - truth.X_BC.translation()).norm();
+  const double pm_mm = 1e3 * (got.X_PM.translation() - truth.X_PM.translation()).norm();
+  std::printf("rendered hand-eye: X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg\n", bc_mm,
+              AngleDeg(got.X_BC, truth.X_BC), pm_mm, AngleDeg(got.X_PM, truth.X_PM));
+  EXPECT_LT(bc_mm, 3.0);
+  EXPECT_LT(pm_mm, 3.0);
+  EXPECT_LT(AngleDeg(got.X_BC, truth.X_BC), 0.2);
+  EXPECT_LT(AngleDeg(got.X_PM, truth.X_PM), 0.2);
+  const std::string text = fpr::test::ReadTextFile(out);
+  EXPECT_NE(text.find("covariance_BC: ["), std::string::npos);
+  EXPECT_NE(text.find("reprojection_rms_px:"), std::string::npos);
+  EXPECT_NE(fpr::test::ReadTextFile(report).find("1-sigma"), std::string::npos);
+  // check with the new file, and with a wrong one (X_BC off by 2 degrees): worse.
+  CommandResult c = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + out);
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  EXPECT_NE(c.out.find("100 views, reprojection rms"), std::string::npos) << c.out;
+  fpr::io::Extrinsics wrong = got;
+  wrong.X_BC.linear() = Eigen::AngleAxisd(2 * std::numbers::pi / 180, Eigen::Vector3d::UnitX()) * wrong.X_BC.linear();
+  fpr::io::SaveExtrinsics(wrong, dir + "/wrong.yaml");
+  const CommandResult w = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + dir + "/wrong.yaml");
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  const auto rms_of = [](const std::string& s) {
+    const auto at = s.rfind("reprojection rms ");
+    return std::stod(s.substr(at + 17));
+  };
+  EXPECT_GT(rms_of(w.out), 5 * rms_of(c.out));
+}
+
+TEST(FprCalibrateCli, HandEyeBadInput) {
+  const std::string dir = Fresh("he_bad");
+  ASSERT_EQ(Calibrate("synth handeye --views 12 --out " + dir).exit_code, 0);
+  // The mocap rows stop before the last images.
+  std::ifstream in(dir + "/mocap.csv");
+  std::string line, kept;
+  for (int k = 0; std::getline(in, line) && k < 8; ++k) kept += line + "\n";
+  in.close();
+  std::ofstream(dir + "/mocap.csv", std::ios::trunc) << kept;
+  CommandResult r = Calibrate("handeye --quiet --dataset " + dir + " --out " + dir + "/x.yaml");
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("have no motion-capture pose at their stamp"), std::string::npos) << r.err;
+  fs::remove(dir + "/mocap.csv");
+  r = Calibrate("handeye --quiet --dataset " + dir + " --out " + dir + "/x.yaml");
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("mocap.csv"), std::string::npos) << r.err;
+  r = Calibrate("handeye --quiet --dataset " + dir + "/nothing --out " + dir + "/x.yaml");
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_FALSE(fs::exists(dir + "/x.yaml"));
+}
+
+TEST(FprCalibrateCli, DegenerateMotionsAreRefusedWithTheMotionsToAdd) {
+  const std::string dir = Fresh("he_degenerate");
+  ASSERT_EQ(Calibrate("synth handeye --views 20 --turn-deg 0.5 --out " + dir).exit_code, 0);
+  const CommandResult r = Calibrate("handeye --quiet --dataset " + dir + " --out " + dir + "/x.yaml");
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("too little rotation"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("add views"), std::string::npos) << r.err;
+}
+
+}  // namespace
