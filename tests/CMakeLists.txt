@@ -105,7 +105,12 @@ fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)
 # the linker mixes the two, so the asan test preset (which excludes this
 # label) would report a heap overflow in any Eigen free of such a binary. The
 # other builds use one allocator throughout.
-fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc DEPS fpr::calib fpr::sim LABELS prebuilt-ceres)
+# ViSP's vpHandEyeCalibration is the independent reference (C++17 file: its headers are not C++20).
+find_package(VISP REQUIRED COMPONENTS visp_core visp_vision)
+fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc calib/visp_hand_eye.cc
+  DEPS fpr::calib fpr::sim ${VISP_LIBRARIES} opencv_calib3d LABELS prebuilt-ceres)
+target_include_directories(calib_hand_eye_test SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
+set_source_files_properties(calib/visp_hand_eye.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
 fpr_add_test(calib_intrinsics_test SOURCES calib/intrinsics_test.cc DEPS fpr::calib fpr::sim)
 fpr_add_test(apps_fpr_calibrate_cli_test SOURCES apps/fpr_calibrate_cli_test.cc
   DEPS fpr_test_support fpr::io fpr::vision opencv_imgcodecs opencv_imgproc LABELS prebuilt-ceres)

@@ -380,7 +380,7 @@ HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_
   r.reprojection_rms_px = ReprojectionRms(camera, marker_size, views, used, r.X_BC, r.X_PM);
 
   ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
+  co.algorithm_type = ceres::SPARSE_QR;  // full rank (the priors): no SVD needed
   ceres::Covariance covariance(co);
   const std::vector<std::pair<const double*, const double*>> blocks = {
       {q_BC.coeffs().data(), q_BC.coeffs().data()}, {p_BC.data(), p_BC.data()}, {p_BC.data(), q_BC.coeffs().data()},

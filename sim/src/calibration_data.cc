@@ -122,9 +122,10 @@ HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vi
     model.ComputeIgm(q, ws);
     Pose X_PB = Pose::Identity();
     X_PB.translation() = ws.p_WB.segment<3>(3 * o.leg);
-    X_PB.linear() = (Eigen::AngleAxisd(face, Eigen::Vector3d::UnitZ()) *
-                     QuaternionExp(Eigen::Vector3d(u(rng), u(rng), u(rng)) * o.turn_deg * kDeg))
-                        .toRotationMatrix();
+    X_PB.linear() =
+        (Eigen::AngleAxisd(face, Eigen::Vector3d::UnitZ()) *
+         QuaternionExp(Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(o.turn_axes) * o.turn_deg * kDeg))
+            .toRotationMatrix();
     Pose X_WP = Pose::Identity();
     X_WP.translation() = Eigen::Vector3d(u(rng), u(rng), 1.5 + 0.3 * u(rng));
     X_WP.linear() = (Eigen::AngleAxisd(std::numbers::pi * u(rng), Eigen::Vector3d::UnitZ()) *

@@ -10,13 +10,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <numbers>
+#include <opencv2/calib3d.hpp>
 #include <random>
 
 #include "fpr/model/robot_model.h"
-#include "fpr/sim/flight_sequence.h"
+#include "fpr/sim/calibration_data.h"
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker.h"
+#include "fpr/vision/marker_pose.h"
+#include "visp_hand_eye.h"
 
 namespace fpr::calib {
 namespace {
@@ -30,65 +34,36 @@ struct Data {
   std::vector<HandEyeView> views;
 };
 
-Eigen::Vector3d Gauss3(std::mt19937_64& rng, double sigma) {
-  std::normal_distribution<double> n(0, sigma);
-  return {n(rng), n(rng), n(rng)};
-}
-
-Pose Perturbed(const Pose& X, std::mt19937_64& rng, double position_sigma, double rotation_sigma) {
-  Pose out = X;
-  out.translation() += Gauss3(rng, position_sigma);
-  out.linear() = QuaternionExp(Gauss3(rng, rotation_sigma)).toRotationMatrix() * X.linear();
-  return out;
-}
-
 // `count` views with the drone turned up to `turn_deg` about B (kept when
-// the marker is in view), corner noise `corner_px`, mocap noise.
+// the marker is in view; sim::MakeHandEyeViews), corner noise `corner_px`
+// on the exact projections, mocap noise.
 Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, double mocap_deg, std::uint64_t seed,
               const Eigen::Vector3d& turn_axes = Eigen::Vector3d::Ones()) {
   const model::RobotDescription robot =
       model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
-  const model::RobotModel model(robot);
-  model::ModelWorkspace ws(model);
   Data d;
   d.camera = vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
-  std::mt19937_64 rng(seed);
-  // The truth: the simulator's mount, off by a few millimetres and degrees
-  // as a real mount is from its drawing.
-  const io::Extrinsics nominal = sim::FlightExtrinsics(robot, 0);
-  d.X_BC = Perturbed(nominal.X_BC, rng, 0.01, 3 * kDeg);
-  d.X_PM = Perturbed(nominal.X_PM, rng, 0.01, 3 * kDeg);
-  std::uniform_real_distribution<double> u(-1, 1);
-  const double face = std::atan2(-robot.joints[0].p_PA.y(), -robot.joints[0].p_PA.x());
-  int tries = 0;
-  while (static_cast<int>(d.views.size()) < count && ++tries < 100 * count) {
-    Eigen::VectorXd q = model.NominalConfiguration();
-    q(7) = (50 + 12 * u(rng)) * kDeg;  // the leg over 38-62 degrees
-    model.ComputeIgm(q, ws);
-    Pose X_PB = Pose::Identity();
-    X_PB.translation() = ws.p_WB.segment<3>(0);
-    X_PB.linear() = (Eigen::AngleAxisd(face, Eigen::Vector3d::UnitZ()) *
-                     QuaternionExp(Eigen::Vector3d(u(rng), u(rng), u(rng)).cwiseProduct(turn_axes) * turn_deg * kDeg))
-                        .toRotationMatrix();
-    Pose X_WP = Pose::Identity();
-    X_WP.translation() = Eigen::Vector3d(u(rng), u(rng), 1.5 + 0.3 * u(rng));
-    X_WP.linear() = (Eigen::AngleAxisd(std::numbers::pi * u(rng), Eigen::Vector3d::UnitZ()) *
-                     QuaternionExp(Eigen::Vector3d(u(rng), u(rng), 0) * 10 * kDeg))
-                        .toRotationMatrix();
+  sim::HandEyeSynthOptions o;
+  o.views = count;
+  o.turn_deg = turn_deg;
+  o.turn_axes = turn_axes;
+  o.mocap_position_sigma_m = mocap_m;
+  o.mocap_rotation_sigma_deg = mocap_deg;
+  o.seed = seed;
+  const sim::HandEyeSynthData s = sim::MakeHandEyeViews(robot, d.camera, o);
+  d.X_BC = s.truth.X_BC;
+  d.X_PM = s.truth.X_PM;
+  std::mt19937_64 rng(seed + 1000);
+  std::normal_distribution<double> n(0, corner_px);
+  for (const sim::HandEyeSynthView& sv : s.views) {
     HandEyeView v;
-    v.X_WP = X_WP;
-    v.X_WB = Compose(X_WP, X_PB);
+    v.X_WB = sv.X_WB_true;
+    v.X_WP = sv.X_WP_true;
     const vision::MarkerCorners c = ProjectMarkerCorners(d.camera, kSize, v, d.X_BC, d.X_PM);
-    bool in_view = true;
-    for (const Eigen::Vector2d& px : c) {
-      in_view = in_view && px.allFinite() && px.x() > 20 && px.y() > 20 && px.x() < d.camera.width - 20 &&
-                px.y() < d.camera.height - 20;
-    }
-    if (!in_view) continue;
-    std::normal_distribution<double> n(0, corner_px);
-    for (int j = 0; j < 4; ++j) v.corners[j] = c[j] + Eigen::Vector2d(n(rng), n(rng));
-    v.X_WB = Perturbed(v.X_WB, rng, mocap_m, mocap_deg * kDeg);
-    v.X_WP = Perturbed(v.X_WP, rng, mocap_m, mocap_deg * kDeg);
+    for (int j = 0; j < 4; ++j)
+      v.corners[j] = c[j] + (corner_px > 0 ? Eigen::Vector2d(n(rng), n(rng)) : Eigen::Vector2d::Zero());
+    v.X_WB = sv.X_WB;
+    v.X_WP = sv.X_WP;
     d.views.push_back(v);
   }
   return d;
@@ -119,14 +94,13 @@ TEST(HandEye, NoiseFreeViewsGiveTheTruth) {
   EXPECT_LT(r.refined.reprojection_rms_px, 1e-4);
 }
 
-// The issue's accuracy bounds (3 mm, 0.2 degree) as far as a camera that
-// must keep the marker in view allows: 100 views with the drone turned up to 20 degrees (at 35 the
-// marker leaves this lens's view), 0.1 px corners, 0.5 mm / 0.05 degree
-// motion capture.
-TEST(HandEye, RefinementReachesMillimetresAndBeatsTheClosedForm) {
+// Issue 7's accuracy bounds (3 mm, 0.2 degree) on its data: 100 views with
+// the drone turned up to 35 degrees (views that lose the marker dropped),
+// 0.1 px corners, 0.5 mm / 0.05 degree motion capture.
+TEST(HandEye, HundredViewsAtThirtyFiveDegreesMeetTheIssueBounds) {
   double worst_ratio = 1e9;
   for (std::uint64_t seed : {1, 2, 3}) {
-    const Data d = MakeData(100, 20, 0.1, 0.0005, 0.05, seed);
+    const Data d = MakeData(100, 35, 0.1, 0.0005, 0.05, seed);
     ASSERT_EQ(d.views.size(), 100u);
     const HandEyeResult r = CalibrateHandEye(d.camera, kSize, d.views);
     EXPECT_TRUE(r.converged);
@@ -145,23 +119,21 @@ TEST(HandEye, RefinementReachesMillimetresAndBeatsTheClosedForm) {
     worst_ratio = std::min(
         {worst_ratio, (c.bc_mm + c.pm_mm) / (e.bc_mm + e.pm_mm), (c.bc_deg + c.pm_deg) / (e.bc_deg + e.pm_deg)});
   }
-  // Issue 7 asks for 2x lower errors than Shah's closed form: with the
-  // motion capture's noise dominating the residuals (1 px against the
-  // corners' 0.1), both are near the data's limit and this measured
-  // 0.5-1.9x; with the corners' noise alone the refinement is 2-10x better
-  // (not a test). Printed, not asserted, until the issue's data (35
-  // degrees) or solver gets there.
+  // Issue 7's "2x lower than Shah" is out of any solver's reach on this
+  // data (MocapDominatedDataPutsEverySolverAtTheLimitOfTheData); printed.
   std::printf("closed-form error over refined error, worst of position and rotation over 3 seeds: %.1f\n", worst_ratio);
 }
 
-// The reported covariance is honest: over seeded trials the true error of
-// each transform, as a 6-vector [dp, dtheta] in the covariance's own
-// convention, lies within the 3-sigma ellipsoid (chi^2, 6 degrees of
-// freedom, 99.7 %: 20.06) in at least 95 % of the cases.
+// The reported covariance is honest (issue 7: in at least 95 % of 50 seeded
+// trials): the true error of each transform, as a 6-vector [dp, dtheta] in
+// the covariance's own convention, lies within the 3-sigma ellipsoid (chi^2,
+// 6 degrees of freedom, 99.7 %: 20.06). 50 trials of 40 views, turns up to
+// 35 degrees, 0.1 px corners, 0.5 mm / 0.05 degree motion capture; both
+// transforms counted separately (100 cases).
 TEST(HandEye, TheTrueErrorIsInsideTheReportedThreeSigma) {
   int inside = 0, trials = 0;
-  for (std::uint64_t seed = 100; seed < 112; ++seed) {
-    const Data d = MakeData(40, 20, 0.1, 0.0005, 0.05, seed);
+  for (std::uint64_t seed = 100; seed < 150; ++seed) {
+    const Data d = MakeData(40, 35, 0.1, 0.0005, 0.05, seed);
     const HandEyeResult r = CalibrateHandEye(d.camera, kSize, d.views);
     for (int which = 0; which < 2; ++which) {
       const Pose& est = which == 0 ? r.refined.X_BC : r.refined.X_PM;
@@ -244,6 +216,189 @@ TEST(HandEye, PairsAllNearAHalfTurnAreRefused) {
   bool pair_problem = false;
   for (const std::string& p : m.problems) pair_problem = pair_problem || p.find("near-180") != std::string::npos;
   EXPECT_TRUE(pair_problem);
+}
+
+// The other solvers on the same data: OpenCV's AX = ZB closed forms (Shah,
+// Li), its AX = XB ones (Tsai, Park, Daniilidis) and ViSP's
+// vpHandEyeCalibration, AX = XB as eye-in-hand with the platform as the
+// robot's base (rMe = X_PB, cMo = X_CM, eMc = X_BC); for those X_PM is the
+// mean over the views of X_PB X_BC X_CM.
+struct Solution {
+  Pose X_BC, X_PM;
+};
+
+cv::Mat Cv(const Eigen::Matrix3d& R) {
+  cv::Mat m(3, 3, CV_64F);
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) m.at<double>(r, c) = R(r, c);
+  }
+  return m;
+}
+cv::Mat Cv(const Eigen::Vector3d& p) { return (cv::Mat_<double>(3, 1) << p.x(), p.y(), p.z()); }
+Pose FromCv(const cv::Mat& R, const cv::Mat& t) {
+  Pose X = Pose::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) X.linear()(r, c) = R.at<double>(r, c);
+    X.translation()(r) = t.at<double>(r);
+  }
+  return X;
+}
+
+// X_PM as the mean of X_PB X_BC X_CM (positions averaged, rotations by the
+// normalized quaternion sum, sign-aligned).
+Pose MeanMarkerInPlatform(const std::vector<Pose>& X_PB, const std::vector<Pose>& X_CM, const Pose& X_BC) {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q = Eigen::Vector4d::Zero();
+  Eigen::Quaterniond first;
+  for (std::size_t i = 0; i < X_PB.size(); ++i) {
+    const Pose X = Compose(Compose(X_PB[i], X_BC), X_CM[i]);
+    p += X.translation();
+    Eigen::Quaterniond qi(X.linear());
+    if (i == 0) first = qi;
+    if (qi.dot(first) < 0) qi.coeffs() *= -1;
+    q += qi.coeffs();
+  }
+  Eigen::Quaterniond mean;
+  mean.coeffs() = q.normalized();
+  return PoseFromPositionQuaternion(p / static_cast<double>(X_PB.size()), mean);
+}
+
+std::map<std::string, Solution> OtherSolvers(const Data& d) {
+  std::vector<Pose> X_PB, X_CM;
+  std::vector<cv::Mat> R_PB, t_PB, R_BP, t_BP, R_CM, t_CM;
+  std::vector<test::Matrix4> cMo, rMe;
+  for (const HandEyeView& v : d.views) {
+    const vision::MarkerPoseResult pose = vision::EstimateMarkerPose(d.camera, v.corners, kSize);
+    if (!pose.Trusted()) continue;
+    const Pose pb = Compose(Inverse(v.X_WP), v.X_WB);
+    X_PB.push_back(pb);
+    X_CM.push_back(pose.X_CM);
+    R_PB.push_back(Cv(Eigen::Matrix3d(pb.linear())));
+    t_PB.push_back(Cv(Eigen::Vector3d(pb.translation())));
+    R_BP.push_back(Cv(Eigen::Matrix3d(Inverse(pb).linear())));
+    t_BP.push_back(Cv(Eigen::Vector3d(Inverse(pb).translation())));
+    R_CM.push_back(Cv(Eigen::Matrix3d(pose.X_CM.linear())));
+    t_CM.push_back(Cv(Eigen::Vector3d(pose.X_CM.translation())));
+    test::Matrix4 a, b;
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) {
+        a[static_cast<std::size_t>(4 * r + c)] = pose.X_CM.matrix()(r, c);
+        b[static_cast<std::size_t>(4 * r + c)] = pb.matrix()(r, c);
+      }
+    }
+    cMo.push_back(a);
+    rMe.push_back(b);
+  }
+  std::map<std::string, Solution> out;
+  for (const auto& [name, method] : {std::pair{"Li", cv::CALIB_ROBOT_WORLD_HAND_EYE_LI}}) {
+    cv::Mat R_MP, t_MP, R_CB, t_CB;
+    cv::calibrateRobotWorldHandEye(R_CM, t_CM, R_BP, t_BP, R_MP, t_MP, R_CB, t_CB, method);
+    out[name] = {Inverse(FromCv(R_CB, t_CB)), Inverse(FromCv(R_MP, t_MP))};
+  }
+  for (const auto& [name, method] :
+       {std::pair{"Tsai", cv::CALIB_HAND_EYE_TSAI}, std::pair{"Park", cv::CALIB_HAND_EYE_PARK},
+        std::pair{"Daniilidis", cv::CALIB_HAND_EYE_DANIILIDIS}}) {
+    cv::Mat R_BC, t_BC;
+    cv::calibrateHandEye(R_PB, t_PB, R_CM, t_CM, R_BC, t_BC, method);
+    const Pose bc = FromCv(R_BC, t_BC);
+    out[name] = {bc, MeanMarkerInPlatform(X_PB, X_CM, bc)};
+  }
+  test::Matrix4 eMc;
+  if (test::VispEyeInHand(cMo, rMe, eMc)) {
+    Pose bc = Pose::Identity();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) bc.matrix()(r, c) = eMc[static_cast<std::size_t>(4 * r + c)];
+    }
+    out["ViSP"] = {bc, MeanMarkerInPlatform(X_PB, X_CM, bc)};
+  }
+  return out;
+}
+
+// Every solver's RMS error over seeded trials, [X_BC mm, X_BC deg, X_PM mm,
+// X_PM deg], and the refinement's own predicted RMS (from its covariance).
+struct Comparison {
+  std::map<std::string, std::array<double, 4>> rms;
+  std::array<double, 4> predicted{};
+};
+
+Comparison Compare(double corner_px, double mocap_m, double mocap_deg, int trials, int views) {
+  std::map<std::string, std::array<double, 4>> sq;
+  std::array<double, 4> predicted_sq{};
+  for (int seed = 1; seed <= trials; ++seed) {
+    const Data d = MakeData(views, 35, corner_px, mocap_m, mocap_deg, static_cast<std::uint64_t>(200 + seed));
+    HandEyeOptions o;
+    o.corner_sigma_px = corner_px;
+    o.mocap_position_sigma_m = mocap_m;
+    o.mocap_rotation_sigma_rad = mocap_deg * kDeg;
+    const HandEyeResult r = CalibrateHandEye(d.camera, kSize, d.views, o);
+    std::map<std::string, Solution> all = OtherSolvers(d);
+    EXPECT_TRUE(all.count("ViSP")) << "vpHandEyeCalibration failed";
+    all["refined"] = {r.refined.X_BC, r.refined.X_PM};
+    all["Shah"] = {r.closed_form.X_BC, r.closed_form.X_PM};
+    for (const auto& [name, s] : all) {
+      HandEyeSolution h;
+      h.X_BC = s.X_BC;
+      h.X_PM = s.X_PM;
+      const Errors e = ErrorsOf(h, d);
+      const std::array<double, 4> v = {e.bc_mm, e.bc_deg, e.pm_mm, e.pm_deg};
+      for (std::size_t k = 0; k < 4; ++k) sq[name][k] += v[k] * v[k];
+    }
+    predicted_sq[0] += 1e6 * r.refined.covariance_BC.topLeftCorner<3, 3>().trace();
+    predicted_sq[1] += r.refined.covariance_BC.bottomRightCorner<3, 3>().trace() / (kDeg * kDeg);
+    predicted_sq[2] += 1e6 * r.refined.covariance_PM.topLeftCorner<3, 3>().trace();
+    predicted_sq[3] += r.refined.covariance_PM.bottomRightCorner<3, 3>().trace() / (kDeg * kDeg);
+  }
+  Comparison c;
+  for (const auto& [name, acc] : sq) {
+    for (std::size_t k = 0; k < 4; ++k) c.rms[name][k] = std::sqrt(acc[k] / trials);
+    std::printf("  %-11s X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg\n", name.c_str(), c.rms[name][0], c.rms[name][1],
+                c.rms[name][2], c.rms[name][3]);
+  }
+  for (std::size_t k = 0; k < 4; ++k) c.predicted[k] = std::sqrt(predicted_sq[k] / trials);
+  std::printf("  %-11s X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg\n", "(predicted)", c.predicted[0], c.predicted[1],
+              c.predicted[2], c.predicted[3]);
+  return c;
+}
+
+// Issue 7's setting (the drone turned up to 35 degrees, views that lose the
+// marker dropped; 0.1 px corners, 0.5 mm / 0.05 degree motion capture): the
+// motion capture dominates and every solver is near the limit of the data,
+// which the refinement's own predicted error (its covariance: the
+// Cramer-Rao bound of this noise model) gives. No estimator can then be 2
+// times better than Shah (the issue's target; 0.8-1.4x measured); what the
+// tool owes is the bound, and it is right: the refinement's error and the
+// best closed form's are both within [0.6, 1.6] of it.
+TEST(HandEye, MocapDominatedDataPutsEverySolverAtTheLimitOfTheData) {
+  std::printf("turns 35 deg, corner 0.1 px, mocap 0.5 mm / 0.05 deg, 6 trials of 50 views, RMS:\n");
+  Comparison c = Compare(0.1, 0.0005, 0.05, 6, 50);
+  for (std::size_t k = 0; k < 4; ++k) {
+    double best = 1e9;
+    for (const auto& [name, e] : c.rms) {
+      if (name != "refined") best = std::min(best, e[k]);
+    }
+    EXPECT_GT(c.rms["refined"][k], 0.6 * c.predicted[k]) << k;
+    EXPECT_LT(c.rms["refined"][k], 1.6 * c.predicted[k]) << k;
+    EXPECT_GT(best, 0.6 * c.predicted[k]) << k;  // none beats the bound
+  }
+  // ViSP's and OpenCV's AX = XB solutions agree (independent implementations).
+  for (std::size_t k = 0; k < 4; ++k) {
+    const double v = c.rms["ViSP"][k], t = c.rms["Tsai"][k];
+    EXPECT_LT(std::max(v, t) / std::min(v, t), 2.0) << k;
+  }
+}
+
+// Accurate motion capture (0.05 mm / 0.005 degree), 0.1 px corners, turns
+// up to 35 degrees: the corners dominate and the reprojection refinement is
+// at least 2 times more accurate than every closed form on both transforms
+// (issue 7's target, in the regime where a solver can make the difference;
+// with 20-degree turns X_BC's position gains only 1.75x over Shah's).
+TEST(HandEye, CornerDominatedDataTheRefinementIsTwiceAsAccurateAsTheClosedForms) {
+  std::printf("turns 35 deg, corner 0.1 px, mocap 0.05 mm / 0.005 deg, 6 trials of 50 views, RMS:\n");
+  Comparison c = Compare(0.1, 0.00005, 0.005, 6, 50);
+  for (const auto& [name, e] : c.rms) {
+    if (name == "refined") continue;
+    for (std::size_t k = 0; k < 4; ++k) EXPECT_LE(2 * c.rms["refined"][k], e[k]) << name << " " << k;
+  }
 }
 
 TEST(HandEye, TooFewViewsAreRefused) {
