@@ -20,28 +20,35 @@ namespace fpr::calib {
 
 namespace {
 
-// One corner's reprojection through the camera model (pinhole + plumb_bob,
-// vision::CameraModel's), templated for Ceres's automatic derivatives. The
-// view's two motion-capture poses carry corrections (the errors in the
-// variables): delta = [dp_B, w_B, dp_P, w_P] with X_W*' = (Exp(w), dp) X_W*
-// (left perturbations, in W), held to zero by their prior.
-struct CornerCost {
-  CornerCost(const vision::CameraModel& camera, const HandEyeView& view, const Eigen::Vector3d& p_M,
-             const Eigen::Vector2d& uv, double sigma)
+// One target point's reprojection through the camera model (pinhole +
+// plumb_bob, vision::CameraModel's), templated for Ceres's automatic
+// derivatives. The view's two motion-capture poses carry corrections (the
+// errors in the variables): delta = [dp_B, w_B, dp_P, w_P] with X_W*' =
+// (Exp(w), dp) X_W* (left perturbations, in W), held to zero by their prior;
+// the time offset dt adds dt * [v_B, w_B, v_P, w_P] (the poses at t + dt, to
+// first order).
+struct PointCost {
+  PointCost(const vision::CameraModel& camera, const TargetView& view, const Eigen::Vector3d& p_T,
+            const Eigen::Vector2d& uv, double sigma)
       : camera_(camera),
         R_WB_(view.X_WB.linear()),
         p_WB_(view.X_WB.translation()),
         R_WP_(view.X_WP.linear()),
         p_WP_(view.X_WP.translation()),
-        p_M_(p_M),
+        p_T_(p_T),
         uv_(uv),
-        sigma_(sigma) {}
+        sigma_(sigma) {
+    rates_ << view.V_WB, view.V_WP;
+  }
 
   template <typename T>
-  bool operator()(const T* q_BC, const T* p_BC, const T* q_PM, const T* p_PM, const T* delta, T* residual) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> R_BC(q_BC), R_PM(q_PM);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t_BC(p_BC), t_PM(p_PM);
-    const Eigen::Matrix<T, 3, 1> p_P = R_PM * p_M_.cast<T>() + t_PM;
+  bool operator()(const T* q_BC, const T* p_BC, const T* q_PT, const T* p_PT, const T* delta_in, const T* dt,
+                  T* residual) const {
+    T delta[12];
+    for (int k = 0; k < 12; ++k) delta[k] = delta_in[k] + dt[0] * rates_(k);
+    const Eigen::Map<const Eigen::Quaternion<T>> R_BC(q_BC), R_PT(q_PT);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t_BC(p_BC), t_PT(p_PT);
+    const Eigen::Matrix<T, 3, 1> p_P = R_PT * p_T_.cast<T>() + t_PT;
     // In W through the corrected X_WP, back into B through the corrected X_WB.
     const Eigen::Matrix<T, 3, 1> r_P = R_WP_.cast<T>() * p_P;
     Eigen::Matrix<T, 3, 1> p_W;
@@ -69,9 +76,32 @@ struct CornerCost {
   Eigen::Matrix3d R_WB_;
   Eigen::Vector3d p_WB_;
   Eigen::Matrix3d R_WP_;
-  Eigen::Vector3d p_WP_, p_M_;
+  Eigen::Vector3d p_WP_, p_T_;
   Eigen::Vector2d uv_;
   double sigma_;
+  Eigen::Matrix<double, 12, 1> rates_;
+};
+
+// A Gaussian prior on a pose: r = U [p - p0; 2 vec(q q0^-1)] with U^T U the
+// inverse covariance (left perturbation, as the covariances are reported).
+struct PosePrior {
+  PosePrior(const Pose& X0, const Matrix6d& covariance)
+      : q0_(X0.linear()), p0_(X0.translation()), U_(covariance.inverse().llt().matrixU()) {}
+  template <typename T>
+  bool operator()(const T* q, const T* p, T* residual) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> Q(q);
+    const Eigen::Quaternion<T> dq = Q * q0_.conjugate().cast<T>();
+    Eigen::Matrix<T, 6, 1> e;
+    for (int k = 0; k < 3; ++k) e(k) = p[k] - T(p0_(k));
+    const T sign = dq.w() < T(0) ? T(-1) : T(1);
+    e.template tail<3>() = T(2) * sign * dq.vec();
+    Eigen::Map<Eigen::Matrix<T, 6, 1>> out(residual);
+    out = U_.cast<T>() * e;
+    return true;
+  }
+  Eigen::Quaterniond q0_;
+  Eigen::Vector3d p0_;
+  Matrix6d U_;
 };
 
 cv::Mat ToCv(const Eigen::Matrix3d& R) {
@@ -118,14 +148,128 @@ Matrix6d PoseCovariance(const ceres::Covariance& cov, const double* q, const dou
   return out;
 }
 
-double ReprojectionRms(const vision::CameraModel& camera, double size, std::span<const HandEyeView> views,
-                       const std::vector<std::size_t>& used, const Pose& X_BC, const Pose& X_PM) {
+double ReprojectionRms(const vision::CameraModel& camera, std::span<const TargetView> views,
+                       const std::vector<std::size_t>& used, const Pose& X_BC, const Pose& X_PT) {
   double sq = 0;
+  std::size_t n = 0;
   for (std::size_t k : used) {
-    const vision::MarkerCorners c = ProjectMarkerCorners(camera, size, views[k], X_BC, X_PM);
-    for (int j = 0; j < 4; ++j) sq += (c[j] - views[k].corners[j]).squaredNorm();
+    const TargetView& v = views[k];
+    const Pose X_CT = Compose(Compose(Inverse(X_BC), Compose(Inverse(v.X_WB), v.X_WP)), X_PT);
+    for (std::size_t j = 0; j < v.points_T.size(); ++j) {
+      const auto px = camera.Project(X_CT * v.points_T[j]);
+      sq += px ? (*px - v.pixels[j]).squaredNorm() : 1e6;
+      ++n;
+    }
   }
-  return std::sqrt(sq / static_cast<double>(std::max<std::size_t>(1, 4 * used.size())));
+  return std::sqrt(sq / static_cast<double>(std::max<std::size_t>(1, n)));
+}
+
+TargetView ToTarget(const HandEyeView& v, const std::array<Eigen::Vector3d, 4>& corners_M) {
+  TargetView t;
+  t.X_WB = v.X_WB;
+  t.X_WP = v.X_WP;
+  t.V_WB = v.V_WB;
+  t.V_WP = v.V_WP;
+  for (int j = 0; j < 4; ++j) {
+    t.points_T.push_back(corners_M[static_cast<std::size_t>(j)]);
+    t.pixels.push_back(v.corners[j]);
+  }
+  return t;
+}
+
+// The joint refinement from a start: X_BC free (or under a prior), X_PT
+// free, per-view mocap corrections, optionally the time offset.
+void Refine(const vision::CameraModel& camera, std::span<const TargetView> views, const std::vector<std::size_t>& used,
+            const HandEyeOptions& options, const Matrix6d* prior_BC, HandEyeResult& result) {
+  Eigen::Quaterniond q_BC(result.closed_form.X_BC.linear()), q_PT(result.closed_form.X_PM.linear());
+  Eigen::Vector3d p_BC = result.closed_form.X_BC.translation(), p_PT = result.closed_form.X_PM.translation();
+  double dt = 0;
+  ceres::Problem problem;
+  const double sigma = options.corner_sigma_px;
+  std::vector<Eigen::Matrix<double, 12, 1>> deltas(used.size(), Eigen::Matrix<double, 12, 1>::Zero());
+  Eigen::Matrix<double, 12, 12> prior = Eigen::Matrix<double, 12, 12>::Zero();
+  for (int k = 0; k < 12; ++k) {
+    prior(k, k) = 1.0 / ((k % 6) < 3 ? options.mocap_position_sigma_m : options.mocap_rotation_sigma_rad);
+  }
+  auto* ordering = new ceres::ParameterBlockOrdering;
+  std::size_t points = 0;
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    const TargetView& v = views[used[i]];
+    double* delta = deltas[i].data();
+    for (std::size_t j = 0; j < v.points_T.size(); ++j) {
+      auto* cost = new ceres::AutoDiffCostFunction<PointCost, 2, 4, 3, 4, 3, 12, 1>(
+          new PointCost(camera, v, v.points_T[j], v.pixels[j], sigma));
+      problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_px / sigma), q_BC.coeffs().data(), p_BC.data(),
+                               q_PT.coeffs().data(), p_PT.data(), delta, &dt);
+      ++points;
+    }
+    problem.AddResidualBlock(new ceres::NormalPrior(ceres::Matrix(prior), ceres::Vector::Zero(12)), nullptr, delta);
+    ordering->AddElementToGroup(delta, 0);  // eliminated first (Schur)
+  }
+  for (double* b : {q_BC.coeffs().data(), p_BC.data(), q_PT.coeffs().data(), p_PT.data(), &dt}) {
+    ordering->AddElementToGroup(b, 1);
+  }
+  problem.SetManifold(q_BC.coeffs().data(), new ceres::EigenQuaternionManifold);
+  problem.SetManifold(q_PT.coeffs().data(), new ceres::EigenQuaternionManifold);
+  if (prior_BC) {
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<PosePrior, 6, 4, 3>(new PosePrior(result.closed_form.X_BC, *prior_BC)), nullptr,
+        q_BC.coeffs().data(), p_BC.data());
+  }
+  if (options.estimate_time_offset) {
+    ceres::Matrix a(1, 1);
+    a(0, 0) = 1.0 / options.time_offset_prior_s;
+    problem.AddResidualBlock(new ceres::NormalPrior(a, ceres::Vector::Zero(1)), nullptr, &dt);
+  } else {
+    problem.SetParameterBlockConstant(&dt);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
+  so.linear_solver_ordering.reset(ordering);
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-14;
+  so.gradient_tolerance = 1e-16;
+  struct Callback : ceres::IterationCallback {
+    explicit Callback(const std::function<void(int, double)>& f) : fn(f) {}
+    ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+      fn(s.iteration, s.cost);
+      return ceres::SOLVER_CONTINUE;
+    }
+    const std::function<void(int, double)>& fn;
+  };
+  Callback callback(options.on_iteration);
+  if (options.on_iteration) so.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  HandEyeSolution& r = result.refined;
+  r.X_BC = PoseFromPositionQuaternion(p_BC, q_BC.normalized());
+  r.X_PM = PoseFromPositionQuaternion(p_PT, q_PT.normalized());
+  r.reprojection_rms_px = ReprojectionRms(camera, views, used, r.X_BC, r.X_PM);
+  result.time_offset_s = dt;
+
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::SPARSE_QR;  // full rank (the priors): no SVD needed
+  ceres::Covariance covariance(co);
+  std::vector<std::pair<const double*, const double*>> blocks = {
+      {q_BC.coeffs().data(), q_BC.coeffs().data()}, {p_BC.data(), p_BC.data()}, {p_BC.data(), q_BC.coeffs().data()},
+      {q_PT.coeffs().data(), q_PT.coeffs().data()}, {p_PT.data(), p_PT.data()}, {p_PT.data(), q_PT.coeffs().data()}};
+  if (options.estimate_time_offset) blocks.emplace_back(&dt, &dt);
+  if (covariance.Compute(blocks, &problem)) {
+    // A posteriori: the residuals' own variance when above the assumed one.
+    // The priors add as many residuals as their parameters: the degrees of
+    // freedom are the points' 2 per point less the 12 parameters solved.
+    const double dof = std::max(1.0, 2.0 * static_cast<double>(points) - 12.0);
+    const double scale = std::max(1.0, 2.0 * summary.final_cost / dof);
+    r.covariance_BC = scale * PoseCovariance(covariance, q_BC.coeffs().data(), p_BC.data());
+    r.covariance_PM = scale * PoseCovariance(covariance, q_PT.coeffs().data(), p_PT.data());
+    if (options.estimate_time_offset) {
+      double var = 0;
+      covariance.GetCovarianceBlock(&dt, &dt, &var);
+      result.time_offset_sd_s = std::sqrt(scale * var);
+    }
+  }
 }
 
 std::string AxisText(const Eigen::Vector3d& a) {
@@ -288,111 +432,133 @@ vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, do
   return out;
 }
 
-HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
-                               std::span<const HandEyeView> views, const HandEyeOptions& options) {
-  // The views' marker poses, for the closed form.
-  std::vector<cv::Mat> R_CM, t_CM, R_BP, t_BP;
-  std::vector<std::size_t> used;
-  for (std::size_t k = 0; k < views.size(); ++k) {
-    const vision::MarkerPoseResult pose = vision::EstimateMarkerPose(camera, views[k].corners, marker_size);
-    if (!pose.Trusted()) continue;
-    const Pose X_BP = Compose(Inverse(views[k].X_WB), views[k].X_WP);
-    R_CM.push_back(ToCv(Eigen::Matrix3d(pose.X_CM.linear())));
-    t_CM.push_back(ToCv(Eigen::Vector3d(pose.X_CM.translation())));
-    R_BP.push_back(ToCv(Eigen::Matrix3d(X_BP.linear())));
-    t_BP.push_back(ToCv(Eigen::Vector3d(X_BP.translation())));
-    used.push_back(k);
-  }
-  if (used.size() < 3) {
-    throw std::invalid_argument("hand-eye calibration needs at least 3 views with a trusted marker pose, got " +
-                                std::to_string(used.size()) + " of " + std::to_string(views.size()));
-  }
+namespace {
+
+cv::Mat ToCvT(const Pose& X, bool rotation) {
+  return rotation ? ToCv(Eigen::Matrix3d(X.linear())) : ToCv(Eigen::Vector3d(X.translation()));
+}
+
+// Shah's closed form on the views' target poses, the motions checked first.
+HandEyeResult SolveFromPoses(const vision::CameraModel& camera, std::span<const TargetView> views,
+                             const std::vector<std::size_t>& used, const std::vector<Pose>& X_CT,
+                             const HandEyeOptions& options) {
   HandEyeResult result;
   result.views = static_cast<int>(used.size());
   result.used = used;
-  {
-    std::vector<Pose> X_BP;
-    X_BP.reserve(used.size());
-    for (std::size_t k : used) X_BP.push_back(Compose(Inverse(views[k].X_WB), views[k].X_WP));
-    result.motions = AnalyzeHandEyeMotions(X_BP, options);
-    if (result.motions.Degenerate() && !options.allow_degenerate) throw DegenerateMotionError(result.motions);
+  std::vector<Pose> X_BP;
+  for (std::size_t k : used) X_BP.push_back(Compose(Inverse(views[k].X_WB), views[k].X_WP));
+  result.motions = AnalyzeHandEyeMotions(X_BP, options);
+  if (result.motions.Degenerate() && !options.allow_degenerate) throw DegenerateMotionError(result.motions);
+  // OpenCV's AX = ZB: cTw wTb = cTg gTb with w = T, b = P, g = B (cTw = X_CT,
+  // gTb = X_BP): it returns wTb = X_TP and cTg = X_CB.
+  std::vector<cv::Mat> R_CT, t_CT, R_BP, t_BP;
+  for (std::size_t i = 0; i < used.size(); ++i) {
+    R_CT.push_back(ToCvT(X_CT[i], true));
+    t_CT.push_back(ToCvT(X_CT[i], false));
+    R_BP.push_back(ToCvT(X_BP[i], true));
+    t_BP.push_back(ToCvT(X_BP[i], false));
   }
-  // OpenCV's AX = ZB: cTw wTb = cTg gTb with w = M, b = P, g = B (cTw = X_CM,
-  // gTb = X_BP): it returns wTb = X_MP and cTg = X_CB.
-  cv::Mat R_MP, t_MP, R_CB, t_CB;
-  cv::calibrateRobotWorldHandEye(R_CM, t_CM, R_BP, t_BP, R_MP, t_MP, R_CB, t_CB, cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH);
-  result.closed_form.X_PM = Inverse(FromCv(R_MP, t_MP));
+  cv::Mat R_TP, t_TP, R_CB, t_CB;
+  cv::calibrateRobotWorldHandEye(R_CT, t_CT, R_BP, t_BP, R_TP, t_TP, R_CB, t_CB, cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH);
+  result.closed_form.X_PM = Inverse(FromCv(R_TP, t_TP));
   result.closed_form.X_BC = Inverse(FromCv(R_CB, t_CB));
   result.closed_form.reprojection_rms_px =
-      ReprojectionRms(camera, marker_size, views, used, result.closed_form.X_BC, result.closed_form.X_PM);
+      ReprojectionRms(camera, views, used, result.closed_form.X_BC, result.closed_form.X_PM);
+  Refine(camera, views, used, options, nullptr, result);
+  return result;
+}
 
-  // Joint refinement on the corners.
-  Eigen::Quaterniond q_BC(result.closed_form.X_BC.linear()), q_PM(result.closed_form.X_PM.linear());
-  Eigen::Vector3d p_BC = result.closed_form.X_BC.translation(), p_PM = result.closed_form.X_PM.translation();
-  ceres::Problem problem;
-  const double sigma = options.corner_sigma_px;
+void RequireViews(std::size_t used, std::size_t total, const char* what) {
+  if (used < 3) {
+    throw std::invalid_argument(std::string("hand-eye calibration needs at least 3 views with a trusted ") + what +
+                                " pose, got " + std::to_string(used) + " of " + std::to_string(total));
+  }
+}
+
+}  // namespace
+
+HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
+                               std::span<const HandEyeView> views, const HandEyeOptions& options) {
   const std::array<Eigen::Vector3d, 4> corners_M = vision::MarkerCornersInM(marker_size);
-  // Per view: the corrections of its two mocap poses, and their prior.
-  std::vector<Eigen::Matrix<double, 12, 1>> deltas(used.size(), Eigen::Matrix<double, 12, 1>::Zero());
-  Eigen::Matrix<double, 12, 12> prior = Eigen::Matrix<double, 12, 12>::Zero();
-  for (int k = 0; k < 12; ++k) {
-    prior(k, k) = 1.0 / ((k % 6) < 3 ? options.mocap_position_sigma_m : options.mocap_rotation_sigma_rad);
+  std::vector<TargetView> targets;
+  std::vector<std::size_t> used;
+  std::vector<Pose> X_CM;
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    targets.push_back(ToTarget(views[k], corners_M));
+    const vision::MarkerPoseResult pose = vision::EstimateMarkerPose(camera, views[k].corners, marker_size);
+    if (!pose.Trusted()) continue;
+    used.push_back(k);
+    X_CM.push_back(pose.X_CM);
   }
-  auto* ordering = new ceres::ParameterBlockOrdering;
-  for (std::size_t i = 0; i < used.size(); ++i) {
-    const HandEyeView& v = views[used[i]];
-    double* delta = deltas[i].data();
-    for (int j = 0; j < 4; ++j) {
-      auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 2, 4, 3, 4, 3, 12>(
-          new CornerCost(camera, v, corners_M[static_cast<std::size_t>(j)], v.corners[j], sigma));
-      problem.AddResidualBlock(cost, new ceres::HuberLoss(options.huber_px / sigma), q_BC.coeffs().data(), p_BC.data(),
-                               q_PM.coeffs().data(), p_PM.data(), delta);
-    }
-    problem.AddResidualBlock(new ceres::NormalPrior(ceres::Matrix(prior), ceres::Vector::Zero(12)), nullptr, delta);
-    ordering->AddElementToGroup(delta, 0);  // eliminated first (Schur)
-  }
-  for (double* b : {q_BC.coeffs().data(), p_BC.data(), q_PM.coeffs().data(), p_PM.data()}) {
-    ordering->AddElementToGroup(b, 1);
-  }
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_SCHUR;
-  so.linear_solver_ordering.reset(ordering);
-  so.max_num_iterations = options.max_iterations;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-14;
-  so.gradient_tolerance = 1e-16;
-  struct Callback : ceres::IterationCallback {
-    explicit Callback(const std::function<void(int, double)>& f) : fn(f) {}
-    ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-      fn(s.iteration, s.cost);
-      return ceres::SOLVER_CONTINUE;
-    }
-    const std::function<void(int, double)>& fn;
-  };
-  Callback callback(options.on_iteration);
-  if (options.on_iteration) so.callbacks.push_back(&callback);
-  ceres::Solver::Summary summary;
-  ceres::Solve(so, &problem, &summary);
-  result.converged = summary.termination_type == ceres::CONVERGENCE;
-  HandEyeSolution& r = result.refined;
-  r.X_BC = PoseFromPositionQuaternion(p_BC, q_BC.normalized());
-  r.X_PM = PoseFromPositionQuaternion(p_PM, q_PM.normalized());
-  r.reprojection_rms_px = ReprojectionRms(camera, marker_size, views, used, r.X_BC, r.X_PM);
+  RequireViews(used.size(), views.size(), "marker");
+  return SolveFromPoses(camera, targets, used, X_CM, options);
+}
 
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::SPARSE_QR;  // full rank (the priors): no SVD needed
-  ceres::Covariance covariance(co);
-  const std::vector<std::pair<const double*, const double*>> blocks = {
-      {q_BC.coeffs().data(), q_BC.coeffs().data()}, {p_BC.data(), p_BC.data()}, {p_BC.data(), q_BC.coeffs().data()},
-      {q_PM.coeffs().data(), q_PM.coeffs().data()}, {p_PM.data(), p_PM.data()}, {p_PM.data(), q_PM.coeffs().data()}};
-  if (covariance.Compute(blocks, &problem)) {
-    // A posteriori: the residuals' own variance when above the assumed one.
-    const double dof =
-        std::max(1.0, 8.0 * static_cast<double>(used.size()) - 12.0);  // the priors add as many as their parameters
-    const double scale = std::max(1.0, 2.0 * summary.final_cost / dof);
-    r.covariance_BC = scale * PoseCovariance(covariance, q_BC.coeffs().data(), p_BC.data());
-    r.covariance_PM = scale * PoseCovariance(covariance, q_PM.coeffs().data(), p_PM.data());
+HandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::span<const TargetView> views,
+                                     const HandEyeOptions& options) {
+  const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+  const std::vector<double> dist(camera.distortion.begin(), camera.distortion.end());
+  std::vector<std::size_t> used;
+  std::vector<Pose> X_CT;
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    const TargetView& v = views[k];
+    if (v.points_T.size() < 4 || v.points_T.size() != v.pixels.size()) continue;
+    std::vector<cv::Point3d> obj;
+    std::vector<cv::Point2d> img;
+    for (std::size_t j = 0; j < v.points_T.size(); ++j) {
+      obj.emplace_back(v.points_T[j].x(), v.points_T[j].y(), v.points_T[j].z());
+      img.emplace_back(v.pixels[j].x(), v.pixels[j].y());
+    }
+    cv::Mat rvec, tvec;
+    if (!cv::solvePnP(obj, img, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE)) continue;
+    cv::solvePnPRefineLM(obj, img, K, dist, rvec, tvec);
+    std::vector<cv::Point2d> back;
+    cv::projectPoints(obj, rvec, tvec, K, dist, back);
+    double sq = 0;
+    for (std::size_t j = 0; j < back.size(); ++j) sq += (back[j] - img[j]).dot(back[j] - img[j]);
+    if (std::sqrt(sq / static_cast<double>(back.size())) > 2.0) continue;
+    cv::Mat R;
+    cv::Rodrigues(rvec, R);
+    used.push_back(k);
+    X_CT.push_back(FromCv(R, tvec));
   }
+  RequireViews(used.size(), views.size(), "target");
+  return SolveFromPoses(camera, views, used, X_CT, options);
+}
+
+HandEyeResult CalibrateMarkerWithKnownCamera(const vision::CameraModel& camera, double marker_size,
+                                             std::span<const HandEyeView> views, const Pose& X_BC,
+                                             const Matrix6d& covariance_BC, const HandEyeOptions& options) {
+  const std::array<Eigen::Vector3d, 4> corners_M = vision::MarkerCornersInM(marker_size);
+  std::vector<TargetView> targets;
+  std::vector<std::size_t> used;
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  Eigen::Vector4d q = Eigen::Vector4d::Zero();
+  Eigen::Quaterniond first = Eigen::Quaterniond::Identity();
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    targets.push_back(ToTarget(views[k], corners_M));
+    const vision::MarkerPoseResult pose = vision::EstimateMarkerPose(camera, views[k].corners, marker_size);
+    if (!pose.Trusted()) continue;
+    // The start: X_PM = X_PB X_BC X_CM, averaged (quaternions sign-aligned).
+    const Pose X = Compose(Compose(Compose(Inverse(views[k].X_WP), views[k].X_WB), X_BC), pose.X_CM);
+    Eigen::Quaterniond qk(X.linear());
+    if (used.empty()) first = qk;
+    if (qk.dot(first) < 0) qk.coeffs() *= -1;
+    q += qk.coeffs();
+    p += X.translation();
+    used.push_back(k);
+  }
+  if (used.empty()) throw std::invalid_argument("no view with a trusted marker pose");
+  HandEyeResult result;
+  result.views = static_cast<int>(used.size());
+  result.used = used;
+  Eigen::Quaterniond mean;
+  mean.coeffs() = q.normalized();
+  result.closed_form.X_BC = X_BC;
+  result.closed_form.X_PM = PoseFromPositionQuaternion(p / static_cast<double>(used.size()), mean);
+  result.closed_form.reprojection_rms_px =
+      ReprojectionRms(camera, targets, used, result.closed_form.X_BC, result.closed_form.X_PM);
+  Refine(camera, targets, used, options, &covariance_BC, result);
   return result;
 }
 

@@ -119,8 +119,8 @@ TEST(HandEye, HundredViewsAtThirtyFiveDegreesMeetTheIssueBounds) {
     worst_ratio = std::min(
         {worst_ratio, (c.bc_mm + c.pm_mm) / (e.bc_mm + e.pm_mm), (c.bc_deg + c.pm_deg) / (e.bc_deg + e.pm_deg)});
   }
-  // Issue 7's "2x lower than Shah" is out of any solver's reach on this
-  // data (MocapDominatedDataPutsEverySolverAtTheLimitOfTheData); printed.
+  // Issue 7's "2x lower than Shah" is out of any solver's reach in
+  // position on this data (MocapDominatedDataTheRefinementReachesTheLimitOfTheData); printed.
   std::printf("closed-form error over refined error, worst of position and rotation over 3 seeds: %.1f\n", worst_ratio);
 }
 
@@ -249,7 +249,7 @@ Pose FromCv(const cv::Mat& R, const cv::Mat& t) {
 Pose MeanMarkerInPlatform(const std::vector<Pose>& X_PB, const std::vector<Pose>& X_CM, const Pose& X_BC) {
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   Eigen::Vector4d q = Eigen::Vector4d::Zero();
-  Eigen::Quaterniond first;
+  Eigen::Quaterniond first = Eigen::Quaterniond::Identity();
   for (std::size_t i = 0; i < X_PB.size(); ++i) {
     const Pose X = Compose(Compose(X_PB[i], X_BC), X_CM[i]);
     p += X.translation();
@@ -362,13 +362,13 @@ Comparison Compare(double corner_px, double mocap_m, double mocap_deg, int trial
 
 // Issue 7's setting (the drone turned up to 35 degrees, views that lose the
 // marker dropped; 0.1 px corners, 0.5 mm / 0.05 degree motion capture): the
-// motion capture dominates and every solver is near the limit of the data,
-// which the refinement's own predicted error (its covariance: the
-// Cramer-Rao bound of this noise model) gives. No estimator can then be 2
-// times better than Shah (the issue's target; 0.8-1.4x measured); what the
-// tool owes is the bound, and it is right: the refinement's error and the
-// best closed form's are both within [0.6, 1.6] of it.
-TEST(HandEye, MocapDominatedDataPutsEverySolverAtTheLimitOfTheData) {
+// motion capture dominates. The refinement reaches the limit of the data,
+// which its own predicted error gives (its covariance: the Cramer-Rao bound
+// of this noise model), and is the most accurate solver on every metric;
+// but Shah's positions are already near that bound, so no estimator can be
+// 2 times better there (the issue's target; measured against Shah: 1.4x and
+// 1.2x in position, 2.1x and 1.8x in rotation).
+TEST(HandEye, MocapDominatedDataTheRefinementReachesTheLimitOfTheData) {
   std::printf("turns 35 deg, corner 0.1 px, mocap 0.5 mm / 0.05 deg, 6 trials of 50 views, RMS:\n");
   Comparison c = Compare(0.1, 0.0005, 0.05, 6, 50);
   for (std::size_t k = 0; k < 4; ++k) {
@@ -379,6 +379,7 @@ TEST(HandEye, MocapDominatedDataPutsEverySolverAtTheLimitOfTheData) {
     EXPECT_GT(c.rms["refined"][k], 0.6 * c.predicted[k]) << k;
     EXPECT_LT(c.rms["refined"][k], 1.6 * c.predicted[k]) << k;
     EXPECT_GT(best, 0.6 * c.predicted[k]) << k;  // none beats the bound
+    EXPECT_LE(c.rms["refined"][k], best) << k;
   }
   // ViSP's and OpenCV's AX = XB solutions agree (independent implementations).
   for (std::size_t k = 0; k < 4; ++k) {
@@ -390,8 +391,7 @@ TEST(HandEye, MocapDominatedDataPutsEverySolverAtTheLimitOfTheData) {
 // Accurate motion capture (0.05 mm / 0.005 degree), 0.1 px corners, turns
 // up to 35 degrees: the corners dominate and the reprojection refinement is
 // at least 2 times more accurate than every closed form on both transforms
-// (issue 7's target, in the regime where a solver can make the difference;
-// with 20-degree turns X_BC's position gains only 1.75x over Shah's).
+// (issue 7's target, in the regime where a solver can make the difference).
 TEST(HandEye, CornerDominatedDataTheRefinementIsTwiceAsAccurateAsTheClosedForms) {
   std::printf("turns 35 deg, corner 0.1 px, mocap 0.05 mm / 0.005 deg, 6 trials of 50 views, RMS:\n");
   Comparison c = Compare(0.1, 0.00005, 0.005, 6, 50);

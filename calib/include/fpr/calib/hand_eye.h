@@ -39,10 +39,27 @@ namespace fpr::calib {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
 struct HandEyeView {
-  Pose X_WB = Pose::Identity();  // motion capture
+  Pose X_WB = Pose::Identity();  // motion capture at the image's stamp
   Pose X_WP = Pose::Identity();
   vision::MarkerCorners corners = vision::ZeroCorners();  // the marker's corners in the image, px (M's order)
+  // The motion capture's velocities at the stamp, [v (m/s), w (rad/s)] in W,
+  // for the camera-to-mocap time offset (HandEyeOptions::estimate_time_offset).
+  Vector6d V_WB = Vector6d::Zero(), V_WP = Vector6d::Zero();
+};
+
+// Any target rigid on the platform: the flight marker, or a calibration
+// board fixed to the platform in its place (T = its frame, points as
+// BoardPoints gives them). A board's many points pin X_BC down far better
+// than a marker's four corners; X_PM then follows with X_BC held.
+struct TargetView {
+  Pose X_WB = Pose::Identity();
+  Pose X_WP = Pose::Identity();
+  std::vector<Eigen::Vector3d> points_T;
+  std::vector<Eigen::Vector2d> pixels;
+  Vector6d V_WB = Vector6d::Zero(), V_WP = Vector6d::Zero();
 };
 
 struct HandEyeOptions {
@@ -64,6 +81,11 @@ struct HandEyeOptions {
   double min_pair_deg = 2.0;
   double min_informative_pair_fraction = 0.2;
   bool allow_degenerate = false;  // solve anyway (tests of the closed form's failure)
+  // Camera-to-mocap time offset dt: the image at stamp t shows the poses the
+  // motion capture has at t + dt, taken to first order from the views'
+  // velocities. Estimated with a zero-mean prior of this sigma.
+  bool estimate_time_offset = false;
+  double time_offset_prior_s = 0.1;
   // Called after each iteration of the refinement (progress display).
   std::function<void(int iteration, double cost)> on_iteration;
 };
@@ -112,12 +134,27 @@ struct HandEyeResult {
   std::vector<std::size_t> used;  // their indices in the input
   bool converged = false;
   MotionDiagnostics motions;
+  double time_offset_s = 0, time_offset_sd_s = 0;  // when estimated
 };
 
 // Throws std::invalid_argument with fewer than 3 usable views,
 // DegenerateMotionError on degenerate motions (unless allowed).
 HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
                                std::span<const HandEyeView> views, const HandEyeOptions& options = {});
+
+// X_BC and X_PT (in the result's X_PM fields) from views of any target on
+// the platform; each view's closed-form start by PnP (OpenCV's IPPE for
+// planar targets), views whose PnP fit is poor (> 2 px) left out.
+HandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::span<const TargetView> views,
+                                     const HandEyeOptions& options = {});
+
+// X_PM alone, with X_BC known (e.g. from a board on the platform): X_BC
+// enters with its covariance as a prior, so that X_PM's covariance carries
+// X_BC's uncertainty. The start is the mean of X_PB X_BC X_CM over the views.
+// Rotation diversity is not required (X_BC is not solved for).
+HandEyeResult CalibrateMarkerWithKnownCamera(const vision::CameraModel& camera, double marker_size,
+                                             std::span<const HandEyeView> views, const Pose& X_BC,
+                                             const Matrix6d& covariance_BC, const HandEyeOptions& options = {});
 
 // What the result's uncertainty says, one line per transform: its 1-sigma
 // position and rotation (largest direction), against a target; when above it,
