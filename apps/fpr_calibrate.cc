@@ -231,6 +231,27 @@ void FillMarker(MarkerArgs& m, const io::SequenceDataset& d, vision::CameraModel
   if (camera.width <= 0) throw ConfigError(d.dir() + ": no camera (give --camera)");
 }
 
+// The motion capture's velocities at t, [v, w] in W, by central differences
+// over one mocap period each side (zero where the samples end).
+void MocapVelocities(const io::SequenceDataset& d, TimeNs t, calib::Vector6d& V_WB, calib::Vector6d& V_WP) {
+  V_WB.setZero();
+  V_WP.setZero();
+  const auto& m = d.mocap();
+  if (m.size() < 2) return;
+  const TimeNs h = std::max<TimeNs>(1, (m.back().t_ns - m.front().t_ns) / static_cast<TimeNs>(m.size() - 1));
+  const auto a = d.MocapAt(t - h), b = d.MocapAt(t + h);
+  if (!a || !b) return;
+  const double span = SecondsFromNs(2 * h);
+  const auto rate = [&](const Pose& Xa, const Pose& Xb) {
+    calib::Vector6d V;
+    V.head<3>() = (Xb.translation() - Xa.translation()) / span;
+    V.tail<3>() = QuaternionLog(Eigen::Quaterniond(Xb.linear()) * Eigen::Quaterniond(Xa.linear()).conjugate()) / span;
+    return V;
+  };
+  V_WB = rate(a->X_WB, b->X_WB);
+  V_WP = rate(a->X_WP, b->X_WP);
+}
+
 struct DatasetViews {
   std::vector<calib::HandEyeView> views;
   std::vector<std::string> names;
@@ -277,6 +298,7 @@ DatasetViews ReadHandEyeViews(const io::SequenceDataset& d, const vision::Camera
       v.X_WB = s.X_WB;
       v.X_WP = s.X_WP;
       v.corners = det.corners;
+      MocapVelocities(d, frame.t_ns, v.V_WB, v.V_WP);
       out.views.push_back(v);
       out.names.push_back(frame.name);
       break;
@@ -289,10 +311,58 @@ DatasetViews ReadHandEyeViews(const io::SequenceDataset& d, const vision::Camera
 
 struct HandEyeArgs {
   MarkerArgs marker;
-  std::string dataset, out, report;
+  std::string dataset, out, report, board, hold_bc;
   double corner_sigma_px = 0.1, mocap_mm = 0.5, mocap_deg = 0.05;
-  bool allow_degenerate = false, quiet = false;
+  bool allow_degenerate = false, quiet = false, time_offset = false;
 };
+
+// Board views of a hand-eye dataset whose platform carries a board.
+std::vector<calib::TargetView> ReadBoardViews(const io::SequenceDataset& d, const vision::CameraModel& camera,
+                                              const calib::BoardSpec& board, bool quiet, int& images) {
+  if (d.mocap().empty()) throw ConfigError(d.dir() + "/mocap.csv: missing (a hand-eye dataset needs X_WB and X_WP)");
+  const calib::BoardDetector detector(board, camera);
+  const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
+  std::vector<calib::TargetView> out;
+  const auto source = io::OpenSequenceSource(d);
+  io::StampedImage frame;
+  Progress progress("detecting " + board.text, static_cast<int>(d.frames().size()), quiet);
+  images = 0;
+  while (source->Next(frame)) {
+    ++images;
+    if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
+    const auto s = d.MocapAt(frame.t_ns);
+    if (!s) throw ConfigError(frame.name + ": no motion-capture pose at its stamp in " + d.dir() + "/mocap.csv");
+    const calib::BoardObservation obs = detector.Detect(frame.gray);
+    if (obs.found && obs.ids.size() >= 8) {
+      calib::TargetView v;
+      v.X_WB = s->X_WB;
+      v.X_WP = s->X_WP;
+      for (std::size_t i = 0; i < obs.ids.size(); ++i) {
+        v.points_T.push_back(points.at(static_cast<std::size_t>(obs.ids[i])));
+        v.pixels.push_back(obs.pixels[i]);
+      }
+      MocapVelocities(d, frame.t_ns, v.V_WB, v.V_WP);
+      out.push_back(std::move(v));
+    }
+    progress.Step(images, Fmt("board in %zu", out.size()));
+  }
+  progress.Done(Fmt("board in %zu of %d images", out.size(), images));
+  return out;
+}
+
+// X_BC and its covariance from an extrinsics file written by handeye.
+std::pair<Pose, calib::Matrix6d> LoadCameraWithCovariance(const std::string& path) {
+  const io::Extrinsics e = io::LoadExtrinsics(path);
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  const auto cal = root.OptionalChild("calibration");
+  if (!cal || !cal->Has("covariance_BC")) {
+    throw ConfigError(path + ": no calibration.covariance_BC (write it with fpr-calibrate handeye)");
+  }
+  const std::vector<double> c = cal->Child("covariance_BC").AsDoubleList(Range::Any(), 36);
+  calib::Matrix6d cov;
+  for (int i = 0; i < 36; ++i) cov(i / 6, i % 6) = c[static_cast<std::size_t>(i)];
+  return {e.X_BC, cov};
+}
 
 std::string CalibrationYaml(const calib::HandEyeResult& r, const HandEyeArgs& a, int images) {
   std::string s;
@@ -304,6 +374,12 @@ std::string CalibrationYaml(const calib::HandEyeResult& r, const HandEyeArgs& a,
        ", mocap_position_sigma_m: " + io::CsvWriter::Num(a.mocap_mm * 1e-3) +
        ", mocap_rotation_sigma_deg: " + io::CsvWriter::Num(a.mocap_deg) + "}\n";
   s += "  rotation_spread_deg: " + YamlList(r.motions.spread_deg.data(), 3) + "\n";
+  if (a.time_offset) {
+    s += "  time_offset_s: " + io::CsvWriter::Num(r.time_offset_s) + "\n";
+    s += "  time_offset_sd_s: " + io::CsvWriter::Num(r.time_offset_sd_s) + "\n";
+  }
+  if (!a.board.empty()) s += "  target: " + YamlQuoted("board " + a.board + " (X_PM is the board's frame in P)") + "\n";
+  if (!a.hold_bc.empty()) s += "  X_BC_from: " + YamlQuoted(a.hold_bc) + "\n";
   s += "  # 6x6 covariances of [dp (m), dtheta (rad)], row-major; R = exp([dtheta]x) R_hat (left, in B / in P)\n";
   s += "  covariance_BC: " + YamlList(r.refined.covariance_BC.data(), 36) + "\n";
   s += "  covariance_PM: " + YamlList(r.refined.covariance_PM.data(), 36) + "\n";
@@ -320,20 +396,44 @@ int RunHandEye(HandEyeArgs a) {
   const io::SequenceDataset d = io::SequenceDataset::Open(a.dataset);
   vision::CameraModel camera;
   FillMarker(a.marker, d, camera);
-  const DatasetViews data = ReadHandEyeViews(d, camera, a.marker, a.quiet);
   calib::HandEyeOptions o;
   o.corner_sigma_px = a.corner_sigma_px;
   o.mocap_position_sigma_m = a.mocap_mm * 1e-3;
   o.mocap_rotation_sigma_rad = a.mocap_deg * kDeg;
   o.allow_degenerate = a.allow_degenerate;
+  o.estimate_time_offset = a.time_offset;
   Progress progress("refining X_BC and X_PM", o.max_iterations, a.quiet);
   o.on_iteration = [&](int it, double cost) { progress.Step(it, Fmt("cost %.4g", cost)); };
-  const calib::HandEyeResult r = calib::CalibrateHandEye(camera, a.marker.size, data.views, o);
+  calib::HandEyeResult r;
+  DatasetViews data;
+  std::string what;
+  if (!a.board.empty()) {
+    const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
+    const std::vector<calib::TargetView> views = ReadBoardViews(d, camera, board, a.quiet, data.images);
+    r = calib::CalibrateHandEyeTarget(camera, views, o);
+    what = Fmt("board %s in %zu of %d images", board.text.c_str(), views.size(), data.images);
+  } else {
+    data = ReadHandEyeViews(d, camera, a.marker, a.quiet);
+    if (!a.hold_bc.empty()) {
+      const auto [X_BC, cov] = LoadCameraWithCovariance(a.hold_bc);
+      r = calib::CalibrateMarkerWithKnownCamera(camera, a.marker.size, data.views, X_BC, cov, o);
+    } else {
+      r = calib::CalibrateHandEye(camera, a.marker.size, data.views, o);
+    }
+    what = Fmt("marker in %zu of %d images", data.views.size(), data.images);
+  }
   progress.Done(r.converged ? "converged" : "stopped before convergence");
 
   std::string report = "# Hand-eye calibration\n\n";
-  report += Fmt("Dataset `%s`: marker in %zu of %d images, %d views with a trusted pose.\n\n", a.dataset.c_str(),
-                data.views.size(), data.images, r.views);
+  report += Fmt("Dataset `%s`: %s, %d views with a trusted pose.\n\n", a.dataset.c_str(), what.c_str(), r.views);
+  if (!a.hold_bc.empty()) report += "X_BC held (under its covariance) from `" + a.hold_bc + "`; X_PM solved.\n\n";
+  if (!a.board.empty()) report += "Target: the board on the platform; X_PM below is the board's frame in P.\n\n";
+  if (a.time_offset) {
+    report +=
+        Fmt("Camera-to-mocap time offset %.2f ms (1-sigma %.2f ms): an image at stamp t shows the poses the "
+            "motion capture has at t + offset.\n\n",
+            1e3 * r.time_offset_s, 1e3 * r.time_offset_sd_s);
+  }
   const auto pose_line = [](const char* name, const Pose& X) {
     const PositionQuaternion pq = ToPositionQuaternion(X);
     const Eigen::Vector3d rpy = RollPitchYawFromRotation(X.linear()) / kDeg;
@@ -342,7 +442,9 @@ int RunHandEye(HandEyeArgs a) {
   };
   report += "| transform | p (m) | roll, pitch, yaw (deg) |\n|---|---|---|\n";
   report += pose_line("X_BC", r.refined.X_BC) + pose_line("X_PM", r.refined.X_PM);
-  report += pose_line("X_BC (Shah)", r.closed_form.X_BC) + pose_line("X_PM (Shah)", r.closed_form.X_PM);
+  const char* start = a.hold_bc.empty() ? "Shah" : "start";
+  report += pose_line(Fmt("X_BC (%s)", start).c_str(), r.closed_form.X_BC) +
+            pose_line(Fmt("X_PM (%s)", start).c_str(), r.closed_form.X_PM);
   report +=
       Fmt("\nReprojection RMS %.3f px refined, %.3f px closed form (assumed corner noise %.2f px, motion capture "
           "%.2f mm / %.3f deg).\n",
@@ -480,6 +582,7 @@ int RunSynthHandEye(const SynthArgs& a, const char* argv0) {
   o.mocap_position_sigma_m = a.mocap_mm * 1e-3;
   o.mocap_rotation_sigma_deg = a.mocap_deg;
   o.render.noise_sigma = a.noise;
+  o.board = a.board;
   const sim::HandEyeSynthData d = sim::WriteHandEyeDataset(a.out, robot, camera, o, robot_file);
   std::printf("wrote a hand-eye dataset of %zu views to %s (truth: %s/truth/extrinsics.yaml)\n", d.views.size(),
               a.out.c_str(), a.out.c_str());
@@ -541,6 +644,14 @@ int main(int argc, char** argv) {
   he->add_option("--mocap-deg", ha.mocap_deg, "motion-capture rotation noise per pose, deg")
       ->check(CLI::PositiveNumber);
   he->add_flag("--allow-degenerate", ha.allow_degenerate, "solve even when the motions are degenerate");
+  he->add_flag("--time-offset", ha.time_offset,
+               "also estimate the camera-to-mocap time offset (needs motion during the recording)");
+  auto* board_opt = he->add_option(
+      "--board", ha.board,
+      "the platform carries this calibration board in place of the marker: solve X_BC (and the board in P)");
+  he->add_option("--hold-bc", ha.hold_bc,
+                 "extrinsics file (from --board) whose X_BC and covariance_BC are held: solve X_PM alone")
+      ->excludes(board_opt);
   he->add_flag("--quiet", ha.quiet, "no progress on stderr");
 
   CheckArgs ca;
@@ -565,6 +676,8 @@ int main(int argc, char** argv) {
   s_he->add_option("--size", sa.size, "marker size, m")->check(CLI::PositiveNumber);
   s_he->add_option("--turn-deg", sa.turn_deg, "the drone turned about B by up to this, per axis")
       ->check(CLI::PositiveNumber);
+  s_he->add_option("--board", sa.board,
+                   "a calibration board on the platform in the marker's place (same seed: same X_BC and poses)");
   s_he->add_option("--mocap-mm", sa.mocap_mm, "motion-capture position noise, mm")->check(CLI::NonNegativeNumber);
   s_he->add_option("--mocap-deg", sa.mocap_deg, "motion-capture rotation noise, deg")->check(CLI::NonNegativeNumber);
   for (CLI::App* s : {s_intr, s_he}) {

@@ -148,13 +148,23 @@ Matrix6d PoseCovariance(const ceres::Covariance& cov, const double* q, const dou
   return out;
 }
 
+// The motion capture's pose advanced by dt at velocity V (first order, as in PointCost).
+Pose Advanced(const Pose& X, const Vector6d& V, double dt) {
+  if (dt == 0) return X;
+  Pose out = X;
+  out.translation() += dt * V.head<3>();
+  out.linear() = QuaternionExp(dt * V.tail<3>()).toRotationMatrix() * X.linear();
+  return out;
+}
+
 double ReprojectionRms(const vision::CameraModel& camera, std::span<const TargetView> views,
-                       const std::vector<std::size_t>& used, const Pose& X_BC, const Pose& X_PT) {
+                       const std::vector<std::size_t>& used, const Pose& X_BC, const Pose& X_PT, double dt = 0) {
   double sq = 0;
   std::size_t n = 0;
   for (std::size_t k : used) {
     const TargetView& v = views[k];
-    const Pose X_CT = Compose(Compose(Inverse(X_BC), Compose(Inverse(v.X_WB), v.X_WP)), X_PT);
+    const Pose X_CT = Compose(
+        Compose(Inverse(X_BC), Compose(Inverse(Advanced(v.X_WB, v.V_WB, dt)), Advanced(v.X_WP, v.V_WP, dt))), X_PT);
     for (std::size_t j = 0; j < v.points_T.size(); ++j) {
       const auto px = camera.Project(X_CT * v.points_T[j]);
       sq += px ? (*px - v.pixels[j]).squaredNorm() : 1e6;
@@ -246,7 +256,7 @@ void Refine(const vision::CameraModel& camera, std::span<const TargetView> views
   HandEyeSolution& r = result.refined;
   r.X_BC = PoseFromPositionQuaternion(p_BC, q_BC.normalized());
   r.X_PM = PoseFromPositionQuaternion(p_PT, q_PT.normalized());
-  r.reprojection_rms_px = ReprojectionRms(camera, views, used, r.X_BC, r.X_PM);
+  r.reprojection_rms_px = ReprojectionRms(camera, views, used, r.X_BC, r.X_PM, dt);
   result.time_offset_s = dt;
 
   ceres::Covariance::Options co;
@@ -552,6 +562,11 @@ HandEyeResult CalibrateMarkerWithKnownCamera(const vision::CameraModel& camera, 
   HandEyeResult result;
   result.views = static_cast<int>(used.size());
   result.used = used;
+  {
+    std::vector<Pose> X_BP;  // for the report only: X_BC is not solved for, no diversity is required
+    for (std::size_t k : used) X_BP.push_back(Compose(Inverse(views[k].X_WB), views[k].X_WP));
+    result.motions = AnalyzeHandEyeMotions(X_BP, options);
+  }
   Eigen::Quaterniond mean;
   mean.coeffs() = q.normalized();
   result.closed_form.X_BC = X_BC;

@@ -38,6 +38,19 @@ bool InView(const vision::CameraModel& camera, const Eigen::Vector3d& p_C, doubl
 
 }  // namespace
 
+Pose BoardInMarkerPlace(const calib::BoardSpec& board) {
+  const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& p : points) centre += p / static_cast<double>(points.size());
+  Pose X_MG = Pose::Identity();
+  if (board.type != calib::BoardType::kAprilGrid) {
+    // OpenCV's boards have z into the print: turned about x to face as M does.
+    X_MG.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  }
+  X_MG.translation() = -(X_MG.linear() * centre);
+  return X_MG;
+}
+
 std::vector<BoardView> MakeBoardViews(const vision::CameraModel& camera, const calib::BoardSpec& board,
                                       const BoardViewsOptions& o, bool render) {
   const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
@@ -105,7 +118,14 @@ HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vi
   const io::Extrinsics nominal = FlightExtrinsics(robot, o.leg);
   d.truth.X_BC = Perturbed(nominal.X_BC, rng, o.mount_error_m, o.mount_error_deg * kDeg);
   d.truth.X_PM = Perturbed(nominal.X_PM, rng, o.mount_error_m, o.mount_error_deg * kDeg);
-  const std::array<Eigen::Vector3d, 4> corners_M = vision::MarkerCornersInM(o.marker.size);
+  // The points that must stay in view: the marker's corners, or the board's points (in M).
+  std::vector<Eigen::Vector3d> check_M;
+  for (const Eigen::Vector3d& c : vision::MarkerCornersInM(o.marker.size)) check_M.push_back(c);
+  if (!o.board.empty()) {
+    const Pose X_MG = BoardInMarkerPlace(calib::ParseBoardSpec(o.board));
+    check_M.clear();
+    for (const Eigen::Vector3d& p : calib::BoardPoints(calib::ParseBoardSpec(o.board))) check_M.push_back(X_MG * p);
+  }
   std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
   const Eigen::Vector3d& p_PA = robot.joints[static_cast<std::size_t>(o.leg)].p_PA;
   const double face = std::atan2(-p_PA.y(), -p_PA.x());
@@ -136,7 +156,7 @@ HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vi
     v.X_WB_true = Compose(X_WP, X_PB);
     v.X_CM = Compose(Compose(Inverse(d.truth.X_BC), Inverse(X_PB)), d.truth.X_PM);
     bool ok = v.X_CM.linear().col(2).dot(v.X_CM.translation()) < 0;  // the printed face towards C
-    for (const Eigen::Vector3d& c : corners_M) ok = ok && InView(camera, v.X_CM * c, o.margin_px);
+    for (const Eigen::Vector3d& c : check_M) ok = ok && InView(camera, v.X_CM * c, o.margin_px);
     if (!ok) continue;
     v.X_WB = Perturbed(v.X_WB_true, rng, o.mocap_position_sigma_m, o.mocap_rotation_sigma_deg * kDeg);
     v.X_WP = Perturbed(v.X_WP_true, rng, o.mocap_position_sigma_m, o.mocap_rotation_sigma_deg * kDeg);
@@ -156,16 +176,29 @@ HandEyeSynthData WriteHandEyeDataset(const std::string& dir, const model::RobotD
   meta.description = "synthetic hand-eye dataset, seed " + std::to_string(o.seed) + "; truth in truth/extrinsics.yaml";
   io::SequenceWriter writer(dir, meta, camera, std::nullopt);
   if (!robot_file.empty()) writer.CopyRobotFile(robot_file);
-  const MarkerRenderer renderer(camera, vision::MakeMarkerBitmap(o.marker), o.marker.size);
+  // The rendered pattern and where it is in M: the marker itself, or the board in its place.
+  std::unique_ptr<MarkerRenderer> renderer;
+  Pose X_M_pattern = Pose::Identity();
+  io::Extrinsics truth = d.truth;
+  if (o.board.empty()) {
+    renderer = std::make_unique<MarkerRenderer>(camera, vision::MakeMarkerBitmap(o.marker), o.marker.size);
+  } else {
+    const calib::BoardSpec board = calib::ParseBoardSpec(o.board);
+    const calib::BoardPattern pattern = calib::MakeBoardPattern(board);
+    renderer = std::make_unique<MarkerRenderer>(camera, pattern.bitmap, pattern.Side());
+    const Pose X_MG = BoardInMarkerPlace(board);
+    X_M_pattern = Compose(X_MG, pattern.X_GM);
+    truth.X_PM = Compose(d.truth.X_PM, X_MG);  // the board's frame G in P
+  }
   for (std::size_t k = 0; k < d.views.size(); ++k) {
     const TimeNs t = NsFromSeconds(1.0 + static_cast<double>(k));
     RenderOptions r = o.render;
     r.seed = o.seed * 100000 + k;
-    writer.AddFrame(t, renderer.Render(d.views[k].X_CM, r));
+    writer.AddFrame(t, renderer->Render(Compose(d.views[k].X_CM, X_M_pattern), r));
     writer.AddMocap(t, d.views[k].X_WB, d.views[k].X_WP);
   }
   std::filesystem::create_directories(dir + "/truth");
-  io::SaveExtrinsics(d.truth, dir + "/truth/extrinsics.yaml");
+  io::SaveExtrinsics(truth, dir + "/truth/extrinsics.yaml");
   return d;
 }
 

@@ -133,6 +133,44 @@ TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
   EXPECT_GT(rms_of(w.out), 5 * rms_of(c.out));
 }
 
+// Issue 7's variant as a lab runs it: a board on the platform for X_BC,
+// then the marker's dataset for X_PM with X_BC held; the same poses (same
+// seed) as the marker alone.
+TEST(FprCalibrateCli, BoardOnThePlatformThenTheMarker) {
+  const std::string board = "aprilgrid:3x3:0.035:0.3";
+  const std::string bdir = Fresh("he_board"), mdir = Fresh("he_marker");
+  ASSERT_EQ(Calibrate("synth handeye --views 60 --seed 5 --turn-deg 35 --board " + board + " --out " + bdir).exit_code,
+            0);
+  ASSERT_EQ(Calibrate("synth handeye --views 60 --seed 5 --turn-deg 35 --out " + mdir).exit_code, 0);
+  const std::string bc = bdir + "/bc.yaml", pm = mdir + "/pm.yaml", joint = mdir + "/joint.yaml";
+  CommandResult r = Calibrate("handeye --quiet --dataset " + bdir + " --board " + board + " --out " + bc);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("in 60 of 60 images"), std::string::npos) << r.out;
+  r = Calibrate("handeye --quiet --dataset " + mdir + " --hold-bc " + bc + " --out " + pm);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = Calibrate("handeye --quiet --dataset " + mdir + " --out " + joint);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fpr::io::Extrinsics truth = fpr::io::LoadExtrinsics(mdir + "/truth/extrinsics.yaml");
+  const fpr::io::Extrinsics board_truth = fpr::io::LoadExtrinsics(bdir + "/truth/extrinsics.yaml");
+  EXPECT_LT((truth.X_BC.translation() - board_truth.X_BC.translation()).norm(), 1e-12);  // one drone
+  for (const auto& [name, file] : {std::pair{"board then marker", pm}, std::pair{"marker alone", joint}}) {
+    const fpr::io::Extrinsics e = fpr::io::LoadExtrinsics(file);
+    const double bc_mm = 1e3 * (e.X_BC.translation() - truth.X_BC.translation()).norm();
+    const double pm_mm = 1e3 * (e.X_PM.translation() - truth.X_PM.translation()).norm();
+    std::printf("%s: X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg\n", name, bc_mm, AngleDeg(e.X_BC, truth.X_BC), pm_mm,
+                AngleDeg(e.X_PM, truth.X_PM));
+    EXPECT_LT(bc_mm, 3.0) << name;
+    EXPECT_LT(pm_mm, 3.0) << name;
+    EXPECT_LT(AngleDeg(e.X_BC, truth.X_BC), 0.2) << name;
+    EXPECT_LT(AngleDeg(e.X_PM, truth.X_PM), 0.2) << name;
+  }
+  // A file without a covariance cannot be held.
+  fpr::io::SaveExtrinsics(truth, mdir + "/plain.yaml");
+  r = Calibrate("handeye --quiet --dataset " + mdir + " --hold-bc " + mdir + "/plain.yaml --out " + mdir + "/x.yaml");
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("covariance_BC"), std::string::npos) << r.err;
+}
+
 TEST(FprCalibrateCli, HandEyeBadInput) {
   const std::string dir = Fresh("he_bad");
   ASSERT_EQ(Calibrate("synth handeye --views 12 --out " + dir).exit_code, 0);

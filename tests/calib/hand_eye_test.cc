@@ -7,6 +7,8 @@
 // OpenCV's Shah closed form on the same data.
 #include "fpr/calib/hand_eye.h"
 
+#include "fpr/calib/board.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -32,6 +34,7 @@ struct Data {
   vision::CameraModel camera;
   Pose X_BC, X_PM;  // the truth
   std::vector<HandEyeView> views;
+  std::vector<Pose> X_WB_true, X_WP_true;  // the views' poses before the mocap's noise
 };
 
 // `count` views with the drone turned up to `turn_deg` about B (kept when
@@ -65,6 +68,8 @@ Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, doub
     v.X_WB = sv.X_WB;
     v.X_WP = sv.X_WP;
     d.views.push_back(v);
+    d.X_WB_true.push_back(sv.X_WB_true);
+    d.X_WP_true.push_back(sv.X_WP_true);
   }
   return d;
 }
@@ -399,6 +404,134 @@ TEST(HandEye, CornerDominatedDataTheRefinementIsTwiceAsAccurateAsTheClosedForms)
     if (name == "refined") continue;
     for (std::size_t k = 0; k < 4; ++k) EXPECT_LE(2 * c.rms["refined"][k], e[k]) << name << " " << k;
   }
+}
+
+// The camera-to-mocap time offset: views taken while moving (0.2 m/s and
+// 0.5 rad/s of drone and platform, random directions), the images showing
+// the poses 20 ms after the mocap's stamp. Ignored, the offset biases both
+// transforms; estimated, it comes back to within its reported 3 sigma and
+// the errors to those of static data.
+TEST(HandEye, TimeOffsetIsEstimatedFromTheMotion) {
+  const model::RobotDescription robot =
+      model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
+  const vision::CameraModel camera =
+      vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  sim::HandEyeSynthOptions so;
+  so.views = 60;
+  so.turn_deg = 35;
+  so.seed = 21;
+  const sim::HandEyeSynthData s = sim::MakeHandEyeViews(robot, camera, so);
+  const double dt_true = 0.020;
+  std::mt19937_64 rng(22);
+  std::normal_distribution<double> n(0, 1);
+  const auto direction = [&] { return Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized(); };
+  const auto advance = [&](const Pose& X, const Vector6d& V) {
+    Pose out = X;
+    out.translation() += V.head<3>() * dt_true;
+    out.linear() = QuaternionExp(V.tail<3>() * dt_true).toRotationMatrix() * X.linear();
+    return out;
+  };
+  std::vector<HandEyeView> views;
+  std::normal_distribution<double> corner(0, 0.1);
+  for (const sim::HandEyeSynthView& sv : s.views) {
+    HandEyeView v;
+    v.V_WB << 0.2 * direction(), 0.5 * direction();
+    v.V_WP << 0.2 * direction(), 0.5 * direction();
+    // The image shows the poses at t + dt; the mocap (noisy) reports them at t.
+    v.X_WB = advance(sv.X_WB_true, v.V_WB);
+    v.X_WP = advance(sv.X_WP_true, v.V_WP);
+    const vision::MarkerCorners c = ProjectMarkerCorners(camera, kSize, v, s.truth.X_BC, s.truth.X_PM);
+    for (int j = 0; j < 4; ++j) v.corners[j] = c[j] + Eigen::Vector2d(corner(rng), corner(rng));
+    v.X_WB = sv.X_WB;
+    v.X_WP = sv.X_WP;
+    views.push_back(v);
+  }
+  Data d;
+  d.camera = camera;
+  d.X_BC = s.truth.X_BC;
+  d.X_PM = s.truth.X_PM;
+  const HandEyeResult ignored = CalibrateHandEye(camera, kSize, views);
+  HandEyeOptions o;
+  o.estimate_time_offset = true;
+  const HandEyeResult r = CalibrateHandEye(camera, kSize, views, o);
+  const Errors ei = ErrorsOf(ignored.refined, d), ee = ErrorsOf(r.refined, d);
+  std::printf(
+      "time offset %.2f ms (sd %.2f, true %.1f); ignored: X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg; "
+      "estimated: X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg\n",
+      1e3 * r.time_offset_s, 1e3 * r.time_offset_sd_s, 1e3 * dt_true, ei.bc_mm, ei.bc_deg, ei.pm_mm, ei.pm_deg,
+      ee.bc_mm, ee.bc_deg, ee.pm_mm, ee.pm_deg);
+  EXPECT_LT(std::abs(r.time_offset_s - dt_true), 3 * r.time_offset_sd_s);
+  EXPECT_LT(r.time_offset_sd_s, 0.003);
+  EXPECT_LT(ee.bc_mm + ee.pm_mm, ei.bc_mm + ei.pm_mm);
+  EXPECT_LT(ee.bc_deg + ee.pm_deg, ei.bc_deg + ei.pm_deg);
+  EXPECT_LT(r.refined.reprojection_rms_px, ignored.refined.reprojection_rms_px);
+  EXPECT_LE(ee.bc_mm, 3.0);
+  EXPECT_LE(ee.pm_mm, 3.0);
+  EXPECT_EQ(ignored.time_offset_s, 0.0);
+}
+
+// Issue 7's variant: a calibration board (a 3 x 3 AprilTag grid, 0.136 m
+// across: about the flight marker's size, 36 points) fixed to the platform
+// in the marker's place gives X_BC; X_PM then follows from the marker views
+// with X_BC held under its covariance. Compared with the joint calibration
+// on the marker alone: same poses, same noises (0.1 px on every point).
+TEST(HandEye, BoardOnThePlatformThenMarkerBeatsTheMarkerAlone) {
+  const BoardSpec board = ParseBoardSpec("aprilgrid:3x3:0.035:0.3");
+  const std::vector<Eigen::Vector3d> points = BoardPoints(board);
+  std::array<double, 4> sq_joint{}, sq_board{};
+  const int trials = 6;
+  for (int t = 0; t < trials; ++t) {
+    const Data d = MakeData(50, 35, 0.1, 0.0005, 0.05, static_cast<std::uint64_t>(300 + t));
+    const Pose X_PG = Compose(d.X_PM, sim::BoardInMarkerPlace(board));
+    std::vector<TargetView> board_views;
+    std::mt19937_64 rng(400 + t);
+    std::normal_distribution<double> n(0, 0.1);
+    for (std::size_t k = 0; k < d.views.size(); ++k) {
+      const Pose X_CG = Compose(Compose(Inverse(d.X_BC), Compose(Inverse(d.X_WB_true[k]), d.X_WP_true[k])), X_PG);
+      TargetView tv;
+      tv.X_WB = d.views[k].X_WB;  // the same noisy mocap
+      tv.X_WP = d.views[k].X_WP;
+      for (const Eigen::Vector3d& p : points) {
+        const auto px = d.camera.Project(X_CG * p);
+        if (!px || !d.camera.Contains(*px)) continue;
+        tv.points_T.push_back(p);
+        tv.pixels.push_back(*px + Eigen::Vector2d(n(rng), n(rng)));
+      }
+      board_views.push_back(tv);
+    }
+    const HandEyeResult joint = CalibrateHandEye(d.camera, kSize, d.views);
+    const HandEyeResult with_board = CalibrateHandEyeTarget(d.camera, board_views);
+    const HandEyeResult marker = CalibrateMarkerWithKnownCamera(d.camera, kSize, d.views, with_board.refined.X_BC,
+                                                                with_board.refined.covariance_BC);
+    HandEyeSolution two;
+    two.X_BC = marker.refined.X_BC;
+    two.X_PM = marker.refined.X_PM;
+    const Errors ej = ErrorsOf(joint.refined, d), eb = ErrorsOf(two, d);
+    const std::array<double, 4> vj = {ej.bc_mm, ej.bc_deg, ej.pm_mm, ej.pm_deg};
+    const std::array<double, 4> vb = {eb.bc_mm, eb.bc_deg, eb.pm_mm, eb.pm_deg};
+    for (std::size_t k = 0; k < 4; ++k) {
+      sq_joint[k] += vj[k] * vj[k];
+      sq_board[k] += vb[k] * vb[k];
+    }
+    // X_PM's reported covariance carries X_BC's: not below the board stage's.
+    EXPECT_GT(marker.refined.covariance_PM.trace(), 0);
+  }
+  std::array<double, 4> rj{}, rb{};
+  for (std::size_t k = 0; k < 4; ++k) {
+    rj[k] = std::sqrt(sq_joint[k] / trials);
+    rb[k] = std::sqrt(sq_board[k] / trials);
+  }
+  std::printf(
+      "RMS over %d trials of 50 views: marker alone X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg; board then "
+      "marker X_BC %.2f mm %.3f deg, X_PM %.2f mm %.3f deg; gains %.1fx %.1fx %.1fx %.1fx\n",
+      trials, rj[0], rj[1], rj[2], rj[3], rb[0], rb[1], rb[2], rb[3], rj[0] / rb[0], rj[1] / rb[1], rj[2] / rb[2],
+      rj[3] / rb[3]);
+  EXPECT_LT(rb[0], rj[0]);
+  EXPECT_LT(rb[1], rj[1]);
+  EXPECT_LT(rb[3], rj[3]);
+  // X_PM's position rests on the marker's own four corners (their depth):
+  // the board cannot sharpen it, only not make it worse.
+  EXPECT_LT(rb[2], 1.1 * rj[2]);
 }
 
 TEST(HandEye, TooFewViewsAreRefused) {

@@ -50,6 +50,11 @@ std::vector<BoardView> MakeBoardViews(const vision::CameraModel& camera, const c
 
 struct HandEyeSynthOptions {
   vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
+  // A calibration board on the platform in the marker's place (its points'
+  // centre on M's origin, its frame's axes M's), when not empty: the
+  // dataset's images show it instead, and the truth's X_PM is the board's
+  // frame in P. Same seed, same X_BC and views as the marker's dataset.
+  std::string board;
   int leg = 0;
   int views = 100;
   double turn_deg = 20;                                 // the drone turned about B by up to this, per axis ...
@@ -86,6 +91,10 @@ struct HandEyeSynthData {
 // Throws std::runtime_error when too few poses keep the marker in view.
 HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vision::CameraModel& camera,
                                   const HandEyeSynthOptions& options);
+
+// Where HandEyeSynthOptions::board puts a board: X_MG, its points' centre on
+// M's origin, facing as M does.
+Pose BoardInMarkerPlace(const calib::BoardSpec& board);
 
 // Renders the views into a hand-eye dataset in `dir` (meta.yaml, camera.yaml,
 // images, mocap.csv with the noisy poses at the image stamps, one view a
