@@ -34,8 +34,15 @@ fpr_set_warnings(fpr-report)
 install(TARGETS fpr-report RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/fpr_plot_run.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr/scripts)
 
-add_executable(fpr-calibrate fpr_calibrate.cc)
-target_link_libraries(fpr-calibrate PRIVATE fpr::calib fpr::sim fpr::io CLI11::CLI11 opencv_imgcodecs)
+# The live window is ViSP's X11 display; ViSP 3.5's headers are not C++20, so
+# live_display.cc is built as C++17 behind a plain header.
+find_package(VISP REQUIRED COMPONENTS visp_core visp_gui)
+find_package(X11 REQUIRED)
+add_executable(fpr-calibrate fpr_calibrate.cc live_display.cc)
+target_link_libraries(fpr-calibrate PRIVATE fpr::calib fpr::sim fpr::io CLI11::CLI11 opencv_imgcodecs
+  ${VISP_LIBRARIES} X11::X11)
+target_include_directories(fpr-calibrate SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
+set_source_files_properties(live_display.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
 target_compile_definitions(fpr-calibrate PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fpr_set_warnings(fpr-calibrate)
 install(TARGETS fpr-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -38,6 +38,7 @@
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
+#include "live_display.h"
 
 namespace {
 
@@ -101,7 +102,7 @@ std::string YamlQuoted(const std::string& s) {
 // ---------------------------------------------------------------- intrinsics
 
 struct IntrinsicsArgs {
-  std::string board, folder, video, device, out, visp_xml, report, name = "camera";
+  std::string board, folder, video, device, out, visp_xml, report, name = "camera", keys, screenshot;
   std::vector<std::string> images;
   int every = 1, max_views = 60, device_frames = 400;
   bool fit_k3 = false, quiet = false, live = false;
@@ -161,7 +162,16 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
   std::optional<calib::BoardDetector> detector;
   int width = 0, height = 0, found = 0, read = 0;
   io::StampedImage frame;
-  Progress progress("detecting " + board.text, a.images.empty() ? 0 : static_cast<int>(a.images.size()), a.quiet);
+  // Live: every frame shown with its detection; views are taken by key
+  // (c or space: take, u: undo, q or Enter: finish), scripted by --keys
+  // (one key per frame, '.' for none) for demos and tests.
+  std::unique_ptr<apps::LiveDisplay> live;
+  calib::IntrinsicsOptions cover;  // the coverage grid's size
+  std::vector<int> coverage(static_cast<std::size_t>(cover.coverage_cols * cover.coverage_rows), 0);
+  std::vector<std::array<double, 2>> taken_points;
+  std::string status = "c / space: take the view   u: undo   q / Enter: calibrate";
+  Progress progress("detecting " + board.text, a.images.empty() ? 0 : static_cast<int>(a.images.size()),
+                    a.quiet || a.live);
   for (int k = 0; source->Next(frame); ++k) {
     if (!a.device.empty() && k >= a.device_frames) break;
     if (k % a.every != 0) continue;
@@ -170,17 +180,73 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
       width = frame.gray.cols;
       height = frame.gray.rows;
       detector.emplace(board, width, height);
+      if (a.live) live = std::make_unique<apps::LiveDisplay>(width, height, "fpr-calibrate intrinsics " + board.text);
     } else if (frame.gray.cols != width || frame.gray.rows != height) {
       throw ConfigError(Fmt("%s: image is %dx%d but the first was %dx%d (one camera, one size)", frame.name.c_str(),
                             frame.gray.cols, frame.gray.rows, width, height));
     }
-    views.push_back(detector->Detect(frame.gray));
+    calib::BoardObservation obs = detector->Detect(frame.gray);
+    ++read;
+    if (live) {
+      const std::size_t key_index = static_cast<std::size_t>(read - 1);
+      char key = live->PollKey();
+      if (key == 0 && key_index < a.keys.size()) key = a.keys[key_index];
+      bool finish = key == 'q' || key == '\r' || key == '\n';
+      const auto cell = [&](const Eigen::Vector2d& p) {
+        const int c =
+            std::clamp(static_cast<int>(cover.coverage_cols * (p.x() + 0.5) / width), 0, cover.coverage_cols - 1);
+        const int r =
+            std::clamp(static_cast<int>(cover.coverage_rows * (p.y() + 0.5) / height), 0, cover.coverage_rows - 1);
+        return static_cast<std::size_t>(r * cover.coverage_cols + c);
+      };
+      if (key == 'c' || key == ' ') {
+        if (obs.found) {
+          for (const Eigen::Vector2d& p : obs.pixels) {
+            ++coverage[cell(p)];
+            taken_points.push_back({p.x(), p.y()});
+          }
+          views.push_back(obs);
+          names.push_back(frame.name);
+          kept.push_back(board.type == calib::BoardType::kAprilGrid ? frame.gray.clone() : cv::Mat());
+          ++found;
+          status = Fmt("view %d taken (%zu points)", found, obs.pixels.size());
+        } else {
+          status = "no board in this frame: nothing taken";
+        }
+      } else if (key == 'u' && !views.empty()) {
+        for (const Eigen::Vector2d& p : views.back().pixels) --coverage[cell(p)];
+        taken_points.resize(taken_points.size() - views.back().pixels.size());
+        views.pop_back();
+        names.pop_back();
+        kept.pop_back();
+        --found;
+        status = Fmt("last view undone: %d left", found);
+      }
+      apps::LiveDisplay::Overlay overlay;
+      for (const Eigen::Vector2d& p : obs.pixels) overlay.current.push_back({p.x(), p.y()});
+      overlay.taken = taken_points;
+      overlay.coverage = coverage;
+      overlay.cols = cover.coverage_cols;
+      overlay.rows = cover.coverage_rows;
+      const int covered =
+          static_cast<int>(std::count_if(coverage.begin(), coverage.end(), [](int n) { return n > 0; }));
+      overlay.lines = {Fmt("%s: %s   views taken: %d   coverage %.0f %%", board.text.c_str(),
+                           obs.found ? Fmt("%zu points", obs.pixels.size()).c_str() : "no board", found,
+                           100.0 * covered / static_cast<double>(coverage.size())),
+                       status};
+      live->Show(frame.gray.data, static_cast<int>(frame.gray.step), overlay);
+      if (finish || found >= a.max_views) break;
+      continue;
+    }
+    views.push_back(std::move(obs));
     names.push_back(frame.name);
     kept.push_back(board.type == calib::BoardType::kAprilGrid && views.back().found ? frame.gray.clone() : cv::Mat());
     found += views.back().found;
-    progress.Step(++read, Fmt("board in %d", found));
+    progress.Step(read, Fmt("board in %d", found));
     if (found >= a.max_views) break;
   }
+  if (live && !a.screenshot.empty()) live->SaveScreenshot(a.screenshot);
+  if (live && views.empty()) throw ConfigError("no views taken (press c or space with the board in view)");
   if (views.empty()) throw ConfigError(source->Describe() + ": no images");
   progress.Done(Fmt("board in %d of %d images", found, read));
   calib::IntrinsicsOptions o;
@@ -632,6 +698,10 @@ int main(int argc, char** argv) {
   intr->add_option("--name", ia.name, "camera_name in the output");
   intr->add_flag("--fit-k3", ia.fit_k3, "estimate k3 too (wide lenses; it over-fits narrow ones)");
   intr->add_flag("--quiet", ia.quiet, "no progress on stderr");
+  intr->add_flag("--live", ia.live,
+                 "show each frame in a window (X11): c or space takes the view, u undoes, q or Enter calibrates");
+  intr->add_option("--keys", ia.keys, "with --live: keys to apply, one per frame ('.' for none), for scripted runs");
+  intr->add_option("--screenshot", ia.screenshot, "with --live: save the window as a PNG when done");
 
   HandEyeArgs ha;
   CLI::App* he = app.add_subcommand("handeye", "X_BC and X_PM from a hand-eye dataset (images + mocap.csv)");

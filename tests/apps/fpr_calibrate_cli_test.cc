@@ -66,6 +66,52 @@ TEST(FprCalibrateCli, IntrinsicsFromSyntheticBoardViews) {
   EXPECT_NE(c.out.find("board in 20 of 20 images"), std::string::npos) << c.out;
 }
 
+// The live window under a virtual X server (xvfb-run, installed by
+// scripts/setup): frames from a folder stand in for the camera, keys come
+// scripted one per frame (c: take, u: undo, .: none), the window is saved.
+TEST(FprCalibrateCli, LiveModeUnderXvfbTakesUndoesAndShowsTheViews) {
+  if (fpr::test::RunCommand("command -v xvfb-run").exit_code != 0) {
+    GTEST_SKIP() << "xvfb-run not installed (scripts/setup installs it)";
+  }
+  const std::string dir = Fresh("live");
+  const std::string board = "aprilgrid:6x6:0.03:0.3";
+  ASSERT_EQ(Calibrate("synth intrinsics --board " + board + " --views 12 --seed 7 --out " + dir).exit_code, 0);
+  const std::string shot = dir + "/window.png", cam = dir + "/camera.yaml";
+  // 12 frames: take 3, undo 1, skip 1, take 6: 8 views.
+  const CommandResult r =
+      fpr::test::RunCommand("xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(FPR_BINARY_DIR) +
+                            "/bin/fpr-calibrate intrinsics --live " + "--board " + board + " --folder " + dir +
+                            "/images --keys cccu.cccccc --screenshot " + shot + " --out " + cam);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("8 of 8 views used"), std::string::npos) << r.out;
+  const cv::Mat img = cv::imread(shot, cv::IMREAD_COLOR);
+  ASSERT_FALSE(img.empty());
+  EXPECT_EQ(img.cols, 640);
+  EXPECT_EQ(img.rows, 480);
+  // The overlay is drawn: green crosses on the current points, yellow text,
+  // cyan points of the views taken (the rendered scene itself is grey).
+  int green = 0, yellow = 0, cyan = 0;
+  for (int v = 0; v < img.rows; ++v) {
+    for (int u = 0; u < img.cols; ++u) {
+      const cv::Vec3b p = img.at<cv::Vec3b>(v, u);  // BGR
+      green += p[1] > 200 && p[0] < 60 && p[2] < 60;
+      yellow += p[1] > 200 && p[2] > 200 && p[0] < 60;
+      cyan += p[0] > 200 && p[1] > 200 && p[2] < 60;
+    }
+  }
+  EXPECT_GT(green, 500);
+  EXPECT_GT(yellow, 100);
+  EXPECT_GT(cyan, 200);
+  const fpr::vision::CameraModel got = fpr::vision::LoadCamera(cam);
+  EXPECT_LT(std::abs(got.fx / 530.0 - 1), 0.002);
+  // Without a display: a one-line reason.
+  const CommandResult none = fpr::test::RunCommand("env -u DISPLAY " + std::string(FPR_BINARY_DIR) +
+                                                   "/bin/fpr-calibrate intrinsics --live --board " + board +
+                                                   " --folder " + dir + "/images --out " + dir + "/x.yaml");
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("needs an X display"), std::string::npos) << none.err;
+}
+
 TEST(FprCalibrateCli, IntrinsicsBadInput) {
   const std::string dir = Fresh("intr_bad");
   fs::create_directories(dir + "/blank");
