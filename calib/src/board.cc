@@ -43,37 +43,20 @@ double Number(const std::string& text, const std::string& field, const std::stri
   }
 }
 
-// OpenCV 4.6's predefined dictionaries, by name.
+// OpenCV 4.6's predefined dictionaries, by name (vision's table).
 int PredefinedDictionary(const std::string& text, const std::string& name) {
-  static const std::pair<const char*, int> kNames[] = {
-      {"DICT_4X4_50", cv::aruco::DICT_4X4_50},
-      {"DICT_4X4_100", cv::aruco::DICT_4X4_100},
-      {"DICT_4X4_250", cv::aruco::DICT_4X4_250},
-      {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000},
-      {"DICT_5X5_50", cv::aruco::DICT_5X5_50},
-      {"DICT_5X5_100", cv::aruco::DICT_5X5_100},
-      {"DICT_5X5_250", cv::aruco::DICT_5X5_250},
-      {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000},
-      {"DICT_6X6_50", cv::aruco::DICT_6X6_50},
-      {"DICT_6X6_100", cv::aruco::DICT_6X6_100},
-      {"DICT_6X6_250", cv::aruco::DICT_6X6_250},
-      {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000},
-      {"DICT_7X7_50", cv::aruco::DICT_7X7_50},
-      {"DICT_7X7_100", cv::aruco::DICT_7X7_100},
-      {"DICT_7X7_250", cv::aruco::DICT_7X7_250},
-      {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000},
-      {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL},
-  };
-  for (const auto& [n, id] : kNames) {
-    if (name == n) return id;
-  }
-  Bad(text, "unknown ChArUco dictionary '" + name + "' (OpenCV's DICT_4X4_50 ... DICT_7X7_1000, DICT_ARUCO_ORIGINAL)");
+  const int id = vision::PredefinedArucoDictionary(name);
+  if (id < 0)
+    Bad(text,
+        "unknown ChArUco dictionary '" + name + "' (OpenCV's DICT_4X4_50 ... DICT_7X7_1000, DICT_ARUCO_ORIGINAL)");
+  return id;
 }
 
 cv::Ptr<cv::aruco::CharucoBoard> MakeCharuco(const BoardSpec& s) {
   return cv::aruco::CharucoBoard::create(
       s.cols, s.rows, static_cast<float>(s.square), static_cast<float>(s.marker),
-      cv::aruco::getPredefinedDictionary(PredefinedDictionary(s.text, s.dictionary)));
+      cv::aruco::getPredefinedDictionary(
+          static_cast<cv::aruco::PREDEFINED_DICTIONARY_NAME>(PredefinedDictionary(s.text, s.dictionary))));
 }
 
 // A bitmap of n x n white cells.

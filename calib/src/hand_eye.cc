@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "fpr/calib/opencv_pose.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_pose.h"
 
@@ -103,25 +104,6 @@ struct PosePrior {
   Eigen::Vector3d p0_;
   Matrix6d U_;
 };
-
-cv::Mat ToCv(const Eigen::Matrix3d& R) {
-  cv::Mat m(3, 3, CV_64F);
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) m.at<double>(r, c) = R(r, c);
-  }
-  return m;
-}
-
-cv::Mat ToCv(const Eigen::Vector3d& p) { return (cv::Mat_<double>(3, 1) << p.x(), p.y(), p.z()); }
-
-Pose FromCv(const cv::Mat& R, const cv::Mat& t) {
-  Pose X = Pose::Identity();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) X.linear()(r, c) = R.at<double>(r, c);
-    X.translation()(r) = t.at<double>(r);
-  }
-  return X;
-}
 
 // A pose's [dp, dtheta] covariance from Ceres's blocks, taken in the
 // quaternion's ambient space and mapped to the left rotation vector
@@ -470,8 +452,8 @@ HandEyeResult SolveFromPoses(const vision::CameraModel& camera, std::span<const 
   }
   cv::Mat R_TP, t_TP, R_CB, t_CB;
   cv::calibrateRobotWorldHandEye(R_CT, t_CT, R_BP, t_BP, R_TP, t_TP, R_CB, t_CB, cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH);
-  result.closed_form.X_PM = Inverse(FromCv(R_TP, t_TP));
-  result.closed_form.X_BC = Inverse(FromCv(R_CB, t_CB));
+  result.closed_form.X_PM = Inverse(PoseFromCv(R_TP, t_TP));
+  result.closed_form.X_BC = Inverse(PoseFromCv(R_CB, t_CB));
   result.closed_form.reprojection_rms_px =
       ReprojectionRms(camera, views, used, result.closed_form.X_BC, result.closed_form.X_PM);
   Refine(camera, views, used, options, nullptr, result);
@@ -527,10 +509,8 @@ HandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::spa
     double sq = 0;
     for (std::size_t j = 0; j < back.size(); ++j) sq += (back[j] - img[j]).dot(back[j] - img[j]);
     if (std::sqrt(sq / static_cast<double>(back.size())) > 2.0) continue;
-    cv::Mat R;
-    cv::Rodrigues(rvec, R);
     used.push_back(k);
-    X_CT.push_back(FromCv(R, tvec));
+    X_CT.push_back(PoseFromCv(rvec, tvec));
   }
   RequireViews(used.size(), views.size(), "target");
   return SolveFromPoses(camera, views, used, X_CT, options);

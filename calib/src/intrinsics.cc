@@ -7,6 +7,8 @@
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
 
+#include "fpr/calib/opencv_pose.h"
+
 namespace fpr::calib {
 
 namespace {
@@ -140,12 +142,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   for (std::size_t i = 0; i < used.size(); ++i) {
     ViewReport& r = result.views[used[i]];
     r.rms_px = per_view.at<double>(static_cast<int>(i));
-    cv::Mat R;
-    cv::Rodrigues(rvecs[i], R);
-    for (int a = 0; a < 3; ++a) {
-      for (int b = 0; b < 3; ++b) r.X_CG.linear()(a, b) = R.at<double>(a, b);
-      r.X_CG.translation()(a) = tvecs[i].at<double>(a);
-    }
+    r.X_CG = PoseFromCv(rvecs[i], tvecs[i]);
     Eigen::Vector3d n = r.X_CG.linear().col(2);
     if (n.z() < 0) n = -n;
     r.tilt_deg = Eigen::Vector2d(std::atan2(n.y(), n.z()), std::atan2(n.x(), n.z())) / kDeg;

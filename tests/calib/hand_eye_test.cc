@@ -8,6 +8,7 @@
 #include "fpr/calib/hand_eye.h"
 
 #include "fpr/calib/board.h"
+#include "fpr/calib/opencv_pose.h"
 
 #include <gtest/gtest.h>
 
@@ -232,23 +233,6 @@ struct Solution {
   Pose X_BC, X_PM;
 };
 
-cv::Mat Cv(const Eigen::Matrix3d& R) {
-  cv::Mat m(3, 3, CV_64F);
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) m.at<double>(r, c) = R(r, c);
-  }
-  return m;
-}
-cv::Mat Cv(const Eigen::Vector3d& p) { return (cv::Mat_<double>(3, 1) << p.x(), p.y(), p.z()); }
-Pose FromCv(const cv::Mat& R, const cv::Mat& t) {
-  Pose X = Pose::Identity();
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 3; ++c) X.linear()(r, c) = R.at<double>(r, c);
-    X.translation()(r) = t.at<double>(r);
-  }
-  return X;
-}
-
 // X_PM as the mean of X_PB X_BC X_CM (positions averaged, rotations by the
 // normalized quaternion sum, sign-aligned).
 Pose MeanMarkerInPlatform(const std::vector<Pose>& X_PB, const std::vector<Pose>& X_CM, const Pose& X_BC) {
@@ -278,12 +262,12 @@ std::map<std::string, Solution> OtherSolvers(const Data& d) {
     const Pose pb = Compose(Inverse(v.X_WP), v.X_WB);
     X_PB.push_back(pb);
     X_CM.push_back(pose.X_CM);
-    R_PB.push_back(Cv(Eigen::Matrix3d(pb.linear())));
-    t_PB.push_back(Cv(Eigen::Vector3d(pb.translation())));
-    R_BP.push_back(Cv(Eigen::Matrix3d(Inverse(pb).linear())));
-    t_BP.push_back(Cv(Eigen::Vector3d(Inverse(pb).translation())));
-    R_CM.push_back(Cv(Eigen::Matrix3d(pose.X_CM.linear())));
-    t_CM.push_back(Cv(Eigen::Vector3d(pose.X_CM.translation())));
+    R_PB.push_back(ToCv(Eigen::Matrix3d(pb.linear())));
+    t_PB.push_back(ToCv(Eigen::Vector3d(pb.translation())));
+    R_BP.push_back(ToCv(Eigen::Matrix3d(Inverse(pb).linear())));
+    t_BP.push_back(ToCv(Eigen::Vector3d(Inverse(pb).translation())));
+    R_CM.push_back(ToCv(Eigen::Matrix3d(pose.X_CM.linear())));
+    t_CM.push_back(ToCv(Eigen::Vector3d(pose.X_CM.translation())));
     test::Matrix4 a, b;
     for (int r = 0; r < 4; ++r) {
       for (int c = 0; c < 4; ++c) {
@@ -298,14 +282,14 @@ std::map<std::string, Solution> OtherSolvers(const Data& d) {
   for (const auto& [name, method] : {std::pair{"Li", cv::CALIB_ROBOT_WORLD_HAND_EYE_LI}}) {
     cv::Mat R_MP, t_MP, R_CB, t_CB;
     cv::calibrateRobotWorldHandEye(R_CM, t_CM, R_BP, t_BP, R_MP, t_MP, R_CB, t_CB, method);
-    out[name] = {Inverse(FromCv(R_CB, t_CB)), Inverse(FromCv(R_MP, t_MP))};
+    out[name] = {Inverse(PoseFromCv(R_CB, t_CB)), Inverse(PoseFromCv(R_MP, t_MP))};
   }
   for (const auto& [name, method] :
        {std::pair{"Tsai", cv::CALIB_HAND_EYE_TSAI}, std::pair{"Park", cv::CALIB_HAND_EYE_PARK},
         std::pair{"Daniilidis", cv::CALIB_HAND_EYE_DANIILIDIS}}) {
     cv::Mat R_BC, t_BC;
     cv::calibrateHandEye(R_PB, t_PB, R_CM, t_CM, R_BC, t_BC, method);
-    const Pose bc = FromCv(R_BC, t_BC);
+    const Pose bc = PoseFromCv(R_BC, t_BC);
     out[name] = {bc, MeanMarkerInPlatform(X_PB, X_CM, bc)};
   }
   test::Matrix4 eMc;

@@ -22,6 +22,9 @@
 namespace fpr::calib {
 namespace {
 
+// One board of each renderable type (circle grids are not rendered).
+constexpr const char* kRenderableBoards[] = {"chessboard:9x6:0.025", "charuco:7x5:0.04:0.03", "aprilgrid:5x4:0.03:0.3"};
+
 vision::CameraModel Camera() {
   return vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
 }
@@ -60,7 +63,7 @@ TEST(Board, ParsesTheFormsAndRefusesBadOnesNamingTheField) {
 // BoardPoints at the true pose.
 TEST(Board, DetectedPointsMatchTheTrueProjectionForEachTarget) {
   const vision::CameraModel camera = Camera();
-  for (const char* text : {"chessboard:9x6:0.025", "charuco:7x5:0.04:0.03", "aprilgrid:5x4:0.03:0.3"}) {
+  for (const char* text : kRenderableBoards) {
     const BoardSpec spec = ParseBoardSpec(text);
     sim::BoardViewsOptions o;
     o.views = 3;
@@ -146,7 +149,7 @@ TEST(Intrinsics, TwentyViewsWithPointTwoPixelNoiseMeetTheTargets) {
 // corner accuracy), for each renderable target.
 TEST(Intrinsics, RenderedViewsOfEachTargetCalibrateTheCamera) {
   const vision::CameraModel truth = Camera();
-  for (const char* text : {"chessboard:9x6:0.025", "charuco:7x5:0.04:0.03", "aprilgrid:5x4:0.03:0.3"}) {
+  for (const char* text : kRenderableBoards) {
     const BoardSpec spec = ParseBoardSpec(text);
     sim::BoardViewsOptions o;
     o.views = 20;

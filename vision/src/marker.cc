@@ -208,6 +208,13 @@ MarkerBackend BackendOf(const std::string& family, const std::string& dictionary
   UnknownFamily(family);
 }
 
+int PredefinedArucoDictionary(const std::string& name) {
+  for (const auto& [n, d] : kArucoDictionaries) {
+    if (name == n) return static_cast<int>(d);
+  }
+  return -1;
+}
+
 std::vector<std::string> KnownMarkerFamilies() {
   std::vector<std::string> out;
   for (const auto& e : kAprilTagFamilies) out.emplace_back(e.name);

@@ -37,6 +37,11 @@ std::array<Eigen::Vector3d, 4> MarkerCornersInM(double size);
 // Backend of a family name (with a dictionary file: any "aruco:NAME"); throws
 // ConfigError listing the known names.
 MarkerBackend BackendOf(const std::string& family, const std::string& dictionary_file = "");
+// OpenCV's cv::aruco::PREDEFINED_DICTIONARY_NAME of a predefined dictionary
+// name ("DICT_4X4_50", ...; without the "aruco:" prefix), as an int so that
+// this header needs no OpenCV; -1 for an unknown name.
+int PredefinedArucoDictionary(const std::string& name);
+
 // All built-in family names, for messages and tests.
 std::vector<std::string> KnownMarkerFamilies();
 // True when the black square is surrounded by white in the printed pattern
