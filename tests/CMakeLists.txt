@@ -111,7 +111,10 @@ fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc calib/visp_hand_
   DEPS fpr::calib fpr::sim ${VISP_LIBRARIES} opencv_calib3d LABELS prebuilt-ceres)
 target_include_directories(calib_hand_eye_test SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 set_source_files_properties(calib/visp_hand_eye.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
-fpr_add_test(calib_intrinsics_test SOURCES calib/intrinsics_test.cc DEPS fpr::calib fpr::sim)
+fpr_add_test(calib_intrinsics_test SOURCES calib/intrinsics_test.cc calib/visp_calibration.cc
+  DEPS fpr::calib fpr::sim ${VISP_LIBRARIES})
+target_include_directories(calib_intrinsics_test SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
+set_source_files_properties(calib/visp_calibration.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
 fpr_add_test(apps_fpr_calibrate_cli_test SOURCES apps/fpr_calibrate_cli_test.cc
-  DEPS fpr_test_support fpr::io fpr::vision opencv_imgcodecs opencv_imgproc LABELS prebuilt-ceres)
+  DEPS fpr_test_support fpr::io fpr::vision opencv_imgcodecs opencv_imgproc opencv_videoio LABELS prebuilt-ceres)
 add_dependencies(apps_fpr_calibrate_cli_test fpr-calibrate)

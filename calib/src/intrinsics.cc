@@ -85,6 +85,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   std::vector<std::size_t> used;
   int flags = 0;
   if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
+  if (options.fix_k2) flags |= cv::CALIB_FIX_K2;
   if (options.fix_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
   for (;;) {
     used.clear();

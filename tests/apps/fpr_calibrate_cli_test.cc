@@ -3,11 +3,13 @@
 // a one-line reason and exit code 2.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "../support/command.h"
 #include "fpr/common/pose.h"
@@ -110,6 +112,29 @@ TEST(FprCalibrateCli, LiveModeUnderXvfbTakesUndoesAndShowsTheViews) {
                                                    " --folder " + dir + "/images --out " + dir + "/x.yaml");
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_NE(none.err.find("needs an X display"), std::string::npos) << none.err;
+}
+
+// From a video file (Motion-JPEG, as a phone or webcam records), one frame
+// in two taken.
+TEST(FprCalibrateCli, IntrinsicsFromAVideo) {
+  const std::string dir = Fresh("intr_video");
+  const std::string board = "chessboard:9x6:0.025";
+  ASSERT_EQ(Calibrate("synth intrinsics --board " + board + " --views 24 --seed 9 --out " + dir).exit_code, 0);
+  const std::string video = dir + "/shots.avi";
+  {
+    cv::VideoWriter writer(video, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 10, cv::Size(640, 480), false);
+    ASSERT_TRUE(writer.isOpened());
+    std::vector<std::string> files;
+    for (const auto& f : fs::directory_iterator(dir + "/images")) files.push_back(f.path().string());
+    std::sort(files.begin(), files.end());
+    for (const std::string& f : files) writer.write(cv::imread(f, cv::IMREAD_GRAYSCALE));
+  }
+  const CommandResult r =
+      Calibrate("intrinsics --quiet --board " + board + " --video " + video + " --every 2 --out " + dir + "/cam.yaml");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("of 12 views used"), std::string::npos) << r.out;
+  const fpr::vision::CameraModel got = fpr::vision::LoadCamera(dir + "/cam.yaml");
+  EXPECT_LT(std::abs(got.fx / 530.0 - 1), 0.005);  // through JPEG compression
 }
 
 TEST(FprCalibrateCli, IntrinsicsBadInput) {

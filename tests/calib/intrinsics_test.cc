@@ -18,6 +18,7 @@
 #include "fpr/common/config.h"
 #include "fpr/sim/calibration_data.h"
 #include "fpr/vision/camera_io.h"
+#include "visp_calibration.h"
 
 namespace fpr::calib {
 namespace {
@@ -268,6 +269,9 @@ TEST(Intrinsics, PoorCoverageAndTiltAreReportedWithTheViewsToAdd) {
 
 // ViSP's real calibration images (visp-images-data): a 6 x 6 grid of dark
 // circles, 3 cm apart (ViSP's tutorial), four views from a 640 x 480 camera.
+// The reference is ViSP's own calibration (vpCalibration, virtual visual
+// servoing) on the same detected centres with the same model (one radial
+// term, no tangential): an independent solver of the same problem.
 TEST(Intrinsics, VispRealCircleGridImages) {
   const std::string dir = "/usr/share/visp-images-data/ViSP-images/calibration";
   if (!std::filesystem::exists(dir + "/grid36-01.pgm")) GTEST_SKIP() << "visp-images-data not installed";
@@ -282,13 +286,34 @@ TEST(Intrinsics, VispRealCircleGridImages) {
     EXPECT_EQ(obs.back().ids.size(), 36u);
   }
   IntrinsicsOptions o;
-  o.fix_tangential = true;  // four views: the simplest model
+  o.fix_tangential = true;  // four views: the simplest model, ViSP's
+  o.fix_k2 = true;
   const IntrinsicsResult r = CalibrateIntrinsics(spec, 640, 480, obs, {}, o);
-  std::printf("ViSP grid36: fx %.1f fy %.1f cx %.1f cy %.1f k1 %.3f rms %.3f px (sd fx %.1f)\n", r.camera.fx,
-              r.camera.fy, r.camera.cx, r.camera.cy, r.camera.distortion[0], r.rms_px, r.std_dev[0]);
+  std::printf("ours: fx %.2f fy %.2f cx %.2f cy %.2f k1 %.4f rms %.3f px (sd fx %.2f, cx %.2f)\n", r.camera.fx,
+              r.camera.fy, r.camera.cx, r.camera.cy, r.camera.distortion[0], r.rms_px, r.std_dev[0], r.std_dev[2]);
   EXPECT_EQ(r.used_views, 4);
   EXPECT_LT(r.rms_px, 0.3);
   EXPECT_NEAR(r.camera.fx / r.camera.fy, 1.0, 0.02);  // square pixels
+  std::vector<test::VispView> vv;
+  const std::vector<Eigen::Vector3d> points = BoardPoints(spec);
+  for (const BoardObservation& b : obs) {
+    test::VispView v;
+    for (std::size_t i = 0; i < b.ids.size(); ++i) {
+      const Eigen::Vector3d& p = points[static_cast<std::size_t>(b.ids[i])];
+      v.points.push_back({p.x(), p.y(), p.z()});
+      v.pixels.push_back({b.pixels[i].x(), b.pixels[i].y()});
+    }
+    vv.push_back(v);
+  }
+  test::VispIntrinsics visp;
+  ASSERT_TRUE(test::VispCalibrate(vv, 640, 480, visp));
+  std::printf("ViSP: px %.2f py %.2f u0 %.2f v0 %.2f kud %.4f\n", visp.px, visp.py, visp.u0, visp.v0, visp.kud);
+  // Within 2 of OpenCV's sigmas of each other (the same model and data).
+  EXPECT_NEAR(r.camera.fx, visp.px, 2 * r.std_dev[0]);
+  EXPECT_NEAR(r.camera.fy, visp.py, 2 * r.std_dev[1]);
+  EXPECT_NEAR(r.camera.cx, visp.u0, 2 * r.std_dev[2]);
+  EXPECT_NEAR(r.camera.cy, visp.v0, 2 * r.std_dev[3]);
+  EXPECT_NEAR(r.camera.distortion[0], visp.kud, 2 * r.std_dev[4]);
 }
 
 }  // namespace

@@ -24,6 +24,7 @@ struct IntrinsicsOptions {
   double outlier_min_px = 0.5;  // ... and this
   int min_views = 4;            // fewer usable views: std::invalid_argument
   bool fix_k3 = true;           // plumb_bob with k3 = 0 (narrow lenses; k3 over-fits them)
+  bool fix_k2 = false;          // k2 = 0 too: one radial term (ViSP's model, few views)
   bool fix_tangential = false;
   // Coverage: the image is split into cells; a cell is covered when a used point falls in it.
   int coverage_cols = 8, coverage_rows = 6;
