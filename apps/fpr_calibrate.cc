@@ -470,6 +470,17 @@ int RunHandEye(HandEyeArgs a) {
   o.estimate_time_offset = a.time_offset;
   Progress progress("refining X_BC and X_PM", o.max_iterations, a.quiet);
   o.on_iteration = [&](int it, double cost) { progress.Step(it, Fmt("cost %.4g", cost)); };
+  if (a.time_offset && d.mocap().size() >= 2) {
+    // The offset is read from the motion between mocap samples: it needs
+    // the motion capture's own rate, not one pose per still view.
+    const double period = SecondsFromNs(d.mocap().back().t_ns - d.mocap().front().t_ns) /
+                          static_cast<double>(d.mocap().size() - 1);
+    if (period > 0.05) {
+      throw ConfigError(Fmt("%s/mocap.csv: --time-offset needs the motion capture at 20 Hz or more, recorded while "
+                            "moving; this one has a row every %.3f s",
+                            d.dir().c_str(), period));
+    }
+  }
   calib::HandEyeResult r;
   DatasetViews data;
   std::string what;

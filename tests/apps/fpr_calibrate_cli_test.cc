@@ -254,6 +254,9 @@ TEST(FprCalibrateCli, HandEyeBadInput) {
   CommandResult r = Calibrate("handeye --quiet --dataset " + dir + " --out " + dir + "/x.yaml");
   EXPECT_TRUE(OneLineError(r)) << r.err;
   EXPECT_NE(r.err.find("have no motion-capture pose at their stamp"), std::string::npos) << r.err;
+  r = Calibrate("handeye --quiet --time-offset --dataset " + dir + " --out " + dir + "/x.yaml");
+  EXPECT_TRUE(OneLineError(r)) << r.err;  // still views, one mocap row each: no motion to read an offset from
+  EXPECT_NE(r.err.find("20 Hz"), std::string::npos) << r.err;
   fs::remove(dir + "/mocap.csv");
   r = Calibrate("handeye --quiet --dataset " + dir + " --out " + dir + "/x.yaml");
   EXPECT_TRUE(OneLineError(r)) << r.err;
