@@ -473,12 +473,13 @@ int RunHandEye(HandEyeArgs a) {
   if (a.time_offset && d.mocap().size() >= 2) {
     // The offset is read from the motion between mocap samples: it needs
     // the motion capture's own rate, not one pose per still view.
-    const double period = SecondsFromNs(d.mocap().back().t_ns - d.mocap().front().t_ns) /
-                          static_cast<double>(d.mocap().size() - 1);
+    const double period =
+        SecondsFromNs(d.mocap().back().t_ns - d.mocap().front().t_ns) / static_cast<double>(d.mocap().size() - 1);
     if (period > 0.05) {
-      throw ConfigError(Fmt("%s/mocap.csv: --time-offset needs the motion capture at 20 Hz or more, recorded while "
-                            "moving; this one has a row every %.3f s",
-                            d.dir().c_str(), period));
+      throw ConfigError(
+          Fmt("%s/mocap.csv: --time-offset needs the motion capture at 20 Hz or more, recorded while "
+              "moving; this one has a row every %.3f s",
+              d.dir().c_str(), period));
     }
   }
   calib::HandEyeResult r;
@@ -614,7 +615,7 @@ struct SynthArgs {
   std::string out, board, camera = "rpi-v2-640x480", robot = "ls2n-fpr", family = "aruco:ARUCO_MIP_36h12";
   int views = 0, leg = 0;
   std::uint64_t seed = 1;
-  double noise = 2.0, size = 0.109, turn_deg = 20, mocap_mm = 0.5, mocap_deg = 0.05;
+  double noise = 2.0, size = 0.109, turn_deg = 35, mocap_mm = 0.5, mocap_deg = 0.05;
 };
 
 int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
@@ -699,10 +700,15 @@ int main(int argc, char** argv) {
       if (x != y) x->excludes(y);
     }
   }
-  intr->add_option("--every", ia.every, "take one frame in this many (videos)")->check(CLI::PositiveNumber);
-  intr->add_option("--max-views", ia.max_views, "stop after this many views with the board")
+  intr->add_option("--every", ia.every, "take one frame in this many (videos)")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  intr->add_option("--frames", ia.device_frames, "frames to read from --device")->check(CLI::PositiveNumber);
+  intr->add_option("--max-views", ia.max_views, "stop after this many views with the board")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  intr->add_option("--frames", ia.device_frames, "frames to read from --device")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   intr->add_option("--out", ia.out, "camera_info YAML to write")->required();
   intr->add_option("--visp-xml", ia.visp_xml, "also write ViSP camera XML");
   intr->add_option("--report", ia.report, "also write the report (Markdown) to this file");
@@ -720,9 +726,14 @@ int main(int argc, char** argv) {
   AddMarkerOptions(he, ha.marker);
   he->add_option("--out", ha.out, "extrinsics YAML to write")->required();
   he->add_option("--report", ha.report, "also write the report (Markdown) to this file");
-  he->add_option("--corner-sigma", ha.corner_sigma_px, "the corners' noise, px")->check(CLI::PositiveNumber);
-  he->add_option("--mocap-mm", ha.mocap_mm, "motion-capture position noise per pose, mm")->check(CLI::PositiveNumber);
+  he->add_option("--corner-sigma", ha.corner_sigma_px, "the corners' noise, px")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  he->add_option("--mocap-mm", ha.mocap_mm, "motion-capture position noise per pose, mm")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   he->add_option("--mocap-deg", ha.mocap_deg, "motion-capture rotation noise per pose, deg")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
   he->add_flag("--allow-degenerate", ha.allow_degenerate, "solve even when the motions are degenerate");
   he->add_flag("--time-offset", ha.time_offset,
@@ -751,22 +762,29 @@ int main(int argc, char** argv) {
   CLI::App* s_intr = synth->add_subcommand("intrinsics", "board views: OUT/images/*.png, OUT/truth/camera.yaml");
   s_intr->add_option("--board", sa.board, board_help)->required();
   CLI::App* s_he = synth->add_subcommand("handeye", "a hand-eye dataset; truth in OUT/truth/extrinsics.yaml");
-  s_he->add_option("--robot", sa.robot, "robot description (name in data/robots or a file)");
+  s_he->add_option("--robot", sa.robot, "robot description (name in data/robots or a file)")->capture_default_str();
   s_he->add_option("--leg", sa.leg, "which quadrotor")->check(CLI::NonNegativeNumber);
-  s_he->add_option("--marker", sa.family, "marker family");
-  s_he->add_option("--size", sa.size, "marker size, m")->check(CLI::PositiveNumber);
+  s_he->add_option("--marker", sa.family, "marker family")->capture_default_str();
+  s_he->add_option("--size", sa.size, "marker size, m")->capture_default_str()->check(CLI::PositiveNumber);
   s_he->add_option("--turn-deg", sa.turn_deg, "the drone turned about B by up to this, per axis")
+      ->capture_default_str()
       ->check(CLI::PositiveNumber);
   s_he->add_option("--board", sa.board,
                    "a calibration board on the platform in the marker's place (same seed: same X_BC and poses)");
-  s_he->add_option("--mocap-mm", sa.mocap_mm, "motion-capture position noise, mm")->check(CLI::NonNegativeNumber);
-  s_he->add_option("--mocap-deg", sa.mocap_deg, "motion-capture rotation noise, deg")->check(CLI::NonNegativeNumber);
+  s_he->add_option("--mocap-mm", sa.mocap_mm, "motion-capture position noise, mm")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  s_he->add_option("--mocap-deg", sa.mocap_deg, "motion-capture rotation noise, deg")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   for (CLI::App* s : {s_intr, s_he}) {
     s->add_option("--out", sa.out, "folder to create")->required();
-    s->add_option("--camera", sa.camera, "camera (name in data/cameras or a file)");
+    s->add_option("--camera", sa.camera, "camera (name in data/cameras or a file)")->capture_default_str();
     s->add_option("--views", sa.views, "views (default 20 boards, 100 hand-eye)")->check(CLI::PositiveNumber);
-    s->add_option("--seed", sa.seed, "random seed");
-    s->add_option("--noise", sa.noise, "sensor noise, grey levels")->check(CLI::NonNegativeNumber);
+    s->add_option("--seed", sa.seed, "random seed")->capture_default_str();
+    s->add_option("--noise", sa.noise, "sensor noise, grey levels")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
   }
 
   CLI11_PARSE(app, argc, argv);

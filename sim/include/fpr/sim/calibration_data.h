@@ -57,7 +57,7 @@ struct HandEyeSynthOptions {
   std::string board;
   int leg = 0;
   int views = 100;
-  double turn_deg = 20;                                 // the drone turned about B by up to this, per axis ...
+  double turn_deg = 35;                                 // the drone turned about B by up to this, per axis ...
   Eigen::Vector3d turn_axes = Eigen::Vector3d::Ones();  // ... times these (0: no turn about that axis)
   double leg_min_deg = 38, leg_max_deg = 62;
   double platform_tilt_deg = 10;
