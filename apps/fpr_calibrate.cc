@@ -529,6 +529,24 @@ int RunHandEye(HandEyeArgs a) {
           r.refined.reprojection_rms_px, r.closed_form.reprojection_rms_px, a.corner_sigma_px, a.mocap_mm, a.mocap_deg);
   report += Fmt("Rotation diversity of X_BP: %.1f, %.1f, %.1f deg rms about its principal axes.\n\n",
                 r.motions.spread_deg(0), r.motions.spread_deg(1), r.motions.spread_deg(2));
+  if (!data.views.empty() && a.board.empty()) {
+    // The views that fit worst, for a user hunting a bad frame.
+    std::vector<std::pair<double, std::string>> per_view;
+    for (std::size_t i = 0; i < r.used.size(); ++i) {
+      const calib::HandEyeView& v = data.views[r.used[i]];
+      const vision::MarkerCorners c =
+          calib::ProjectMarkerCorners(camera, a.marker.size, v, r.refined.X_BC, r.refined.X_PM);
+      double sq = 0;
+      for (int j = 0; j < 4; ++j) sq += (c[j] - v.corners[j]).squaredNorm();
+      per_view.emplace_back(std::sqrt(sq / 4), data.names[r.used[i]]);
+    }
+    std::sort(per_view.rbegin(), per_view.rend());
+    report += "Worst views (corner RMS with the result, before the mocap corrections):";
+    for (std::size_t i = 0; i < std::min<std::size_t>(5, per_view.size()); ++i) {
+      report += Fmt(" %s %.2f px;", fs::path(per_view[i].second).filename().c_str(), per_view[i].first);
+    }
+    report += "\n\n";
+  }
   report += "## Uncertainty\n\n";
   for (const std::string& line : calib::HandEyeAdvice(r)) report += "- " + line + "\n";
   if (!r.motions.warnings.empty()) {

@@ -172,6 +172,17 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
     }
     result.warnings.push_back(w);
   }
+  // The parameters' own uncertainty, against the targets a flight needs
+  // (focal length to 0.1 %, principal point to 0.5 px).
+  const double sd_pp = std::max(result.std_dev[2], result.std_dev[3]);
+  const double sd_f = std::max(result.std_dev[0] / cam.fx, result.std_dev[1] / cam.fy);
+  if (sd_pp > 0.5 || sd_f > 0.001) {
+    result.warnings.push_back(
+        Fmt("the principal point is known to +-%.2f px and the focal length to +-%.3f %% (1 "
+            "sigma; 0.5 px and 0.1 %% wanted): add views that fill the image, tilted 30-45 "
+            "degrees",
+            sd_pp, 100 * sd_f));
+  }
   if (result.max_tilt_deg.x() < options.min_tilt_deg) {
     result.warnings.push_back(
         Fmt("the board is tilted at most %.0f degrees about the image's horizontal axis "

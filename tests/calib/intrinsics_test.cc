@@ -259,6 +259,12 @@ TEST(Intrinsics, PoorCoverageAndTiltAreReportedWithTheViewsToAdd) {
   }
   EXPECT_TRUE(tilt_x);
   EXPECT_TRUE(tilt_y);
+  bool sigma = false;
+  for (const std::string& w : r.warnings)
+    sigma = sigma || w.find("the principal point is known to") != std::string::npos;
+  EXPECT_TRUE(sigma);  // such views leave the focal length to +-6 %
+  std::printf("untilted centre views: principal point sigma %.2f px, focal %.3f %%\n",
+              std::max(r.std_dev[2], r.std_dev[3]), 100 * r.std_dev[0] / r.camera.fx);
   if (r.coverage < io.min_coverage) {
     bool regions = false;
     for (const std::string& w : r.warnings)
