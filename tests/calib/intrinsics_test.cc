@@ -1,9 +1,8 @@
-// Camera intrinsics against a known truth: board geometry checked against the
-// synthetic camera (the detected points against the exact projection of the
-// board's points, for each renderable target), the solver on exact
-// projections with injected corner noise (issue 7's targets), the whole
-// pipeline on rendered images, the rejections and the advice, and ViSP's
-// real calibration-grid images.
+// Camera intrinsics against a known truth: the solver on exact projections
+// with injected corner noise (issue 7's targets), the whole pipeline on
+// rendered images, the rejections and the advice, and ViSP's real
+// calibration-grid images against ViSP's own solver. The boards themselves:
+// board_test.cc.
 #include "fpr/calib/intrinsics.h"
 
 #include <gtest/gtest.h>
@@ -14,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "calib_test_data.h"
 #include "fpr/calib/board.h"
 #include "fpr/common/config.h"
 #include "fpr/sim/calibration_data.h"
@@ -23,78 +23,8 @@
 namespace fpr::calib {
 namespace {
 
-// One board of each renderable type (circle grids are not rendered).
-constexpr const char* kRenderableBoards[] = {"chessboard:9x6:0.025", "charuco:7x5:0.04:0.03", "aprilgrid:5x4:0.03:0.3"};
-
-vision::CameraModel Camera() {
-  return vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
-}
-
-TEST(Board, ParsesTheFormsAndRefusesBadOnesNamingTheField) {
-  const BoardSpec c = ParseBoardSpec("chessboard:9x6:0.025");
-  EXPECT_EQ(c.type, BoardType::kChessboard);
-  EXPECT_EQ(c.cols, 9);
-  EXPECT_EQ(c.rows, 6);
-  EXPECT_DOUBLE_EQ(c.square, 0.025);
-  EXPECT_EQ(c.PointCount(), 54);
-  const BoardSpec ch = ParseBoardSpec("charuco:7x5:0.04:0.03");
-  EXPECT_EQ(ch.dictionary, "DICT_4X4_50");
-  EXPECT_EQ(ch.PointCount(), 24);
-  const BoardSpec a = ParseBoardSpec("aprilgrid:6x6:0.03:0.3");
-  EXPECT_EQ(a.dictionary, "tag36h11");
-  EXPECT_EQ(a.PointCount(), 144);
-  EXPECT_EQ(BoardPoints(a).size(), 144u);
-  // Kalibr's layout: tag 1 right of tag 0, tag 6 above it.
-  EXPECT_NEAR(BoardPoints(a)[4 * 1 + 3].x(), 0.039, 1e-12);
-  EXPECT_NEAR(BoardPoints(a)[4 * 6 + 3].y(), 0.039, 1e-12);
-  for (const char* bad : {"chessboard:9x6", "chessboard:9y6:0.02", "chessboard:9x6:-1", "charuco:7x5:0.04:0.05",
-                          "charuco:7x5:0.04:0.03:DICT_9X9", "aprilgrid:6x6:0.03:0.3:aruco:DICT_4X4_50",
-                          "hexagons:3x3:1", "chessboard:6x6:0.02"}) {
-    try {
-      ParseBoardSpec(bad);
-      ADD_FAILURE() << bad << " accepted";
-    } catch (const ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
-    }
-  }
-}
-
-// The printed pattern, the points' geometry and the detector agree: the
-// points detected in a rendered view lie on the exact projections of
-// BoardPoints at the true pose.
-TEST(Board, DetectedPointsMatchTheTrueProjectionForEachTarget) {
-  const vision::CameraModel camera = Camera();
-  for (const char* text : kRenderableBoards) {
-    const BoardSpec spec = ParseBoardSpec(text);
-    sim::BoardViewsOptions o;
-    o.views = 3;
-    o.max_tilt_deg = 25;
-    o.min_fill = 0.4;  // the whole board in view: ChArUco's edge markers decoded
-    o.max_fill = 0.7;
-    const std::vector<sim::BoardView> views = sim::MakeBoardViews(camera, spec, o);
-    const BoardDetector detector(spec, camera.width, camera.height);
-    for (const sim::BoardView& v : views) {
-      const BoardObservation obs = detector.Detect(v.image);
-      ASSERT_TRUE(obs.found) << text << ": " << obs.reason;
-      // ChArUco corners next to an undecoded marker are left out by design.
-      EXPECT_GE(static_cast<int>(obs.ids.size()), spec.PointCount() * 8 / 10) << text;
-      // A chessboard's detection may start from either end (a 180 degree
-      // turn of a board is the same board): take the order that fits.
-      double best = 1e9;
-      for (bool reversed : {false, true}) {
-        if (reversed && spec.type != BoardType::kChessboard) continue;
-        double worst = 0;
-        for (std::size_t i = 0; i < obs.ids.size(); ++i) {
-          const int id = reversed ? spec.PointCount() - 1 - obs.ids[i] : obs.ids[i];
-          worst = std::max(worst, (obs.pixels[i] - v.truth_px[static_cast<std::size_t>(id)]).norm());
-        }
-        best = std::min(best, worst);
-      }
-      EXPECT_LT(best, 0.35) << text;
-      EXPECT_GT(obs.sharpness, 0) << text;
-    }
-  }
-}
+using test_data::Camera;
+using test_data::kRenderableBoards;
 
 // Issue 7's targets: 20 views, 0.2 px corner noise: focal length within 0.1
 // %, principal point within 0.5 px, global RMS within 10 % of the noise. The
