@@ -25,7 +25,6 @@
 #include <vector>
 
 #include "data_path.h"
-#include "fpr/calib/board.h"
 #include "fpr/calib/hand_eye.h"
 #include "fpr/calib/intrinsics.h"
 #include "fpr/common/config.h"
@@ -35,6 +34,7 @@
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/sim/calibration_data.h"
+#include "fpr/vision/board.h"
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
@@ -108,7 +108,7 @@ struct IntrinsicsArgs {
   bool fit_k3 = false, quiet = false, live = false;
 };
 
-std::string IntrinsicsReport(const calib::BoardSpec& board, const calib::IntrinsicsResult& r) {
+std::string IntrinsicsReport(const vision::BoardSpec& board, const calib::IntrinsicsResult& r) {
   const vision::CameraModel& c = r.camera;
   std::string s = "# Camera intrinsics\n\n";
   s += "Board `" + board.text + "`; " + std::to_string(r.used_views) + " of " + std::to_string(r.views.size()) +
@@ -143,7 +143,7 @@ std::string IntrinsicsReport(const calib::BoardSpec& board, const calib::Intrins
 }
 
 int RunIntrinsics(const IntrinsicsArgs& a) {
-  const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
+  const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
   std::unique_ptr<io::ImageSource> source;
   if (!a.folder.empty()) {
     source = io::OpenFolderSource(a.folder, 1.0);
@@ -156,10 +156,10 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
   } else {
     throw ConfigError("no input: give --folder, --video, --device or image files");
   }
-  std::vector<calib::BoardObservation> views;
+  std::vector<vision::BoardObservation> views;
   std::vector<std::string> names;
   std::vector<cv::Mat> kept;  // the images, for the AprilTag grid's second pass
-  std::optional<calib::BoardDetector> detector;
+  std::optional<vision::BoardDetector> detector;
   int width = 0, height = 0, found = 0, read = 0;
   io::StampedImage frame;
   // Live: every frame shown with its detection; views are taken by key
@@ -185,7 +185,7 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
       throw ConfigError(Fmt("%s: image is %dx%d but the first was %dx%d (one camera, one size)", frame.name.c_str(),
                             frame.gray.cols, frame.gray.rows, width, height));
     }
-    calib::BoardObservation obs = detector->Detect(frame.gray);
+    vision::BoardObservation obs = detector->Detect(frame.gray);
     ++read;
     if (live) {
       const std::size_t key_index = static_cast<std::size_t>(read - 1);
@@ -207,7 +207,7 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
           }
           views.push_back(obs);
           names.push_back(frame.name);
-          kept.push_back(board.type == calib::BoardType::kAprilGrid ? frame.gray.clone() : cv::Mat());
+          kept.push_back(board.type == vision::BoardType::kAprilGrid ? frame.gray.clone() : cv::Mat());
           ++found;
           status = Fmt("view %d taken (%zu points)", found, obs.pixels.size());
         } else {
@@ -240,7 +240,7 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
     }
     views.push_back(std::move(obs));
     names.push_back(frame.name);
-    kept.push_back(board.type == calib::BoardType::kAprilGrid && views.back().found ? frame.gray.clone() : cv::Mat());
+    kept.push_back(board.type == vision::BoardType::kAprilGrid && views.back().found ? frame.gray.clone() : cv::Mat());
     found += views.back().found;
     progress.Step(read, Fmt("board in %d", found));
     if (found >= a.max_views) break;
@@ -252,11 +252,11 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
   calib::IntrinsicsOptions o;
   o.fix_k3 = !a.fit_k3;
   calib::IntrinsicsResult r = calib::CalibrateIntrinsics(board, width, height, views, names, o);
-  if (board.type == calib::BoardType::kAprilGrid) {
+  if (board.type == vision::BoardType::kAprilGrid) {
     // Second pass: the tags' edges are straight only after undistortion;
     // refined through the first calibration, the corners lose the lens's
     // bias (calib_intrinsics_test: focal error 0.12 % -> 0.01 %).
-    const calib::BoardDetector second(board, r.camera);
+    const vision::BoardDetector second(board, r.camera);
     for (std::size_t k = 0; k < views.size(); ++k) {
       if (!kept[k].empty()) views[k] = second.Detect(kept[k]);
     }
@@ -384,10 +384,10 @@ struct HandEyeArgs {
 
 // Board views of a hand-eye dataset whose platform carries a board.
 std::vector<calib::TargetView> ReadBoardViews(const io::SequenceDataset& d, const vision::CameraModel& camera,
-                                              const calib::BoardSpec& board, bool quiet, int& images) {
+                                              const vision::BoardSpec& board, bool quiet, int& images) {
   if (d.mocap().empty()) throw ConfigError(d.dir() + "/mocap.csv: missing (a hand-eye dataset needs X_WB and X_WP)");
-  const calib::BoardDetector detector(board, camera);
-  const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
+  const vision::BoardDetector detector(board, camera);
+  const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
   std::vector<calib::TargetView> out;
   const auto source = io::OpenSequenceSource(d);
   io::StampedImage frame;
@@ -398,7 +398,7 @@ std::vector<calib::TargetView> ReadBoardViews(const io::SequenceDataset& d, cons
     if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
     const auto s = d.MocapAt(frame.t_ns);
     if (!s) throw ConfigError(frame.name + ": no motion-capture pose at its stamp in " + d.dir() + "/mocap.csv");
-    const calib::BoardObservation obs = detector.Detect(frame.gray);
+    const vision::BoardObservation obs = detector.Detect(frame.gray);
     if (obs.found && obs.ids.size() >= 8) {
       calib::TargetView v;
       v.X_WB = s->X_WB;
@@ -486,7 +486,7 @@ int RunHandEye(HandEyeArgs a) {
   DatasetViews data;
   std::string what;
   if (!a.board.empty()) {
-    const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
+    const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
     const std::vector<calib::TargetView> views = ReadBoardViews(d, camera, board, a.quiet, data.images);
     r = calib::CalibrateHandEyeTarget(camera, views, o);
     what = Fmt("board %s in %zu of %d images", board.text.c_str(), views.size(), data.images);
@@ -573,9 +573,9 @@ int RunCheck(CheckArgs a) {
     // Intrinsics: each view's board pose by PnP with the given camera, then its residuals.
     if (a.folder.empty() || a.marker.camera.empty()) throw ConfigError("check --board needs --folder and --camera");
     const vision::CameraModel camera = vision::LoadCamera(a.marker.camera);
-    const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
-    const calib::BoardDetector detector(board, camera.width, camera.height);
-    const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
+    const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
+    const vision::BoardDetector detector(board, camera.width, camera.height);
+    const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
     const auto source = io::OpenFolderSource(a.folder, 1.0);
     io::StampedImage frame;
     double sq = 0;
@@ -587,7 +587,7 @@ int RunCheck(CheckArgs a) {
         throw ConfigError(Fmt("%s: image is %dx%d but the camera is %dx%d", frame.name.c_str(), frame.gray.cols,
                               frame.gray.rows, camera.width, camera.height));
       }
-      const calib::BoardObservation obs = detector.Detect(frame.gray);
+      const vision::BoardObservation obs = detector.Detect(frame.gray);
       if (!obs.found || obs.ids.size() < 6) {
         std::printf("%s: board not found\n", frame.name.c_str());
         continue;
@@ -638,7 +638,7 @@ struct SynthArgs {
 
 int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
   const vision::CameraModel camera = vision::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
-  const calib::BoardSpec board = calib::ParseBoardSpec(a.board);
+  const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
   sim::BoardViewsOptions o;
   o.views = a.views > 0 ? a.views : 20;
   o.seed = a.seed;

@@ -111,7 +111,7 @@ fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc calib/visp_hand_
   DEPS fpr::calib fpr::sim ${VISP_LIBRARIES} opencv_calib3d LABELS prebuilt-ceres)
 target_include_directories(calib_hand_eye_test SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 set_source_files_properties(calib/visp_hand_eye.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
-fpr_add_test(calib_board_test SOURCES calib/board_test.cc DEPS fpr::calib fpr::sim)
+fpr_add_test(vision_board_test SOURCES vision/board_test.cc DEPS fpr::vision fpr::sim)
 fpr_add_test(calib_intrinsics_test SOURCES calib/intrinsics_test.cc calib/visp_calibration.cc
   DEPS fpr::calib fpr::sim ${VISP_LIBRARIES})
 target_include_directories(calib_intrinsics_test SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})

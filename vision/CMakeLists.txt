@@ -30,7 +30,7 @@ install(FILES "${_mip_yaml}" DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr/dictionari
 
 fpr_add_library(vision
   SOURCES src/camera_model.cc src/camera_io.cc src/visp_camera_xml.cc src/marker.cc src/corner_refinement.cc
-          src/marker_detector.cc src/marker_pose.cc src/marker_tracker.cc src/visp_apriltag.cc "${_mip_cc}"
+          src/marker_detector.cc src/marker_pose.cc src/marker_tracker.cc src/visp_apriltag.cc src/board.cc "${_mip_cc}"
   # cv::Mat is the image type of the public API.
   PUBLIC_DEPS fpr::common Eigen3::Eigen opencv_core
   PRIVATE_DEPS ${OpenCV_LIBS} ${VISP_LIBRARIES} apriltag::apriltag apriltag::apriltag-utils)

@@ -38,12 +38,12 @@ bool InView(const vision::CameraModel& camera, const Eigen::Vector3d& p_C, doubl
 
 }  // namespace
 
-Pose BoardInMarkerPlace(const calib::BoardSpec& board) {
-  const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
+Pose BoardInMarkerPlace(const vision::BoardSpec& board) {
+  const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& p : points) centre += p / static_cast<double>(points.size());
   Pose X_MG = Pose::Identity();
-  if (board.type != calib::BoardType::kAprilGrid) {
+  if (board.type != vision::BoardType::kAprilGrid) {
     // OpenCV's boards have z into the print: turned about x to face as M does.
     X_MG.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
   }
@@ -51,9 +51,9 @@ Pose BoardInMarkerPlace(const calib::BoardSpec& board) {
   return X_MG;
 }
 
-std::vector<BoardView> MakeBoardViews(const vision::CameraModel& camera, const calib::BoardSpec& board,
+std::vector<BoardView> MakeBoardViews(const vision::CameraModel& camera, const vision::BoardSpec& board,
                                       const BoardViewsOptions& o, bool render) {
-  const std::vector<Eigen::Vector3d> points = calib::BoardPoints(board);
+  const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
   // The board's extent (from its points) and centre, in G.
   Eigen::Vector3d lo = points.front(), hi = points.front();
   for (const Eigen::Vector3d& p : points) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
@@ -61,14 +61,14 @@ std::vector<BoardView> MakeBoardViews(const vision::CameraModel& camera, const c
   const double width_m = (hi - lo).head<2>().maxCoeff();
   // Facing the camera: G's z along the optical axis when it points into the
   // print (OpenCV's boards), against it when out of the print (Kalibr's).
-  const bool z_into_print = board.type != calib::BoardType::kAprilGrid;
+  const bool z_into_print = board.type != vision::BoardType::kAprilGrid;
   const Eigen::Matrix3d R_face = z_into_print
                                      ? Eigen::Matrix3d::Identity()
                                      : Eigen::Matrix3d(Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitX()));
   std::unique_ptr<MarkerRenderer> renderer;
-  calib::BoardPattern pattern;
+  vision::BoardPattern pattern;
   if (render) {
-    pattern = calib::MakeBoardPattern(board);
+    pattern = vision::MakeBoardPattern(board);
     renderer = std::make_unique<MarkerRenderer>(camera, pattern.bitmap, pattern.Side());
   }
   std::mt19937_64 rng(o.seed);
@@ -122,9 +122,9 @@ HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vi
   std::vector<Eigen::Vector3d> check_M;
   for (const Eigen::Vector3d& c : vision::MarkerCornersInM(o.marker.size)) check_M.push_back(c);
   if (!o.board.empty()) {
-    const Pose X_MG = BoardInMarkerPlace(calib::ParseBoardSpec(o.board));
+    const Pose X_MG = BoardInMarkerPlace(vision::ParseBoardSpec(o.board));
     check_M.clear();
-    for (const Eigen::Vector3d& p : calib::BoardPoints(calib::ParseBoardSpec(o.board))) check_M.push_back(X_MG * p);
+    for (const Eigen::Vector3d& p : vision::BoardPoints(vision::ParseBoardSpec(o.board))) check_M.push_back(X_MG * p);
   }
   std::uniform_real_distribution<double> u(-1, 1), u01(0, 1);
   const Eigen::Vector3d& p_PA = robot.joints[static_cast<std::size_t>(o.leg)].p_PA;
@@ -183,8 +183,8 @@ HandEyeSynthData WriteHandEyeDataset(const std::string& dir, const model::RobotD
   if (o.board.empty()) {
     renderer = std::make_unique<MarkerRenderer>(camera, vision::MakeMarkerBitmap(o.marker), o.marker.size);
   } else {
-    const calib::BoardSpec board = calib::ParseBoardSpec(o.board);
-    const calib::BoardPattern pattern = calib::MakeBoardPattern(board);
+    const vision::BoardSpec board = vision::ParseBoardSpec(o.board);
+    const vision::BoardPattern pattern = vision::MakeBoardPattern(board);
     renderer = std::make_unique<MarkerRenderer>(camera, pattern.bitmap, pattern.Side());
     const Pose X_MG = BoardInMarkerPlace(board);
     X_M_pattern = Compose(X_MG, pattern.X_GM);

@@ -7,8 +7,8 @@
 // OpenCV's Shah closed form on the same data.
 #include "fpr/calib/hand_eye.h"
 
-#include "fpr/calib/board.h"
 #include "fpr/calib/opencv_pose.h"
+#include "fpr/vision/board.h"
 
 #include <gtest/gtest.h>
 
@@ -460,8 +460,8 @@ TEST(HandEye, TimeOffsetIsEstimatedFromTheMotion) {
 // with X_BC held under its covariance. Compared with the joint calibration
 // on the marker alone: same poses, same noises (0.1 px on every point).
 TEST(HandEye, BoardOnThePlatformThenMarkerBeatsTheMarkerAlone) {
-  const BoardSpec board = ParseBoardSpec("aprilgrid:3x3:0.035:0.3");
-  const std::vector<Eigen::Vector3d> points = BoardPoints(board);
+  const vision::BoardSpec board = vision::ParseBoardSpec("aprilgrid:3x3:0.035:0.3");
+  const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
   std::array<double, 4> sq_joint{}, sq_board{};
   const int trials = 6;
   for (int t = 0; t < trials; ++t) {

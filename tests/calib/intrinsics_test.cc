@@ -14,9 +14,9 @@
 #include <random>
 
 #include "calib_test_data.h"
-#include "fpr/calib/board.h"
 #include "fpr/common/config.h"
 #include "fpr/sim/calibration_data.h"
+#include "fpr/vision/board.h"
 #include "fpr/vision/camera_io.h"
 #include "visp_calibration.h"
 

@@ -11,11 +11,19 @@
 #include <string>
 #include <vector>
 
-#include "fpr/calib/board.h"
 #include "fpr/common/pose.h"
+#include "fpr/vision/board.h"
 #include "fpr/vision/camera_model.h"
 
 namespace fpr::calib {
+
+// The targets live in vision (detection needs no solver); calibration uses them by these names.
+using vision::BoardDetector;
+using vision::BoardObservation;
+using vision::BoardPoints;
+using vision::BoardSpec;
+using vision::BoardType;
+using vision::ParseBoardSpec;
 
 struct IntrinsicsOptions {
   int min_points = 12;          // a view with fewer detected points is rejected

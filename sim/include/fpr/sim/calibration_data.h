@@ -8,11 +8,11 @@
 #include <string>
 #include <vector>
 
-#include "fpr/calib/board.h"
 #include "fpr/common/pose.h"
 #include "fpr/io/extrinsics.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/sim/marker_renderer.h"
+#include "fpr/vision/board.h"
 #include "fpr/vision/camera_model.h"
 #include "fpr/vision/marker.h"
 
@@ -45,7 +45,7 @@ struct BoardView {
 // Poses spread over the image (the board's centre at a random pixel), tilted
 // and rolled, each with the whole board in view; images rendered when
 // `render` (circle grids: throws ConfigError, they are not rendered).
-std::vector<BoardView> MakeBoardViews(const vision::CameraModel& camera, const calib::BoardSpec& board,
+std::vector<BoardView> MakeBoardViews(const vision::CameraModel& camera, const vision::BoardSpec& board,
                                       const BoardViewsOptions& options, bool render = true);
 
 struct HandEyeSynthOptions {
@@ -94,7 +94,7 @@ HandEyeSynthData MakeHandEyeViews(const model::RobotDescription& robot, const vi
 
 // Where HandEyeSynthOptions::board puts a board: X_MG, its points' centre on
 // M's origin, facing as M does.
-Pose BoardInMarkerPlace(const calib::BoardSpec& board);
+Pose BoardInMarkerPlace(const vision::BoardSpec& board);
 
 // Renders the views into a hand-eye dataset in `dir` (meta.yaml, camera.yaml,
 // images, mocap.csv with the noisy poses at the image stamps, one view a

@@ -1,23 +1,23 @@
 // Calibration boards: the text forms, the geometry of their points, and
 // their printed patterns checked against the detector on the synthetic
 // camera (the detected points against the exact projection of BoardPoints).
-#include "fpr/calib/board.h"
+#include "fpr/vision/board.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <string>
 
-#include "calib_test_data.h"
+#include "../calib/calib_test_data.h"
 #include "fpr/common/config.h"
 #include "fpr/sim/calibration_data.h"
 #include "fpr/vision/camera_io.h"
 
-namespace fpr::calib {
+namespace fpr::vision {
 namespace {
 
-using test_data::Camera;
-using test_data::kRenderableBoards;
+using calib::test_data::Camera;
+using calib::test_data::kRenderableBoards;
 
 TEST(Board, ParsesTheFormsAndRefusesBadOnesNamingTheField) {
   const BoardSpec c = ParseBoardSpec("chessboard:9x6:0.025");
@@ -86,4 +86,4 @@ TEST(Board, DetectedPointsMatchTheTrueProjectionForEachTarget) {
 }
 
 }  // namespace
-}  // namespace fpr::calib
+}  // namespace fpr::vision

@@ -1,4 +1,4 @@
-#include "fpr/calib/board.h"
+#include "fpr/vision/board.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,7 +11,7 @@
 #include "fpr/common/config.h"
 #include "fpr/vision/marker_detector.h"
 
-namespace fpr::calib {
+namespace fpr::vision {
 
 namespace {
 
@@ -45,7 +45,7 @@ double Number(const std::string& text, const std::string& field, const std::stri
 
 // OpenCV 4.6's predefined dictionaries, by name (vision's table).
 int PredefinedDictionary(const std::string& text, const std::string& name) {
-  const int id = vision::PredefinedArucoDictionary(name);
+  const int id = PredefinedArucoDictionary(name);
   if (id < 0)
     Bad(text,
         "unknown ChArUco dictionary '" + name + "' (OpenCV's DICT_4X4_50 ... DICT_7X7_1000, DICT_ARUCO_ORIGINAL)");
@@ -60,15 +60,15 @@ cv::Ptr<cv::aruco::CharucoBoard> MakeCharuco(const BoardSpec& s) {
 }
 
 // A bitmap of n x n white cells.
-vision::MarkerBitmap WhiteBitmap(int n) {
-  vision::MarkerBitmap b;
+MarkerBitmap WhiteBitmap(int n) {
+  MarkerBitmap b;
   b.modules = n;
   b.black_modules = n;
   b.cells.assign(static_cast<std::size_t>(n * n), 255);
   return b;
 }
 
-void SetCell(vision::MarkerBitmap& b, int row, int col, std::uint8_t v) {
+void SetCell(MarkerBitmap& b, int row, int col, std::uint8_t v) {
   b.cells[static_cast<std::size_t>(row * b.modules + col)] = v;
 }
 
@@ -141,10 +141,10 @@ BoardSpec ParseBoardSpec(const std::string& text) {
     if (f.size() > 5) Bad(text, "expected 3 to 5 fields");
     s.spacing = f.size() >= 4 ? Number(text, f[3], "spacing") : 0.3;
     s.dictionary = f.size() == 5 ? f[4] : "tag36h11";
-    if (vision::BackendOf(s.dictionary) != vision::MarkerBackend::kAprilTag) {
+    if (BackendOf(s.dictionary) != MarkerBackend::kAprilTag) {
       Bad(text, "'" + s.dictionary + "' is not an AprilTag family");
     }
-    if (s.cols * s.rows > vision::FamilySize(s.dictionary)) Bad(text, "more tags than the family has ids");
+    if (s.cols * s.rows > FamilySize(s.dictionary)) Bad(text, "more tags than the family has ids");
   } else {
     Bad(text, "unknown type '" + f[0] + "'");
   }
@@ -167,7 +167,7 @@ std::vector<Eigen::Vector3d> BoardPoints(const BoardSpec& s) {
       break;
     }
     case BoardType::kAprilGrid: {
-      const std::array<Eigen::Vector3d, 4> corners = vision::MarkerCornersInM(s.square);
+      const std::array<Eigen::Vector3d, 4> corners = MarkerCornersInM(s.square);
       const double pitch = s.square * (1 + s.spacing);
       for (int k = 0; k < s.cols * s.rows; ++k) {
         const Eigen::Vector3d centre((k % s.cols) * pitch + s.square / 2, (k / s.cols) * pitch + s.square / 2, 0);
@@ -228,9 +228,9 @@ BoardPattern MakeBoardPattern(const BoardSpec& s) {
     }
     case BoardType::kAprilGrid: {
       // Sub-modules per tag module such that the gap is whole.
-      vision::MarkerSpec tag;
+      MarkerSpec tag;
       tag.family = s.dictionary;
-      const vision::MarkerBitmap first = vision::MakeMarkerBitmap(tag, 0);
+      const MarkerBitmap first = MakeMarkerBitmap(tag, 0);
       const int black = first.black_modules, off = (first.modules - first.black_modules) / 2;
       int k = 0, gap = 0;
       for (int cand = 1; cand <= 20 && k == 0; ++cand) {
@@ -247,7 +247,7 @@ BoardPattern MakeBoardPattern(const BoardSpec& s) {
       out.bitmap = WhiteBitmap(n);
       for (int id = 0; id < s.cols * s.rows; ++id) {
         tag.id = id;
-        const vision::MarkerBitmap b = vision::MakeMarkerBitmap(tag, 0);
+        const MarkerBitmap b = MakeMarkerBitmap(tag, 0);
         // Row 0 of tags at the bottom (Kalibr).
         const int row0 = pad + (s.rows - 1 - id / s.cols) * pitch, col0 = pad + (id % s.cols) * pitch;
         for (int r = 0; r < tag_cells; ++r) {
@@ -269,14 +269,14 @@ BoardPattern MakeBoardPattern(const BoardSpec& s) {
 struct BoardDetector::Impl {
   cv::Ptr<cv::aruco::CharucoBoard> charuco;
   cv::Ptr<cv::aruco::DetectorParameters> aruco_params;
-  std::unique_ptr<vision::MarkerDetector> tags;
+  std::unique_ptr<MarkerDetector> tags;
 };
 
 namespace {
 
 // A pinhole guess without distortion, before the intrinsics are known.
-vision::CameraModel PinholeGuess(int width, int height) {
-  vision::CameraModel guess;
+CameraModel PinholeGuess(int width, int height) {
+  CameraModel guess;
   guess.width = width;
   guess.height = height;
   guess.fx = guess.fy = std::max(width, height);
@@ -290,15 +290,15 @@ vision::CameraModel PinholeGuess(int width, int height) {
 BoardDetector::BoardDetector(BoardSpec spec, int width, int height)
     : BoardDetector(std::move(spec), PinholeGuess(width, height)) {}
 
-BoardDetector::BoardDetector(BoardSpec spec, const vision::CameraModel& camera)
+BoardDetector::BoardDetector(BoardSpec spec, const CameraModel& camera)
     : spec_(std::move(spec)), impl_(std::make_unique<Impl>()) {
   if (spec_.type == BoardType::kCharuco) {
     impl_->charuco = MakeCharuco(spec_);
     impl_->aruco_params = cv::aruco::DetectorParameters::create();
   } else if (spec_.type == BoardType::kAprilGrid) {
-    vision::DetectorOptions o;
+    DetectorOptions o;
     o.decimation = 1;
-    impl_->tags = vision::MarkerDetector::Create(spec_.dictionary, camera, o);
+    impl_->tags = MarkerDetector::Create(spec_.dictionary, camera, o);
   }
 }
 
@@ -331,7 +331,7 @@ BoardObservation BoardDetector::Detect(const cv::Mat& gray) const {
         cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, gray, impl_->charuco, pts, ids);
       }
       // OpenCV 4.6's interpolated corners sit about (+0.5, +0.5) px off the
-      // true ones on rendered boards (calib_intrinsics_test): its own
+      // true ones on rendered boards (vision_board_test): its own
       // sub-pixel pass does not move them. A saddle-point refinement over a
       // window well inside a square does.
       if (!pts.empty()) {
@@ -341,7 +341,7 @@ BoardObservation BoardDetector::Detect(const cv::Mat& gray) const {
       break;
     }
     case BoardType::kAprilGrid: {
-      for (const vision::MarkerDetection& d : impl_->tags->Detect(gray)) {
+      for (const MarkerDetection& d : impl_->tags->Detect(gray)) {
         if (d.id < 0 || d.id >= spec_.cols * spec_.rows) continue;
         for (int j = 0; j < 4; ++j) {
           ids.push_back(4 * d.id + j);
@@ -370,4 +370,4 @@ BoardObservation BoardDetector::Detect(const cv::Mat& gray) const {
   return o;
 }
 
-}  // namespace fpr::calib
+}  // namespace fpr::vision

@@ -1,5 +1,7 @@
-// Calibration targets for camera intrinsics: their geometry, their printed
-// pattern (for the synthetic camera and for printing) and their detection.
+// Calibration targets (boards): their geometry, their printed pattern (for
+// the synthetic camera and for printing) and their detection. In vision, not
+// calib: detecting a board needs no solver, and the synthetic camera (sim)
+// draws boards without linking calibration's Ceres.
 //
 //   chessboard:COLSxROWS:SQUARE                 inner corners, square side (m)
 //   charuco:COLSxROWS:SQUARE:MARKER[:DICT]      squares, square and marker sides (m),
@@ -28,7 +30,7 @@
 #include "fpr/vision/camera_model.h"
 #include "fpr/vision/marker.h"
 
-namespace fpr::calib {
+namespace fpr::vision {
 
 enum class BoardType { kChessboard, kCharuco, kAprilGrid, kCircles };
 
@@ -56,7 +58,7 @@ std::vector<Eigen::Vector3d> BoardPoints(const BoardSpec& spec);
 // OpenCV's own drawing of the board (1 pixel per module), so its layout is
 // OpenCV's by construction. Circles are not rendered (throws ConfigError).
 struct BoardPattern {
-  vision::MarkerBitmap bitmap;  // black_modules == modules
+  MarkerBitmap bitmap;  // black_modules == modules
   double module_m = 0.0;
   Pose X_GM = Pose::Identity();
   double Side() const { return module_m * bitmap.modules; }
@@ -83,7 +85,7 @@ class BoardDetector {
   // refinement fits the tags' edges as the straight lines they are after
   // undistortion; without, lens curvature over a tag biases them (a second
   // pass of detection and calibration removes most of that bias).
-  BoardDetector(BoardSpec spec, const vision::CameraModel& camera);
+  BoardDetector(BoardSpec spec, const CameraModel& camera);
   ~BoardDetector();
   BoardDetector(const BoardDetector&) = delete;
   BoardDetector& operator=(const BoardDetector&) = delete;
@@ -98,4 +100,4 @@ class BoardDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace fpr::calib
+}  // namespace fpr::vision
