@@ -28,10 +28,18 @@ LiveDisplay::LiveDisplay(int width, int height, const std::string& title) {
   }
   Display* probe = XOpenDisplay(name);
   if (probe == nullptr) throw std::runtime_error(std::string("cannot open X display '") + name + "'");
-  XCloseDisplay(probe);
   impl_ = std::make_unique<Impl>();
   impl_->image.resize(static_cast<unsigned>(height), static_cast<unsigned>(width), 0);
-  impl_->display.init(impl_->image, 0, 0, title);
+  // The probe stays connected until ViSP's window is up: an X server with
+  // no client left resets (Xvfb does at once), and a connection attempt
+  // during the reset fails ("Can't connect display on server").
+  try {
+    impl_->display.init(impl_->image, 0, 0, title);
+  } catch (...) {
+    XCloseDisplay(probe);
+    throw;
+  }
+  XCloseDisplay(probe);
 }
 
 LiveDisplay::~LiveDisplay() = default;

@@ -81,7 +81,7 @@ TEST(FprCalibrateCli, LiveModeUnderXvfbTakesUndoesAndShowsTheViews) {
   const std::string shot = dir + "/window.png", cam = dir + "/camera.yaml";
   // 12 frames: take 3, undo 1, skip 1, take 6: 8 views.
   const CommandResult r =
-      fpr::test::RunCommand("xvfb-run -a -s '-screen 0 1024x768x24' " + std::string(FPR_BINARY_DIR) +
+      fpr::test::RunCommand("xvfb-run -a -s '-screen 0 1024x768x24 -noreset' " + std::string(FPR_BINARY_DIR) +
                             "/bin/fpr-calibrate intrinsics --live " + "--board " + board + " --folder " + dir +
                             "/images --keys cccu.cccccc --screenshot " + shot + " --out " + cam);
   ASSERT_EQ(r.exit_code, 0) << r.err;
