@@ -324,10 +324,8 @@ struct DatasetViews {
   int images = 0;
 };
 
-// Detects the marker in every image and pairs it with the motion capture at
-// the image's stamp.
-DatasetViews ReadHandEyeViews(const io::SequenceDataset& d, const vision::CameraModel& camera, const MarkerArgs& m,
-                              bool quiet) {
+// A hand-eye dataset's motion capture must cover every image's stamp.
+void CheckMocapCoversImages(const io::SequenceDataset& d) {
   if (d.mocap().empty()) throw ConfigError(d.dir() + "/mocap.csv: missing (a hand-eye dataset needs X_WB and X_WP)");
   int unmatched = 0;
   std::string first_unmatched;
@@ -343,6 +341,22 @@ DatasetViews ReadHandEyeViews(const io::SequenceDataset& d, const vision::Camera
             d.dir().c_str(), unmatched, d.frames().size(), first_unmatched.c_str(),
             SecondsFromNs(d.mocap().front().t_ns), SecondsFromNs(d.mocap().back().t_ns)));
   }
+}
+
+// A frame that could not be read, or not of the camera's size, ends the run.
+void CheckFrame(const io::StampedImage& frame, const vision::CameraModel& camera) {
+  if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
+  if (frame.gray.cols != camera.width || frame.gray.rows != camera.height) {
+    throw ConfigError(Fmt("%s: image is %dx%d but the camera is %dx%d", frame.name.c_str(), frame.gray.cols,
+                          frame.gray.rows, camera.width, camera.height));
+  }
+}
+
+// Detects the marker in every image and pairs it with the motion capture at
+// the image's stamp.
+DatasetViews ReadHandEyeViews(const io::SequenceDataset& d, const vision::CameraModel& camera, const MarkerArgs& m,
+                              bool quiet) {
+  CheckMocapCoversImages(d);
   vision::DetectorOptions o;
   o.dictionary_file = m.dictionary;
   const auto detector = vision::MarkerDetector::Create(m.family, camera, o);
@@ -352,11 +366,7 @@ DatasetViews ReadHandEyeViews(const io::SequenceDataset& d, const vision::Camera
   Progress progress("detecting the marker", static_cast<int>(d.frames().size()), quiet);
   while (source->Next(frame)) {
     ++out.images;
-    if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
-    if (frame.gray.cols != camera.width || frame.gray.rows != camera.height) {
-      throw ConfigError(Fmt("%s: image is %dx%d but the camera is %dx%d", frame.name.c_str(), frame.gray.cols,
-                            frame.gray.rows, camera.width, camera.height));
-    }
+    CheckFrame(frame, camera);
     for (const vision::MarkerDetection& det : detector->Detect(frame.gray)) {
       if (det.id != m.id) continue;
       const io::MocapSample s = *d.MocapAt(frame.t_ns);
@@ -385,7 +395,7 @@ struct HandEyeArgs {
 // Board views of a hand-eye dataset whose platform carries a board.
 std::vector<calib::TargetView> ReadBoardViews(const io::SequenceDataset& d, const vision::CameraModel& camera,
                                               const vision::BoardSpec& board, bool quiet, int& images) {
-  if (d.mocap().empty()) throw ConfigError(d.dir() + "/mocap.csv: missing (a hand-eye dataset needs X_WB and X_WP)");
+  CheckMocapCoversImages(d);
   const vision::BoardDetector detector(board, camera);
   const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
   std::vector<calib::TargetView> out;
@@ -395,14 +405,13 @@ std::vector<calib::TargetView> ReadBoardViews(const io::SequenceDataset& d, cons
   images = 0;
   while (source->Next(frame)) {
     ++images;
-    if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
-    const auto s = d.MocapAt(frame.t_ns);
-    if (!s) throw ConfigError(frame.name + ": no motion-capture pose at its stamp in " + d.dir() + "/mocap.csv");
+    CheckFrame(frame, camera);
+    const io::MocapSample s = *d.MocapAt(frame.t_ns);  // covered: CheckMocapCoversImages
     const vision::BoardObservation obs = detector.Detect(frame.gray);
     if (obs.found && obs.ids.size() >= 8) {
       calib::TargetView v;
-      v.X_WB = s->X_WB;
-      v.X_WP = s->X_WP;
+      v.X_WB = s.X_WB;
+      v.X_WP = s.X_WP;
       for (std::size_t i = 0; i < obs.ids.size(); ++i) {
         v.points_T.push_back(points.at(static_cast<std::size_t>(obs.ids[i])));
         v.pixels.push_back(obs.pixels[i]);
@@ -582,11 +591,7 @@ int RunCheck(CheckArgs a) {
     int n = 0, views = 0, images = 0;
     while (source->Next(frame)) {
       ++images;
-      if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
-      if (frame.gray.cols != camera.width || frame.gray.rows != camera.height) {
-        throw ConfigError(Fmt("%s: image is %dx%d but the camera is %dx%d", frame.name.c_str(), frame.gray.cols,
-                              frame.gray.rows, camera.width, camera.height));
-      }
+      CheckFrame(frame, camera);
       const vision::BoardObservation obs = detector.Detect(frame.gray);
       if (!obs.found || obs.ids.size() < 6) {
         std::printf("%s: board not found\n", frame.name.c_str());
