@@ -5,6 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
+#include "fpr/control/centralized_controller.h"
+#include "fpr/estimation/reconstruction.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/model/robot_model.h"
 
@@ -119,6 +124,124 @@ TEST(DroneAgent, AStaleOperatorCommandIsHeldWithZeroVelocity) {
   a.ReceiveOperator(wrong);
   a.Step(late + kStep, f.m);
   EXPECT_TRUE(a.mode().operator_stale);
+}
+
+// The decentralized law is the centralized one computed on board (paper
+// section 4): with fresh peers and exact inputs, each agent's f_i and its
+// autopilot command equal the centralized controller's on the same state, at
+// tilted, moving and yawed states (platform yaw far from 0, every autopilot
+// with its own yaw offset, nu != 0, a desired horizontal velocity with a yaw
+// rate and a desired wrench), over several steps so that the observer (eq. 9)
+// runs on the thrusts exchanged in zeta. The platform's yaw is held between
+// the steps: the agents neglect the rotation of H (FlatReferenceFromWorld),
+// the centralized controller in W has no such term to neglect.
+TEST(DroneAgent, EqualsTheCentralizedLawOnExactInputs) {
+  const model::RobotModel model(
+      model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml"));
+  const int n = model.num_legs();
+  CentralizedControllerConfig cc;
+  cc.impedance = VelocityLevel(ImpedanceGains{});  // what the drones run: no position or yaw stiffness
+  cc.limits.max_tilt_rad = 1.5;                    // no saturation: the laws must agree on f itself
+  cc.thrust_curve_factor = 0.3;
+  CentralizedController central(model, cc);
+  const DroneAgentConfig ac = DroneAgentConfig::FromController(cc);
+  std::vector<DroneAgent> agents;
+  agents.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) agents.emplace_back(model, i, ac);
+
+  constexpr double kYawP = 2.3;                   // rad, the platform's yaw in W
+  const double yaw_offset[3] = {0.7, -1.9, 2.6};  // O_i against W
+  std::mt19937 rng(11);
+  std::normal_distribution<double> gauss(0, 1);
+  model::ModelWorkspace ws(model);
+  std::vector<QuadrotorMeasurement> quads(static_cast<std::size_t>(n));
+  std::vector<InformationVector> zetas(static_cast<std::size_t>(n));
+  double worst_f = 0, worst_q = 0, worst_thrust = 0, worst_observer = 0;
+  for (int k = 0; k < 8; ++k) {
+    const TimeNs t = (k + 1) * kStep;
+    // The state: tilted platform at yaw kYawP, legs apart, everything moving.
+    const Eigen::Vector3d rpy_P(0.12 + 0.01 * k, -0.08 + 0.005 * k, kYawP);
+    Eigen::VectorXd q = model.NominalConfiguration(PoseFromPositionQuaternion(
+        Eigen::Vector3d(0.4, -0.2 + 0.01 * k, 1.5), Eigen::Quaterniond(RotationFromRollPitchYaw(rpy_P))));
+    q.tail(n) << 0.80 + 0.01 * k, 0.95, 0.88 - 0.005 * k;
+    Eigen::VectorXd nu(model.nv());
+    for (int j = 0; j < model.nv(); ++j) nu(j) = 0.3 * gauss(rng);
+    // The reference in W: its yaw the platform's (zero yaw stiffness: only
+    // its rate counts), a horizontal velocity, a yaw rate, a wrench.
+    ControlReference world;
+    world.q_d = model.NominalConfiguration(PoseFromPositionQuaternion(
+        Eigen::Vector3d(0.5, 0, 1.6), Eigen::Quaterniond(RotationFromRollPitchYaw(Eigen::Vector3d(0.05, 0.1, kYawP)))));
+    world.q_d.tail(n) << 0.85, 0.9, 0.87;
+    world.nu_d = Eigen::VectorXd::Zero(model.nv());
+    world.nu_d.head<3>() << 0.4, -0.25, 0.05;
+    world.nu_d(5) = 0.3;  // yaw rate, in P
+    world.nudot_d = Eigen::VectorXd::Zero(model.nv());
+    world.nudot_d.head<3>() << 0.2, 0.1, 0;
+    world.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+    world.tau_e_d.head<3>() << 1.5, -2.0, 0.5;
+    ControlReference flat = world;
+    FlatReferenceFromWorld(world, flat);
+
+    model.ComputeKinematics(q, ws);
+    const Pose X_WP = PoseFromPositionQuaternion(q.head<3>(), model::PlatformQuaternion(q));
+    const Eigen::VectorXd v_W = ws.J * nu;
+    const Eigen::Matrix3d R_HW = Eigen::AngleAxisd(-kYawP, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    std::vector<DroneMeasurement> m(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const std::size_t s = static_cast<std::size_t>(i);
+      // Each quadrotor tilted its own way, facing roughly the platform.
+      const Eigen::Matrix3d R_WB =
+          RotationFromRollPitchYaw(Eigen::Vector3d(0.1 * (i + 1), -0.07 * i + 0.02 * k, 1.0 + 2.0 * i));
+      Pose X_WB = Pose::Identity();
+      X_WB.linear() = R_WB;
+      X_WB.translation() = ws.p_WB.segment<3>(3 * i);
+      const Eigen::Matrix3d R_OW = Eigen::AngleAxisd(yaw_offset[s], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      m[s].X_PB = Compose(Inverse(X_WP), X_WB);
+      m[s].rpy_O = RollPitchYawFromRotation(R_OW * R_WB);
+      m[s].v_WB_B = R_WB.transpose() * v_W.segment<3>(3 * i);
+      quads[s].q_WB = Eigen::Quaterniond(R_WB);
+      quads[s].yaw_O = m[s].rpy_O.z();
+      // What drone i shares (eq. 28): its leg angle, velocity and attitude in
+      // H now, the thrust it commanded at the last step.
+      zetas[s].drone = i;
+      zetas[s].t_ns = t;
+      zetas[s].theta = q(7 + i);
+      zetas[s].v_WB_H = R_HW * v_W.segment<3>(3 * i);
+      zetas[s].q_HB = Eigen::Quaterniond(R_HW * R_WB);
+      zetas[s].thrust_n = k == 0 ? 0.0 : agents[s].zeta().thrust_n;
+    }
+    ASSERT_EQ(central.Step(t, q, nu, quads, world), ControlStatus::kOk);
+    for (int i = 0; i < n; ++i) {
+      const std::size_t s = static_cast<std::size_t>(i);
+      for (int j = 0; j < n; ++j) {
+        if (j != i) agents[s].Receive(zetas[static_cast<std::size_t>(j)]);
+      }
+      ASSERT_EQ(agents[s].Step(t, m[s], flat), ControlStatus::kOk);
+      EXPECT_EQ(agents[s].mode().stale_peers, 0);
+      // Its own f_i, in H, is the centralized f_i (in W) turned by R_HW.
+      const Eigen::Vector3d f_central_H = R_HW * central.thrust_forces().segment<3>(3 * i);
+      worst_f = std::max(worst_f, (agents[s].thrust_forces().segment<3>(3 * i) - f_central_H).norm());
+      // Its autopilot command: the attitude in O_i and the normalized thrust.
+      worst_q = std::max(worst_q, RotationAngleBetween(agents[s].command().q_OB, central.commands()[s].q_OB));
+      worst_thrust = std::max(worst_thrust, std::abs(agents[s].command().thrust - central.commands()[s].thrust));
+      // The observer: the estimate in H against the centralized one turned likewise.
+      Eigen::VectorXd est_H = central.wrench_estimate();
+      est_H.head<3>() = R_HW * est_H.head<3>();
+      worst_observer = std::max(worst_observer, (agents[s].wrench_estimate() - est_H).cwiseAbs().maxCoeff());
+      // Its own reconstruction, shared in zeta: the exact values.
+      EXPECT_NEAR(agents[s].zeta().theta, q(7 + i), 1e-12);
+      EXPECT_LT((agents[s].zeta().v_WB_H - zetas[s].v_WB_H).norm(), 1e-12);
+    }
+    if (k >= 2) {
+      EXPECT_GT(central.wrench_estimate().norm(), 1e-3);  // the observer is not trivially zero
+    }
+  }
+  std::printf("agent vs centralized over 8 steps: f %.2g N, attitude %.2g rad, thrust %.2g, observer %.2g\n", worst_f,
+              worst_q, worst_thrust, worst_observer);
+  EXPECT_LT(worst_f, 1e-9);
+  EXPECT_LT(worst_q, 1e-9);
+  EXPECT_LT(worst_thrust, 1e-9);
+  EXPECT_LT(worst_observer, 1e-9);
 }
 
 }  // namespace
