@@ -17,7 +17,7 @@ fpr_set_warnings(fpr-synth-sequence)
 install(TARGETS fpr-synth-sequence RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(fpr-replay fpr_replay.cc)
-target_link_libraries(fpr-replay PRIVATE fpr::onboard fpr::io CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(fpr-replay PRIVATE fpr::onboard fpr::io fpr::estimation CLI11::CLI11 nlohmann_json::nlohmann_json)
 fpr_set_warnings(fpr-replay)
 install(TARGETS fpr-replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "fpr/common/config.h"
+#include "fpr/estimation/consistency.h"
 #include "fpr/estimation/reconstruction.h"
 #include "fpr/estimation/relative_pose_filter.h"
 #include "fpr/io/csv.h"
@@ -144,6 +145,11 @@ int main(int argc, char** argv) {
     std::size_t next_imu = 0, next_frame = 0;
     TimeNs next_out = (imu.front().t_ns / out_step + 1) * out_step;
     apps::PoseRmse raw_rmse, filtered_rmse;
+    // The filter right after each accepted frame, and that frame's raw
+    // vision, at the frame's exposure: the filter against its own input.
+    apps::PoseRmse posterior_rmse, raw_at_posterior_rmse;
+    std::vector<TimeNs> lag_t;  // tracking outputs with a truth, for the lag
+    std::vector<Eigen::Vector3d> lag_p;
     double leg_sq = 0;
     int leg_n = 0;
     Eigen::Vector2d platform_sq = Eigen::Vector2d::Zero();  // roll, pitch of P against mocap.csv
@@ -185,6 +191,8 @@ int main(int argc, char** argv) {
         if (e.status == estimation::FilterStatus::kTracking) {
           if (const auto truth = data.GroundTruthAt(next_out)) {
             filtered_rmse.Add(apps::AxisErrors(e.X_PB, *truth));
+            lag_t.push_back(next_out);
+            lag_p.push_back(e.X_PB.translation());
             if (joint) {
               leg_sq += std::pow(leg_angle - estimation::LegAngle(*joint, truth->translation()), 2);
               ++leg_n;
@@ -210,7 +218,13 @@ int main(int argc, char** argv) {
       const onboard::FrameResult r = estimator.AddFrame(f.t_ns, gray);
       if (r.measured) {
         last_raw = {f.t_ns, r.measured->X_PB};
-        if (const auto truth = data.GroundTruthAt(f.t_ns)) raw_rmse.Add(apps::AxisErrors(r.measured->X_PB, *truth));
+        if (const auto truth = data.GroundTruthAt(f.t_ns)) {
+          raw_rmse.Add(apps::AxisErrors(r.measured->X_PB, *truth));
+          if (r.outcome == estimation::MeasurementOutcome::kAccepted) {
+            posterior_rmse.Add(apps::AxisErrors(estimator.filter().last_posterior().X_PB, *truth));
+            raw_at_posterior_rmse.Add(apps::AxisErrors(r.measured->X_PB, *truth));
+          }
+        }
       }
     }
 
@@ -233,6 +247,27 @@ int main(int argc, char** argv) {
         {"outputs", outputs}};
     if (raw_rmse.n > 0) metrics["raw"] = raw_rmse.Json();
     if (filtered_rmse.n > 0) metrics["filtered"] = filtered_rmse.Json();
+    if (posterior_rmse.n > 0) {
+      metrics["filtered_at_exposures"] = posterior_rmse.Json();
+      metrics["raw_at_accepted_exposures"] = raw_at_posterior_rmse.Json();
+    }
+    // The lag: the shift of the truth that best matches the filter's outputs
+    // (outputs whose shifted truth lies outside the ground truth left out).
+    constexpr double kMaxShiftS = 0.2;
+    std::vector<TimeNs> shift_t;
+    std::vector<Eigen::Vector3d> shift_p;
+    for (std::size_t k = 0; k < lag_t.size(); ++k) {
+      if (data.GroundTruthAt(lag_t[k] - NsFromSeconds(kMaxShiftS)) &&
+          data.GroundTruthAt(lag_t[k] + NsFromSeconds(kMaxShiftS))) {
+        shift_t.push_back(lag_t[k]);
+        shift_p.push_back(lag_p[k]);
+      }
+    }
+    if (!shift_t.empty()) {
+      metrics["filtered_lag_s"] = estimation::BestTimeShift(
+          shift_t, shift_p, [&](TimeNs t) -> Eigen::Vector3d { return data.GroundTruthAt(t)->translation(); },
+          kMaxShiftS);
+    }
     const double leg_rmse_deg = std::sqrt(leg_sq / std::max(1, leg_n)) * kRadToDeg;
     if (leg_n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse_deg;
     const Eigen::Vector2d platform_rmse_deg = (platform_sq / std::max(1, platform_n)).cwiseSqrt() * kRadToDeg;
@@ -256,6 +291,18 @@ int main(int argc, char** argv) {
       for (int k = 0; k < 6; ++k) {
         const double s = k < 3 ? 100.0 : kRadToDeg;
         std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * r(k), s * fl(k));
+      }
+      if (posterior_rmse.n > 0) {
+        const auto a = raw_at_posterior_rmse.Value(), b = posterior_rmse.Value();
+        std::printf("at the accepted exposures (the filter right after each frame):\n");
+        for (int k = 0; k < 6; ++k) {
+          const double s = k < 3 ? 100.0 : kRadToDeg;
+          std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * a(k), s * b(k));
+        }
+      }
+      if (metrics.contains("filtered_lag_s")) {
+        std::printf("  lag of the filtered position (ms)      %8s   %8.1f\n", "",
+                    1e3 * metrics["filtered_lag_s"].get<double>());
       }
       if (leg_n > 0) std::printf("  leg angle (deg)                        %8s   %8.2f\n", "", leg_rmse_deg);
       if (platform_n > 0) {

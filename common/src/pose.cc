@@ -68,6 +68,20 @@ Eigen::Vector3d QuaternionLog(const Eigen::Quaterniond& q_in) {
   return (angle / s) * v;
 }
 
+Eigen::Matrix3d SO3RightJacobian(const Eigen::Vector3d& phi) {
+  const double a = phi.norm();
+  const Eigen::Matrix3d K = Skew(phi);
+  if (a < 1e-5) return Eigen::Matrix3d::Identity() - 0.5 * K + (1.0 / 6.0) * K * K;
+  return Eigen::Matrix3d::Identity() - (1 - std::cos(a)) / (a * a) * K + (a - std::sin(a)) / (a * a * a) * K * K;
+}
+
+Eigen::Matrix3d SO3LeftJacobianInverse(const Eigen::Vector3d& phi) {
+  const double a = phi.norm();
+  const Eigen::Matrix3d K = Skew(phi);
+  if (a < 1e-5) return Eigen::Matrix3d::Identity() - 0.5 * K + (1.0 / 12.0) * K * K;
+  return Eigen::Matrix3d::Identity() - 0.5 * K + (1 / (a * a) - (1 + std::cos(a)) / (2 * a * std::sin(a))) * K * K;
+}
+
 Eigen::Matrix3d RotationFromRollPitchYaw(const Eigen::Vector3d& rpy) {
   return (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
           Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))

@@ -9,8 +9,8 @@ gyro_bias_random_walk: 0.03        # rad/s/sqrt(s); also follows the platform's 
 initial_gyro_bias_sigma: 0.05      # rad/s
 estimate_velocity: true            # v_PB_P, when the leg joint is known
 use_leg_joint: true                # take the leg joint from the sequence's robot.yaml
-velocity_random_walk: 0.1          # m/s^2/sqrt(s), along the tangent of B's circle
-velocity_position_random_walk: 0.005  # m/sqrt(s), replaces position_random_walk with the velocity state
+velocity_random_walk: 0.2          # m/s^2/sqrt(s), along the tangent of B's circle (B turns on it at the leg rate)
+velocity_position_random_walk: 0.0002  # m/sqrt(s), off the circle (leg flex); replaces position_random_walk with the velocity state
 initial_velocity_sigma: 0.05       # m/s
 
 # Both forms.

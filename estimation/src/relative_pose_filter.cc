@@ -51,6 +51,71 @@ bool AllFinite(const RelativePose& m) { return m.X_PB.matrix().allFinite() && m.
 
 }  // namespace
 
+ErrorStateTransition ErrorStateMotion(Eigen::Vector3d& p, Eigen::Quaterniond& q, Eigen::Vector3d& v,
+                                      const Eigen::Vector3d& bias, const Eigen::Vector3d& w, double dt,
+                                      const model::JointDescription* joint) {
+  ErrorStateTransition J;
+  const Eigen::Vector3d phi = (w - bias) * dt;
+  const Eigen::Quaterniond dq = QuaternionExp(phi);
+  J.J_dtheta1_dtheta0 = dq.toRotationMatrix().transpose();
+  J.J_dtheta1_dbias0 = -dt * SO3RightJacobian(phi);
+  q = (q * dq).normalized();
+  const Eigen::Vector3d r = joint ? Eigen::Vector3d(p - joint->p_PA) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d a = joint ? joint->axis_P.normalized() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d r_perp = r - a.dot(r) * a;
+  const double rho2 = r_perp.squaredNorm();
+  if (!joint || rho2 < 1e-6) {  // no joint, or B on its axis (no circle): a straight line
+    J.J_dp1_dv0 = dt * Eigen::Matrix3d::Identity();
+    p += v * dt;
+    return J;
+  }
+  // omega = a . (r x v) / rho^2, so that
+  // d omega = [(v x a) - 2 omega r_perp] . dr / rho^2 + (a x r) . dv / rho^2;
+  // d(Q x) for an extra angle d omega dt about a is dt d omega (a x Q x).
+  const double omega = a.dot(r.cross(v)) / rho2;
+  const Eigen::Matrix3d Q = Eigen::AngleAxisd(omega * dt, a).toRotationMatrix();
+  const Eigen::Vector3d g_r = (v.cross(a) - 2 * omega * r_perp) / rho2, g_v = a.cross(r) / rho2;
+  const Eigen::Vector3d Qr = Q * r, Qv = Q * v;
+  const Eigen::Vector3d dp_domega = dt * a.cross(Qr), dv_domega = dt * a.cross(Qv);
+  J.J_dp1_dp0 = Q + dp_domega * g_r.transpose();
+  J.J_dp1_dv0 = dp_domega * g_v.transpose();
+  J.J_dv1_dp0 = dv_domega * g_r.transpose();
+  J.J_dv1_dv0 = Q + dv_domega * g_v.transpose();
+  p = joint->p_PA + Qr;
+  v = Qv;
+  return J;
+}
+
+Eigen::Matrix<double, 12, 12> ErrorStateTransition::Dense() const {
+  Eigen::Matrix<double, 12, 12> F = Eigen::Matrix<double, 12, 12>::Identity();
+  F.block<3, 3>(0, 0) = J_dp1_dp0;
+  F.block<3, 3>(0, 9) = J_dp1_dv0;
+  F.block<3, 3>(9, 0) = J_dv1_dp0;
+  F.block<3, 3>(9, 9) = J_dv1_dv0;
+  F.block<3, 3>(3, 3) = J_dtheta1_dtheta0;
+  F.block<3, 3>(3, 6) = J_dtheta1_dbias0;
+  return F;
+}
+
+Eigen::Matrix<double, 6, 1> VisionResidual(const Pose& X_PB_measured, const Eigen::Vector3d& p_PB,
+                                           const Eigen::Quaterniond& q_PB) {
+  Eigen::Matrix<double, 6, 1> r;
+  r.head<3>() = X_PB_measured.translation() - p_PB;
+  r.tail<3>() = QuaternionLog(q_PB.conjugate() * Eigen::Quaterniond(X_PB_measured.linear()).normalized());
+  return r;
+}
+
+Matrix6d VisionResidualJacobian(const Eigen::Matrix<double, 6, 1>& r) {
+  Matrix6d J = Matrix6d::Zero();
+  J.topLeftCorner<3, 3>() = -Eigen::Matrix3d::Identity();
+  J.bottomRightCorner<3, 3>() = -SO3LeftJacobianInverse(r.tail<3>());
+  return J;
+}
+
+Eigen::Matrix4d PaperTransition(const Eigen::Vector3d& w, double dt) {
+  return Eigen::Matrix4d::Identity() + Omega(w) * dt;
+}
+
 const char* ToString(FilterStatus status) {
   switch (status) {
     case FilterStatus::kUninitialized:
@@ -84,7 +149,7 @@ void RelativePoseFilter::Predict(State& s, const Eigen::Vector3d& w, TimeNs t_to
   const double qr = config_.rotation_random_walk * config_.rotation_random_walk * dt;
   if (config_.form == FilterForm::kPaper) {
     // Eq. 18: q_k = q_k-1 + 1/2 q_k-1 (x) [0, w] Ts; eq. 19: F = I + Omega(w) Ts.
-    const Eigen::Matrix4d F = Eigen::Matrix4d::Identity() + Omega(w) * dt;
+    const Eigen::Matrix4d F = PaperTransition(w, dt);
     Eigen::Vector4d q(s.q.w(), s.q.x(), s.q.y(), s.q.z());
     q = F * q;
     s.q = Eigen::Quaterniond(q(0), q(1), q(2), q(3)).normalized();
@@ -97,27 +162,31 @@ void RelativePoseFilter::Predict(State& s, const Eigen::Vector3d& w, TimeNs t_to
     P = (Fx * P * Fx.transpose() + Q).eval();
     return;
   }
-  // Error state: R <- R exp([w - b]x dt); dtheta' = exp(-[w - b]x dt) dtheta - dt dbias;
-  // p <- p + v dt; dp' = dp + dt dv.
-  const Eigen::Vector3d phi = (w - s.bias) * dt;
-  const Eigen::Quaterniond dq = QuaternionExp(phi);
-  s.q = (s.q * dq).normalized();
+  // Error state: the motion on the leg's circle and its Jacobian J_dx1_dx0
+  // (ErrorStateMotion). Without the velocity state v stays zero and its
+  // covariance block too: the v columns of J then act on zeros.
   const bool vel = velocity_;
-  if (vel) s.p += s.v * dt;
-  // F is identity but for these blocks: P' = F P F^T by blocks costs a third
+  const ErrorStateTransition J = ErrorStateMotion(s.p, s.q, s.v, s.bias, w, dt, vel ? &*config_.leg_joint : nullptr);
+  // J is identity but for these blocks: P' = J P J^T by blocks costs a third
   // of the dense 12x12 product (measured in bench/).
-  const Eigen::Matrix3d Fr = dq.toRotationMatrix().transpose();
-  const double bdt = config_.estimate_gyro_bias ? -dt : 0.0, vdt = vel ? dt : 0.0;
-  // Rows: dp' = dp + vdt dv; dtheta' = Fr dtheta + bdt dbias.
-  Eigen::Matrix<double, 3, 12> Fp = s.P.middleRows<3>(0) + vdt * s.P.middleRows<3>(9);
-  Eigen::Matrix<double, 3, 12> Ft = Fr * s.P.middleRows<3>(3) + bdt * s.P.middleRows<3>(6);
+  const Eigen::Matrix3d& Fr = J.J_dtheta1_dtheta0;
+  const Eigen::Matrix3d Fb = config_.estimate_gyro_bias ? J.J_dtheta1_dbias0 : Eigen::Matrix3d::Zero();
+  // Rows: dp' = Jpp dp + Jpv dv; dtheta' = Fr dtheta + Fb dbias; dv' = Jvp dp + Jvv dv.
+  Eigen::Matrix<double, 3, 12> Fp = J.J_dp1_dp0 * s.P.middleRows<3>(0) + J.J_dp1_dv0 * s.P.middleRows<3>(9);
+  Eigen::Matrix<double, 3, 12> Fv = J.J_dv1_dp0 * s.P.middleRows<3>(0) + J.J_dv1_dv0 * s.P.middleRows<3>(9);
+  Eigen::Matrix<double, 3, 12> Ft = Fr * s.P.middleRows<3>(3) + Fb * s.P.middleRows<3>(6);
   s.P.middleRows<3>(0) = Fp;
   s.P.middleRows<3>(3) = Ft;
+  s.P.middleRows<3>(9) = Fv;
   // Columns likewise (P is symmetric).
-  Eigen::Matrix<double, 12, 3> Cp = s.P.middleCols<3>(0) + vdt * s.P.middleCols<3>(9);
-  Eigen::Matrix<double, 12, 3> Ct = s.P.middleCols<3>(3) * Fr.transpose() + bdt * s.P.middleCols<3>(6);
+  Eigen::Matrix<double, 12, 3> Cp =
+      s.P.middleCols<3>(0) * J.J_dp1_dp0.transpose() + s.P.middleCols<3>(9) * J.J_dp1_dv0.transpose();
+  Eigen::Matrix<double, 12, 3> Cv =
+      s.P.middleCols<3>(0) * J.J_dv1_dp0.transpose() + s.P.middleCols<3>(9) * J.J_dv1_dv0.transpose();
+  Eigen::Matrix<double, 12, 3> Ct = s.P.middleCols<3>(3) * Fr.transpose() + s.P.middleCols<3>(6) * Fb.transpose();
   s.P.middleCols<3>(0) = Cp;
   s.P.middleCols<3>(3) = Ct;
+  s.P.middleCols<3>(9) = Cv;
   if (vel) {
     // Continuous white acceleration: Q = qa [dt^3/3 I, dt^2/2 I; dt^2/2 I, dt I].
     const double qa = config_.velocity_random_walk * config_.velocity_random_walk;
@@ -173,28 +242,32 @@ void RelativePoseFilter::ResetTo(State& s, TimeNs t_ns, const RelativePose& m) c
       s.P.block<3, 3>(6, 6).diagonal().setConstant(config_.initial_gyro_bias_sigma * config_.initial_gyro_bias_sigma);
     }
     if (velocity_) {
-      s.P.block<3, 3>(9, 9).diagonal().setConstant(config_.initial_velocity_sigma * config_.initial_velocity_sigma);
+      // A rigid leg moves B along the tangent of its circle only.
+      const double sv = config_.initial_velocity_sigma;
+      const Eigen::Vector3d t = config_.leg_joint->axis_P.cross(s.p - config_.leg_joint->p_PA);
+      s.P.block<3, 3>(9, 9) = t.norm() > 1e-6 ? Eigen::Matrix3d(sv * sv * t.normalized() * t.normalized().transpose())
+                                              : Eigen::Matrix3d(sv * sv * Eigen::Matrix3d::Identity());
     }
   }
   s.bias.setZero();
   s.v.setZero();
 }
 
-bool RelativePoseFilter::Update(State& s, const RelativePose& m, MeasurementOutcome& outcome) const {
+bool RelativePoseFilter::Update(State& s, const RelativePose& m, MeasurementOutcome& outcome) {
   const Eigen::Quaterniond q_m = Eigen::Quaterniond(m.X_PB.linear()).normalized();
-  Vector6d r;
-  r.head<3>() = m.X_PB.translation() - s.p;
-  r.tail<3>() = QuaternionLog(s.q.conjugate() * q_m);  // in B, right perturbation
+  const Vector6d r = VisionResidual(m.X_PB, s.p, s.q);  // rotation in B, right perturbation
   // The paper's rule: more than 10 cm or 10 degrees from the prediction.
   if (r.head<3>().norm() > config_.outlier_position_m || r.tail<3>().norm() > config_.outlier_rotation_rad) {
     outcome = MeasurementOutcome::kRejectedOutlier;
     return false;
   }
   const Matrix6d R = MeasurementCovariance(m);
-  // Innovation gate, on the 6-D tangent for both forms.
-  const Matrix6d S6 = Covariance6(s) + R;
+  // Innovation gate, on the 6-D tangent for both forms: H = -J_r_dx.
+  const Matrix6d H6 = -VisionResidualJacobian(r);
+  const Matrix6d S6 = H6 * Covariance6(s) * H6.transpose() + R;
   const Eigen::LDLT<Matrix6d> S6_ldlt(S6);
-  if (S6_ldlt.info() != Eigen::Success || !(r.dot(S6_ldlt.solve(r)) <= config_.gate_chi2)) {
+  last_nis_ = S6_ldlt.info() == Eigen::Success ? r.dot(S6_ldlt.solve(r)) : std::numeric_limits<double>::infinity();
+  if (!(last_nis_ <= config_.gate_chi2)) {
     outcome = MeasurementOutcome::kRejectedGate;
     return false;
   }
@@ -218,8 +291,8 @@ bool RelativePoseFilter::Update(State& s, const RelativePose& m, MeasurementOutc
     s.p = x.head<3>();
     s.q = Eigen::Quaterniond(x(3), x(4), x(5), x(6)).normalized();
   } else {
-    // H = [I6 0]: K = P H^T S^-1, dx = K r, injected; Joseph form.
-    const Eigen::Matrix<double, 12, 6> PHt = s.P.leftCols<6>();
+    // H = [H6 0]: K = P H^T S^-1, dx = K r, injected; Joseph form.
+    const Eigen::Matrix<double, 12, 6> PHt = s.P.leftCols<6>() * H6.transpose();
     const Eigen::Matrix<double, 12, 6> K = S6_ldlt.solve(PHt.transpose()).transpose();
     const Eigen::Matrix<double, 12, 1> dx = K * r;
     s.p += dx.head<3>();
@@ -227,7 +300,7 @@ bool RelativePoseFilter::Update(State& s, const RelativePose& m, MeasurementOutc
     if (config_.estimate_gyro_bias) s.bias += dx.segment<3>(6);
     if (velocity_) s.v += dx.segment<3>(9);
     Matrix12d IKH = Matrix12d::Identity();
-    IKH.leftCols<6>() -= K;
+    IKH.leftCols<6>() -= K * H6;
     s.P = (IKH * s.P * IKH.transpose() + K * R * K.transpose()).eval();
   }
   s.P = (0.5 * (s.P + s.P.transpose())).eval();
@@ -297,21 +370,10 @@ MeasurementOutcome RelativePoseFilter::AddMeasurement(TimeNs t_ns, const Relativ
     return done(MeasurementOutcome::kDroppedTooOld);
   }
 
-  // The state just before t_ns, and how many newer gyro records follow it.
   State s;
-  int newer = 0;                             // records after t_ns, to re-apply
-  if (!any_gyro_ || t_ns >= last_gyro_t_) {  // no gyro sample after the exposure
-    s = state_;
-  } else {
-    while (newer < history_size_ && Record(newer).t_ns > t_ns) ++newer;
-    if (newer == history_size_) return done(MeasurementOutcome::kDroppedTooOld);
-    s = Record(newer).after;
-  }
-  // Up to t_ns, the rate of the newest sample at or before it is held, as it
-  // would have been had the measurement arrived in time (the next sample then
-  // covers the rest of its interval): the result does not depend on how late
-  // the frame is delivered.
-  const Eigen::Vector3d w_at = (any_gyro_ && newer < history_size_) ? Record(newer).w : last_gyro_;
+  int newer = 0;  // records after t_ns, to re-apply
+  Eigen::Vector3d w_at;
+  if (!StateBefore(t_ns, s, newer, w_at)) return done(MeasurementOutcome::kDroppedTooOld);
 
   MeasurementOutcome outcome = MeasurementOutcome::kAccepted;
   bool reset = false;
@@ -341,6 +403,12 @@ MeasurementOutcome RelativePoseFilter::AddMeasurement(TimeNs t_ns, const Relativ
     Predict(s, w_at, t_ns);
     if (!Update(s, m, outcome)) return done(outcome);
   }
+  last_posterior_.t_ns = t_ns;
+  last_posterior_.status = FilterStatus::kTracking;
+  last_posterior_.X_PB = PoseFromPositionQuaternion(s.p, s.q);
+  last_posterior_.covariance = Covariance6(s);
+  last_posterior_.gyro_bias = s.bias;
+  last_posterior_.v_PB_P = s.v;
   // Re-apply the gyro samples that came after the exposure.
   for (int age = newer - 1; age >= 0; --age) {
     GyroRecord& rec = Record(age);
@@ -352,6 +420,33 @@ MeasurementOutcome RelativePoseFilter::AddMeasurement(TimeNs t_ns, const Relativ
   last_accepted_t_ = t_ns;
   has_candidate_ = false;
   return done(outcome);
+}
+
+bool RelativePoseFilter::StateBefore(TimeNs t_ns, State& s, int& newer, Eigen::Vector3d& w_at) const {
+  newer = 0;
+  if (!any_gyro_ || t_ns >= last_gyro_t_) {  // no gyro sample after t_ns
+    s = state_;
+  } else {
+    while (newer < history_size_ && Record(newer).t_ns > t_ns) ++newer;
+    if (newer == history_size_) return false;
+    s = Record(newer).after;
+  }
+  // Up to t_ns, the rate of the newest sample at or before it is held, as it
+  // would have been had the measurement arrived in time (the next sample then
+  // covers the rest of its interval): the result does not depend on how late
+  // the frame is delivered.
+  w_at = (any_gyro_ && newer < history_size_) ? Record(newer).w : last_gyro_;
+  return true;
+}
+
+std::optional<Pose> RelativePoseFilter::PredictionAt(TimeNs t_ns) const {
+  if (!initialized_) return std::nullopt;
+  State s;
+  int newer = 0;
+  Eigen::Vector3d w_at;
+  if (!StateBefore(t_ns, s, newer, w_at)) return std::nullopt;
+  Predict(s, w_at, t_ns);
+  return PoseFromPositionQuaternion(s.p, s.q);
 }
 
 FilterStatus RelativePoseFilter::Status(TimeNs t_ns) const {

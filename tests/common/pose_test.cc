@@ -161,5 +161,31 @@ TEST(RotationAngleBetween, IsTheGeodesicDistance) {
   EXPECT_NEAR(RotationAngleBetween(a, Eigen::Quaterniond(-a.coeffs())), 0.0, 1e-12);
 }
 
+// The SO(3) Jacobians against central differences of exp and log, at small,
+// medium and large angles (the series branch and the closed forms).
+TEST(SO3Jacobians, MatchFiniteDifferences) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> n(0, 1);
+  for (double angle : {1e-7, 1e-3, 0.4, 1.5, 3.0}) {
+    for (int k = 0; k < 5; ++k) {
+      const Eigen::Vector3d phi = angle * Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized();
+      const Eigen::Quaterniond q = QuaternionExp(phi);
+      Eigen::Matrix3d J_r_fd, J_linv_fd;
+      const double h = 1e-6;
+      for (int c = 0; c < 3; ++c) {
+        const Eigen::Vector3d d = h * Eigen::Vector3d::Unit(c);
+        // exp(phi + d) = exp(phi) exp(J_r d): J_r d = log(exp(phi)^-1 exp(phi + d)).
+        J_r_fd.col(c) = (QuaternionLog(q.conjugate() * QuaternionExp(phi + d)) -
+                         QuaternionLog(q.conjugate() * QuaternionExp(phi - d))) /
+                        (2 * h);
+        // log(exp(d) exp(phi)) = phi + J_l^-1 d.
+        J_linv_fd.col(c) = (QuaternionLog(QuaternionExp(d) * q) - QuaternionLog(QuaternionExp(-d) * q)) / (2 * h);
+      }
+      EXPECT_LT((SO3RightJacobian(phi) - J_r_fd).cwiseAbs().maxCoeff(), 1e-8) << "angle " << angle;
+      EXPECT_LT((SO3LeftJacobianInverse(phi) - J_linv_fd).cwiseAbs().maxCoeff(), 1e-7) << "angle " << angle;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace fpr

@@ -45,6 +45,15 @@ Eigen::Quaterniond QuaternionExp(const Eigen::Vector3d& rotation_vector);
 // shortest rotation; q and -q give the same result). Inverse of QuaternionExp.
 Eigen::Vector3d QuaternionLog(const Eigen::Quaterniond& q);
 
+// The Jacobians of the exponential map on SO(3) (Sola, Deray and Atchuthan,
+// "A micro Lie theory", eq. 143-146), named J_out_in as manif does:
+//   exp(phi + d) = exp(phi) exp(J_r(phi) d)          (right Jacobian)
+//   log(exp(d) exp(phi)) = phi + J_l^-1(phi) d        (left Jacobian, inverse)
+// to first order in d. J_l(phi) = J_r(-phi). Exact for every angle below pi,
+// with the series near zero.
+Eigen::Matrix3d SO3RightJacobian(const Eigen::Vector3d& phi);
+Eigen::Matrix3d SO3LeftJacobianInverse(const Eigen::Vector3d& phi);
+
 // R = Rz(yaw) * Ry(pitch) * Rx(roll), the convention of the paper's eq. (24).
 // rpy = [roll, pitch, yaw] in radians.
 Eigen::Matrix3d RotationFromRollPitchYaw(const Eigen::Vector3d& rpy);

@@ -28,6 +28,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 
 #include "fpr/common/pose.h"
@@ -61,9 +62,9 @@ struct RelativePoseFilterConfig {
   // With the velocity state: white acceleration of p_PB along the leg's
   // circle (m / s^2 / sqrt(s); 0.1 m/s^2 held for 1 s), and the position
   // random walk above is replaced by the second one (leg flex, joint play).
-  double velocity_random_walk = 0.1;
-  double velocity_position_random_walk = 0.005;  // m / sqrt(s)
-  double initial_velocity_sigma = 0.05;          // m / s
+  double velocity_random_walk = 0.2;
+  double velocity_position_random_walk = 0.0002;  // m / sqrt(s)
+  double initial_velocity_sigma = 0.05;           // m / s
   // The quadrotor's leg joint (centre A_i and unit axis y_Li in P), when
   // known: B moves on a circle about the axis (the leg is rigid).
   std::optional<model::JointDescription> leg_joint;
@@ -125,6 +126,47 @@ struct FilterEstimate {
   Eigen::Vector3d v_PB_P = Eigen::Vector3d::Zero();  // zero unless estimated
 };
 
+// The error-state form's motion model and its Jacobians, named J_out_in
+// (manif), on the error dx = [dp (P), dtheta (B), dbias, dv (P)] with the
+// state injected as p + dp, R exp(dtheta), b + dbias, v + dv. Each is
+// checked against finite differences of the model it linearizes
+// (relative_pose_filter_test).
+//
+// One gyro interval dt at the rate w with the bias b: R1 = R0 exp((w - b) dt)
+// and, with the leg joint known, B turns on its circle about the joint's axis
+// a at the leg rate that v gives, omega = a . (r x v) / |r_perp|^2 with
+// r = p - p_PA: p1 = p_PA + Q r, v1 = Q v, Q = exp(omega dt a). A rigid leg
+// moves B on that circle, and its velocity turns with it: a velocity held
+// constant in P (a straight line) leaves the circle, and the filter, which
+// can only move v along the tangent, then carries a radial bias that grows
+// with the leg's travel. Without the joint: p1 = p0 + v0 dt.
+struct ErrorStateTransition {
+  Eigen::Matrix3d J_dp1_dp0 = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d J_dp1_dv0 = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d J_dv1_dp0 = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d J_dv1_dv0 = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d J_dtheta1_dtheta0 = Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d J_dtheta1_dbias0 = Eigen::Matrix3d::Zero();
+  Eigen::Matrix<double, 12, 12> Dense() const;  // for tests; the filter applies the blocks
+};
+// Advances p, q and v over dt (b is constant) and returns J_dx1_dx0 at the
+// values before the step. `joint` null: the straight line.
+ErrorStateTransition ErrorStateMotion(Eigen::Vector3d& p_PB, Eigen::Quaterniond& q_PB, Eigen::Vector3d& v_PB_P,
+                                      const Eigen::Vector3d& bias, const Eigen::Vector3d& w_WB_B, double dt,
+                                      const model::JointDescription* joint);
+
+// The vision residual r = [p_m - p (P), log(R^T R_m) (B)] of a measured X_PB
+// against the state (p, R), and J_r_dx (6 x 6 on [dp, dtheta]; the bias and
+// velocity do not enter): [-I, 0; 0, -J_l^-1(r_theta)]. The update uses
+// H = -J_r_dx, which is the identity only at r = 0.
+Eigen::Matrix<double, 6, 1> VisionResidual(const Pose& X_PB_measured, const Eigen::Vector3d& p_PB,
+                                           const Eigen::Quaterniond& q_PB);
+Matrix6d VisionResidualJacobian(const Eigen::Matrix<double, 6, 1>& r);
+
+// The paper form's transition (eq. 19): J_q1_q0 = I + Omega(w) Ts, the
+// Jacobian of eq. 18's step before normalization.
+Eigen::Matrix4d PaperTransition(const Eigen::Vector3d& w, double dt);
+
 class RelativePoseFilter {
  public:
   explicit RelativePoseFilter(const RelativePoseFilterConfig& config = {});
@@ -141,8 +183,23 @@ class RelativePoseFilter {
   // after: the last rate is held for the extrapolation).
   FilterEstimate Estimate(TimeNs t_ns) const;
 
+  // The prediction of X_PB at a past or present t_ns (a frame's exposure,
+  // delivered late): the state before t_ns in the history, moved to t_ns by
+  // the gyro. nullopt before initialization or beyond the history. Also
+  // while lost: the gyro's rotation stays good long after the position has
+  // drifted, which is what the planar-ambiguity choice needs.
+  std::optional<Pose> PredictionAt(TimeNs t_ns) const;
+
   FilterStatus Status(TimeNs t_ns) const;
   const FilterCounters& counters() const { return counters_; }
+  // The normalized innovation squared r^T S^-1 r (6 degrees of freedom) of
+  // the last measurement that reached the update (accepted, or rejected by
+  // the gate), for consistency checks; NaN before any.
+  double last_nis() const { return last_nis_; }
+  // The estimate at the stamp of the last measurement applied (accepted,
+  // initializing or re-acquiring), right after it: the filter's own answer
+  // at its input's time, to compare with that input.
+  const FilterEstimate& last_posterior() const { return last_posterior_; }
   const RelativePoseFilterConfig& config() const { return config_; }
 
   // Internal state, public for the history buffer and tests.
@@ -167,11 +224,14 @@ class RelativePoseFilter {
 
   void Predict(State& s, const Eigen::Vector3d& w, TimeNs t_to) const;
   // False: rejected (counted by the caller from `outcome`).
-  bool Update(State& s, const RelativePose& m, MeasurementOutcome& outcome) const;
+  bool Update(State& s, const RelativePose& m, MeasurementOutcome& outcome);
   void ResetTo(State& s, TimeNs t_ns, const RelativePose& m) const;
   // The measurement's covariance with the configured floor added.
   Matrix6d MeasurementCovariance(const RelativePose& m) const;
   Matrix6d Covariance6(const State& s) const;
+  // The state just before t_ns (newest if none is newer), how many gyro
+  // records follow it, and the rate held up to t_ns. False beyond the history.
+  bool StateBefore(TimeNs t_ns, State& s, int& newer, Eigen::Vector3d& w_at) const;
   const GyroRecord& Record(int age) const;  // 0 = newest
   GyroRecord& Record(int age);
 
@@ -188,6 +248,8 @@ class RelativePoseFilter {
   bool any_gyro_ = false;
   TimeNs last_measurement_t_ = 0;
   TimeNs last_accepted_t_ = 0;
+  double last_nis_ = std::numeric_limits<double>::quiet_NaN();
+  FilterEstimate last_posterior_;
   bool has_candidate_ = false;
   TimeNs candidate_t_ = 0;
   RelativePose candidate_;
