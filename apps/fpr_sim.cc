@@ -150,7 +150,8 @@ int main(int argc, char** argv) {
       for (const char* prefix : {"pb_", "pb_est_", "pb_raw_", "pb_raw_true_"}) {
         for (const char* c : {"px", "py", "pz", "qw", "qx", "qy", "qz"}) quad_header.push_back(std::string(prefix) + c);
       }
-      for (const char* c : {"has_raw", "tracking", "holding", "failsafe", "landed", "operator_stale", "stale_peers"}) {
+      for (const char* c : {"has_raw", "tracking", "holding", "failsafe", "landed", "operator_stale", "singular",
+                            "legs_limited", "stale_peers"}) {
         quad_header.push_back(c);
       }
     }
@@ -240,8 +241,8 @@ int main(int argc, char** argv) {
             add(x.p);
             add_q(x.q);
           }
-          for (bool b :
-               {qs.has_raw, qs.tracking, qs.mode.holding, qs.mode.failsafe, qs.mode.landed, qs.mode.operator_stale}) {
+          for (bool b : {qs.has_raw, qs.tracking, qs.mode.holding, qs.mode.failsafe, qs.mode.landed,
+                         qs.mode.operator_stale, qs.mode.singular, qs.mode.legs_limited}) {
             qrow.push_back(b ? "1" : "0");
           }
           qrow.push_back(std::to_string(qs.mode.stale_peers));
@@ -376,6 +377,8 @@ int main(int argc, char** argv) {
         d["failsafe_steps"] = a.failsafe_steps();
         d["landed"] = a.mode().landed;
         d["operator_stale_steps"] = a.operator_stale_steps();
+        d["fkm_singular_steps"] = a.singular_steps();
+        d["leg_limited_steps"] = a.leg_limited_steps();
         d["relative_pose_filtered"] = filtered_rmse[k].Json();
       }
       if (vision) {

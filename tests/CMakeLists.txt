@@ -56,6 +56,8 @@ fpr_add_test(vision_aruco_mip_test SOURCES vision/aruco_mip_test.cc
 target_compile_definitions(vision_aruco_mip_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
   FPR_JS_ARUCO2_DIR="${FPR_JS_ARUCO2_DIR}" FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
 fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)
+fpr_add_test(onboard_relative_pose_estimator_test SOURCES onboard/relative_pose_estimator_test.cc
+  DEPS fpr::onboard fpr::sim fpr_test_vision_support)
 fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr::vision opencv_imgcodecs)
 fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc
   DEPS fpr_test_support fpr::sim fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
@@ -76,6 +78,8 @@ fpr_add_test(control_interaction_vs_mujoco_test SOURCES control/interaction_vs_m
   DEPS fpr::control fpr::sim fpr_test_support)
 fpr_add_test(control_law_test SOURCES control/control_law_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_drone_agent_test SOURCES control/drone_agent_test.cc DEPS fpr::control fpr_test_support)
+fpr_add_test(control_wrench_observer_test SOURCES control/wrench_observer_test.cc DEPS fpr::control fpr_test_support)
+fpr_add_test(control_teleop_reference_test SOURCES control/teleop_reference_test.cc DEPS fpr::control fpr_test_support)
 get_target_property(_control_sources fpr_control SOURCES)
 list(TRANSFORM _control_sources PREPEND "${PROJECT_SOURCE_DIR}/control/")
 get_target_property(_estimation_sources fpr_estimation SOURCES)

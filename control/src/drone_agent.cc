@@ -1,5 +1,6 @@
 #include "fpr/control/drone_agent.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace fpr::control {
@@ -65,7 +66,7 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
   world.nu_d = world.nudot_d = world.tau_e_d = Eigen::VectorXd::Zero(model.nv());
   operator_.reference = world;
   FlatReferenceFromWorld(world, operator_.reference);
-  held_ = failsafe_ref_ = operator_.reference;
+  held_ = failsafe_ref_ = limited_ = operator_.reference;
   nominal_legs_ = world.q_d.tail(n_);
 }
 
@@ -149,7 +150,22 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
     failsafe_ref_.nudot_d.setZero();
     failsafe_ref_.tau_e_d.setZero();
   }
-  const ControlReference& ref = failsafe_ ? failsafe_ref_ : ref_in;
+  const ControlReference* ref_ptr = failsafe_ ? &failsafe_ref_ : &ref_in;
+  // The robot file's leg-angle limits hold whatever the reference asks.
+  const model::RobotDescription& robot = model_.description();
+  for (int j = 0; j < n_; ++j) {
+    const double theta_d = ref_ptr->q_d(7 + j);
+    if (theta_d >= robot.leg_angle_min && theta_d <= robot.leg_angle_max) continue;
+    if (!mode_.legs_limited) {
+      limited_ = *ref_ptr;  // sized at construction: the copy does not allocate
+      ref_ptr = &limited_;
+      mode_.legs_limited = true;
+      ++leg_limited_steps_;
+    }
+    limited_.q_d(7 + j) = std::clamp(theta_d, robot.leg_angle_min, robot.leg_angle_max);
+    limited_.nu_d(6 + j) = limited_.nudot_d(6 + j) = 0;
+  }
+  const ControlReference& ref = *ref_ptr;
 
   // Own reconstruction (eq. 22-26).
   const model::JointDescription& joint = model_.description().joints[self];
@@ -182,7 +198,12 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
       v_H_.segment<3>(3 * j).noalias() = ws_.J.middleRows<3>(3 * j) * ref.nu_d;
     }
   }
-  fkm_.Compute(R_HP, theta_, v_H_, nu_);  // eq. 6 in H
+  // Eq. 6 in H; below the singularity margin nu is the truncated-SVD
+  // solution, and the step says so.
+  if (!fkm_.Compute(R_HP, theta_, v_H_, nu_).ok()) {
+    mode_.singular = true;
+    ++singular_steps_;
+  }
   model_.ComputeDynamics(q_, nu_, ws_);
 
   // The actuation since the last step: commanded thrusts along the actual

@@ -1,5 +1,6 @@
 #include "fpr/control/teleop_reference.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "fpr/common/pose.h"
@@ -20,6 +21,8 @@ Eigen::Vector3d BodyRate(double roll, double pitch, double roll_rate, double pit
 TeleopReference::TeleopReference(const model::RobotModel& model, double cutoff_hz)
     : n_(model.num_legs()),
       w_(2 * M_PI * cutoff_hz),
+      leg_min_(model.description().leg_angle_min),
+      leg_max_(model.description().leg_angle_max),
       x_(Eigen::VectorXd::Zero(12 + n_)),
       xd_(Eigen::VectorXd::Zero(12 + n_)),
       xdd_(Eigen::VectorXd::Zero(12 + n_)) {}
@@ -42,6 +45,7 @@ void TeleopReference::Reset(const Eigen::Ref<const Eigen::VectorXd>& q) {
 void TeleopReference::Step(double dt, const TeleopInput& in) {
   // Semi-implicit Euler on each filter (stable for w dt < 2; at 50 Hz and
   // 1 Hz, w dt = 0.13).
+  legs_limited_ = false;
   for (int k = 0; k < 12 + n_; ++k) {
     double u;
     if (k < 3) {
@@ -54,6 +58,10 @@ void TeleopReference::Step(double dt, const TeleopInput& in) {
       u = in.pitch;
     } else if (k < 6 + n_) {
       u = in.legs.size() == n_ ? in.legs(k - 6) : x_(k);
+      if (u < leg_min_ || u > leg_max_) {
+        legs_limited_ = true;
+        u = std::clamp(u, leg_min_, leg_max_);
+      }
     } else {
       u = in.wrench_d(k - 6 - n_);
     }
@@ -69,6 +77,7 @@ void TeleopReference::Step(double dt, const TeleopInput& in) {
   w_dot_ = started_ && dt > 0 ? Eigen::Vector3d((w - w_prev_) / dt) : Eigen::Vector3d::Zero();
   w_prev_ = w;
   started_ = true;
+  if (legs_limited_) ++limited_steps_;
 }
 
 void TeleopReference::Fill(ControlReference& r) const {

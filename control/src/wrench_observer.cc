@@ -23,8 +23,12 @@ void WrenchObserver::Reset() {
 const Eigen::VectorXd& WrenchObserver::Update(TimeNs t_ns, const Eigen::Ref<const Eigen::VectorXd>& nu,
                                               const model::ModelWorkspace& ws,
                                               const Eigen::Ref<const Eigen::VectorXd>& tau) {
+  if (started_ && t_ns <= last_t_) {
+    ++rejected_;
+    return estimate_;
+  }
   momentum_.noalias() = ws.M * nu;
-  if (!started_ || t_ns <= last_t_) {
+  if (!started_) {
     // t0: P(t0) is this momentum (the paper initializes it to zero with the
     // robot at rest, the same thing then).
     p0_ = momentum_;

@@ -10,7 +10,13 @@ RelativePoseEstimator::RelativePoseEstimator(const vision::CameraModel& camera, 
 
 FrameResult RelativePoseEstimator::AddFrame(TimeNs t_exposure_ns, const cv::Mat& gray) {
   FrameResult r;
-  const auto seen = tracker_.Process(gray);
+  // The planar ambiguity is settled by the filter's prediction at the
+  // exposure, X_CM = X_CB X_BP X_PM, when it has one.
+  std::optional<Pose> prior_X_CM;
+  if (const std::optional<Pose> X_PB = filter_.PredictionAt(t_exposure_ns)) {
+    prior_X_CM = Compose(Compose(Inverse(X_BC_), Inverse(*X_PB)), X_PM_);
+  }
+  const auto seen = tracker_.Process(gray, prior_X_CM);
   if (!seen) return r;
   r.marker = true;
   r.measured = estimation::RelativePoseFromMarker(seen->X_CM, seen->covariance, X_BC_, X_PM_);

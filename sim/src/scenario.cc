@@ -180,6 +180,13 @@ Scenario LoadScenario(const std::string& path) {
       s.teleop.push_back(seg);
     }
   }
+  if (beyond) {
+    // The operator filter and the agents hold the robot's leg limits at run
+    // time; a scenario that goes past them on purpose widens them by its
+    // margin, as a robot file that claimed them would.
+    s.robot.leg_angle_min -= 15.0 * kDeg;
+    s.robot.leg_angle_max += 15.0 * kDeg;
+  }
   if (const auto d = root.OptionalChild("disturbances")) {
     for (std::size_t k = 0; k < d->Size(); ++k) {
       const ConfigNode e = d->At(k);

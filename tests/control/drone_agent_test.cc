@@ -244,5 +244,39 @@ TEST(DroneAgent, EqualsTheCentralizedLawOnExactInputs) {
   EXPECT_LT(worst_observer, 1e-9);
 }
 
+// No silent degradation: a desired leg angle beyond the robot file's limits
+// is clamped (the law then acts as if the limit had been asked, at rest) and
+// the step flagged; an FKM below the singularity margin is flagged and counted.
+TEST(DroneAgent, LegLimitsHoldAtRunTimeAndASingularFkmIsFlagged) {
+  Fixture f;
+  const model::RobotDescription& robot = f.model.description();
+  DroneAgent a(f.model, 0, DroneAgentConfig{}), b(f.model, 0, DroneAgentConfig{});
+  ControlReference beyond = f.flat, at_limit = f.flat;
+  beyond.q_d(7) = robot.leg_angle_max + 0.3;
+  beyond.nu_d(6) = 0.2;  // and still opening
+  at_limit.q_d(7) = robot.leg_angle_max;
+  f.Peers(a, 0);
+  f.Peers(b, 0);
+  ASSERT_EQ(a.Step(0, f.m, beyond), ControlStatus::kOk);
+  ASSERT_EQ(b.Step(0, f.m, at_limit), ControlStatus::kOk);
+  EXPECT_TRUE(a.mode().legs_limited);
+  EXPECT_FALSE(b.mode().legs_limited);
+  EXPECT_EQ(a.leg_limited_steps(), 1);
+  EXPECT_LT((a.thrust_forces() - b.thrust_forces()).norm(), 1e-12);
+  EXPECT_FALSE(a.mode().singular);
+  EXPECT_EQ(a.singular_steps(), 0);
+  // A robot whose margin every configuration is below: each step flagged.
+  model::RobotDescription strict = robot;
+  strict.singularity_margin = 100;
+  const model::RobotModel strict_model(strict);
+  DroneAgent c(strict_model, 0, DroneAgentConfig{});
+  for (int k = 0; k < 3; ++k) {
+    f.Peers(c, k * kStep);
+    c.Step(k * kStep, f.m, f.flat);
+    EXPECT_TRUE(c.mode().singular);
+  }
+  EXPECT_EQ(c.singular_steps(), 3);
+}
+
 }  // namespace
 }  // namespace fpr::control

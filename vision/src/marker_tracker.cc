@@ -21,7 +21,7 @@ void MarkerTracker::Reset() {
   prior_.reset();
 }
 
-std::optional<MarkerObservation> MarkerTracker::Process(const cv::Mat& gray) {
+std::optional<MarkerObservation> MarkerTracker::Process(const cv::Mat& gray, const std::optional<Pose>& prior_X_CM) {
   ++counters_.frames;
   bool full = true;
   const std::vector<MarkerDetection> found =
@@ -32,7 +32,8 @@ std::optional<MarkerObservation> MarkerTracker::Process(const cv::Mat& gray) {
   for (const MarkerDetection& d : found) {
     if (d.id != marker_.id) continue;
     seen = true;
-    const MarkerPoseResult pose = EstimateMarkerPose(camera_, d.corners, marker_.size, pose_options_, prior_);
+    const MarkerPoseResult pose =
+        EstimateMarkerPose(camera_, d.corners, marker_.size, pose_options_, prior_X_CM ? prior_X_CM : prior_);
     if (!pose.Trusted()) continue;
     out = MarkerObservation{pose.X_CM, pose.covariance, d.corners};
     break;

@@ -54,6 +54,8 @@ struct AgentMode {
   bool failsafe = false;        // descending: own loss beyond camera_hold_s, or a fresh peer's failsafe flag
   bool landed = false;          // the failsafe's touchdown: minimum thrust
   bool operator_stale = false;  // no operator command within operator_timeout_s: hold, velocities zero
+  bool singular = false;        // the FKM (eq. 6) below the robot's singularity margin: nu from the truncated SVD
+  bool legs_limited = false;    // a desired leg angle outside the robot file's limits, clamped to them
   int stale_peers = 0;          // peers run on desired values this step
 };
 
@@ -114,7 +116,10 @@ class DroneAgent {
 
   // One control step at t_ns. `reference` is in H: q_d's position and yaw
   // are not used (zero stiffness), its roll, pitch and leg angles are;
-  // nu_d's linear part is the platform's velocity in H.
+  // nu_d's linear part is the platform's velocity in H. Desired leg angles
+  // outside the robot file's limits are clamped to them (their rates zeroed
+  // there) and the step flagged: the marker leaves the cameras' view beyond
+  // them (paper section 5).
   ControlStatus Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& reference);
   // The same on the last operator command received (held with zero
   // velocity once older than operator_timeout_s; the nominal configuration
@@ -134,6 +139,8 @@ class DroneAgent {
   long holding_steps() const { return holding_steps_; }
   long failsafe_steps() const { return failsafe_steps_; }
   long operator_stale_steps() const { return operator_stale_steps_; }
+  long singular_steps() const { return singular_steps_; }        // AgentMode::singular
+  long leg_limited_steps() const { return leg_limited_steps_; }  // AgentMode::legs_limited
   long saturation_count() const { return saturations_; }
   int drone() const { return drone_; }
 
@@ -153,6 +160,7 @@ class DroneAgent {
   InformationVector zeta_;
   double own_thrust_ = 0;
   long stale_steps_ = 0, saturations_ = 0, holding_steps_ = 0, failsafe_steps_ = 0, operator_stale_steps_ = 0;
+  long singular_steps_ = 0, leg_limited_steps_ = 0;
   AgentMode mode_;
   Eigen::VectorXd nominal_legs_;
   TimeNs lost_since_ns_ = 0;
@@ -160,7 +168,7 @@ class DroneAgent {
   int touchdown_steps_ = 0;
   OperatorCommand operator_;
   bool has_operator_ = false;
-  ControlReference held_, failsafe_ref_;
+  ControlReference held_, failsafe_ref_, limited_;
 };
 
 }  // namespace fpr::control

@@ -31,8 +31,13 @@ class TeleopReference {
 
   // Starts at rest at q (the platform's yaw, roll, pitch and the legs taken from it).
   void Reset(const Eigen::Ref<const Eigen::VectorXd>& q);
-  // Advances the filters by dt with the operator's input held.
+  // Advances the filters by dt with the operator's input held. Leg angles
+  // asked outside the robot file's limits are clamped to them and counted
+  // (legs_limited, limited_steps): the filters, critically damped, then keep
+  // the desired legs inside.
   void Step(double dt, const TeleopInput& input);
+  bool legs_limited() const { return legs_limited_; }  // at the last Step
+  long limited_steps() const { return limited_steps_; }
   // q_d, nu_d, nudot_d, and tau_e_d's platform part (its leg part zero).
   void Fill(ControlReference& reference) const;
 
@@ -41,6 +46,9 @@ class TeleopReference {
   // pitch, legs..., desired wrench (6)].
   int n_;
   double w_;
+  double leg_min_, leg_max_;
+  bool legs_limited_ = false;
+  long limited_steps_ = 0;
   Eigen::VectorXd x_, xd_, xdd_;
   Eigen::Vector3d p_ = Eigen::Vector3d::Zero();
   double yaw_ = 0;

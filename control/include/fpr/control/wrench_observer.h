@@ -33,7 +33,9 @@ class WrenchObserver {
   // this state (RobotModel::ComputeDynamics) and the actuation wrench tau
   // (eq. 8) applied since the previous step (ignored on the first). The first
   // call, or the first after Reset, starts the integral: the estimate is zero
-  // there.
+  // there. A stamp not after the previous one (repeated, or out of order) is
+  // rejected and counted: the estimate is kept (restarting would drop a
+  // load's compensation to zero for a second or more).
   // Returns tau_e_hat (6 + n), the wrench the environment applies.
   const Eigen::VectorXd& Update(TimeNs t_ns, const Eigen::Ref<const Eigen::VectorXd>& nu,
                                 const model::ModelWorkspace& ws, const Eigen::Ref<const Eigen::VectorXd>& tau);
@@ -41,6 +43,7 @@ class WrenchObserver {
 
   const Eigen::VectorXd& estimate() const { return estimate_; }
   const Eigen::VectorXd& gains() const { return k_; }
+  long rejected_samples() const { return rejected_; }  // stamps not after the previous one
 
  private:
   Eigen::VectorXd k_;         // diagonal of K_O
@@ -51,6 +54,7 @@ class WrenchObserver {
   Eigen::VectorXd estimate_;
   TimeNs last_t_ = 0;
   bool started_ = false;
+  long rejected_ = 0;
 };
 
 }  // namespace fpr::control

@@ -37,8 +37,11 @@ class MarkerTracker {
   MarkerTracker(const CameraModel& camera, const MarkerSpec& marker, const DetectorOptions& detector = {},
                 const MarkerPoseOptions& pose = {});
 
-  // The marker in this frame (CV_8UC1), when found and trusted.
-  std::optional<MarkerObservation> Process(const cv::Mat& gray);
+  // The marker in this frame (CV_8UC1), when found and trusted. `prior_X_CM`:
+  // the pose expected in this frame (the onboard filter's gyro-propagated
+  // prediction), which chooses between the planar ambiguity's solutions;
+  // without it, the last trusted pose (stale after a gap or a fast turn).
+  std::optional<MarkerObservation> Process(const cv::Mat& gray, const std::optional<Pose>& prior_X_CM = {});
   // Forget the last corners and pose (the next frame is searched in full).
   void Reset();
 
