@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "new folder for the sequence (must not already hold one)")->required();
   app.add_option("--camera", camera_file, "camera_info .yaml or ViSP .xml (e.g. data/cameras/rpi-v2-640x480.yaml)")
       ->required();
-  app.add_option("--marker", o.marker.family, "marker family")->capture_default_str();
+  app.add_option("--marker", o.marker.family, "marker family (with --flight: the robot file's unless given)")
+      ->capture_default_str();
   app.add_option("--dictionary", o.marker.dictionary_file, "ArUco dictionary file (readDictionary YAML)");
   app.add_option("--id", o.marker.id, "marker id")->capture_default_str()->check(CLI::NonNegativeNumber);
   app.add_option("--size", o.marker.size, "side of the black square, metres")
@@ -68,7 +69,10 @@ int main(int argc, char** argv) {
     try {
       if (robot_file.empty()) throw fpr::ConfigError("--flight needs --robot FILE");
       fpr::sim::FlightSequenceOptions f = fpr::sim::FlightSequenceOptions::Preset(flight);
-      f.marker = o.marker;
+      // The robot file's marker, unless the command line names one.
+      if (app.count("--marker") || app.count("--dictionary") || app.count("--id") || app.count("--size")) {
+        f.marker = o.marker;
+      }
       f.leg = leg;
       f.duration_s = duration;
       f.seed = o.seed;

@@ -220,6 +220,18 @@ Eigen::Vector3d ConfigNode::AsVector3(const Range& range) const {
   return {v[0], v[1], v[2]};
 }
 
+Pose ConfigNode::AsPose() const {
+  ExpectOnlyKeys({"p", "q"});
+  const Eigen::Vector3d p = GetVector3("p");
+  const ConfigNode qn = Child("q");
+  const std::vector<double> q = qn.AsDoubleList(Range::Any(), 4);
+  const Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);  // files write qw, qx, qy, qz
+  if (!(std::abs(quat.norm() - 1.0) <= 1e-3)) {
+    qn.Fail("quaternion [qw, qx, qy, qz] must have unit norm (within 1e-3), got norm " + std::to_string(quat.norm()));
+  }
+  return PoseFromPositionQuaternion(p, quat.normalized());
+}
+
 Eigen::Matrix3d ConfigNode::AsMatrix3() const {
   if (!impl_->node.IsSequence() || (impl_->node.size() != 3)) {
     Fail("expected a 3x3 matrix as three rows [[..], [..], [..]] or its diagonal [a, b, c]");

@@ -32,6 +32,7 @@ quadrotors:
   mass: 1.2              # kg each, ASSUMPTION: not published (DESIGN.md section 4)
   thrust_min: 0.5        # N, ASSUMPTION: idle thrust of the motors
   thrust_max: 26.0       # N, ASSUMPTION: about twice the hover thrust
+  thrust_model_factor: 0.3  # PX4's THR_MDL_FAC, ASSUMPTION: set it to your autopilots' value
 
 leg_angle_limits_deg: [35, 65]   # paper: outside this range the marker leaves the camera's view
 nominal_leg_angles_deg: 50       # paper's experiments

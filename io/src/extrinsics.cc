@@ -6,15 +6,6 @@
 
 namespace fpr::io {
 
-Pose PoseFromNode(const ConfigNode& node) {
-  node.ExpectOnlyKeys({"p", "q"});
-  const Eigen::Vector3d p = node.GetVector3("p");
-  const std::vector<double> q = node.Child("q").AsDoubleList(Range::Any(), 4);
-  const Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);
-  if (!(quat.norm() > 1e-9)) node.Child("q").Fail("quaternion [qw, qx, qy, qz] must be non-zero");
-  return PoseFromPositionQuaternion(p, quat);
-}
-
 std::string PoseToYaml(const Pose& X) {
   const PositionQuaternion pq = ToPositionQuaternion(X);
   const auto n = [](double v) { return CsvWriter::Num(v); };
@@ -26,8 +17,8 @@ Extrinsics LoadExtrinsics(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
   root.ExpectOnlyKeys({"X_BC", "X_PM", "calibration"});
   Extrinsics e;
-  e.X_BC = PoseFromNode(root.Child("X_BC"));
-  e.X_PM = PoseFromNode(root.Child("X_PM"));
+  e.X_BC = root.Child("X_BC").AsPose();
+  e.X_PM = root.Child("X_PM").AsPose();
   return e;
 }
 

@@ -37,16 +37,6 @@ std::vector<double> ParsePerLeg(const ConfigNode& node, int n, const Range& rang
   return node.AsDoubleList(range);
 }
 
-Pose ParsePose(const ConfigNode& node) {
-  node.ExpectOnlyKeys({"p", "q"});
-  const Eigen::Vector3d p = node.GetVector3("p");
-  const ConfigNode qn = node.Child("q");
-  const std::vector<double> q = qn.AsDoubleList(Range::Any(), 4);
-  const Eigen::Quaterniond quat(q[0], q[1], q[2], q[3]);  // files write qw, qx, qy, qz
-  if (std::abs(quat.norm() - 1.0) > 1e-3) qn.Fail("quaternion [qw, qx, qy, qz] must have unit norm");
-  return PoseFromPositionQuaternion(p, quat);
-}
-
 }  // namespace
 
 double RobotDescription::TotalMass() const {
@@ -107,10 +97,13 @@ RobotDescription ParseRobotDescription(const ConfigNode& root) {
   d.leg_inertia_L = ParseInertia(leg.Child("inertia"));
 
   const ConfigNode quads = root.Child("quadrotors");
-  quads.ExpectOnlyKeys({"mass", "thrust_min", "thrust_max"});
+  quads.ExpectOnlyKeys({"mass", "thrust_min", "thrust_max", "thrust_model_factor"});
   d.quadrotor_mass = ParsePerLeg(quads.Child("mass"), n, Range::Positive());
   d.thrust_min = quads.GetDouble("thrust_min", Range::NonNegative());
   d.thrust_max = quads.GetDouble("thrust_max", Range{d.thrust_min, std::numeric_limits<double>::infinity(), true});
+  // PX4's THR_MDL_FAC (its default, 0, is a linear curve when absent).
+  if (quads.Has("thrust_model_factor"))
+    d.thrust_model_factor = quads.GetDouble("thrust_model_factor", Range::Closed(0, 1));
 
   const ConfigNode limits = root.Child("leg_angle_limits_deg");
   const std::vector<double> lim = limits.AsDoubleList(Range::Open(0.0, 180.0), 2);
@@ -131,7 +124,7 @@ RobotDescription ParseRobotDescription(const ConfigNode& root) {
     if (d.marker.family.empty()) marker->Child("family").Fail("marker family must not be empty");
     d.marker.id = static_cast<int>(marker->GetInt("id", 0, 1 << 20));
     d.marker.size = marker->GetDouble("size", Range::Positive());
-    if (const auto X_PM = marker->OptionalChild("X_PM")) d.marker.X_PM = ParsePose(*X_PM);
+    if (const auto X_PM = marker->OptionalChild("X_PM")) d.marker.X_PM = X_PM->AsPose();
   }
   return d;
 }

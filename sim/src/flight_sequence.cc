@@ -126,6 +126,14 @@ FlightSequenceOptions FlightSequenceOptions::Preset(const std::string& name) {
   throw ConfigError("unknown flight preset '" + name + "' (known: paper-like, fast, low-light, dropouts)");
 }
 
+vision::MarkerSpec MarkerSpecOf(const model::RobotDescription& robot) {
+  vision::MarkerSpec m;
+  m.family = robot.marker.family;
+  m.id = robot.marker.id;
+  m.size = robot.marker.size;
+  return m;
+}
+
 io::Extrinsics FlightExtrinsics(const model::RobotDescription& robot, int leg) {
   const model::RobotModel model(robot);
   model::ModelWorkspace ws(model);
@@ -134,8 +142,7 @@ io::Extrinsics FlightExtrinsics(const model::RobotDescription& robot, int leg) {
   const Eigen::Matrix3d R_WB =
       Eigen::AngleAxisd(std::atan2(-r.y(), -r.x()), Eigen::Vector3d::UnitZ()).toRotationMatrix();
   io::Extrinsics e;
-  e.X_PM.linear() = Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()).toRotationMatrix();  // face down
-  e.X_PM.translation() = Eigen::Vector3d(0, 0, -0.02);
+  e.X_PM = robot.marker.X_PM;  // the robot file's, as the hand-eye calibration would refine it
   const Eigen::Vector3d p_BC(0.05, 0, 0.05);
   const Eigen::Vector3d p_WC = ws.p_WB.segment<3>(3 * leg) + R_WB * p_BC;
   const Eigen::Vector3d z = (e.X_PM.translation() - p_WC).normalized();
@@ -161,10 +168,11 @@ FlightSequenceSummary WriteFlightSequence(const vision::CameraModel& camera, con
   const model::RobotModel model(robot);
   FlightTruth truth(model, o);
   const io::Extrinsics ext = FlightExtrinsics(robot, o.leg);
-  MarkerRenderer renderer(camera, vision::MakeMarkerBitmap(o.marker), o.marker.size);
+  const vision::MarkerSpec marker = o.marker ? *o.marker : MarkerSpecOf(robot);
+  MarkerRenderer renderer(camera, vision::MakeMarkerBitmap(marker), marker.size);
 
   io::SequenceMeta meta;
-  meta.marker = o.marker;
+  meta.marker = marker;
   meta.camera_rate_hz = o.camera_rate_hz;
   meta.imu_rate_hz = o.imu_rate_hz;
   meta.camera_latency_s = o.camera_latency_s;

@@ -55,7 +55,7 @@ std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWo
       << "      </body>\n";
   }
   const double arm = v.arm_length / std::sqrt(2.0);
-  const Px4LikeVehicle layout(v, robot.thrust_min, robot.thrust_max);  // the rotor positions
+  const Px4LikeVehicle layout(v, robot.thrust_min, robot.thrust_max, robot.thrust_model_factor);  // the rotor positions
   for (int i = 0; i < robot.num_legs(); ++i) {
     const model::JointDescription& j = robot.joints[static_cast<std::size_t>(i)];
     const std::string s = std::to_string(i);

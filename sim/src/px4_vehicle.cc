@@ -5,11 +5,12 @@
 
 namespace fpr::sim {
 
-Px4LikeVehicle::Px4LikeVehicle(const VehicleParams& params, double min_thrust_n, double max_thrust_n)
+Px4LikeVehicle::Px4LikeVehicle(const VehicleParams& params, double min_thrust_n, double max_thrust_n,
+                               double thrust_model_factor)
     : p_(params),
       min_rotor_(min_thrust_n / 4),
       max_rotor_(max_thrust_n / 4),
-      curve_{max_thrust_n, params.thrust_curve_factor} {
+      curve_{max_thrust_n, thrust_model_factor} {
   for (int k = 0; k < 4; ++k) {
     const Eigen::Vector3d r = RotorPosition(k);
     // Thrust along z_B at r: torque r x (0, 0, f) = (y f, -x f, 0), plus the drag.

@@ -280,7 +280,9 @@ Scenario LoadScenario(const std::string& path) {
       if (!std::filesystem::exists(s.camera_file)) e->Child("camera").Fail("no such file: " + s.camera_file);
     }
     CameraSimConfig& c = s.sim.cameras;
-    if (e->Has("marker_size")) c.marker.size = e->GetDouble("marker_size", Range::Open(0, 2));
+    // A marker printed at another size than the robot file's: the simulated
+    // one and the one the estimators assume, both.
+    if (e->Has("marker_size")) s.robot.marker.size = e->GetDouble("marker_size", Range::Open(0, 2));
     if (e->Has("camera_rate_hz")) c.rate_hz = e->GetDouble("camera_rate_hz", Range::Closed(1, 200));
     if (e->Has("exposure_s")) c.exposure_s = e->GetDouble("exposure_s", Range::Closed(0, 0.05));
     if (e->Has("latency_s")) c.latency_s = e->GetDouble("latency_s", Range::Closed(0, 0.25));

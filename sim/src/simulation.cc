@@ -21,6 +21,7 @@ control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescr
   control::CentralizedControllerConfig c;
   c.limits.min_thrust_n = robot.thrust_min;
   c.limits.max_thrust_n = robot.thrust_max;
+  c.thrust_curve_factor = robot.thrust_model_factor;
   return c;
 }
 
@@ -37,8 +38,21 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
       bus_(config.bus, robot.num_legs(), config.seed),
       q_(model_.nq()),
       nu_(model_.nv()) {
+  // One thrust model (the robot file's) for the autopilots and the laws that
+  // command them: a controller that inverted another curve would ask for
+  // thrusts the motors do not give.
+  const auto same_curve = [&](double k, const char* who) {
+    if (std::abs(k - robot.thrust_model_factor) > 1e-12) {
+      throw ConfigError(std::string(who) + " thrust_curve_factor " + std::to_string(k) +
+                        " differs from the robot file's " + "quadrotors.thrust_model_factor " +
+                        std::to_string(robot.thrust_model_factor) + " (" + robot.source +
+                        "): use ControllerConfigFor / AgentConfigFor");
+    }
+  };
+  same_curve(config.controller.thrust_curve_factor, "the controller's");
+  if (config.mode == ControllerMode::kDecentralized) same_curve(config.agent.thrust_curve_factor, "the agents'");
   for (int i = 0; i < model_.num_legs(); ++i) {
-    vehicles_.emplace_back(config.world.vehicle, robot.thrust_min, robot.thrust_max);
+    vehicles_.emplace_back(config.world.vehicle, robot.thrust_min, robot.thrust_max, robot.thrust_model_factor);
   }
   measurements_.resize(static_cast<std::size_t>(model_.num_legs()));
   const int nv = model_.nv();
@@ -60,8 +74,9 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
     if (!(config.cameras.rate_hz > 0) || !(config.cameras.exposure_s >= 0) || !(config.cameras.latency_s >= 0)) {
       throw ConfigError("camera rate must be > 0, exposure and latency >= 0");
     }
-    renderer_ = std::make_unique<MarkerRenderer>(
-        *config.cameras.camera, vision::MakeMarkerBitmap(config.cameras.marker), config.cameras.marker.size);
+    marker_ = MarkerSpecOf(robot);
+    renderer_ =
+        std::make_unique<MarkerRenderer>(*config.cameras.camera, vision::MakeMarkerBitmap(marker_), marker_.size);
     cameras_.resize(static_cast<std::size_t>(model_.num_legs()));
     for (int i = 0; i < model_.num_legs(); ++i)
       cameras_[static_cast<std::size_t>(i)].mount = FlightExtrinsics(robot, i);
@@ -90,8 +105,7 @@ void Simulation::ResetCameras() {
     Camera& c = cameras_[static_cast<std::size_t>(i)];
     estimation::RelativePoseFilterConfig fc = config_.filter;
     fc.leg_joint = model_.description().joints[static_cast<std::size_t>(i)];
-    c.estimator =
-        std::make_unique<onboard::RelativePoseEstimator>(*cc.camera, cc.marker, c.mount.X_BC, c.mount.X_PM, fc);
+    c.estimator = std::make_unique<onboard::RelativePoseEstimator>(*cc.camera, marker_, c.mount.X_BC, c.mount.X_PM, fc);
     c.X_CM_history.assign(static_cast<std::size_t>(history), MarkerInCamera(i, X_WP));
     c.counters = CameraCounters{};
     c.frame_index = 0;
@@ -107,7 +121,7 @@ void Simulation::ResetCameras() {
     // As a real drone would refuse to take off without its relative pose.
     if (c.estimator->Estimate(t0).status != estimation::FilterStatus::kTracking) {
       throw ConfigError("drone " + std::to_string(i) + " does not see the marker at the start (camera '" +
-                        cc.camera->name + "', marker " + cc.marker.family + " id " + std::to_string(cc.marker.id) +
+                        cc.camera->name + "', marker " + marker_.family + " id " + std::to_string(marker_.id) +
                         "): check the camera, the marker and the start configuration");
     }
   }

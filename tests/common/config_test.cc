@@ -98,5 +98,27 @@ TEST(Config, FileErrors) {
   std::remove(path.c_str());
 }
 
+// One pose rule for every file: {p, q}, q = [qw, qx, qy, qz] of unit norm
+// within 1e-3, normalized on reading.
+TEST(Config, PosesHaveOneRule) {
+  const ConfigNode root = ConfigNode::LoadString(
+      "a: {p: [1, 2, 3], q: [0.7071, 0.7071, 0, 0]}\n"
+      "b: {p: [0, 0, 0], q: [0, 0, 0, 0]}\n"
+      "c: {p: [0, 0, 0], q: [1, 0, 0]}\n"
+      "d: {p: [0, 0, 0], q: [2, 0, 0, 0]}\n"
+      "e: {p: [0, 0, 0], q: [1, 0, 0, 0], r: 1}\n",
+      "poses.yaml");
+  const Pose a = root.Child("a").AsPose();
+  EXPECT_LT((a.translation() - Eigen::Vector3d(1, 2, 3)).norm(), 1e-15);
+  EXPECT_NEAR(Eigen::Quaterniond(a.linear()).norm(), 1.0, 1e-12);
+  EXPECT_NEAR(RotationAngleBetween(Eigen::Quaterniond(a.linear()),
+                                   Eigen::Quaterniond(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()))),
+              0.0, 1e-4);
+  ExpectConfigError([&] { root.Child("b").AsPose(); }, {"'b.q'", "unit norm"});
+  ExpectConfigError([&] { root.Child("c").AsPose(); }, {"'c.q'", "4"});
+  ExpectConfigError([&] { root.Child("d").AsPose(); }, {"'d.q'", "unit norm"});
+  ExpectConfigError([&] { root.Child("e").AsPose(); }, {"'e.r'", "unknown key"});
+}
+
 }  // namespace
 }  // namespace fpr

@@ -79,7 +79,7 @@ TEST(Extrinsics, WriteThenReadIsExactAndBadFilesNameTheKey) {
   std::ofstream(path) << "X_BC: {p: [0, 0, 0], q: [1, 0, 0, 0]}\nX_PM: {p: [0, 0], q: [1, 0, 0, 0]}\n";
   ExpectError([&] { (void)LoadExtrinsics(path); }, "X_PM.p");
   std::ofstream(path) << "X_BC: {p: [0, 0, 0], q: [0, 0, 0, 0]}\nX_PM: {p: [0, 0, 0], q: [1, 0, 0, 0]}\n";
-  ExpectError([&] { (void)LoadExtrinsics(path); }, "non-zero");
+  ExpectError([&] { (void)LoadExtrinsics(path); }, "unit norm");
   std::ofstream(path) << "X_BC: {p: [0, 0, 0], q: [1, 0, 0, 0]}\n";
   ExpectError([&] { (void)LoadExtrinsics(path); }, "X_PM");
 }

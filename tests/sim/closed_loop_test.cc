@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "../support/random_robot.h"
+#include "fpr/common/config.h"
 #include "fpr/control/impedance_controller.h"
 #include "fpr/sim/simulation.h"
 #include "fpr/vision/camera_io.h"
@@ -15,6 +16,30 @@ namespace fpr::sim {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+
+// The thrust model (PX4's THR_MDL_FAC) is the robot file's for the autopilots,
+// the centralized controller and the agents; a controller configured with
+// another curve is refused, not flown.
+TEST(ClosedLoop, TheThrustModelIsTheRobotFilesForAutopilotsAndControllers) {
+  model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
+  EXPECT_EQ(robot.thrust_model_factor, 0.3);  // the shipped file's
+  robot.thrust_model_factor = 0.45;
+  EXPECT_EQ(ControllerConfigFor(robot).thrust_curve_factor, 0.45);
+  EXPECT_EQ(AgentConfigFor(robot).thrust_curve_factor, 0.45);
+  const Px4LikeVehicle v(VehicleParams{}, robot.thrust_min, robot.thrust_max, robot.thrust_model_factor);
+  EXPECT_EQ(v.thrust_curve().model_factor, 0.45);
+  SimulationConfig config;
+  config.controller = ControllerConfigFor(robot);
+  EXPECT_NO_THROW(Simulation(robot, config));
+  config.controller.thrust_curve_factor = 0.3;
+  EXPECT_THROW(Simulation(robot, config), ConfigError);
+  config.controller = ControllerConfigFor(robot);
+  config.mode = ControllerMode::kDecentralized;
+  config.agent = AgentConfigFor(robot);
+  EXPECT_NO_THROW(Simulation(robot, config));
+  config.agent.thrust_curve_factor = 0;
+  EXPECT_THROW(Simulation(robot, config), ConfigError);
+}
 
 TEST(ClosedLoop, HoverHoldsPositionAndConfiguration) {
   const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));

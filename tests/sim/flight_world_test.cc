@@ -59,7 +59,7 @@ TEST(FlightWorld, RotorsPushAlongTheBodyAxisWithTheirDragTorque) {
   FlightWorld world(robot, o);
   const model::RobotModel model(robot);
   world.Reset(model.NominalConfiguration(), {0.4, 0.0, 0.0}, 0.0);
-  const Px4LikeVehicle v(o.vehicle, robot.thrust_min, robot.thrust_max);
+  const Px4LikeVehicle v(o.vehicle, robot.thrust_min, robot.thrust_max, robot.thrust_model_factor);
   const Eigen::Vector4d f(1.0, 2.0, 3.5, 0.5);
   // Set the motors' state directly (no lag) and evaluate.
   mjData* d = world.data();
@@ -86,7 +86,7 @@ TEST(FlightWorld, RotorsPushAlongTheBodyAxisWithTheirDragTorque) {
 
 TEST(Px4LikeVehicle, AtTheSetpointNoRateIsAskedAndYawIsWeighted) {
   const VehicleParams p;
-  Px4LikeVehicle v(p, 0.5, 26.0);
+  Px4LikeVehicle v(p, 0.5, 26.0, 0.3);
   const Eigen::Quaterniond q(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 0.1, 1).normalized()));
   control::AutopilotCommand c{q, 0.5};
   v.Step(0.004, c, q, Eigen::Vector3d::Zero());
@@ -111,7 +111,7 @@ TEST(Px4LikeVehicle, AtTheSetpointNoRateIsAskedAndYawIsWeighted) {
 
 TEST(Px4LikeVehicle, TheMixerKeepsTheTorquesWhenThrustSaturatesAndCountsIt) {
   const VehicleParams p;
-  Px4LikeVehicle v(p, 0.5, 26.0);
+  Px4LikeVehicle v(p, 0.5, 26.0, 0.3);
   const Eigen::Quaterniond level = Eigen::Quaterniond::Identity();
   // Unsaturated: the rotors sum to the commanded thrust.
   control::AutopilotCommand c{level, 0.5};

@@ -23,7 +23,7 @@ struct CentralizedControllerConfig {
   ImpedanceGains impedance;
   ObserverGains observer;
   ThrustLimits limits;               // min/max thrust from the robot file unless set
-  double thrust_curve_factor = 0.3;  // the autopilots' THR_MDL_FAC
+  double thrust_curve_factor = 0.0;  // the autopilots' THR_MDL_FAC: the robot file's (sim::ControllerConfigFor)
   bool use_wrench_estimate = true;   // feed tau_e_hat back (eq. 11-12)
 };
 

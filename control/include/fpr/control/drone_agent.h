@@ -67,8 +67,8 @@ struct DroneAgentConfig {
   ImpedanceGains impedance = VelocityLevel(ImpedanceGains{});  // the authors' values, velocity-level
   ObserverGains observer;
   ThrustLimits limits;
-  double thrust_curve_factor = 0.3;
-  double peer_timeout_s = 0.1;  // five control periods
+  double thrust_curve_factor = 0.0;  // THR_MDL_FAC: the robot file's (FromController, sim::AgentConfigFor)
+  double peer_timeout_s = 0.1;       // five control periods
   // Camera loss: the filter reports its relative pose lost. For this long the
   // agent flies on the filter's prediction (docs/control.md says why not on
   // a held or a desired leg angle); after it, the robot-wide failsafe,

@@ -23,9 +23,8 @@ Extrinsics LoadExtrinsics(const std::string& path);
 // indented by two spaces): the residuals and covariances of a calibration.
 void SaveExtrinsics(const Extrinsics& extrinsics, const std::string& path, const std::string& calibration = "");
 
-// {p: [..], q: [qw, qx, qy, qz]}: q must be non-zero (it is normalized).
-Pose PoseFromNode(const ConfigNode& node);
-// The same as one YAML flow map, with round-trip precision.
+// A pose as one YAML flow map {p: [..], q: [qw, qx, qy, qz]} (ConfigNode::AsPose
+// reads it), with round-trip precision.
 std::string PoseToYaml(const Pose& X);
 
 }  // namespace fpr::io

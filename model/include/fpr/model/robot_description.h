@@ -52,6 +52,10 @@ struct RobotDescription {
   std::vector<double> quadrotor_mass;  // kg, one per leg
   double thrust_min = 0.0;             // per quadrotor, N
   double thrust_max = 0.0;             // per quadrotor, N
+  // The motors' static curve, PX4's THR_MDL_FAC: thrust = thrust_max ((1 - k) u + k u^2)
+  // for the normalized command u; the simulated autopilots, the agents and the
+  // centralized controller all take it from here.
+  double thrust_model_factor = 0.0;
 
   double leg_angle_min = 0.0;              // rad; kept for marker visibility (35 deg on the prototype)
   double leg_angle_max = 0.0;              // rad (65 deg on the prototype)

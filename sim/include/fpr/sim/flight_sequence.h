@@ -16,6 +16,8 @@
 // pose, as a reflection or a second marker would). Seeded and reproducible.
 #pragma once
 
+#include <optional>
+
 #include <string>
 
 #include "fpr/io/extrinsics.h"
@@ -27,7 +29,8 @@
 namespace fpr::sim {
 
 struct FlightSequenceOptions {
-  vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
+  std::optional<vision::MarkerSpec> marker;  // the robot file's unless set
+
   int leg = 0;  // which quadrotor
   double duration_s = 30.0;
   double camera_rate_hz = 20.0;
@@ -68,9 +71,12 @@ struct FlightSequenceOptions {
   static FlightSequenceOptions Preset(const std::string& name);
 };
 
+// The robot file's marker (family, id, size) as the vision code takes it.
+vision::MarkerSpec MarkerSpecOf(const model::RobotDescription& robot);
+
 // The camera mount of the synthetic drone: 5 cm ahead of and above B, its
 // optical axis on the marker at the nominal configuration (the drone facing
-// the platform), image x to the drone's right.
+// the platform), image x to the drone's right; X_PM is the robot file's.
 io::Extrinsics FlightExtrinsics(const model::RobotDescription& robot, int leg);
 
 struct FlightSequenceSummary {

@@ -33,7 +33,6 @@ struct VehicleParams {
   double arm_length = 0.175;                                       // m, centre to rotor
   double drag_coefficient = 0.016;                                 // m, rotor drag torque / thrust
   double motor_time_constant = 0.03;                               // s, first-order thrust lag
-  double thrust_curve_factor = 0.3;                                // PX4's THR_MDL_FAC
   // Attitude loop (rad/s per rad) and rate limits.
   double attitude_gain_roll_pitch = 6.5;
   double attitude_gain_yaw = 2.8;
@@ -52,7 +51,8 @@ using VehicleCommand = control::AutopilotCommand;
 class Px4LikeVehicle {
  public:
   // min/max: one quadrotor's collective thrust limits (the robot file's).
-  Px4LikeVehicle(const VehicleParams& params, double min_thrust_n, double max_thrust_n);
+  // thrust_model_factor: the robot file's THR_MDL_FAC (RobotDescription::thrust_model_factor).
+  Px4LikeVehicle(const VehicleParams& params, double min_thrust_n, double max_thrust_n, double thrust_model_factor);
 
   // One autopilot step of dt seconds with the onboard attitude estimate q_OB
   // and the gyro w_B. Returns the four rotor thrust setpoints (N), rotor k at

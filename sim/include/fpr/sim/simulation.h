@@ -59,13 +59,13 @@ enum class EstimationMode {
   kVision,      // X_PB from each drone's rendered camera frames and its filter
 };
 
-// The quadrotors' cameras (paper section 5: Raspberry Pi V2 cameras at 20 Hz,
-// ARUCO_MIP_36h12 id 0, 0.109 m). The mount is FlightExtrinsics' (the camera
-// 5 cm ahead of and above B, aimed at the marker at the nominal
-// configuration); the estimators use it as their calibration.
+// The quadrotors' cameras (paper section 5: Raspberry Pi V2 cameras at 20 Hz).
+// The marker (family, id, size, X_PM) is the robot file's (MarkerSpecOf).
+// The mount is FlightExtrinsics' (the camera 5 cm ahead of and above B,
+// aimed at the marker at the nominal configuration); the estimators use it
+// as their calibration.
 struct CameraSimConfig {
   std::optional<vision::CameraModel> camera;  // intrinsics, required with kVision
-  vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
   double rate_hz = 20.0;
   double exposure_s = 0.008;
   double latency_s = 0.05;  // from mid-exposure to the estimator
@@ -212,6 +212,7 @@ class Simulation {
     cv::Mat image;
     Pose X_PB_truth;  // at mid-exposure
   };
+  vision::MarkerSpec marker_;
   std::unique_ptr<MarkerRenderer> renderer_;
   std::vector<Camera> cameras_;
   std::vector<PendingFrame> frames_in_flight_;
