@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
   unsigned seed = 1;
   double duration = 0;
   app.add_option("--scenario", scenario_arg,
-                 "scenario file, or the name of one in data/scenarios (hover, teleop, contact, pickup, gusts)")
+                 "scenario file, or the name of one in data/scenarios: the paper's experiment1, experiment2, appendix; "
+                 "comm-blackout, wide-legs, hover, teleop, contact, pickup, gusts")
       ->required();
   app.add_option("--out", out_dir, "folder for log.csv and metrics.json (created)")->required();
   app.add_option("--seed", seed, "random seed (noise and disturbances; same seed, same run)");

@@ -60,10 +60,20 @@ def unwrap_deg(series):
     return out
 
 
-def pose_series(d, prefix):
+def unwrap_against(series, reference):
+    """Each angle moved by the multiple of 360 degrees that brings it nearest the reference at the same
+    sample, so that an estimate and its truth near +-180 degrees are drawn on the same side."""
+    return [v if math.isnan(v) or math.isnan(r) else v + 360.0 * round((r - v) / 360.0)
+            for v, r in zip(series, reference)]
+
+
+def pose_series(d, prefix, reference=None):
+    """Position and roll/pitch/yaw series; the angles unwrapped, or against a reference's angles."""
     p = [d[prefix + c] for c in ("px", "py", "pz")]
-    angles = [rpy(*quat) for quat in zip(*(d[prefix + c] for c in ("qw", "qx", "qy", "qz")))]
-    return p + [unwrap_deg(list(a)) for a in zip(*angles)]
+    angles = [list(a) for a in zip(*(rpy(*quat) for quat in zip(*(d[prefix + c] for c in ("qw", "qx", "qy", "qz")))))]
+    if reference is None:
+        return p + [unwrap_deg(a) for a in angles]
+    return p + [unwrap_against(a, r) for a, r in zip(angles, reference[3:])]
 
 
 def save_figure(fig, out, name):
@@ -78,8 +88,8 @@ def plot_relative_pose(drones, out):
     names = ["x (m)", "y (m)", "z (m)", "roll (deg)", "pitch (deg)", "yaw (deg)"]
     fig, axes = plt.subplots(6, len(drones), figsize=(4.5 * len(drones), 12), sharex=True, squeeze=False)
     for col, (i, d) in enumerate(sorted(drones.items())):
-        truth, est = pose_series(d, "pb_"), pose_series(d, "pb_est_")
-        raw = pose_series(d, "pb_raw_")
+        truth = pose_series(d, "pb_")
+        est, raw = pose_series(d, "pb_est_", truth), pose_series(d, "pb_raw_", truth)
         has = [k for k, v in enumerate(d["has_raw"]) if v > 0.5]
         for row in range(6):
             ax = axes[row][col]
@@ -118,12 +128,13 @@ def plot_force_z(log, metrics, out):
 def plot_attitude(drones, out):
     fig, axes = plt.subplots(3, len(drones), figsize=(4.5 * len(drones), 7), sharex=True, squeeze=False)
     for col, (i, d) in enumerate(sorted(drones.items())):
-        setpoint = [rpy(*q) for q in zip(*(d["att_d_" + c] for c in ("qw", "qx", "qy", "qz")))]
-        actual = [rpy(*q) for q in zip(*(d["att_" + c] for c in ("qw", "qx", "qy", "qz")))]
+        actual = [unwrap_deg(list(a)) for a in zip(*(rpy(*q) for q in zip(*(d["att_" + c] for c in ("qw", "qx", "qy", "qz")))))]
+        setpoint = [unwrap_against(list(a), r) for a, r in
+                    zip(zip(*(rpy(*q) for q in zip(*(d["att_d_" + c] for c in ("qw", "qx", "qy", "qz"))))), actual)]
         for row, name in enumerate(("roll", "pitch", "yaw")):
             ax = axes[row][col]
-            ax.plot(d["t"], [a[row] for a in setpoint], lw=1, label="setpoint")
-            ax.plot(d["t"], [a[row] for a in actual], lw=1, ls="--", label="attitude")
+            ax.plot(d["t"], setpoint[row], lw=1, label="setpoint")
+            ax.plot(d["t"], actual[row], lw=1, ls="--", label="attitude")
             if col == 0:
                 ax.set_ylabel(name + " (deg)")
         axes[0][col].set_title(f"drone {i}, in its frame O_i")

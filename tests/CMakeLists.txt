@@ -43,6 +43,9 @@ add_test(NAME package_find_package_consumer
           "${CMAKE_CXX_FLAGS}" "${CMAKE_EXE_LINKER_FLAGS}")
 set_tests_properties(package_find_package_consumer PROPERTIES TIMEOUT 300 LABELS package)
 
+# The plotting script's angle unwrapping (Debian's python3, which has matplotlib).
+add_test(NAME scripts_fpr_plot_run_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/fpr_plot_run_test.py)
+
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision ${OpenCV_LIBS})
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -191,6 +191,15 @@ TEST(FprSimCli, EveryShippedScenarioLoadsAndFlies) {
   EXPECT_GE(n, 5);
 }
 
+TEST(FprSimCli, HelpNamesEveryShippedScenario) {
+  const CommandResult help = RunTool("fpr-sim", "--help");
+  ASSERT_EQ(help.exit_code, 0);
+  for (const auto& entry : std::filesystem::directory_iterator(std::string(FPR_SOURCE_DIR) + "/data/scenarios")) {
+    if (entry.path().extension() != ".yaml") continue;
+    EXPECT_NE(help.out.find(entry.path().stem().string()), std::string::npos) << entry.path();
+  }
+}
+
 TEST(FprSimCli, BadScenariosAreClearErrors) {
   const auto fails = [](const std::string& args, const std::string& needle) {
     const CommandResult r = RunTool("fpr-sim", args + " --out " + TempPath("sim_bad"));
