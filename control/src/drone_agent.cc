@@ -1,5 +1,7 @@
 #include "fpr/control/drone_agent.h"
 
+#include "fpr/control/centralized_controller.h"
+
 #include <algorithm>
 #include <cmath>
 

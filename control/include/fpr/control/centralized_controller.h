@@ -2,7 +2,7 @@
 // (ground truth, as with the motion-capture system of the authors' earlier
 // work): observer (eq. 9), impedance law (10-12) and, per quadrotor, eq. 29-30
 // and the thrust curve, giving every autopilot its command. The decentralized
-// controller (issue 6) runs the same pieces per drone.
+// controller (drone_agent.h) runs the same pieces per drone.
 //
 // The frame F of the law is W here (gravity-aligned). No allocation after
 // construction.
@@ -13,6 +13,7 @@
 
 #include "fpr/common/time.h"
 #include "fpr/control/impedance_controller.h"
+#include "fpr/control/reference.h"
 #include "fpr/control/thrust_command.h"
 #include "fpr/control/wrench_observer.h"
 #include "fpr/model/robot_model.h"
@@ -31,11 +32,6 @@ struct CentralizedControllerConfig {
 struct QuadrotorMeasurement {
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();  // attitude in W (F)
   double yaw_O = 0;                                          // its yaw in the autopilot's frame O_i
-};
-
-struct ControlReference {
-  Eigen::VectorXd q_d, nu_d, nudot_d;  // 7 + n, 6 + n, 6 + n
-  Eigen::VectorXd tau_e_d;             // 6 + n, the wrench to apply to the environment
 };
 
 class CentralizedController {

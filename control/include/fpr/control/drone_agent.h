@@ -20,8 +20,9 @@
 
 #include "fpr/common/pose.h"
 #include "fpr/common/time.h"
-#include "fpr/control/centralized_controller.h"
 #include "fpr/control/impedance_controller.h"
+#include "fpr/control/messages.h"
+#include "fpr/control/reference.h"
 #include "fpr/control/thrust_command.h"
 #include "fpr/control/wrench_observer.h"
 #include "fpr/estimation/reconstruction.h"
@@ -29,24 +30,7 @@
 
 namespace fpr::control {
 
-// Eq. 28: what drone i shares at the control rate.
-struct InformationVector {
-  int drone = -1;
-  TimeNs t_ns = 0;
-  double theta = 0;                                          // its leg angle, rad
-  Eigen::Vector3d v_WB_H = Eigen::Vector3d::Zero();          // its velocity in H, m/s
-  Eigen::Quaterniond q_HB = Eigen::Quaterniond::Identity();  // its attitude in H
-  double thrust_n = 0;                                       // the thrust it last commanded, N
-  // Not in eq. 28: this drone has lost its relative pose for longer than
-  // DroneAgentConfig::camera_hold_s and asks the robot to descend.
-  bool failsafe = false;
-};
-
-// The operator's reference as the drones take it (FlatReferenceFromWorld), stamped.
-struct OperatorCommand {
-  TimeNs t_ns = 0;
-  ControlReference reference;
-};
+struct CentralizedControllerConfig;  // centralized_controller.h
 
 // What the agent does this step, besides the normal law.
 struct AgentMode {

@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-#include "fpr/control/centralized_controller.h"
+#include "fpr/control/reference.h"
 #include "fpr/model/robot_model.h"
 
 namespace fpr::control {

@@ -9,8 +9,7 @@
 #include <functional>
 
 #include "fpr/common/time.h"
-#include "fpr/control/centralized_controller.h"
-#include "fpr/control/drone_agent.h"
+#include "fpr/control/messages.h"
 
 namespace fpr::control {
 

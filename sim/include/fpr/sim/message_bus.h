@@ -13,7 +13,6 @@
 #include <vector>
 
 #include "fpr/common/time.h"
-#include "fpr/control/drone_agent.h"
 #include "fpr/control/transport.h"
 
 namespace fpr::sim {
