@@ -47,6 +47,14 @@ Eigen::Matrix4d Omega(const Eigen::Vector3d& w) {
   return 0.5 * O;
 }
 
+// t t^T for the unit tangent t of B's circle about the leg joint at p (the
+// only direction a rigid leg moves B in); the identity where B is on the axis.
+Eigen::Matrix3d TangentProjector(const model::JointDescription& joint, const Eigen::Vector3d& p) {
+  const Eigen::Vector3d t = joint.axis_P.cross(p - joint.p_PA);
+  if (!(t.norm() > 1e-6)) return Eigen::Matrix3d::Identity();
+  return t.normalized() * t.normalized().transpose();
+}
+
 bool AllFinite(const RelativePose& m) { return m.X_PB.matrix().allFinite() && m.covariance.allFinite(); }
 
 }  // namespace
@@ -192,9 +200,7 @@ void RelativePoseFilter::Predict(State& s, const Eigen::Vector3d& w, TimeNs t_to
     const double qa = config_.velocity_random_walk * config_.velocity_random_walk;
     const double pw = config_.velocity_position_random_walk;
     // The acceleration noise acts along the tangent of B's circle about the leg joint.
-    Eigen::Matrix3d A = Eigen::Matrix3d::Identity();
-    const Eigen::Vector3d t = config_.leg_joint->axis_P.cross(s.p - config_.leg_joint->p_PA);
-    if (t.norm() > 1e-6) A = t.normalized() * t.normalized().transpose();
+    const Eigen::Matrix3d A = TangentProjector(*config_.leg_joint, s.p);
     s.P.block<3, 3>(0, 0) += qa * dt * dt * dt / 3 * A;
     s.P.block<3, 3>(0, 0).diagonal().array() += pw * pw * dt;
     s.P.block<3, 3>(0, 9) += qa * dt * dt / 2 * A;
@@ -244,9 +250,7 @@ void RelativePoseFilter::ResetTo(State& s, TimeNs t_ns, const RelativePose& m) c
     if (velocity_) {
       // A rigid leg moves B along the tangent of its circle only.
       const double sv = config_.initial_velocity_sigma;
-      const Eigen::Vector3d t = config_.leg_joint->axis_P.cross(s.p - config_.leg_joint->p_PA);
-      s.P.block<3, 3>(9, 9) = t.norm() > 1e-6 ? Eigen::Matrix3d(sv * sv * t.normalized() * t.normalized().transpose())
-                                              : Eigen::Matrix3d(sv * sv * Eigen::Matrix3d::Identity());
+      s.P.block<3, 3>(9, 9) = sv * sv * TangentProjector(*config_.leg_joint, s.p);
     }
   }
   s.bias.setZero();
@@ -403,12 +407,7 @@ MeasurementOutcome RelativePoseFilter::AddMeasurement(TimeNs t_ns, const Relativ
     Predict(s, w_at, t_ns);
     if (!Update(s, m, outcome)) return done(outcome);
   }
-  last_posterior_.t_ns = t_ns;
-  last_posterior_.status = FilterStatus::kTracking;
-  last_posterior_.X_PB = PoseFromPositionQuaternion(s.p, s.q);
-  last_posterior_.covariance = Covariance6(s);
-  last_posterior_.gyro_bias = s.bias;
-  last_posterior_.v_PB_P = s.v;
+  last_posterior_ = EstimateOf(s, t_ns, FilterStatus::kTracking);
   // Re-apply the gyro samples that came after the exposure.
   for (int age = newer - 1; age >= 0; --age) {
     GyroRecord& rec = Record(age);
@@ -455,12 +454,21 @@ FilterStatus RelativePoseFilter::Status(TimeNs t_ns) const {
 }
 
 FilterEstimate RelativePoseFilter::Estimate(TimeNs t_ns) const {
-  FilterEstimate e;
-  e.t_ns = t_ns;
-  e.status = Status(t_ns);
-  if (!initialized_) return e;
+  if (!initialized_) {
+    FilterEstimate e;
+    e.t_ns = t_ns;
+    e.status = FilterStatus::kUninitialized;
+    return e;
+  }
   State s = state_;
   Predict(s, last_gyro_, t_ns);  // holds the last rate past the newest sample
+  return EstimateOf(s, t_ns, Status(t_ns));
+}
+
+FilterEstimate RelativePoseFilter::EstimateOf(const State& s, TimeNs t_ns, FilterStatus status) const {
+  FilterEstimate e;
+  e.t_ns = t_ns;
+  e.status = status;
   e.X_PB = PoseFromPositionQuaternion(s.p, s.q);
   e.covariance = Covariance6(s);
   e.gyro_bias = s.bias;

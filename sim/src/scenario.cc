@@ -8,6 +8,8 @@ namespace fpr::sim {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+// How far past the robot file's leg limits `beyond_leg_limits: true` may go.
+constexpr double kBeyondLegLimitsDeg = 15.0;
 
 void ParseController(const ConfigNode& c, control::CentralizedControllerConfig& out) {
   c.ExpectOnlyKeys({"impedance", "observer", "use_wrench_estimate", "max_tilt_deg"});
@@ -169,7 +171,7 @@ Scenario LoadScenario(const std::string& path) {
       if (e.Has("legs_deg")) {
         // The robot file's limits keep the marker in view; `beyond_leg_limits:
         // true` lets a scenario command up to 15 degrees past them (wide-legs).
-        const double margin = beyond ? 15.0 : 0.0;
+        const double margin = beyond ? kBeyondLegLimitsDeg : 0.0;
         const double lo = s.robot.leg_angle_min / kDeg - margin, hi = s.robot.leg_angle_max / kDeg + margin;
         const std::vector<double> legs =
             e.Child("legs_deg").AsDoubleList(Range::Closed(lo, hi), static_cast<std::size_t>(n));
@@ -184,8 +186,8 @@ Scenario LoadScenario(const std::string& path) {
     // The operator filter and the agents hold the robot's leg limits at run
     // time; a scenario that goes past them on purpose widens them by its
     // margin, as a robot file that claimed them would.
-    s.robot.leg_angle_min -= 15.0 * kDeg;
-    s.robot.leg_angle_max += 15.0 * kDeg;
+    s.robot.leg_angle_min -= kBeyondLegLimitsDeg * kDeg;
+    s.robot.leg_angle_max += kBeyondLegLimitsDeg * kDeg;
   }
   if (const auto d = root.OptionalChild("disturbances")) {
     for (std::size_t k = 0; k < d->Size(); ++k) {

@@ -229,6 +229,7 @@ class RelativePoseFilter {
   // The measurement's covariance with the configured floor added.
   Matrix6d MeasurementCovariance(const RelativePose& m) const;
   Matrix6d Covariance6(const State& s) const;
+  FilterEstimate EstimateOf(const State& s, TimeNs t_ns, FilterStatus status) const;
   // The state just before t_ns (newest if none is newer), how many gyro
   // records follow it, and the rate held up to t_ns. False beyond the history.
   bool StateBefore(TimeNs t_ns, State& s, int& newer, Eigen::Vector3d& w_at) const;
