@@ -49,6 +49,7 @@ add_subdirectory(estimation)
 add_subdirectory(control)
 add_subdirectory(onboard)
 add_subdirectory(calib)
+add_subdirectory(synth)
 add_subdirectory(sim)
 add_subdirectory(apps)
 

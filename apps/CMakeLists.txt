@@ -12,7 +12,7 @@ fpr_set_warnings(fpr-detect)
 install(TARGETS fpr-detect RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(fpr-synth-sequence fpr_synth_sequence.cc)
-target_link_libraries(fpr-synth-sequence PRIVATE fpr::sim CLI11::CLI11)
+target_link_libraries(fpr-synth-sequence PRIVATE fpr::synth CLI11::CLI11)
 fpr_set_warnings(fpr-synth-sequence)
 install(TARGETS fpr-synth-sequence RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
@@ -39,7 +39,7 @@ install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/fpr_plot_run.py DESTINATION ${CMA
 find_package(VISP REQUIRED COMPONENTS visp_core visp_gui)
 find_package(X11 REQUIRED)
 add_executable(fpr-calibrate fpr_calibrate.cc live_display.cc)
-target_link_libraries(fpr-calibrate PRIVATE fpr::calib fpr::sim fpr::io CLI11::CLI11 opencv_imgcodecs
+target_link_libraries(fpr-calibrate PRIVATE fpr::calib fpr::synth fpr::io CLI11::CLI11 opencv_imgcodecs
   ${VISP_LIBRARIES} X11::X11)
 target_include_directories(fpr-calibrate SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 set_source_files_properties(live_display.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")

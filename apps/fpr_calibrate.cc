@@ -33,7 +33,7 @@
 #include "fpr/io/image_source.h"
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
-#include "fpr/sim/calibration_data.h"
+#include "fpr/synth/calibration_data.h"
 #include "fpr/vision/board.h"
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker.h"
@@ -644,14 +644,14 @@ struct SynthArgs {
 int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
   const vision::CameraModel camera = vision::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
   const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
-  sim::BoardViewsOptions o;
+  synth::BoardViewsOptions o;
   o.views = a.views > 0 ? a.views : 20;
   o.seed = a.seed;
   o.render.noise_sigma = a.noise;
   if (fs::exists(a.out + "/images")) throw ConfigError(a.out + "/images: exists (nothing is overwritten)");
   fs::create_directories(a.out + "/images");
   fs::create_directories(a.out + "/truth");
-  const std::vector<sim::BoardView> views = sim::MakeBoardViews(camera, board, o);
+  const std::vector<synth::BoardView> views = synth::MakeBoardViews(camera, board, o);
   io::CsvWriter poses(a.out + "/truth/poses.csv", {"file", "px", "py", "pz", "qw", "qx", "qy", "qz"});
   for (std::size_t k = 0; k < views.size(); ++k) {
     const std::string name = Fmt("view_%03zu.png", k);
@@ -673,7 +673,7 @@ int RunSynthHandEye(const SynthArgs& a, const char* argv0) {
   const vision::CameraModel camera = vision::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
   const std::string robot_file = apps::ResolveData(a.robot, "robots", "robot", argv0);
   const model::RobotDescription robot = model::LoadRobotDescription(robot_file);
-  sim::HandEyeSynthOptions o;
+  synth::HandEyeSynthOptions o;
   o.marker.family = a.family;
   o.marker.size = a.size;
   o.leg = a.leg;
@@ -684,7 +684,7 @@ int RunSynthHandEye(const SynthArgs& a, const char* argv0) {
   o.mocap_rotation_sigma_deg = a.mocap_deg;
   o.render.noise_sigma = a.noise;
   o.board = a.board;
-  const sim::HandEyeSynthData d = sim::WriteHandEyeDataset(a.out, robot, camera, o, robot_file);
+  const synth::HandEyeSynthData d = synth::WriteHandEyeDataset(a.out, robot, camera, o, robot_file);
   std::printf("wrote a hand-eye dataset of %zu views to %s (truth: %s/truth/extrinsics.yaml)\n", d.views.size(),
               a.out.c_str(), a.out.c_str());
   return 0;

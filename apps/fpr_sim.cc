@@ -372,7 +372,7 @@ int main(int argc, char** argv) {
                                 {"pitch_rmse_deg", att["pitch_rmse_deg"]},
                                 {"yaw_rmse_deg", att["yaw_rmse_deg"]}};
       if (decentralized) {
-        const control::DroneAgent& a = simulation.agents()[k];
+        const control::DroneAgent& a = simulation.agent(i);
         d["stale_peer_steps"] = a.stale_peer_steps();
         d["holding_steps"] = a.holding_steps();
         d["failsafe_steps"] = a.failsafe_steps();

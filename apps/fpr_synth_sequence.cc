@@ -7,14 +7,14 @@
 #include <string>
 
 #include "fpr/common/config.h"
-#include "fpr/sim/flight_sequence.h"
-#include "fpr/sim/marker_sequence.h"
+#include "fpr/synth/flight_sequence.h"
+#include "fpr/synth/marker_sequence.h"
 #include "fpr/vision/camera_io.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Render a synthetic marker sequence (images, ground truth, camera, extrinsics) into a new folder.",
                "fpr-synth-sequence"};
-  fpr::sim::MarkerSequenceOptions o;
+  fpr::synth::MarkerSequenceOptions o;
   std::string out, camera_file, flight, robot_file;
   double duration = 30.0;
   int leg = 0;
@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   if (!flight.empty()) {
     try {
       if (robot_file.empty()) throw fpr::ConfigError("--flight needs --robot FILE");
-      fpr::sim::FlightSequenceOptions f = fpr::sim::FlightSequenceOptions::Preset(flight);
+      fpr::synth::FlightSequenceOptions f = fpr::synth::FlightSequenceOptions::Preset(flight);
       // The robot file's marker, unless the command line names one.
       if (app.count("--marker") || app.count("--dictionary") || app.count("--id") || app.count("--size")) {
         f.marker = o.marker;
@@ -78,8 +78,8 @@ int main(int argc, char** argv) {
       f.seed = o.seed;
       if (false_fraction >= 0) f.false_fraction = false_fraction;
       if (missing_fraction >= 0) f.missing_fraction = missing_fraction;
-      const fpr::sim::FlightSequenceSummary s =
-          fpr::sim::WriteFlightSequence(fpr::vision::LoadCamera(camera_file), robot_file, f, out);
+      const fpr::synth::FlightSequenceSummary s =
+          fpr::synth::WriteFlightSequence(fpr::vision::LoadCamera(camera_file), robot_file, f, out);
       std::printf(
           "fpr-synth-sequence: %s flight of %.1f s in %s: %d frames (marker in view %d, hidden %d, false %d), "
           "%d IMU samples\n",
@@ -96,7 +96,7 @@ int main(int argc, char** argv) {
                              std::to_string(o.max_distance_m));
     }
     const fpr::vision::CameraModel camera = fpr::vision::LoadCamera(camera_file);
-    const int in_view = fpr::sim::WriteMarkerSequence(camera, o, out);
+    const int in_view = fpr::synth::WriteMarkerSequence(camera, o, out);
     std::printf("fpr-synth-sequence: %d frames of %s id %d in %s (marker wholly in view in %d)\n", o.frames,
                 o.marker.family.c_str(), o.marker.id, out.c_str(), in_view);
   } catch (const std::exception& e) {

@@ -9,7 +9,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core aruco)
 find_package(VISP REQUIRED COMPONENTS visp_core visp_detection)
 
 add_executable(fpr-bench-vision vision_bench.cc visp_baseline.cc)
-target_link_libraries(fpr-bench-vision PRIVATE fpr::vision fpr::sim opencv_aruco apriltag::apriltag
+target_link_libraries(fpr-bench-vision PRIVATE fpr::vision fpr::synth opencv_aruco apriltag::apriltag
   apriltag::apriltag-utils ${VISP_LIBRARIES} benchmark::benchmark)
 target_include_directories(fpr-bench-vision SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 target_compile_definitions(fpr-bench-vision PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

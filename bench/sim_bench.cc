@@ -11,9 +11,9 @@
 #include <benchmark/benchmark.h>
 
 #include "fpr/model/statics.h"
-#include "fpr/sim/flight_sequence.h"
-#include "fpr/sim/marker_renderer.h"
 #include "fpr/sim/simulation.h"
+#include "fpr/synth/flight_sequence.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/camera_io.h"
 
 namespace {
@@ -100,10 +100,10 @@ void BM_BaselineMujocoOnly(benchmark::State& st) {
 // std::normal_distribution), the baseline.
 void RenderFrame(benchmark::State& st, bool in_loop) {
   const model::RobotDescription robot = Robot();
-  const io::Extrinsics ext = sim::FlightExtrinsics(robot, 0);
+  const io::Extrinsics ext = synth::FlightExtrinsics(robot, 0);
   const vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
-  const sim::MarkerRenderer renderer(vision::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml"),
-                                     vision::MakeMarkerBitmap(marker), marker.size);
+  const synth::MarkerRenderer renderer(vision::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml"),
+                                       vision::MakeMarkerBitmap(marker), marker.size);
   const model::RobotModel model(robot);
   model::ModelWorkspace ws(model);
   model.ComputeIgm(model.NominalConfiguration(), ws);
@@ -114,7 +114,7 @@ void RenderFrame(benchmark::State& st, bool in_loop) {
   const Pose X_CM = Compose(Inverse(Compose(X_PB, ext.X_BC)), ext.X_PM);
   Pose X_CM_end = X_CM;
   X_CM_end.linear() = Eigen::AngleAxisd(0.004, Eigen::Vector3d::UnitY()).toRotationMatrix() * X_CM.linear();
-  sim::RenderOptions o;
+  synth::RenderOptions o;
   o.noise_sigma = 4;
   if (in_loop) {
     o.blur_step_px = 0.5;

@@ -1,7 +1,7 @@
 // Marker detection + pose on a rendered 640x480 sequence like the prototype's
 // (the shipped camera, f about 500 px; the 0.109 m marker at 0.8-1.2 m, tilt
 // up to 50 degrees, noise sigma 4, the motion blur of an 8 ms exposure: the
-// defaults of sim::MarkerSequenceOptions), with the baselines in the same run
+// defaults of synth::MarkerSequenceOptions), with the baselines in the same run
 // and on the same frames:
 //   - this pipeline, full frame and tracking (search around the previous
 //     frame's detection first), for the paper's ARUCO_MIP_36h12 and tag36h11;
@@ -30,7 +30,7 @@
 #include <string>
 #include <vector>
 
-#include "fpr/sim/marker_sequence.h"
+#include "fpr/synth/marker_sequence.h"
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker_detector.h"
 #include "fpr/vision/marker_pose.h"
@@ -56,12 +56,12 @@ const Frames& Load(const std::string& family) {
   if (auto it = cache.find(family); it != cache.end()) return it->second;
   Frames f;
   f.camera = LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
-  fpr::sim::MarkerSequenceOptions o;
+  fpr::synth::MarkerSequenceOptions o;
   o.marker = {family, 0, 0.109, ""};
   o.frames = g_frames;
-  const fpr::sim::MarkerSequence seq(f.camera, o);
+  const fpr::synth::MarkerSequence seq(f.camera, o);
   for (int i = 0; i < seq.size(); ++i) {
-    fpr::sim::MarkerFrame m = seq.Frame(i);
+    fpr::synth::MarkerFrame m = seq.Frame(i);
     f.images.push_back(std::move(m.image));
     f.X_CM.push_back(m.X_CM);
   }

@@ -1,3 +1,3 @@
 fpr_add_library(onboard
-  SOURCES src/relative_pose_estimator.cc
-  PUBLIC_DEPS fpr::common fpr::vision fpr::estimation Eigen3::Eigen opencv_core)
+  SOURCES src/relative_pose_estimator.cc src/drone_node.cc
+  PUBLIC_DEPS fpr::common fpr::vision fpr::estimation fpr::control Eigen3::Eigen opencv_core)

@@ -50,29 +50,31 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision ${OpenCV_LIBS})
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision fpr_test_support)
-fpr_add_test(sim_marker_renderer_test SOURCES sim/marker_renderer_test.cc DEPS fpr::sim)
+fpr_add_test(synth_marker_renderer_test SOURCES synth/marker_renderer_test.cc DEPS fpr::synth)
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc
-  DEPS fpr::sim fpr_test_vision_support opencv_imgcodecs)
+  DEPS fpr::synth fpr_test_vision_support opencv_imgcodecs)
 # ARUCO_MIP_36h12 against js-aruco2's own detector (run with Node.js).
 fpr_add_test(vision_aruco_mip_test SOURCES vision/aruco_mip_test.cc
-  DEPS fpr::sim fpr_test_vision_support opencv_imgcodecs nlohmann_json::nlohmann_json)
+  DEPS fpr::synth fpr_test_vision_support opencv_imgcodecs nlohmann_json::nlohmann_json)
 target_compile_definitions(vision_aruco_mip_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
   FPR_JS_ARUCO2_DIR="${FPR_JS_ARUCO2_DIR}" FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
-fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::sim fpr::vision)
+fpr_add_test(vision_marker_pose_test SOURCES vision/marker_pose_test.cc DEPS fpr::synth fpr::vision)
 fpr_add_test(onboard_relative_pose_estimator_test SOURCES onboard/relative_pose_estimator_test.cc
-  DEPS fpr::onboard fpr::sim fpr_test_vision_support)
+  DEPS fpr::onboard fpr::synth fpr_test_vision_support)
+fpr_add_test(onboard_drone_node_test SOURCES onboard/drone_node_test.cc
+  DEPS fpr::onboard fpr::synth fpr_test_vision_support)
 fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr::vision opencv_imgcodecs)
 fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc
-  DEPS fpr_test_support fpr::sim fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
+  DEPS fpr_test_support fpr::synth fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_detect_cli_test fpr-detect fpr-synth-sequence)
 target_compile_definitions(apps_fpr_detect_cli_test PRIVATE FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
 
 find_package(OpenCV 4 REQUIRED COMPONENTS videoio)
 fpr_add_test(io_test SOURCES io/io_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
-fpr_add_test(sim_marker_sequence_test SOURCES sim/marker_sequence_test.cc
-  DEPS fpr::sim fpr_test_vision_support opencv_imgcodecs)
-fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::sim fpr_test_vision_support)
-fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS fpr::sim fpr_test_vision_support)
+fpr_add_test(synth_marker_sequence_test SOURCES synth/marker_sequence_test.cc
+  DEPS fpr::synth fpr_test_vision_support opencv_imgcodecs)
+fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::synth fpr_test_vision_support)
+fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(estimation_relative_pose_filter_test SOURCES estimation/relative_pose_filter_test.cc DEPS fpr::estimation)
 fpr_add_test(estimation_reconstruction_test SOURCES estimation/reconstruction_test.cc DEPS fpr::estimation fpr_test_support)
 fpr_add_test(apps_fpr_replay_cli_test SOURCES apps/fpr_replay_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
@@ -115,12 +117,12 @@ fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)
 # ViSP's vpHandEyeCalibration is the independent reference (C++17 file: its headers are not C++20).
 find_package(VISP REQUIRED COMPONENTS visp_core visp_vision)
 fpr_add_test(calib_hand_eye_test SOURCES calib/hand_eye_test.cc calib/visp_hand_eye.cc
-  DEPS fpr::calib fpr::sim ${VISP_LIBRARIES} opencv_calib3d LABELS prebuilt-ceres)
+  DEPS fpr::calib fpr::synth ${VISP_LIBRARIES} opencv_calib3d LABELS prebuilt-ceres)
 target_include_directories(calib_hand_eye_test SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 set_source_files_properties(calib/visp_hand_eye.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
-fpr_add_test(vision_board_test SOURCES vision/board_test.cc DEPS fpr::vision fpr::sim)
+fpr_add_test(vision_board_test SOURCES vision/board_test.cc DEPS fpr::vision fpr::synth)
 fpr_add_test(calib_intrinsics_test SOURCES calib/intrinsics_test.cc calib/visp_calibration.cc
-  DEPS fpr::calib fpr::sim ${VISP_LIBRARIES})
+  DEPS fpr::calib fpr::synth ${VISP_LIBRARIES})
 target_include_directories(calib_intrinsics_test SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 set_source_files_properties(calib/visp_calibration.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
 fpr_add_test(apps_fpr_calibrate_cli_test SOURCES apps/fpr_calibrate_cli_test.cc

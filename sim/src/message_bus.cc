@@ -5,7 +5,9 @@
 namespace fpr::sim {
 
 MessageBus::MessageBus(const BusConfig& config, int drones, std::uint64_t seed)
-    : config_(config), drones_(drones), rng_(seed * 6364136223846793005ull + 1442695040888963407ull) {}
+    : config_(config), drones_(drones), rng_(seed * 6364136223846793005ull + 1442695040888963407ull) {
+  for (int i = 0; i < drones; ++i) endpoints_.emplace_back(*this, i);
+}
 
 bool MessageBus::Blacked(double t, int drone) const {
   for (const BusConfig::Blackout& b : config_.blackouts) {
@@ -51,12 +53,31 @@ void MessageBus::DeliverUntil(TimeNs t_ns, const std::function<void(int to, cons
   while (!pending_.empty() && pending_.front().due <= t_ns) {
     const Pending p = std::move(pending_.front());
     pending_.pop_front();
-    ++delivered_;
-    if (!p.is_operator) {
-      zeta(p.to, p.zeta);
-    } else if (command) {
-      command(p.to, p.command);
+    Hand(p, zeta, command);
+  }
+}
+
+void MessageBus::DeliverUntil(TimeNs t_ns, int to,
+                              const std::function<void(int to, const control::InformationVector&)>& zeta,
+                              const std::function<void(int to, const control::OperatorCommand&)>& command) {
+  for (auto it = pending_.begin(); it != pending_.end() && it->due <= t_ns;) {
+    if (it->to != to) {
+      ++it;
+      continue;
     }
+    const Pending p = std::move(*it);
+    it = pending_.erase(it);
+    Hand(p, zeta, command);
+  }
+}
+
+void MessageBus::Hand(const Pending& p, const std::function<void(int to, const control::InformationVector&)>& zeta,
+                      const std::function<void(int to, const control::OperatorCommand&)>& command) {
+  ++delivered_;
+  if (!p.is_operator) {
+    if (zeta) zeta(p.to, p.zeta);
+  } else if (command) {
+    command(p.to, p.command);
   }
 }
 

@@ -4,12 +4,12 @@
 
 #include "fpr/common/config.h"
 #include "fpr/model/statics.h"
-#include "fpr/sim/flight_sequence.h"
+#include "fpr/synth/flight_sequence.h"
 
 namespace fpr::sim {
 
-RenderOptions CameraSimConfig::InLoopRenderOptions() {
-  RenderOptions r;
+synth::RenderOptions CameraSimConfig::InLoopRenderOptions() {
+  synth::RenderOptions r;
   r.noise_sigma = 4.0;
   r.fast_noise = true;
   r.blur_step_px = 0.5;
@@ -59,12 +59,6 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
   reference_.q_d = model_.NominalConfiguration();
   reference_.nu_d = reference_.nudot_d = reference_.tau_e_d = Eigen::VectorXd::Zero(nv);
   reference_H_ = reference_;
-  if (config.mode == ControllerMode::kDecentralized) {
-    // Reserved: moving an agent would copy Eigen's LLT members, whose status
-    // field Eigen leaves unset until the first factorization (UBSan).
-    agents_.reserve(static_cast<std::size_t>(model_.num_legs()));
-    for (int i = 0; i < model_.num_legs(); ++i) agents_.emplace_back(model_, i, config.agent);
-  }
   if (config.estimation == EstimationMode::kVision) {
     if (config.mode != ControllerMode::kDecentralized) {
       throw ConfigError(
@@ -74,12 +68,12 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
     if (!(config.cameras.rate_hz > 0) || !(config.cameras.exposure_s >= 0) || !(config.cameras.latency_s >= 0)) {
       throw ConfigError("camera rate must be > 0, exposure and latency >= 0");
     }
-    marker_ = MarkerSpecOf(robot);
-    renderer_ =
-        std::make_unique<MarkerRenderer>(*config.cameras.camera, vision::MakeMarkerBitmap(marker_), marker_.size);
+    marker_ = synth::MarkerSpecOf(robot);
+    renderer_ = std::make_unique<synth::MarkerRenderer>(*config.cameras.camera, vision::MakeMarkerBitmap(marker_),
+                                                        marker_.size);
     cameras_.resize(static_cast<std::size_t>(model_.num_legs()));
     for (int i = 0; i < model_.num_legs(); ++i)
-      cameras_[static_cast<std::size_t>(i)].mount = FlightExtrinsics(robot, i);
+      cameras_[static_cast<std::size_t>(i)].mount = synth::FlightExtrinsics(robot, i);
   }
 }
 
@@ -94,18 +88,28 @@ Pose Simulation::MarkerInCamera(int i, const Pose& X_WP) const {
   return Compose(Inverse(X_WC), Compose(X_WP, c.mount.X_PM));
 }
 
-void Simulation::ResetCameras() {
-  if (cameras_.empty()) return;
+void Simulation::ResetNodes() {
+  nodes_.clear();
+  frames_in_flight_.clear();
+  if (config_.mode != ControllerMode::kDecentralized) return;
+  // Reserved: moving a node would copy Eigen's LLT members of its agent,
+  // whose status field Eigen leaves unset until the first factorization (UBSan).
+  nodes_.reserve(static_cast<std::size_t>(model_.num_legs()));
   const TimeNs t0 = NsFromSeconds(world_.time());
   const CameraSimConfig& cc = config_.cameras;
   const int history = std::max(2, static_cast<int>(std::lround(cc.exposure_s * config_.autopilot_rate_hz)) + 1);
-  frames_in_flight_.clear();
   const Pose X_WP = PlatformPose();
   for (int i = 0; i < model_.num_legs(); ++i) {
+    if (cameras_.empty()) {
+      nodes_.emplace_back(model_, i, config_.agent, bus_.endpoint(i));
+      continue;
+    }
     Camera& c = cameras_[static_cast<std::size_t>(i)];
     estimation::RelativePoseFilterConfig fc = config_.filter;
     fc.leg_joint = model_.description().joints[static_cast<std::size_t>(i)];
-    c.estimator = std::make_unique<onboard::RelativePoseEstimator>(*cc.camera, marker_, c.mount.X_BC, c.mount.X_PM, fc);
+    onboard::DroneNode& node = nodes_.emplace_back(
+        model_, i, config_.agent, bus_.endpoint(i),
+        std::make_unique<onboard::RelativePoseEstimator>(*cc.camera, marker_, c.mount.X_BC, c.mount.X_PM, fc));
     c.X_CM_history.assign(static_cast<std::size_t>(history), MarkerInCamera(i, X_WP));
     c.counters = CameraCounters{};
     c.frame_index = 0;
@@ -114,12 +118,12 @@ void Simulation::ResetCameras() {
     c.next_exposure_end_ns = t0 + NsFromSeconds((1.0 + static_cast<double>(i) / model_.num_legs()) / cc.rate_hz);
     // Before take-off each drone has seen the marker at rest: one still
     // frame initializes its filter.
-    RenderOptions r = cc.render;
+    synth::RenderOptions r = cc.render;
     r.seed = config_.seed * 1000003u + static_cast<std::uint64_t>(i) * 100003u;
-    c.estimator->AddGyro(t0, Eigen::Vector3d::Zero());
-    c.estimator->AddFrame(t0, renderer_->Render(c.X_CM_history.front(), r));
+    node.AddGyro(t0, Eigen::Vector3d::Zero());
+    node.AddFrame(t0, renderer_->Render(c.X_CM_history.front(), r));
     // As a real drone would refuse to take off without its relative pose.
-    if (c.estimator->Estimate(t0).status != estimation::FilterStatus::kTracking) {
+    if (node.estimator().Estimate(t0).status != estimation::FilterStatus::kTracking) {
       throw ConfigError("drone " + std::to_string(i) + " does not see the marker at the start (camera '" +
                         cc.camera->name + "', marker " + marker_.family + " id " + std::to_string(marker_.id) +
                         "): check the camera, the marker and the start configuration");
@@ -134,7 +138,7 @@ void Simulation::StepCameras(TimeNs t_ns) {
   const Pose X_WP = PlatformPose();
   for (int i = 0; i < model_.num_legs(); ++i) {
     Camera& c = cameras_[static_cast<std::size_t>(i)];
-    c.estimator->AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].gyro);
+    nodes_[static_cast<std::size_t>(i)].AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].gyro);
     std::rotate(c.X_CM_history.rbegin(), c.X_CM_history.rbegin() + 1, c.X_CM_history.rend());
     c.X_CM_history.front() = MarkerInCamera(i, X_WP);
     if (t_ns < c.next_exposure_end_ns) continue;
@@ -155,7 +159,7 @@ void Simulation::StepCameras(TimeNs t_ns) {
       ++c.counters.blacked;
       image = cv::Mat(cc.camera->height, cc.camera->width, CV_8UC1, cv::Scalar(110));
     } else {
-      RenderOptions r = cc.render;
+      synth::RenderOptions r = cc.render;
       r.seed = config_.seed * 1000003u + static_cast<std::uint64_t>(i) * 100003u +
                static_cast<std::uint64_t>(++c.frame_index);
       image = renderer_->Render(c.X_CM_history.back(), c.X_CM_history.front(), r);
@@ -172,7 +176,7 @@ void Simulation::StepCameras(TimeNs t_ns) {
       continue;
     }
     Camera& c = cameras_[static_cast<std::size_t>(it->drone)];
-    const onboard::FrameResult r = c.estimator->AddFrame(it->exposure_ns, it->image);
+    const onboard::FrameResult r = nodes_[static_cast<std::size_t>(it->drone)].AddFrame(it->exposure_ns, it->image);
     ++c.counters.delivered;
     if (r.marker) ++c.counters.detected;
     if (r.measured) {
@@ -192,7 +196,7 @@ double Simulation::YawOffset(int i, double t) const {
 
 const control::AutopilotCommand& Simulation::Command(int i) const {
   const std::size_t k = static_cast<std::size_t>(i);
-  return config_.mode == ControllerMode::kDecentralized ? agents_[k].command() : central_commands_[k];
+  return config_.mode == ControllerMode::kDecentralized ? nodes_[k].agent().command() : central_commands_[k];
 }
 
 long Simulation::autopilot_saturations() const {
@@ -217,7 +221,7 @@ void Simulation::Reset(const Eigen::VectorXd& q0) {
   for (Eigen::Vector3d& b : gyro_bias_) {
     for (int k = 0; k < 3; ++k) b(k) = (u(rng_) < 0.5 ? -1 : 1) * config_.sensors.gyro_bias_rad_s;
   }
-  ResetCameras();
+  ResetNodes();
 }
 
 void Simulation::Run(double seconds, const ReferenceFn& reference,
@@ -268,48 +272,45 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
         // each holds the last setpoint it received.
         if (!bus_.CutOff(t)) central_commands_ = controller_.commands();
       } else {
-        // Each drone on its own: the peers' zeta that have arrived, its noisy
-        // relative pose, its autopilot's attitude, its body velocity.
-        // The operator's command and the peers' zeta that have arrived.
+        // Each drone on its own onboard program: the operator's command and
+        // the peers' zeta that have arrived (all received before any steps,
+        // so that none sees a zeta published at this same instant), its
+        // relative pose (noisy truth, or its filter's), its autopilot's
+        // attitude and its body velocity; it publishes its zeta.
         control::FlatReferenceFromWorld(reference_, reference_H_);
         operator_command_.t_ns = t_ns;
         operator_command_.reference = reference_H_;
         bus_.PublishOperator(t_ns, operator_command_);
-        bus_.DeliverUntil(
-            t_ns,
-            [&](int to, const control::InformationVector& z) { agents_[static_cast<std::size_t>(to)].Receive(z); },
-            [&](int to, const control::OperatorCommand& c) {
-              agents_[static_cast<std::size_t>(to)].ReceiveOperator(c);
-            });
+        for (onboard::DroneNode& node : nodes_) node.Receive(t_ns);
         const Pose X_WP = PoseFromPositionQuaternion(q_.head<3>(), model::PlatformQuaternion(q_));
         const NoisyTruthConfig& nt = config_.noisy_truth;
         for (int i = 0; i < n; ++i) {
           const std::size_t k = static_cast<std::size_t>(i);
           QuadrotorSample& qs = quads_[k];
-          control::DroneMeasurement dm;
+          onboard::DroneNode& node = nodes_[k];
           qs.X_PB = Compose(Inverse(X_WP), qs.truth.X_WB);
+          const onboard::AutopilotState autopilot{RollPitchYawFromRotation(qs.q_OB.toRotationMatrix()), qs.v_B};
+          const control::DroneMeasurement* used = nullptr;
           if (cameras_.empty()) {
+            control::DroneMeasurement dm;
             dm.X_PB = qs.X_PB;
             dm.X_PB.translation() += noise3(nt.position_sigma_m);
             dm.X_PB.linear() = dm.X_PB.linear() * QuaternionExp(noise3(nt.rotation_sigma_rad)).toRotationMatrix();
+            dm.rpy_O = autopilot.rpy_O;
+            dm.v_WB_B = autopilot.v_WB_B;
+            used = &node.Step(t_ns, dm);
           } else {
             Camera& c = cameras_[k];
-            const estimation::FilterEstimate e = c.estimator->Estimate(t_ns);
-            dm.X_PB = e.X_PB;
-            dm.relative_pose_tracking = e.status == estimation::FilterStatus::kTracking;
             qs.has_raw = c.has_raw;
             qs.X_PB_raw = c.X_PB_raw;
             qs.X_PB_raw_truth = c.X_PB_raw_truth;
             c.has_raw = false;
+            used = &node.Step(t_ns, autopilot);
           }
-          dm.rpy_O = RollPitchYawFromRotation(qs.q_OB.toRotationMatrix());
-          dm.v_WB_B = qs.v_B;
-          agents_[k].Step(t_ns, dm);
-          qs.X_PB_estimate = dm.X_PB;
-          qs.tracking = dm.relative_pose_tracking;
-          qs.mode = agents_[k].mode();
+          qs.X_PB_estimate = used->X_PB;
+          qs.tracking = used->relative_pose_tracking;
+          qs.mode = node.agent().mode();
         }
-        for (const control::DroneAgent& a : agents_) bus_.Publish(t_ns, a.zeta());
       }
       for (int i = 0; i < n; ++i) quads_[static_cast<std::size_t>(i)].q_OB_d = Command(i).q_OB;
       if (record) {
@@ -319,14 +320,14 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
         sample_.q_d = reference_.q_d;
         sample_.nu_d = reference_.nu_d;
         const bool central = config_.mode == ControllerMode::kCentralized;
-        sample_.tau_e_hat = central ? controller_.wrench_estimate() : agents_[0].wrench_estimate();
-        sample_.thrust_forces = central ? controller_.thrust_forces() : agents_[0].thrust_forces();
+        sample_.tau_e_hat = central ? controller_.wrench_estimate() : agent(0).wrench_estimate();
+        sample_.thrust_forces = central ? controller_.thrust_forces() : agent(0).thrust_forces();
         sample_.thrust_n.resize(n);
         long saturations = controller_.saturation_count() + autopilot_saturations();
         for (int i = 0; i < n; ++i) {
           const std::size_t k = static_cast<std::size_t>(i);
-          sample_.thrust_n(i) = central ? controller_.attitude_thrusts()[k].thrust_n : agents_[k].zeta().thrust_n;
-          if (!central) saturations += agents_[k].saturation_count();
+          sample_.thrust_n(i) = central ? controller_.attitude_thrusts()[k].thrust_n : agent(i).zeta().thrust_n;
+          if (!central) saturations += agent(i).saturation_count();
         }
         sample_.saturations = saturations;
         sample_.board_force_W = world_.BoardForceOnRobot();

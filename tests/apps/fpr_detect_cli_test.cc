@@ -10,8 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "../support/command.h"
-#include "fpr/sim/marker_renderer.h"
-#include "fpr/sim/marker_sequence.h"
+#include "fpr/synth/marker_renderer.h"
+#include "fpr/synth/marker_sequence.h"
 #include "fpr/vision/camera_io.h"
 
 namespace {
@@ -34,8 +34,8 @@ fpr::Pose TruePose() {
 
 std::string RenderedImage(const std::string& family, int id) {
   const fpr::vision::CameraModel cam = fpr::vision::LoadCameraInfoYaml(kCamera);
-  fpr::sim::MarkerRenderer renderer(cam, fpr::vision::MakeMarkerBitmap({family, id, 0.109, ""}), 0.109);
-  fpr::sim::RenderOptions o;
+  fpr::synth::MarkerRenderer renderer(cam, fpr::vision::MakeMarkerBitmap({family, id, 0.109, ""}), 0.109);
+  fpr::synth::RenderOptions o;
   o.noise_sigma = 2;
   const std::string path = TempPath(std::to_string(id) + ".png");
   cv::imwrite(path, renderer.Render(TruePose(), o));
@@ -98,10 +98,10 @@ TEST(FprDetectCli, BadCameraOrFamilyFailsBeforeAnyImage) {
 TEST(FprDetectCli, SequenceGivesPerFrameErrorsAgainstItsGroundTruth) {
   const std::string dir = TempPath("cli_sequence");
   std::filesystem::remove_all(dir);
-  fpr::sim::MarkerSequenceOptions o;
+  fpr::synth::MarkerSequenceOptions o;
   o.frames = 8;
   o.seed = 21;
-  ASSERT_EQ(fpr::sim::WriteMarkerSequence(fpr::vision::LoadCameraInfoYaml(kCamera), o, dir), 8);
+  ASSERT_EQ(fpr::synth::WriteMarkerSequence(fpr::vision::LoadCameraInfoYaml(kCamera), o, dir), 8);
   // Camera, marker and size come from the dataset.
   const CommandResult r = RunDetect("--sequence " + dir + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;

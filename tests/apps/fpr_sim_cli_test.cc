@@ -216,9 +216,24 @@ TEST(FprSimCli, BadScenariosAreClearErrors) {
   const std::string no_robot = TempPath("norobot.yaml");
   std::ofstream(no_robot) << "format: fpr-scenario/1\nname: x\nrobot: missing.yaml\nduration_s: 1\n";
   fails("--scenario " + no_robot, "missing.yaml");
+  const std::string dir = TempPath("a_folder");
+  std::filesystem::create_directories(dir);
+  fails("--scenario " + dir, "is a directory");
   const CommandResult help = RunTool("fpr-sim", "--help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("--scenario"), std::string::npos);
+}
+
+// `fpr-sim --scenario hover --out hover` run twice from one folder: the
+// first run's output folder does not hide the shipped scenario.
+TEST(FprSimCli, AnOutputFolderNamedLikeAScenarioDoesNotHideIt) {
+  const std::string cwd = TempPath("cwd_shadow");
+  std::filesystem::remove_all(cwd);
+  std::filesystem::create_directories(cwd + "/hover");
+  const CommandResult r = fpr::test::RunCommand("cd " + cwd + " && " + std::string(FPR_BINARY_DIR) +
+                                                "/bin/fpr-sim --scenario hover --duration 3 --out hover");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(std::filesystem::exists(cwd + "/hover/metrics.json"));
 }
 
 }  // namespace

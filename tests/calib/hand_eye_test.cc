@@ -19,7 +19,7 @@
 #include <random>
 
 #include "fpr/model/robot_model.h"
-#include "fpr/sim/calibration_data.h"
+#include "fpr/synth/calibration_data.h"
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_pose.h"
@@ -39,7 +39,7 @@ struct Data {
 };
 
 // `count` views with the drone turned up to `turn_deg` about B (kept when
-// the marker is in view; sim::MakeHandEyeViews), corner noise `corner_px`
+// the marker is in view; synth::MakeHandEyeViews), corner noise `corner_px`
 // on the exact projections, mocap noise.
 Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, double mocap_deg, std::uint64_t seed,
               const Eigen::Vector3d& turn_axes = Eigen::Vector3d::Ones()) {
@@ -47,19 +47,19 @@ Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, doub
       model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
   Data d;
   d.camera = vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
-  sim::HandEyeSynthOptions o;
+  synth::HandEyeSynthOptions o;
   o.views = count;
   o.turn_deg = turn_deg;
   o.turn_axes = turn_axes;
   o.mocap_position_sigma_m = mocap_m;
   o.mocap_rotation_sigma_deg = mocap_deg;
   o.seed = seed;
-  const sim::HandEyeSynthData s = sim::MakeHandEyeViews(robot, d.camera, o);
+  const synth::HandEyeSynthData s = synth::MakeHandEyeViews(robot, d.camera, o);
   d.X_BC = s.truth.X_BC;
   d.X_PM = s.truth.X_PM;
   std::mt19937_64 rng(seed + 1000);
   std::normal_distribution<double> n(0, corner_px);
-  for (const sim::HandEyeSynthView& sv : s.views) {
+  for (const synth::HandEyeSynthView& sv : s.views) {
     HandEyeView v;
     v.X_WB = sv.X_WB_true;
     v.X_WP = sv.X_WP_true;
@@ -400,11 +400,11 @@ TEST(HandEye, TimeOffsetIsEstimatedFromTheMotion) {
       model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
   const vision::CameraModel camera =
       vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
-  sim::HandEyeSynthOptions so;
+  synth::HandEyeSynthOptions so;
   so.views = 60;
   so.turn_deg = 35;
   so.seed = 21;
-  const sim::HandEyeSynthData s = sim::MakeHandEyeViews(robot, camera, so);
+  const synth::HandEyeSynthData s = synth::MakeHandEyeViews(robot, camera, so);
   const double dt_true = 0.020;
   std::mt19937_64 rng(22);
   std::normal_distribution<double> n(0, 1);
@@ -417,7 +417,7 @@ TEST(HandEye, TimeOffsetIsEstimatedFromTheMotion) {
   };
   std::vector<HandEyeView> views;
   std::normal_distribution<double> corner(0, 0.1);
-  for (const sim::HandEyeSynthView& sv : s.views) {
+  for (const synth::HandEyeSynthView& sv : s.views) {
     HandEyeView v;
     v.V_WB << 0.2 * direction(), 0.5 * direction();
     v.V_WP << 0.2 * direction(), 0.5 * direction();
@@ -466,7 +466,7 @@ TEST(HandEye, BoardOnThePlatformThenMarkerBeatsTheMarkerAlone) {
   const int trials = 6;
   for (int t = 0; t < trials; ++t) {
     const Data d = MakeData(50, 35, 0.1, 0.0005, 0.05, static_cast<std::uint64_t>(300 + t));
-    const Pose X_PG = Compose(d.X_PM, sim::BoardInMarkerPlace(board));
+    const Pose X_PG = Compose(d.X_PM, synth::BoardInMarkerPlace(board));
     std::vector<TargetView> board_views;
     std::mt19937_64 rng(400 + t);
     std::normal_distribution<double> n(0, 0.1);

@@ -15,7 +15,7 @@
 
 #include "calib_test_data.h"
 #include "fpr/common/config.h"
-#include "fpr/sim/calibration_data.h"
+#include "fpr/synth/calibration_data.h"
 #include "fpr/vision/board.h"
 #include "fpr/vision/camera_io.h"
 #include "visp_calibration.h"
@@ -37,10 +37,10 @@ TEST(Intrinsics, TwentyViewsWithPointTwoPixelNoiseMeetTheTargets) {
   const vision::CameraModel truth = Camera();
   const BoardSpec spec = ParseBoardSpec("aprilgrid:6x6:0.03:0.3");
   for (std::uint64_t seed : {1, 2, 3, 4, 5, 6}) {
-    sim::BoardViewsOptions o;
+    synth::BoardViewsOptions o;
     o.views = 20;
     o.seed = seed;
-    const std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o, /*render=*/false);
+    const std::vector<synth::BoardView> views = synth::MakeBoardViews(truth, spec, o, /*render=*/false);
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> n(0, 0.2);
     std::vector<BoardObservation> obs(views.size());
@@ -82,13 +82,13 @@ TEST(Intrinsics, RenderedViewsOfEachTargetCalibrateTheCamera) {
   const vision::CameraModel truth = Camera();
   for (const char* text : kRenderableBoards) {
     const BoardSpec spec = ParseBoardSpec(text);
-    sim::BoardViewsOptions o;
+    synth::BoardViewsOptions o;
     o.views = 20;
     o.seed = 11;
-    const std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o);
+    const std::vector<synth::BoardView> views = synth::MakeBoardViews(truth, spec, o);
     const BoardDetector detector(spec, truth.width, truth.height);
     std::vector<BoardObservation> obs;
-    for (const sim::BoardView& v : views) obs.push_back(detector.Detect(v.image));
+    for (const synth::BoardView& v : views) obs.push_back(detector.Detect(v.image));
     IntrinsicsResult r = CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
     if (spec.type == BoardType::kAprilGrid) {
       // The second pass: tag corners refined through the first calibration's distortion.
@@ -113,13 +113,13 @@ TEST(Intrinsics, RenderedViewsOfEachTargetCalibrateTheCamera) {
 TEST(Intrinsics, BadViewsAreRejectedWithTheirReason) {
   const vision::CameraModel truth = Camera();
   const BoardSpec spec = ParseBoardSpec("chessboard:9x6:0.025");
-  sim::BoardViewsOptions o;
+  synth::BoardViewsOptions o;
   o.views = 12;
   o.seed = 5;
-  const std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o);
+  const std::vector<synth::BoardView> views = synth::MakeBoardViews(truth, spec, o);
   const BoardDetector detector(spec, truth.width, truth.height);
   std::vector<BoardObservation> obs;
-  for (const sim::BoardView& v : views) obs.push_back(detector.Detect(v.image));
+  for (const synth::BoardView& v : views) obs.push_back(detector.Detect(v.image));
   // 0: an image without the board; 1: blurred (still detected); 2: points shifted (a bad detection).
   obs[0] = detector.Detect(cv::Mat(truth.height, truth.width, CV_8UC1, cv::Scalar(128)));
   cv::Mat blurred;
@@ -160,12 +160,12 @@ TEST(Intrinsics, TooFewUsableViewsThrowWithTheReasons) {
 TEST(Intrinsics, PoorCoverageAndTiltAreReportedWithTheViewsToAdd) {
   const vision::CameraModel truth = Camera();
   const BoardSpec spec = ParseBoardSpec("chessboard:9x6:0.025");
-  sim::BoardViewsOptions o;
+  synth::BoardViewsOptions o;
   o.views = 10;
   o.max_tilt_deg = 5;
   o.min_fill = 0.3;
   o.max_fill = 0.35;
-  std::vector<sim::BoardView> views = sim::MakeBoardViews(truth, spec, o, false);
+  std::vector<synth::BoardView> views = synth::MakeBoardViews(truth, spec, o, false);
   std::vector<BoardObservation> obs(views.size());
   std::mt19937_64 rng(4);
   std::normal_distribution<double> n(0, 0.1);

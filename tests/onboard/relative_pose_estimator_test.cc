@@ -10,7 +10,7 @@
 #include <numbers>
 
 #include "../support/marker_scenes.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/marker_tracker.h"
 
 namespace fpr::onboard {
@@ -36,7 +36,7 @@ double RotationError(const Pose& a, const Pose& b) {
 TEST(RelativePoseEstimator, AfterAGapAndATurnTheFiltersPredictionChoosesTheAmbiguousSolution) {
   const vision::CameraModel camera = test::ShippedCamera();
   const vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
-  const sim::MarkerRenderer renderer(camera, vision::MakeMarkerBitmap(marker), marker.size);
+  const synth::MarkerRenderer renderer(camera, vision::MakeMarkerBitmap(marker), marker.size);
   // Camera = body, marker = platform: X_PB = X_CM^-1.
   const Pose I = Pose::Identity();
   // Seen at t = 0; then 1 s without the marker while the body turns 20
@@ -50,7 +50,7 @@ TEST(RelativePoseEstimator, AfterAGapAndATurnTheFiltersPredictionChoosesTheAmbig
   int stale_wrong = 0, predicted_wrong = 0, measured = 0;
   const int trials = 40;
   for (int k = 0; k < trials; ++k) {
-    sim::RenderOptions r;
+    synth::RenderOptions r;
     r.noise_sigma = 8;
     r.seed = 100 + static_cast<std::uint64_t>(k);
     const cv::Mat frame0 = renderer.Render(X_CM0, r);

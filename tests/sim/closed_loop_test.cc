@@ -229,7 +229,7 @@ TEST(ClosedLoop, DecentralizedAgentsSurviveLossLatencyAndABlackout) {
           }
         });
     long stale = 0;
-    for (const control::DroneAgent& a : sim.agents()) stale += a.stale_peer_steps();
+    for (const onboard::DroneNode& node : sim.nodes()) stale += node.agent().stale_peer_steps();
     std::printf(
         "%s: worst tilt %.2f deg, roll %.2f deg RMS, lowest platform %.2f m; %ld lost, %ld peer-steps on "
         "desired values\n",

@@ -66,5 +66,42 @@ TEST(MessageBus, LatencyJitterLossAndBlackouts) {
             true);
 }
 
+// A drone's end: only its own mail, in time order; the others' waits for them.
+TEST(MessageBus, AnEndpointTakesOnlyItsDronesMail) {
+  BusConfig c;
+  c.latency_s = 0.01;
+  MessageBus bus(c, 3, 1);
+  control::InformationVector z;
+  z.drone = 0;
+  for (TimeNs t : {0LL, 5'000'000LL}) {
+    z.t_ns = t;
+    bus.endpoint(0).Publish(t, z);  // to drones 1 and 2
+  }
+  control::OperatorCommand cmd;
+  bus.PublishOperator(0, cmd);  // to all three
+  std::vector<std::pair<int, TimeNs>> got;
+  int commands = 0;
+  const auto take = [&](int drone, TimeNs t) {
+    bus.endpoint(drone).DeliverUntil(
+        t, [&](int to, const control::InformationVector& v) { got.emplace_back(to, v.t_ns); },
+        [&](int to, const control::OperatorCommand&) { commands += to == drone; });
+  };
+  take(1, 12'000'000);  // the first zeta and the command are due, the second not yet
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0], std::make_pair(1, TimeNs{0}));
+  EXPECT_EQ(commands, 1);
+  take(1, 20'000'000);
+  take(2, 20'000'000);
+  ASSERT_EQ(got.size(), 4u);
+  EXPECT_EQ(got[1], std::make_pair(1, TimeNs{5'000'000}));
+  EXPECT_EQ(got[2], std::make_pair(2, TimeNs{0}));
+  EXPECT_EQ(got[3], std::make_pair(2, TimeNs{5'000'000}));
+  EXPECT_EQ(commands, 2);
+  take(0, 20'000'000);  // drone 0: the operator's command only
+  EXPECT_EQ(got.size(), 4u);
+  EXPECT_EQ(commands, 3);
+  EXPECT_EQ(bus.delivered(), 7);
+}
+
 }  // namespace
 }  // namespace fpr::sim

@@ -16,7 +16,7 @@
 #include "../support/command.h"
 #include "../support/marker_scenes.h"
 #include "fpr/common/config.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
 
@@ -70,12 +70,12 @@ TEST(ArucoMip36h12, RenderedIdsReadBackWithTheirCornersInEveryRotation) {
   std::mt19937 rng(11);
   int frames = 0;
   for (int id : {0, 1, 2, 77, 123, 200, 249}) {
-    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap({kMip, id, 0.109, ""}), 0.109);
+    synth::MarkerRenderer renderer(cam, MakeMarkerBitmap({kMip, id, 0.109, ""}), 0.109);
     for (int quarter = 0; quarter < 4; ++quarter) {
       // The marker turned by a quarter turn about its normal each time.
       Pose X = test::RandomMarkerPose(rng, 0.7, 25);
       X.linear() = X.linear() * Eigen::AngleAxisd(quarter * std::numbers::pi / 2, Eigen::Vector3d::UnitZ());
-      sim::RenderOptions o;
+      synth::RenderOptions o;
       o.noise_sigma = 3;
       o.seed = static_cast<unsigned>(id * 4 + quarter);
       const auto found = detector->Detect(renderer.Render(X, o));
@@ -103,8 +103,8 @@ TEST(ArucoMip36h12, JsAruco2sOwnDetectorAgreesOnIdsAndCornerOrder) {
   std::vector<MarkerDetection> ours;
   const int ids[] = {0, 3, 17, 42, 99, 128, 180, 211, 230, 249};
   for (std::size_t i = 0; i < std::size(ids); ++i) {
-    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap({kMip, ids[i], 0.109, ""}), 0.109);
-    sim::RenderOptions o;
+    synth::MarkerRenderer renderer(cam, MakeMarkerBitmap({kMip, ids[i], 0.109, ""}), 0.109);
+    synth::RenderOptions o;
     o.noise_sigma = 2;
     o.seed = i;
     // Close and moderately tilted: js-aruco2 reads cells on a coarse 49 px warp.
@@ -152,7 +152,7 @@ TEST(ArucoDictionaryFile, TheGeneratedYamlLoadsUnderAnyName) {
   const MarkerSpec spec{"aruco:my_markers", 42, 0.109, FPR_ARUCO_MIP_36H12_YAML};
   EXPECT_EQ(FamilySize(spec.family, spec.dictionary_file), 250);
   EXPECT_EQ(BitmapCells(spec), BitmapCells({kMip, 42, 0.109, ""}));
-  sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+  synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
   std::mt19937 rng(3);
   const auto found = from_file->Detect(renderer.Render(test::RandomMarkerPose(rng, 0.8, 30)));
   ASSERT_EQ(found.size(), 1u);

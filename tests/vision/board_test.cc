@@ -10,7 +10,7 @@
 
 #include "../calib/calib_test_data.h"
 #include "fpr/common/config.h"
-#include "fpr/sim/calibration_data.h"
+#include "fpr/synth/calibration_data.h"
 #include "fpr/vision/camera_io.h"
 
 namespace fpr::vision {
@@ -55,14 +55,14 @@ TEST(Board, DetectedPointsMatchTheTrueProjectionForEachTarget) {
   const vision::CameraModel camera = Camera();
   for (const char* text : kRenderableBoards) {
     const BoardSpec spec = ParseBoardSpec(text);
-    sim::BoardViewsOptions o;
+    synth::BoardViewsOptions o;
     o.views = 3;
     o.max_tilt_deg = 25;
     o.min_fill = 0.4;  // the whole board in view: ChArUco's edge markers decoded
     o.max_fill = 0.7;
-    const std::vector<sim::BoardView> views = sim::MakeBoardViews(camera, spec, o);
+    const std::vector<synth::BoardView> views = synth::MakeBoardViews(camera, spec, o);
     const BoardDetector detector(spec, camera.width, camera.height);
-    for (const sim::BoardView& v : views) {
+    for (const synth::BoardView& v : views) {
       const BoardObservation obs = detector.Detect(v.image);
       ASSERT_TRUE(obs.found) << text << ": " << obs.reason;
       // ChArUco corners next to an undecoded marker are left out by design.

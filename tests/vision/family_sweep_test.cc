@@ -8,7 +8,7 @@
 
 #include "../support/marker_scenes.h"
 #include "fpr/common/config.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
 #include "fpr/vision/marker_pose.h"
@@ -36,11 +36,11 @@ TEST(FamilySweep, EveryFamilyIsDetectedOnTheSameFramesOrRefusedAtCreation) {
     }
     const int id = (FamilySize(family) - 1) * 2 / 3;  // an id away from 0
     const MarkerSpec spec{family, id, 0.109, ""};
-    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
     int detected = 0, refined = 0, false_tags = 0;
     double sq = 0, worst_rotation_deg = 0, worst_position_m = 0;
     for (std::size_t f = 0; f < poses.size(); ++f) {
-      sim::RenderOptions o;
+      synth::RenderOptions o;
       o.noise_sigma = 3;
       o.seed = f + 1;
       const auto found = detector->Detect(renderer.Render(poses[f], o));

@@ -12,7 +12,7 @@
 
 #include "../support/marker_scenes.h"
 #include "fpr/common/config.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker_pose.h"
 
@@ -43,20 +43,20 @@ struct Case {
   const char* name;
   double distance;
   double tilt_deg;
-  sim::RenderOptions options;
+  synth::RenderOptions options;
   double blur_m = 0.0;  // marker motion during the exposure
 };
 
 CornerStats MeasureCase(const std::string& family, const Case& c, int frames, unsigned seed) {
   const CameraModel cam = Camera();
   MarkerSpec spec{family, 7, 0.109, ""};
-  sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+  synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
   const auto detector = MarkerDetector::Create(family, cam);
   std::mt19937 rng(seed);
   CornerStats s;
   for (int f = 0; f < frames; ++f) {
     const Pose X = RandomPose(rng, c.distance, c.tilt_deg);
-    sim::RenderOptions o = c.options;
+    synth::RenderOptions o = c.options;
     o.seed = seed * 1000 + static_cast<unsigned>(f);
     cv::Mat img;
     if (c.blur_m > 0) {
@@ -105,14 +105,14 @@ CornerStats MeasureCase(const std::string& family, const Case& c, int frames, un
   return s;
 }
 
-sim::RenderOptions Plain() { return {}; }
-sim::RenderOptions Noisy(double sigma) {
-  sim::RenderOptions o;
+synth::RenderOptions Plain() { return {}; }
+synth::RenderOptions Noisy(double sigma) {
+  synth::RenderOptions o;
   o.noise_sigma = sigma;
   return o;
 }
-sim::RenderOptions LowContrast() {
-  sim::RenderOptions o;
+synth::RenderOptions LowContrast() {
+  synth::RenderOptions o;
   o.black_level = 90;
   o.white_level = 140;
   o.noise_sigma = 2;
@@ -144,7 +144,7 @@ TEST(AprilTagDetector, CornersOnRenderedFramesMeetTheirBounds) { CheckEveryCase(
 TEST(ArucoDetector, RegionOfInterestFindsTheMarkerAndKeepsFullImageCoordinates) {
   const CameraModel cam = Camera();
   MarkerSpec spec{"aruco:DICT_6X6_250", 11, 0.109, ""};
-  sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+  synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
   std::mt19937 rng(9);
   const Pose X = RandomPose(rng, 1.0, 20);
   const cv::Mat img = renderer.Render(X);
@@ -170,7 +170,7 @@ TEST(MarkerDetector, TrackingSearchesThePredictionFirstThenTheFullFrame) {
   const CameraModel cam = Camera();
   for (const char* family : {"tag36h11", "aruco:DICT_6X6_250"}) {
     MarkerSpec spec{family, 4, 0.109, ""};
-    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
     std::mt19937 rng(21);
     const Pose X = RandomPose(rng, 1.0, 25);
     const cv::Mat img = renderer.Render(X);
@@ -200,7 +200,7 @@ TEST(ArucoDetector, AprilTagDictionariesReadOfficialTagImagesInMarkerOrder) {
   for (const char* family : {"aruco:DICT_APRILTAG_16h5", "aruco:DICT_APRILTAG_25h9", "aruco:DICT_APRILTAG_36h10",
                              "aruco:DICT_APRILTAG_36h11"}) {
     const MarkerSpec spec{family, 3, 0.109, ""};
-    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
     std::mt19937 rng(31);
     const Pose X = RandomPose(rng, 0.9, 30);
     const auto truth = *renderer.ProjectCorners(X);
@@ -226,7 +226,7 @@ TEST(MarkerDetector, TheDecimatedSearchFindsMarkersFromAboutThirtyPixels) {
   const CameraModel cam = Camera();
   for (const char* family : {"aruco:ARUCO_MIP_36h12", "tag36h11"}) {
     const MarkerSpec spec{family, 1, 0.109, ""};
-    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
     const auto detector = MarkerDetector::Create(family, cam);
     int smallest = 0, smallest_found = 0;
     bool first_pass_complete = true, complete = true;
@@ -235,7 +235,7 @@ TEST(MarkerDetector, TheDecimatedSearchFindsMarkersFromAboutThirtyPixels) {
       int first_pass = 0, found = 0;
       for (int f = 0; f < 10; ++f) {
         const Pose X = RandomPose(rng, spec.size * cam.fx / px, 20);
-        sim::RenderOptions o;
+        synth::RenderOptions o;
         o.noise_sigma = 3;
         o.seed = static_cast<unsigned>(f);
         for (const auto& d : detector->Detect(renderer.Render(X, o))) {

@@ -7,7 +7,7 @@
 #include <numbers>
 #include <random>
 
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker_detector.h"
 
@@ -129,7 +129,7 @@ TEST(MarkerPose, PrototypeLikeSequenceMeetsTheAccuracyTargets) {
   // noise sigma 4, mild blur; detection, refinement and pose as in flight.
   const CameraModel cam = Camera();
   const MarkerSpec spec{"aruco:DICT_6X6_250", 0, 0.109, ""};
-  sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+  synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
   const auto detector = MarkerDetector::Create(spec.family, cam);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(0, 1);
@@ -140,7 +140,7 @@ TEST(MarkerPose, PrototypeLikeSequenceMeetsTheAccuracyTargets) {
     const Pose X = Facing(50 * u(rng), 360 * u(rng), 360 * u(rng), {0.12 * (u(rng) - 0.5), 0.08 * (u(rng) - 0.5), d});
     Pose X_end = X;
     X_end.translation().x() += 0.002;  // about 1 px of motion blur
-    sim::RenderOptions o;
+    synth::RenderOptions o;
     o.noise_sigma = 4;
     o.seed = static_cast<std::uint64_t>(f + 1);
     o.blur_steps = 3;  // 1 px of motion needs few sub-exposures

@@ -12,7 +12,7 @@
 #include <numbers>
 
 #include "../support/marker_scenes.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
 #include "fpr/vision/marker_pose.h"
@@ -75,7 +75,7 @@ TEST_P(Occlusion, AQuarterOfTheMarkerHiddenNeverGivesAnUnflaggedWrongPose) {
   const CameraModel cam = test::ShippedCamera();
   const double s = 0.109, h = s / 2;
   const MarkerSpec spec{family, 5, s, ""};
-  sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), s);
+  synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), s);
   const auto detector = MarkerDetector::Create(family, cam);
   // Occluders of a quarter of the black square's area, in M: a corner square,
   // a band along a side, the centre, a band across, and a triangle over a corner.
@@ -97,7 +97,7 @@ TEST_P(Occlusion, AQuarterOfTheMarkerHiddenNeverGivesAnUnflaggedWrongPose) {
       const Eigen::Rotation2Dd turn(std::numbers::pi / 2 * (f % 4));
       std::vector<Eigen::Vector2d> turned;
       for (const auto& p : polygon) turned.push_back(turn * p);
-      sim::RenderOptions r;
+      synth::RenderOptions r;
       r.noise_sigma = 3;
       r.seed = static_cast<unsigned>(f);
       r.occluder = ProjectPolygon(cam, X, turned);
@@ -124,7 +124,7 @@ TEST(LeavingTheFrame, AMarkerSlidingOutIsLostCleanlyNeverWrongUnflagged) {
   const CameraModel cam = test::ShippedCamera();
   for (const char* family : {"aruco:ARUCO_MIP_36h12", "tag36h11"}) {
     const MarkerSpec spec{family, 2, 0.109, ""};
-    sim::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
+    synth::MarkerRenderer renderer(cam, MakeMarkerBitmap(spec), spec.size);
     const auto detector = MarkerDetector::Create(family, cam);
     Outcome o;
     int fully_visible_detected = 0, fully_visible = 0;
@@ -135,7 +135,7 @@ TEST(LeavingTheFrame, AMarkerSlidingOutIsLostCleanlyNeverWrongUnflagged) {
                     Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()))
                        .toRotationMatrix();
       X.translation() = Eigen::Vector3d(0.40 + 0.006 * f, 0.02, 0.9);
-      sim::RenderOptions r;
+      synth::RenderOptions r;
       r.noise_sigma = 3;
       r.seed = static_cast<unsigned>(f);
       const auto corners = renderer.ProjectCorners(X);

@@ -31,6 +31,13 @@ struct BusConfig {
 class MessageBus : public control::Transport {
  public:
   MessageBus(const BusConfig& config, int drones, std::uint64_t seed);
+  // Its ends point back at it.
+  MessageBus(const MessageBus&) = delete;
+  MessageBus& operator=(const MessageBus&) = delete;
+
+  // Drone `drone`'s end of the bus, as its onboard program sees the network:
+  // it publishes through the bus and is handed only what is addressed to it.
+  control::Transport& endpoint(int drone) { return endpoints_.at(static_cast<std::size_t>(drone)); }
 
   // Drone zeta.drone publishes at t_ns: one delivery per other drone.
   void Publish(TimeNs t_ns, const control::InformationVector& zeta) override;
@@ -41,6 +48,9 @@ class MessageBus : public control::Transport {
                     const std::function<void(int to, const control::OperatorCommand&)>& command) override;
   // Only the information vectors (operator commands due are dropped).
   void DeliverUntil(TimeNs t_ns, const std::function<void(int to, const control::InformationVector&)>& zeta);
+  // Only what is addressed to drone `to`, in time order; the rest waits.
+  void DeliverUntil(TimeNs t_ns, int to, const std::function<void(int to, const control::InformationVector&)>& zeta,
+                    const std::function<void(int to, const control::OperatorCommand&)>& command);
 
   // An everyone blackout at t (s): nothing gets through. The centralized
   // baseline's link to the drones is cut by the same windows.
@@ -58,13 +68,32 @@ class MessageBus : public control::Transport {
     control::InformationVector zeta;
     control::OperatorCommand command;
   };
+  class Endpoint : public control::Transport {
+   public:
+    Endpoint(MessageBus& bus, int drone) : bus_(&bus), drone_(drone) {}
+    void Publish(TimeNs t_ns, const control::InformationVector& zeta) override { bus_->Publish(t_ns, zeta); }
+    void PublishOperator(TimeNs t_ns, const control::OperatorCommand& command) override {
+      bus_->PublishOperator(t_ns, command);
+    }
+    void DeliverUntil(TimeNs t_ns, const std::function<void(int to, const control::InformationVector&)>& zeta,
+                      const std::function<void(int to, const control::OperatorCommand&)>& command) override {
+      bus_->DeliverUntil(t_ns, drone_, zeta, command);
+    }
+
+   private:
+    MessageBus* bus_;
+    int drone_;
+  };
   bool Blacked(double t, int drone) const;
+  void Hand(const Pending& p, const std::function<void(int to, const control::InformationVector&)>& zeta,
+            const std::function<void(int to, const control::OperatorCommand&)>& command);
   // Queues one delivery, or counts it lost.
   void Queue(TimeNs t_ns, Pending p);
   BusConfig config_;
   int drones_;
   std::mt19937_64 rng_;
   std::deque<Pending> pending_;  // sorted by due
+  std::vector<Endpoint> endpoints_;
   long published_ = 0, delivered_ = 0, lost_ = 0;
 };
 

@@ -2,8 +2,9 @@
 // PX4-like autopilot per quadrotor at 250 Hz with its own level frame O_i
 // (a yaw offset and a slow drift, as a real autopilot's heading has), and
 // either the centralized interaction controller at 50 Hz on ground truth or
-// one DroneAgent per quadrotor on its own measurements, zeta and the
-// operator's commands over the simulated network (MessageBus). The agents'
+// one onboard::DroneNode per quadrotor (its estimator and DroneAgent, as the
+// flight program runs them) on its own measurements, zeta and the
+// operator's commands over its end of the simulated network (MessageBus). The agents'
 // relative pose is the truth with the paper's appendix noise, or comes from
 // their own cameras: each renders the marker under the simulated platform
 // (exposure blur, sensor noise), delivered after its latency to the onboard
@@ -23,11 +24,12 @@
 #include "fpr/control/drone_agent.h"
 #include "fpr/io/extrinsics.h"
 #include "fpr/model/robot_model.h"
+#include "fpr/onboard/drone_node.h"
 #include "fpr/onboard/relative_pose_estimator.h"
 #include "fpr/sim/flight_world.h"
-#include "fpr/sim/marker_renderer.h"
 #include "fpr/sim/message_bus.h"
 #include "fpr/sim/px4_vehicle.h"
+#include "fpr/synth/marker_renderer.h"
 
 namespace fpr::sim {
 
@@ -60,8 +62,8 @@ enum class EstimationMode {
 };
 
 // The quadrotors' cameras (paper section 5: Raspberry Pi V2 cameras at 20 Hz).
-// The marker (family, id, size, X_PM) is the robot file's (MarkerSpecOf).
-// The mount is FlightExtrinsics' (the camera 5 cm ahead of and above B,
+// The marker (family, id, size, X_PM) is the robot file's (synth::MarkerSpecOf).
+// The mount is synth::FlightExtrinsics' (the camera 5 cm ahead of and above B,
 // aimed at the marker at the nominal configuration); the estimators use it
 // as their calibration.
 struct CameraSimConfig {
@@ -69,10 +71,10 @@ struct CameraSimConfig {
   double rate_hz = 20.0;
   double exposure_s = 0.008;
   double latency_s = 0.05;  // from mid-exposure to the estimator
-  RenderOptions render = InLoopRenderOptions();
+  synth::RenderOptions render = InLoopRenderOptions();
   // Noise 4 grey levels, OpenCV's noise generator, blur poses by image
   // motion (0.5 px), 4x4 samples on edge pixels (edges placed to 0.03 px).
-  static RenderOptions InLoopRenderOptions();
+  static synth::RenderOptions InLoopRenderOptions();
 };
 
 // Faults injected on the drones' side (network faults are in BusConfig).
@@ -166,17 +168,21 @@ class Simulation {
   const model::RobotModel& model() const { return model_; }
   const control::CentralizedController& controller() const { return controller_; }
   long autopilot_saturations() const;
-  const std::vector<control::DroneAgent>& agents() const { return agents_; }
+  // Decentralized, after Reset: drone i's onboard program.
+  const std::vector<onboard::DroneNode>& nodes() const { return nodes_; }
+  const control::DroneAgent& agent(int i) const { return nodes_.at(static_cast<std::size_t>(i)).agent(); }
   const MessageBus& bus() const { return bus_; }
   const CameraCounters& camera_counters(int i) const { return cameras_[static_cast<std::size_t>(i)].counters; }
+  // Vision, after Reset.
   const onboard::RelativePoseEstimator& estimator(int i) const {
-    return *cameras_[static_cast<std::size_t>(i)].estimator;
+    return nodes_.at(static_cast<std::size_t>(i)).estimator();
   }
   double time() const { return world_.time(); }
 
  private:
   double YawOffset(int i, double t) const;
-  void ResetCameras();
+  // Fresh onboard programs; with vision each filter starts on a still frame.
+  void ResetNodes();
   // Vision mode, one autopilot step: gyro to the estimators, frames exposed and delivered.
   void StepCameras(TimeNs t_ns);
   Pose PlatformPose();                                 // X_WP now (reads the world into q_, nu_)
@@ -193,12 +199,11 @@ class Simulation {
   std::vector<Eigen::Vector3d> gyro_bias_;
   std::vector<QuadrotorSample> quads_;  // this autopilot step's truth and readings
   control::ControlReference reference_, reference_H_;
-  std::vector<control::DroneAgent> agents_;
   MessageBus bus_;
+  std::vector<onboard::DroneNode> nodes_;
   // Vision mode.
   struct Camera {
     io::Extrinsics mount;
-    std::unique_ptr<onboard::RelativePoseEstimator> estimator;
     std::vector<Pose> X_CM_history;  // the last poses, newest first, one per autopilot step
     TimeNs next_exposure_end_ns = 0;
     long frame_index = 0;
@@ -213,7 +218,7 @@ class Simulation {
     Pose X_PB_truth;  // at mid-exposure
   };
   vision::MarkerSpec marker_;
-  std::unique_ptr<MarkerRenderer> renderer_;
+  std::unique_ptr<synth::MarkerRenderer> renderer_;
   std::vector<Camera> cameras_;
   std::vector<PendingFrame> frames_in_flight_;
   control::OperatorCommand operator_command_;

@@ -53,7 +53,7 @@ BoardSpec ParseBoardSpec(const std::string& text);
 std::vector<Eigen::Vector3d> BoardPoints(const BoardSpec& spec);
 
 // The printed pattern as a module bitmap the synthetic camera renders
-// (sim::MarkerRenderer), and where it lies: M is the bitmap's centre with x
+// (synth::MarkerRenderer), and where it lies: M is the bitmap's centre with x
 // right, y up, z out of the print (the renderer's frame). ChArUco's bitmap is
 // OpenCV's own drawing of the board (1 pixel per module), so its layout is
 // OpenCV's by construction. Circles are not rendered (throws ConfigError).

@@ -12,11 +12,11 @@
 #include "fpr/common/pose.h"
 #include "fpr/common/time.h"
 #include "fpr/io/extrinsics.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/camera_model.h"
 #include "fpr/vision/marker.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 struct MarkerSequenceOptions {
   vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
@@ -75,4 +75,4 @@ class MarkerSequence {
 int WriteMarkerSequence(const vision::CameraModel& camera, const MarkerSequenceOptions& options,
                         const std::string& dir);
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth

@@ -24,7 +24,7 @@
 #include "fpr/vision/camera_model.h"
 #include "fpr/vision/marker.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 // True when all four corners exist and lie on the image (CameraModel::Contains).
 bool AllCornersInView(const std::optional<std::array<Eigen::Vector2d, 4>>& corners, const vision::CameraModel& camera);
@@ -103,4 +103,4 @@ class MarkerRenderer {
   double max_ray_norm_ = 0;                   // beyond the image's widest ray, with a margin
 };
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth

@@ -7,7 +7,7 @@
 // distortion). An edge offset of e px changes the area by about e times the
 // perimeter, and a half-pixel convention error shifts the centroid by 0.5 px,
 // so these checks resolve corner placement far below the 0.05 px bound.
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 
 #include <gtest/gtest.h>
 
@@ -16,7 +16,7 @@
 
 #include "fpr/vision/camera_io.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 namespace {
 
 vision::CameraModel Camera() {
@@ -252,4 +252,4 @@ TEST(MarkerRenderer, AdaptiveBlurFollowsTheImageMotion) {
 }
 
 }  // namespace
-}  // namespace fpr::sim
+}  // namespace fpr::synth

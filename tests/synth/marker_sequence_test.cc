@@ -1,7 +1,7 @@
 // Synthetic marker sequences: the motion stays inside its stated bounds, and a
 // written dataset gives back the rendered frames and, through eq. 14, the
 // exact X_CM of every frame.
-#include "fpr/sim/marker_sequence.h"
+#include "fpr/synth/marker_sequence.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include "../support/marker_scenes.h"
 #include "fpr/io/sequence.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 namespace {
 
 TEST(MarkerSequence, MotionStaysWithinItsBounds) {
@@ -61,4 +61,4 @@ TEST(MarkerSequence, WrittenDatasetGivesBackFramesAndTheExactPose) {
 }
 
 }  // namespace
-}  // namespace fpr::sim
+}  // namespace fpr::synth

@@ -1,11 +1,11 @@
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <stdexcept>
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 bool AllCornersInView(const std::optional<std::array<Eigen::Vector2d, 4>>& corners, const vision::CameraModel& camera) {
   if (!corners) return false;
@@ -308,4 +308,4 @@ cv::Mat MarkerRenderer::Render(const Pose& X_CM_start, const Pose& X_CM_end, con
   return ApplySensor(radiance, options);
 }
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth

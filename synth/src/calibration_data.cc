@@ -1,4 +1,4 @@
-#include "fpr/sim/calibration_data.h"
+#include "fpr/synth/calibration_data.h"
 
 #include <cmath>
 #include <filesystem>
@@ -9,9 +9,9 @@
 #include "fpr/common/config.h"
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_model.h"
-#include "fpr/sim/flight_sequence.h"
+#include "fpr/synth/flight_sequence.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 namespace {
 
@@ -202,4 +202,4 @@ HandEyeSynthData WriteHandEyeDataset(const std::string& dir, const model::RobotD
   return d;
 }
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth

@@ -1,4 +1,4 @@
-#include "fpr/sim/marker_sequence.h"
+#include "fpr/synth/marker_sequence.h"
 
 #include <cmath>
 #include <numbers>
@@ -6,7 +6,7 @@
 
 #include "fpr/io/sequence.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 namespace {
 constexpr double kPi = std::numbers::pi;
@@ -97,4 +97,4 @@ int WriteMarkerSequence(const vision::CameraModel& camera, const MarkerSequenceO
   return in_view;
 }
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth

@@ -1,4 +1,4 @@
-#include "fpr/sim/flight_sequence.h"
+#include "fpr/synth/flight_sequence.h"
 
 #include <cmath>
 #include <numbers>
@@ -8,7 +8,7 @@
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_model.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 namespace {
 
@@ -245,4 +245,4 @@ FlightSequenceSummary WriteFlightSequence(const vision::CameraModel& camera, con
   return sum;
 }
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth

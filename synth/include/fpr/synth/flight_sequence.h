@@ -22,11 +22,11 @@
 
 #include "fpr/io/extrinsics.h"
 #include "fpr/model/robot_description.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/camera_model.h"
 #include "fpr/vision/marker.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 struct FlightSequenceOptions {
   std::optional<vision::MarkerSpec> marker;  // the robot file's unless set
@@ -88,4 +88,4 @@ struct FlightSequenceSummary {
 FlightSequenceSummary WriteFlightSequence(const vision::CameraModel& camera, const std::string& robot_file,
                                           const FlightSequenceOptions& options, const std::string& dir);
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth

@@ -11,12 +11,12 @@
 #include "fpr/common/pose.h"
 #include "fpr/io/extrinsics.h"
 #include "fpr/model/robot_description.h"
-#include "fpr/sim/marker_renderer.h"
+#include "fpr/synth/marker_renderer.h"
 #include "fpr/vision/board.h"
 #include "fpr/vision/camera_model.h"
 #include "fpr/vision/marker.h"
 
-namespace fpr::sim {
+namespace fpr::synth {
 
 struct BoardViewsOptions {
   int views = 20;
@@ -105,4 +105,4 @@ HandEyeSynthData WriteHandEyeDataset(const std::string& dir, const model::RobotD
                                      const vision::CameraModel& camera, const HandEyeSynthOptions& options,
                                      const std::string& robot_file = "");
 
-}  // namespace fpr::sim
+}  // namespace fpr::synth
