@@ -44,7 +44,6 @@ namespace {
 
 using namespace fpr;
 namespace fs = std::filesystem;
-constexpr double kDeg = std::numbers::pi / 180;
 
 // A progress bar on stderr when it is a terminal, else one line at the end.
 class Progress {

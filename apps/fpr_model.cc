@@ -18,9 +18,8 @@
 
 namespace {
 
+using fpr::kDeg;
 using fpr::model::RobotModel;
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // "a,b,c" -> numbers; the message names the option and the bad element.
 Eigen::VectorXd ParseList(const std::string& option, const std::string& text, int expected, const std::string& layout) {
@@ -88,15 +87,15 @@ void PrintSummary(const RobotModel& model, const Summary& s) {
               d.platform_mass, d.num_legs(), d.leg_mass);
   for (double m : d.quadrotor_mass) std::printf(" %.4f", m);
   std::printf(")\n");
-  std::printf("  leg-angle limits      [%.1f, %.1f] deg\n", d.leg_angle_min * kRadToDeg, d.leg_angle_max * kRadToDeg);
+  std::printf("  leg-angle limits      [%.1f, %.1f] deg\n", d.leg_angle_min / kDeg, d.leg_angle_max / kDeg);
   std::printf("  nominal configuration platform level at the origin, legs at");
-  for (double a : d.nominal_leg_angles) std::printf(" %.1f", a * kRadToDeg);
+  for (double a : d.nominal_leg_angles) std::printf(" %.1f", a / kDeg);
   std::printf(" deg\n");
   bool all_ok = true;
   for (int i = 0; i < d.num_legs(); ++i) {
     const bool in = s.nominal_in_limits[static_cast<std::size_t>(i)];
     all_ok = all_ok && in;
-    std::printf("    leg %d  %.1f deg  %s\n", i + 1, d.nominal_leg_angles[static_cast<std::size_t>(i)] * kRadToDeg,
+    std::printf("    leg %d  %.1f deg  %s\n", i + 1, d.nominal_leg_angles[static_cast<std::size_t>(i)] / kDeg,
                 in ? "inside the limits" : "OUTSIDE the limits");
   }
   std::printf("  hover thrust at nominal (limits [%.2f, %.2f] N per quadrotor):\n", d.thrust_min, d.thrust_max);
@@ -104,7 +103,7 @@ void PrintSummary(const RobotModel& model, const Summary& s) {
     const double f = s.hover.magnitude(i);
     const bool in = f >= d.thrust_min && f <= d.thrust_max;
     all_ok = all_ok && in;
-    std::printf("    quadrotor %d  %.3f N  tilted %.2f deg from vertical  %s\n", i + 1, f, s.hover.tilt(i) * kRadToDeg,
+    std::printf("    quadrotor %d  %.3f N  tilted %.2f deg from vertical  %s\n", i + 1, f, s.hover.tilt(i) / kDeg,
                 in ? "inside the limits" : "OUTSIDE the limits");
   }
   std::printf("  singularity margin at nominal: smallest singular value of J = %.5f (threshold %.5f): %s\n",

@@ -23,15 +23,14 @@
 #include "fpr/estimation/relative_pose_filter.h"
 #include "fpr/io/csv.h"
 #include "fpr/io/image_source.h"
+#include "fpr/io/metrics_json.h"
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/onboard/relative_pose_estimator.h"
-#include "pose_rmse.h"
 
 namespace {
 
 using namespace fpr;
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, estimation::RelativePoseFilterConfig c,
                                                       bool& use_leg_joint) {
@@ -61,9 +60,9 @@ estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, e
   num("measurement_position_sigma", c.measurement_position_sigma, Range::NonNegative());
   num("measurement_rotation_sigma", c.measurement_rotation_sigma, Range::NonNegative());
   num("outlier_position_m", c.outlier_position_m, Range::Positive());
-  double deg = c.outlier_rotation_rad * kRadToDeg;
+  double deg = c.outlier_rotation_rad / kDeg;
   num("outlier_rotation_deg", deg, Range::Open(0, 180));
-  c.outlier_rotation_rad = deg / kRadToDeg;
+  c.outlier_rotation_rad = deg * kDeg;
   num("gate_chi2", c.gate_chi2, Range::Positive());
   num("max_measurement_age_s", c.max_measurement_age_s, Range::Positive());
   num("lost_after_s", c.lost_after_s, Range::Positive());
@@ -144,10 +143,10 @@ int main(int argc, char** argv) {
     const auto& frames = data.frames();
     std::size_t next_imu = 0, next_frame = 0;
     TimeNs next_out = (imu.front().t_ns / out_step + 1) * out_step;
-    apps::PoseRmse raw_rmse, filtered_rmse;
+    estimation::PoseRmse raw_rmse, filtered_rmse;
     // The filter right after each accepted frame, and that frame's raw
     // vision, at the frame's exposure: the filter against its own input.
-    apps::PoseRmse posterior_rmse, raw_at_posterior_rmse;
+    estimation::PoseRmse posterior_rmse, raw_at_posterior_rmse;
     std::vector<TimeNs> lag_t;  // tracking outputs with a truth, for the lag
     std::vector<Eigen::Vector3d> lag_p;
     double leg_sq = 0;
@@ -179,9 +178,9 @@ int main(int argc, char** argv) {
         const std::size_t k = next_imu > 0 ? next_imu - 1 : 0;
         const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy.x(), imu[k].rpy.y(), e.X_PB.linear());
         if (has) {
-          if (joint) leg = io::CsvWriter::Num(leg_angle * kRadToDeg);
-          roll = io::CsvWriter::Num(rp.x() * kRadToDeg);
-          pitch = io::CsvWriter::Num(rp.y() * kRadToDeg);
+          if (joint) leg = io::CsvWriter::Num(leg_angle / kDeg);
+          roll = io::CsvWriter::Num(rp.x() / kDeg);
+          pitch = io::CsvWriter::Num(rp.y() / kDeg);
           vx = io::CsvWriter::Num(e.v_PB_P.x());
           vy = io::CsvWriter::Num(e.v_PB_P.y());
           vz = io::CsvWriter::Num(e.v_PB_P.z());
@@ -190,7 +189,7 @@ int main(int argc, char** argv) {
         csv.Row(row);
         if (e.status == estimation::FilterStatus::kTracking) {
           if (const auto truth = data.GroundTruthAt(next_out)) {
-            filtered_rmse.Add(apps::AxisErrors(e.X_PB, *truth));
+            filtered_rmse.Add(estimation::AxisErrors(e.X_PB, *truth));
             lag_t.push_back(next_out);
             lag_p.push_back(e.X_PB.translation());
             if (joint) {
@@ -219,10 +218,10 @@ int main(int argc, char** argv) {
       if (r.measured) {
         last_raw = {f.t_ns, r.measured->X_PB};
         if (const auto truth = data.GroundTruthAt(f.t_ns)) {
-          raw_rmse.Add(apps::AxisErrors(r.measured->X_PB, *truth));
+          raw_rmse.Add(estimation::AxisErrors(r.measured->X_PB, *truth));
           if (r.outcome == estimation::MeasurementOutcome::kAccepted) {
-            posterior_rmse.Add(apps::AxisErrors(estimator.filter().last_posterior().X_PB, *truth));
-            raw_at_posterior_rmse.Add(apps::AxisErrors(r.measured->X_PB, *truth));
+            posterior_rmse.Add(estimation::AxisErrors(estimator.filter().last_posterior().X_PB, *truth));
+            raw_at_posterior_rmse.Add(estimation::AxisErrors(r.measured->X_PB, *truth));
           }
         }
       }
@@ -245,11 +244,11 @@ int main(int argc, char** argv) {
         {"reacquisitions", c.reacquisitions},
         {"lost_seconds", lost_outputs * 0.02},
         {"outputs", outputs}};
-    if (raw_rmse.n > 0) metrics["raw"] = raw_rmse.Json();
-    if (filtered_rmse.n > 0) metrics["filtered"] = filtered_rmse.Json();
+    if (raw_rmse.n > 0) metrics["raw"] = io::PoseRmseJson(raw_rmse.Value(), raw_rmse.n);
+    if (filtered_rmse.n > 0) metrics["filtered"] = io::PoseRmseJson(filtered_rmse.Value(), filtered_rmse.n);
     if (posterior_rmse.n > 0) {
-      metrics["filtered_at_exposures"] = posterior_rmse.Json();
-      metrics["raw_at_accepted_exposures"] = raw_at_posterior_rmse.Json();
+      metrics["filtered_at_exposures"] = io::PoseRmseJson(posterior_rmse.Value(), posterior_rmse.n);
+      metrics["raw_at_accepted_exposures"] = io::PoseRmseJson(raw_at_posterior_rmse.Value(), raw_at_posterior_rmse.n);
     }
     // The lag: the shift of the truth that best matches the filter's outputs
     // (outputs whose shifted truth lies outside the ground truth left out).
@@ -268,9 +267,9 @@ int main(int argc, char** argv) {
           shift_t, shift_p, [&](TimeNs t) -> Eigen::Vector3d { return data.GroundTruthAt(t)->translation(); },
           kMaxShiftS);
     }
-    const double leg_rmse_deg = std::sqrt(leg_sq / std::max(1, leg_n)) * kRadToDeg;
+    const double leg_rmse_deg = std::sqrt(leg_sq / std::max(1, leg_n)) / kDeg;
     if (leg_n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse_deg;
-    const Eigen::Vector2d platform_rmse_deg = (platform_sq / std::max(1, platform_n)).cwiseSqrt() * kRadToDeg;
+    const Eigen::Vector2d platform_rmse_deg = (platform_sq / std::max(1, platform_n)).cwiseSqrt() / kDeg;
     if (platform_n > 0) {
       metrics["platform_roll_rmse_deg"] = platform_rmse_deg.x();
       metrics["platform_pitch_rmse_deg"] = platform_rmse_deg.y();
@@ -289,14 +288,14 @@ int main(int argc, char** argv) {
       std::printf("RMSE of X_PB (cf. the paper's Table 2)   raw vision   filtered\n");
       const char* names[] = {"x (cm)", "y (cm)", "z (cm)", "roll (deg)", "pitch (deg)", "yaw (deg)"};
       for (int k = 0; k < 6; ++k) {
-        const double s = k < 3 ? 100.0 : kRadToDeg;
+        const double s = k < 3 ? 100.0 : 1 / kDeg;
         std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * r(k), s * fl(k));
       }
       if (posterior_rmse.n > 0) {
         const auto a = raw_at_posterior_rmse.Value(), b = posterior_rmse.Value();
         std::printf("at the accepted exposures (the filter right after each frame):\n");
         for (int k = 0; k < 6; ++k) {
-          const double s = k < 3 ? 100.0 : kRadToDeg;
+          const double s = k < 3 ? 100.0 : 1 / kDeg;
           std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * a(k), s * b(k));
         }
       }

@@ -76,6 +76,7 @@ fpr_add_test(synth_marker_sequence_test SOURCES synth/marker_sequence_test.cc
 fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(estimation_relative_pose_filter_test SOURCES estimation/relative_pose_filter_test.cc DEPS fpr::estimation)
+fpr_add_test(estimation_consistency_test SOURCES estimation/consistency_test.cc DEPS fpr::estimation)
 fpr_add_test(estimation_reconstruction_test SOURCES estimation/reconstruction_test.cc DEPS fpr::estimation fpr_test_support)
 fpr_add_test(apps_fpr_replay_cli_test SOURCES apps/fpr_replay_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_replay_cli_test fpr-replay fpr-synth-sequence)
@@ -128,3 +129,4 @@ set_source_files_properties(calib/visp_calibration.cc PROPERTIES COMPILE_OPTIONS
 fpr_add_test(apps_fpr_calibrate_cli_test SOURCES apps/fpr_calibrate_cli_test.cc
   DEPS fpr_test_support fpr::io fpr::vision opencv_imgcodecs opencv_imgproc opencv_videoio LABELS prebuilt-ceres)
 add_dependencies(apps_fpr_calibrate_cli_test fpr-calibrate)
+fpr_add_test(sim_scenario_run_test SOURCES sim/scenario_run_test.cc DEPS fpr::sim fpr_test_support)

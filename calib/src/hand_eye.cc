@@ -290,7 +290,6 @@ MotionDiagnostics AnalyzeHandEyeMotions(std::span<const Pose> X_BP, const HandEy
     d.problems.push_back("no views");
     return d;
   }
-  constexpr double kDeg = 3.14159265358979323846 / 180;
   // The mean rotation (Karcher: a few fixed-point steps), then the spread
   // of the rotation vectors about it, as left perturbations (in B).
   std::vector<Eigen::Quaterniond> q;
@@ -372,7 +371,6 @@ MotionDiagnostics AnalyzeHandEyeMotions(std::span<const Pose> X_BP, const HandEy
 }
 
 std::vector<std::string> HandEyeAdvice(const HandEyeResult& r, double target_position_m, double target_rotation_deg) {
-  constexpr double kDeg = 3.14159265358979323846 / 180;
   std::vector<std::string> out;
   const std::pair<const char*, const Matrix6d*> items[] = {{"X_BC", &r.refined.covariance_BC},
                                                            {"X_PM", &r.refined.covariance_PM}};

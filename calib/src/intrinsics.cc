@@ -13,8 +13,6 @@ namespace fpr::calib {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180;
-
 double Median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());

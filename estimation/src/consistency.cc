@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 namespace fpr::estimation {
 
@@ -75,6 +76,14 @@ double BestTimeShift(const std::vector<TimeNs>& t, const std::vector<Eigen::Vect
     }
   }
   return best_tau;
+}
+
+Eigen::Matrix<double, 6, 1> AxisErrors(const Pose& estimate, const Pose& truth) {
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = estimate.translation() - truth.translation();
+  const Eigen::Vector3d a = RollPitchYawFromRotation(estimate.linear()), b = RollPitchYawFromRotation(truth.linear());
+  for (int k = 0; k < 3; ++k) e(3 + k) = std::remainder(a(k) - b(k), 2 * std::numbers::pi);
+  return e;
 }
 
 }  // namespace fpr::estimation

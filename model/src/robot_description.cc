@@ -9,8 +9,6 @@ namespace fpr::model {
 
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
-
 // A physically valid inertia: symmetric, positive definite, and its principal
 // moments satisfy the triangle inequality (MuJoCo rejects anything else, and so
 // does nature).
@@ -108,11 +106,11 @@ RobotDescription ParseRobotDescription(const ConfigNode& root) {
   const ConfigNode limits = root.Child("leg_angle_limits_deg");
   const std::vector<double> lim = limits.AsDoubleList(Range::Open(0.0, 180.0), 2);
   if (!(lim[0] < lim[1])) limits.Fail("expected [min, max] with min < max");
-  d.leg_angle_min = lim[0] * kDegToRad;
-  d.leg_angle_max = lim[1] * kDegToRad;
+  d.leg_angle_min = lim[0] * kDeg;
+  d.leg_angle_max = lim[1] * kDeg;
 
   for (double a : ParsePerLeg(root.Child("nominal_leg_angles_deg"), n, Range::Open(0.0, 180.0))) {
-    d.nominal_leg_angles.push_back(a * kDegToRad);
+    d.nominal_leg_angles.push_back(a * kDeg);
   }
 
   d.singularity_margin =

@@ -6,8 +6,6 @@
 namespace fpr::sim {
 
 namespace {
-
-constexpr double kDeg = M_PI / 180.0;
 // How far past the robot file's leg limits `beyond_leg_limits: true` may go.
 constexpr double kBeyondLegLimitsDeg = 15.0;
 

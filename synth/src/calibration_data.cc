@@ -15,8 +15,6 @@ namespace fpr::synth {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180;
-
 Eigen::Vector3d Gauss3(std::mt19937_64& rng, double sigma) {
   std::normal_distribution<double> n(0, sigma);
   return {n(rng), n(rng), n(rng)};

@@ -13,7 +13,6 @@ namespace fpr::synth {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
 // The truth of one flight, as smooth functions of time.
 class FlightTruth {

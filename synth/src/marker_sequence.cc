@@ -10,7 +10,6 @@ namespace fpr::synth {
 
 namespace {
 constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 
 // Two sinusoids of incommensurate frequencies, in [-1, 1].
 double Wave(double t, double f, double phase_a, double phase_b) {

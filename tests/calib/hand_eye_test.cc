@@ -27,8 +27,6 @@
 
 namespace fpr::calib {
 namespace {
-
-constexpr double kDeg = std::numbers::pi / 180;
 constexpr double kSize = 0.109;
 
 struct Data {

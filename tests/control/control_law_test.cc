@@ -15,8 +15,6 @@
 namespace fpr::control {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
 TEST(PoseError, IsDesiredMinusCurrentOnEveryCoordinate) {
   const model::RobotModel model(model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml")));
   std::mt19937 rng(2);

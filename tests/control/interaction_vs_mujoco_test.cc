@@ -19,8 +19,6 @@
 namespace fpr::control {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
 // MuJoCo's robot with ideal thrust forces: f_i at the quadrotor bodies, and
 // an external wrench: a force and moment on the platform (moment given in P)
 // and torques on the leg hinges.

@@ -14,8 +14,6 @@
 namespace fpr::estimation {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180;
-
 double Uniform(std::mt19937& rng, double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); }
 
 Eigen::Matrix3d FlightAttitude(std::mt19937& rng, double max_tilt_deg) {

@@ -18,7 +18,6 @@ namespace fpr::estimation {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180;
 
 Pose RandomPose(std::mt19937& rng, double scale) {
   std::normal_distribution<double> n(0, 1);

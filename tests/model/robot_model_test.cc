@@ -11,8 +11,6 @@
 namespace fpr::model {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
 RobotModel Prototype() { return RobotModel(LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"))); }
 RobotModel FourLeg() { return RobotModel(LoadRobotDescription(test::SourcePath("data/robots/square-4leg.yaml"))); }
 

@@ -16,8 +16,6 @@
 namespace fpr::onboard {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180;
-
 // The marker facing the camera (its z against the optical axis), tilted by
 // tilt_deg about the camera's x axis, at p.
 Pose Facing(double tilt_deg, const Eigen::Vector3d& p) {

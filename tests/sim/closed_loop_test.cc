@@ -15,8 +15,6 @@
 namespace fpr::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
 // The thrust model (PX4's THR_MDL_FAC) is the robot file's for the autopilots,
 // the centralized controller and the agents; a controller configured with
 // another curve is refused, not flown.

@@ -14,8 +14,6 @@
 namespace fpr::sim {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
-
 model::RobotDescription Prototype() {
   return model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
 }

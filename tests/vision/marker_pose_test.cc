@@ -14,8 +14,6 @@
 namespace fpr::vision {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
-
 CameraModel Camera() { return LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml"); }
 
 Pose Facing(double tilt_deg, double axis_deg, double spin_deg, const Eigen::Vector3d& p) {

@@ -8,8 +8,13 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <numbers>
 
 namespace fpr {
+
+// One degree in radians, the one conversion of the code base: files and
+// reports speak degrees (x_deg * kDeg), the code radians (x_rad / kDeg).
+inline constexpr double kDeg = std::numbers::pi / 180;
 
 // A rigid transform. Eigen's Isometry keeps the bottom row implicit and has a
 // rigid inverse, which is all a pose needs.

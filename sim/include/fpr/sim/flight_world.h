@@ -95,6 +95,8 @@ class FlightWorld {
   // An external wrench on the platform (force and moment in W, at P) held
   // until changed.
   void SetPlatformWrench(const Eigen::Vector3d& force_W, const Eigen::Vector3d& moment_W);
+  const Eigen::Vector3d& platform_force_W() const { return platform_force_; }
+  const Eigen::Vector3d& platform_moment_W() const { return platform_moment_; }
   // External torques about the legs' hinges (n), held until changed.
   void SetLegTorques(const Eigen::VectorXd& torques);
 
