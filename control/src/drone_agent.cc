@@ -104,12 +104,20 @@ void DroneAgent::Receive(const InformationVector& zeta) {
 }
 
 ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref_in) {
-  const std::size_t self = static_cast<std::size_t>(drone_);
   mode_ = AgentMode{};
+  UpdateModes(t_ns, m);
+  const ControlReference& ref = LimitedReference(ref_in);
+  Reconstruct(m, ref);
+  const ControlStatus status = ObserveAndControl(t_ns, ref);
+  if (status != ControlStatus::kOk) return status;
+  CommandAndShare(t_ns, m);
+  return status;
+}
+
+void DroneAgent::UpdateModes(TimeNs t_ns, const DroneMeasurement& m) {
   // Camera loss (the filter reports the marker lost): its prediction is
   // used as it comes (the gyro's rotation, the leg-circle velocity model's
   // position); the failsafe after camera_hold_s.
-  const Pose& X_PB = m.X_PB;
   if (m.relative_pose_tracking) {
     lost_ = false;
   } else {
@@ -137,13 +145,16 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
       failsafe_ = true;
     }
   }
+  failsafe_ = failsafe_ || own_failsafe_;
+  mode_.failsafe = failsafe_;
+  if (failsafe_) ++failsafe_steps_;
+}
+
+const ControlReference& DroneAgent::LimitedReference(const ControlReference& ref_in) {
   // The failsafe, latched until the flight ends (a landing, as an
   // autopilot's failsafe is): level, legs back to nominal (where the marker
   // is in view), straight down, no force.
-  failsafe_ = failsafe_ || own_failsafe_;
-  mode_.failsafe = failsafe_;
   if (failsafe_) {
-    ++failsafe_steps_;
     failsafe_ref_.q_d.head<3>() = ref_in.q_d.head<3>();
     failsafe_ref_.q_d.segment<4>(3) << 1, 0, 0, 0;
     failsafe_ref_.q_d.tail(n_) = nominal_legs_;
@@ -152,37 +163,41 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
     failsafe_ref_.nudot_d.setZero();
     failsafe_ref_.tau_e_d.setZero();
   }
-  const ControlReference* ref_ptr = failsafe_ ? &failsafe_ref_ : &ref_in;
+  const ControlReference* ref = failsafe_ ? &failsafe_ref_ : &ref_in;
   // The robot file's leg-angle limits hold whatever the reference asks.
   const model::RobotDescription& robot = model_.description();
   for (int j = 0; j < n_; ++j) {
-    const double theta_d = ref_ptr->q_d(7 + j);
+    const double theta_d = ref->q_d(7 + j);
     if (theta_d >= robot.leg_angle_min && theta_d <= robot.leg_angle_max) continue;
     if (!mode_.legs_limited) {
-      limited_ = *ref_ptr;  // sized at construction: the copy does not allocate
-      ref_ptr = &limited_;
+      limited_ = *ref;  // sized at construction: the copy does not allocate
+      ref = &limited_;
       mode_.legs_limited = true;
       ++leg_limited_steps_;
     }
     limited_.q_d(7 + j) = std::clamp(theta_d, robot.leg_angle_min, robot.leg_angle_max);
     limited_.nu_d(6 + j) = limited_.nudot_d(6 + j) = 0;
   }
-  const ControlReference& ref = *ref_ptr;
+  return *ref;
+}
 
+void DroneAgent::Reconstruct(const DroneMeasurement& m, const ControlReference& ref) {
   // Own reconstruction (eq. 22-26).
-  const model::JointDescription& joint = model_.description().joints[self];
-  const double theta_i = estimation::LegAngle(joint, X_PB.translation());
+  const Pose& X_PB = m.X_PB;
+  const model::JointDescription& joint = model_.description().joints[static_cast<std::size_t>(drone_)];
+  own_.theta = estimation::LegAngle(joint, X_PB.translation());
   const Eigen::Vector2d rp = estimation::PlatformRollPitch(m.rpy_O.x(), m.rpy_O.y(), X_PB.linear());
-  const Pose X_HB = estimation::BodyInPlatformFlatFrame(rp, X_PB);
-  const Eigen::Vector3d v_i_H = estimation::VelocityInPlatformFlatFrame(X_HB, m.v_WB_B);
+  own_.X_HB = estimation::BodyInPlatformFlatFrame(rp, X_PB);
+  own_.v_H = estimation::VelocityInPlatformFlatFrame(own_.X_HB, m.v_WB_B);
   const Eigen::Matrix3d R_HP = estimation::FlatFromPlatform(rp);
-  const Eigen::Quaterniond q_HP(R_HP), q_HB_i(X_HB.linear());
+  const Eigen::Quaterniond q_HP(R_HP);
+  own_.q_HB = Eigen::Quaterniond(own_.X_HB.linear());
 
   // The robot's configuration in H: the platform at H's origin with H's yaw
   // (position and yaw are what no drone observes), the legs from the peers.
   for (int j = 0; j < n_; ++j) {
     const std::size_t k = static_cast<std::size_t>(j);
-    theta_(j) = j == drone_ ? theta_i : fresh_[k] ? peers_[k].theta : ref.q_d(7 + j);
+    theta_(j) = j == drone_ ? own_.theta : fresh_[k] ? peers_[k].theta : ref.q_d(7 + j);
   }
   q_.head<3>().setZero();
   q_.segment<4>(3) << q_HP.w(), q_HP.x(), q_HP.y(), q_HP.z();
@@ -193,7 +208,7 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
   for (int j = 0; j < n_; ++j) {
     const std::size_t k = static_cast<std::size_t>(j);
     if (j == drone_) {
-      v_H_.segment<3>(3 * j) = v_i_H;
+      v_H_.segment<3>(3 * j) = own_.v_H;
     } else if (fresh_[k]) {
       v_H_.segment<3>(3 * j) = peers_[k].v_WB_H;
     } else {
@@ -207,13 +222,15 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
     ++singular_steps_;
   }
   model_.ComputeDynamics(q_, nu_, ws_);
+}
 
+ControlStatus DroneAgent::ObserveAndControl(TimeNs t_ns, const ControlReference& ref) {
   // The actuation since the last step: commanded thrusts along the actual
   // thrust axes (section 4.2); a silent peer's is what this law asked of it.
   for (int j = 0; j < n_; ++j) {
     const std::size_t k = static_cast<std::size_t>(j);
     if (j == drone_) {
-      f_applied_.segment<3>(3 * j) = own_thrust_ * (q_HB_i * Eigen::Vector3d::UnitZ());
+      f_applied_.segment<3>(3 * j) = own_thrust_ * (own_.q_HB * Eigen::Vector3d::UnitZ());
     } else if (fresh_[k]) {
       f_applied_.segment<3>(3 * j) = peers_[k].thrust_n * (peers_[k].q_HB * Eigen::Vector3d::UnitZ());
     } else {
@@ -221,36 +238,43 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
     }
   }
   model::RobotModel::ActuationWrench(ws_.J, f_applied_, tau_);
-  const Eigen::VectorXd& est = observer_.Update(t_ns, nu_, ws_, tau_);
+  const Eigen::VectorXd& est = observer_.Update(t_ns, nu_, ws_, tau_);  // eq. 9
   const ControlStatus status = law_.Compute(q_, nu_, ws_, ref.q_d, ref.nu_d, ref.nudot_d,
-                                            config_.use_wrench_estimate ? est : zero_, ref.tau_e_d);
-  if (status != ControlStatus::kOk) return status;
-  f_last_ = law_.thrust_forces();
+                                            config_.use_wrench_estimate ? est : zero_, ref.tau_e_d);  // eq. 10-12
+  if (status == ControlStatus::kOk) f_last_ = law_.thrust_forces();
+  return status;
+}
 
-  // Own command: eq. 29 in H, facing the platform's centre (H's origin), then eq. 30.
-  const double yaw_d = FacingYaw(X_HB.translation(), Eigen::Vector3d::Zero());
+void DroneAgent::CommandAndShare(TimeNs t_ns, const DroneMeasurement& m) {
   // Touchdown in the failsafe (a land detector, as an autopilot has): the
-  // ground pushes the robot up while it is told to descend. Then level at
-  // minimum thrust: the robot rests on its quadrotors.
+  // ground pushes the robot up while it is told to descend, for land_time_s
+  // of flight time (not a count of steps: the same at any control rate).
+  // Then level at minimum thrust: the robot rests on its quadrotors.
   if (failsafe_ && !landed_) {
-    touchdown_steps_ = est(2) > config_.land_force_n ? touchdown_steps_ + 1 : 0;
-    if (touchdown_steps_ >= 15) landed_ = true;  // 0.3 s at 50 Hz
+    if (observer_.estimate()(2) > config_.land_force_n) {
+      if (!touching_) touching_since_ns_ = t_ns;
+      touching_ = true;
+      landed_ = SecondsFromNs(t_ns - touching_since_ns_) >= config_.land_time_s - 1e-9;
+    } else {
+      touching_ = false;
+    }
   }
   mode_.landed = landed_;
   if (landed_) f_last_.segment<3>(3 * drone_) = Eigen::Vector3d(0, 0, config_.limits.min_thrust_n);
+  // Own command: eq. 29 in H, facing the platform's centre (H's origin), then eq. 30.
+  const double yaw_d = FacingYaw(own_.X_HB.translation(), Eigen::Vector3d::Zero());
   const AttitudeThrust a = AttitudeThrustFromForce(f_last_.segment<3>(3 * drone_), yaw_d, config_.limits);
   if (a.saturated() && !landed_) ++saturations_;  // landed, minimum thrust is the command
-  command_ = OnboardCommand(a, m.rpy_O.z(), RollPitchYawFromRotation(X_HB.linear()).z(), curve_);
+  command_ = OnboardCommand(a, m.rpy_O.z(), RollPitchYawFromRotation(own_.X_HB.linear()).z(), curve_);
   own_thrust_ = a.thrust_n;
 
   // Eq. 28.
   zeta_.t_ns = t_ns;
-  zeta_.theta = theta_i;
-  zeta_.v_WB_H = v_i_H;
-  zeta_.q_HB = q_HB_i;
+  zeta_.theta = own_.theta;
+  zeta_.v_WB_H = own_.v_H;
+  zeta_.q_HB = own_.q_HB;
   zeta_.thrust_n = own_thrust_;
   zeta_.failsafe = own_failsafe_;
-  return status;
 }
 
 }  // namespace fpr::control

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "fpr/control/centralized_controller.h"
@@ -124,6 +125,43 @@ TEST(DroneAgent, AStaleOperatorCommandIsHeldWithZeroVelocity) {
   a.ReceiveOperator(wrong);
   a.Step(late + kStep, f.m);
   EXPECT_TRUE(a.mode().operator_stale);
+}
+
+// Touchdown is held force for land_time_s of flight time, not a count of
+// steps: at 50 and 200 Hz the agent lands at the same time. In the failsafe
+// with peers reporting 1 N of thrust, the observer sees the ground carrying
+// the robot (its upward force estimate rises past land_force_n).
+TEST(DroneAgent, TouchdownIsHeldForceOverTimeAtAnyControlRate) {
+  Fixture f;
+  const auto land_time = [&](TimeNs step) {
+    DroneAgentConfig config;
+    DroneAgent a(f.model, 0, config);
+    double crossed = -1;
+    for (TimeNs t = 0; t < 3'000'000'000; t += step) {
+      for (int j : {1, 2}) {
+        InformationVector z;
+        z.drone = j;
+        z.t_ns = t;
+        z.theta = f.model.description().nominal_leg_angles[static_cast<std::size_t>(j)];
+        z.thrust_n = 1;
+        z.failsafe = true;
+        a.Receive(z);
+      }
+      a.Step(t, f.m, f.flat);
+      EXPECT_TRUE(a.mode().failsafe);
+      if (crossed < 0 && a.wrench_estimate()(2) > config.land_force_n) crossed = SecondsFromNs(t);
+      if (a.mode().landed) {
+        std::printf("control period %.0f ms: force above %.1f N from %.3f s, landed at %.3f s\n",
+                    1e3 * SecondsFromNs(step), config.land_force_n, crossed, SecondsFromNs(t));
+        EXPECT_GE(SecondsFromNs(t) - crossed, config.land_time_s - 1e-9);
+        return SecondsFromNs(t);
+      }
+    }
+    ADD_FAILURE() << "never landed at a period of " << step << " ns";
+    return -1.0;
+  };
+  const double at_50 = land_time(kStep), at_200 = land_time(kStep / 4);
+  EXPECT_NEAR(at_50, at_200, 0.03);  // within a 50 Hz step and the observer's discretization
 }
 
 // The decentralized law is the centralized one computed on board (paper

@@ -61,9 +61,11 @@ struct DroneAgentConfig {
   // (where the marker is in view), down at failsafe_descent_m_s.
   double camera_hold_s = 1.0;
   double failsafe_descent_m_s = 0.3;
-  // Touchdown: the observer's upward force on the platform (in H) above this
-  // for 0.3 s while descending in the failsafe; then minimum thrust, level.
+  // Touchdown: the observer's upward force on the platform (in H) above
+  // land_force_n for land_time_s while descending in the failsafe; then
+  // minimum thrust, level.
   double land_force_n = 2.0;
+  double land_time_s = 0.3;
   // Operator commands older than this (or none yet): the last reference is
   // held with zero velocity, so that a lost link does not keep the robot moving.
   double operator_timeout_s = 0.5;
@@ -129,6 +131,13 @@ class DroneAgent {
   int drone() const { return drone_; }
 
  private:
+  // The parts of a step, in order.
+  void UpdateModes(TimeNs t_ns, const DroneMeasurement& m);                   // camera loss, peers, failsafe
+  const ControlReference& LimitedReference(const ControlReference& ref);      // failsafe, leg limits
+  void Reconstruct(const DroneMeasurement& m, const ControlReference& ref);   // q, nu in H (eq. 22-26, 6)
+  ControlStatus ObserveAndControl(TimeNs t_ns, const ControlReference& ref);  // eq. 9-12
+  void CommandAndShare(TimeNs t_ns, const DroneMeasurement& m);               // touchdown, eq. 29-30, 28
+
   const model::RobotModel& model_;
   int drone_, n_;
   DroneAgentConfig config_;
@@ -149,7 +158,15 @@ class DroneAgent {
   Eigen::VectorXd nominal_legs_;
   TimeNs lost_since_ns_ = 0;
   bool lost_ = false, own_failsafe_ = false, failsafe_ = false, landed_ = false;
-  int touchdown_steps_ = 0;
+  bool touching_ = false;
+  TimeNs touching_since_ns_ = 0;
+  // This drone's own reconstruction at the step (eq. 22-26).
+  struct Own {
+    double theta = 0;
+    Pose X_HB = Pose::Identity();
+    Eigen::Vector3d v_H = Eigen::Vector3d::Zero();
+    Eigen::Quaterniond q_HB = Eigen::Quaterniond::Identity();
+  } own_;
   OperatorCommand operator_;
   bool has_operator_ = false;
   ControlReference held_, failsafe_ref_, limited_;
