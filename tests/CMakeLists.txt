@@ -49,6 +49,8 @@ add_test(NAME scripts_fpr_plot_run_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT
 find_package(OpenCV 4 REQUIRED COMPONENTS core calib3d)
 fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision ${OpenCV_LIBS})
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+fpr_add_test(vision_opencv_convert_test SOURCES vision/opencv_convert_test.cc DEPS fpr::vision ${OpenCV_LIBS})
+target_include_directories(vision_opencv_convert_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision fpr_test_support)
 fpr_add_test(synth_marker_renderer_test SOURCES synth/marker_renderer_test.cc DEPS fpr::synth)
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc

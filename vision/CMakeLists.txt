@@ -29,7 +29,7 @@ set(FPR_ARUCO_MIP_36H12_YAML "${_mip_yaml}" PARENT_SCOPE)
 install(FILES "${_mip_yaml}" DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr/dictionaries)
 
 fpr_add_library(vision
-  SOURCES src/camera_model.cc src/camera_io.cc src/visp_camera_xml.cc src/marker.cc src/corner_refinement.cc
+  SOURCES src/camera_model.cc src/opencv_convert.cc src/camera_io.cc src/visp_camera_xml.cc src/marker.cc src/corner_refinement.cc
           src/marker_detector.cc src/marker_pose.cc src/marker_tracker.cc src/visp_apriltag.cc src/board.cc "${_mip_cc}"
   # cv::Mat is the image type of the public API.
   PUBLIC_DEPS fpr::common Eigen3::Eigen opencv_core

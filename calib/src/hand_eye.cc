@@ -13,9 +13,9 @@
 #include <stdexcept>
 #include <string>
 
-#include "fpr/calib/opencv_pose.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_pose.h"
+#include "fpr/vision/opencv_convert.h"
 
 namespace fpr::calib {
 
@@ -63,13 +63,9 @@ struct PointCost {
     const Eigen::Matrix<T, 3, 1> p_C = R_BC.conjugate() * (p_B - t_BC);
     if (!(p_C.z() > T(1e-6))) return false;  // behind the camera: the step is refused
     const T x = p_C.x() / p_C.z(), y = p_C.y() / p_C.z();
-    const auto& d = camera_.distortion;  // k1, k2, p1, p2, k3
-    const T r2 = x * x + y * y;
-    const T radial = T(1) + d[0] * r2 + d[1] * r2 * r2 + d[4] * r2 * r2 * r2;
-    const T xd = x * radial + T(2 * d[2]) * x * y + d[3] * (r2 + T(2) * x * x);
-    const T yd = y * radial + d[2] * (r2 + T(2) * y * y) + T(2 * d[3]) * x * y;
-    residual[0] = (camera_.fx * xd + camera_.cx - uv_.x()) / sigma_;
-    residual[1] = (camera_.fy * yd + camera_.cy - uv_.y()) / sigma_;
+    const Eigen::Matrix<T, 2, 1> xd = vision::PlumbBobDistort(camera_.distortion, x, y);
+    residual[0] = (camera_.fx * xd.x() + camera_.cx - uv_.x()) / sigma_;
+    residual[1] = (camera_.fy * xd.y() + camera_.cy - uv_.y()) / sigma_;
     return true;
   }
 
@@ -425,7 +421,7 @@ vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, do
 namespace {
 
 cv::Mat ToCvT(const Pose& X, bool rotation) {
-  return rotation ? ToCv(Eigen::Matrix3d(X.linear())) : ToCv(Eigen::Vector3d(X.translation()));
+  return rotation ? vision::ToCv(Eigen::Matrix3d(X.linear())) : vision::ToCv(Eigen::Vector3d(X.translation()));
 }
 
 // Shah's closed form on the views' target poses, the motions checked first.
@@ -450,8 +446,8 @@ HandEyeResult SolveFromPoses(const vision::CameraModel& camera, std::span<const 
   }
   cv::Mat R_TP, t_TP, R_CB, t_CB;
   cv::calibrateRobotWorldHandEye(R_CT, t_CT, R_BP, t_BP, R_TP, t_TP, R_CB, t_CB, cv::CALIB_ROBOT_WORLD_HAND_EYE_SHAH);
-  result.closed_form.X_PM = Inverse(PoseFromCv(R_TP, t_TP));
-  result.closed_form.X_BC = Inverse(PoseFromCv(R_CB, t_CB));
+  result.closed_form.X_PM = Inverse(vision::PoseFromCv(R_TP, t_TP));
+  result.closed_form.X_BC = Inverse(vision::PoseFromCv(R_CB, t_CB));
   result.closed_form.reprojection_rms_px =
       ReprojectionRms(camera, views, used, result.closed_form.X_BC, result.closed_form.X_PM);
   Refine(camera, views, used, options, nullptr, result);
@@ -486,29 +482,14 @@ HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_
 
 HandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::span<const TargetView> views,
                                      const HandEyeOptions& options) {
-  const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
-  const std::vector<double> dist(camera.distortion.begin(), camera.distortion.end());
   std::vector<std::size_t> used;
   std::vector<Pose> X_CT;
   for (std::size_t k = 0; k < views.size(); ++k) {
-    const TargetView& v = views[k];
-    if (v.points_T.size() < 4 || v.points_T.size() != v.pixels.size()) continue;
-    std::vector<cv::Point3d> obj;
-    std::vector<cv::Point2d> img;
-    for (std::size_t j = 0; j < v.points_T.size(); ++j) {
-      obj.emplace_back(v.points_T[j].x(), v.points_T[j].y(), v.points_T[j].z());
-      img.emplace_back(v.pixels[j].x(), v.pixels[j].y());
-    }
-    cv::Mat rvec, tvec;
-    if (!cv::solvePnP(obj, img, K, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE)) continue;
-    cv::solvePnPRefineLM(obj, img, K, dist, rvec, tvec);
-    std::vector<cv::Point2d> back;
-    cv::projectPoints(obj, rvec, tvec, K, dist, back);
-    double sq = 0;
-    for (std::size_t j = 0; j < back.size(); ++j) sq += (back[j] - img[j]).dot(back[j] - img[j]);
-    if (std::sqrt(sq / static_cast<double>(back.size())) > 2.0) continue;
+    const std::optional<vision::TargetPose> pose =
+        vision::SolvePlanarTargetPose(camera, views[k].points_T, views[k].pixels);
+    if (!pose || pose->rms_px > 2.0) continue;
     used.push_back(k);
-    X_CT.push_back(PoseFromCv(rvec, tvec));
+    X_CT.push_back(pose->X_CT);
   }
   RequireViews(used.size(), views.size(), "target");
   return SolveFromPoses(camera, views, used, X_CT, options);

@@ -7,7 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
 
-#include "fpr/calib/opencv_pose.h"
+#include "fpr/vision/opencv_convert.h"
 
 namespace fpr::calib {
 
@@ -127,11 +127,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   vision::CameraModel& cam = result.camera;
   cam.width = width;
   cam.height = height;
-  cam.fx = K.at<double>(0, 0);
-  cam.fy = K.at<double>(1, 1);
-  cam.cx = K.at<double>(0, 2);
-  cam.cy = K.at<double>(1, 2);
-  for (int i = 0; i < 5; ++i) cam.distortion[static_cast<std::size_t>(i)] = dist.at<double>(i);
+  vision::SetIntrinsicsFromCv(K, dist, cam);
   // OpenCV's order: fx, fy, cx, cy, k1, k2, p1, p2, k3, ...
   for (int i = 0; i < 9; ++i) result.std_dev[static_cast<std::size_t>(i)] = std_intr.at<double>(i);
   result.used_views = static_cast<int>(used.size());
@@ -141,7 +137,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   for (std::size_t i = 0; i < used.size(); ++i) {
     ViewReport& r = result.views[used[i]];
     r.rms_px = per_view.at<double>(static_cast<int>(i));
-    r.X_CG = PoseFromCv(rvecs[i], tvecs[i]);
+    r.X_CG = vision::PoseFromCv(rvecs[i], tvecs[i]);
     Eigen::Vector3d n = r.X_CG.linear().col(2);
     if (n.z() < 0) n = -n;
     r.tilt_deg = Eigen::Vector2d(std::atan2(n.y(), n.z()), std::atan2(n.x(), n.z())) / kDeg;
@@ -200,25 +196,11 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
 double BoardViewResidualRms(const vision::CameraModel& camera, const BoardSpec& board, const BoardObservation& view) {
   if (view.ids.size() < 4) throw std::invalid_argument("a board view needs at least 4 points for its pose");
   const std::vector<Eigen::Vector3d> object = BoardPoints(board);
-  std::vector<cv::Point3d> obj;
-  std::vector<cv::Point2d> img;
-  for (std::size_t i = 0; i < view.ids.size(); ++i) {
-    const Eigen::Vector3d& P = object.at(static_cast<std::size_t>(view.ids[i]));
-    obj.emplace_back(P.x(), P.y(), P.z());
-    img.emplace_back(view.pixels[i].x(), view.pixels[i].y());
-  }
-  const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
-  const std::vector<double> dist(camera.distortion.begin(), camera.distortion.end());
-  cv::Mat rvec, tvec;
-  cv::solvePnP(obj, img, K, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE);
-  std::vector<cv::Point2d> back;
-  cv::projectPoints(obj, rvec, tvec, K, dist, back);
-  double sq = 0;
-  for (std::size_t i = 0; i < back.size(); ++i) {
-    const cv::Point2d d = back[i] - img[i];
-    sq += d.dot(d);
-  }
-  return std::sqrt(sq / static_cast<double>(back.size()));
+  std::vector<Eigen::Vector3d> points;
+  for (int id : view.ids) points.push_back(object.at(static_cast<std::size_t>(id)));
+  const std::optional<vision::TargetPose> pose = vision::SolvePlanarTargetPose(camera, points, view.pixels);
+  if (!pose) throw std::invalid_argument("no pose for this board view");
+  return pose->rms_px;
 }
 
 }  // namespace fpr::calib

@@ -41,6 +41,11 @@ void ParseController(const ConfigNode& c, control::CentralizedControllerConfig& 
   if (c.Has("max_tilt_deg")) out.limits.max_tilt_rad = c.GetDouble("max_tilt_deg", Range::Open(0, 90)) * kDeg;
 }
 
+// A file named in the scenario: absolute, or relative to the scenario's folder.
+std::string Beside(const std::string& scenario, const std::filesystem::path& file) {
+  return (file.is_absolute() ? file : std::filesystem::path(scenario).parent_path() / file).lexically_normal();
+}
+
 std::pair<double, double> Interval(const ConfigNode& e, double duration) {
   const double from = e.GetDouble("from_s", Range::NonNegative());
   const double to = e.GetDouble("to_s", Range::NonNegative());
@@ -105,56 +110,22 @@ void LoadFaults(const std::string& path, int drones, double duration, Simulation
   ParseFaults(root, drones, duration, sim);
 }
 
-Scenario LoadScenario(const std::string& path) {
-  const ConfigNode root = ConfigNode::LoadFile(path);
-  root.ExpectOnlyKeys({"format",
-                       "name",
-                       "description",
-                       "robot",
-                       "duration_s",
-                       "metrics_from_s",
-                       "start",
-                       "teleop",
-                       "teleop_cutoff_hz",
-                       "disturbances",
-                       "controller",
-                       "simulator",
-                       "boards",
-                       "tool",
-                       "load",
-                       "contact_metrics",
-                       "sensors",
-                       "wind",
-                       "operator",
-                       "controller_mode",
-                       "estimation",
-                       "faults",
-                       "success",
-                       "beyond_leg_limits",
-                       "target"});
-  const std::string format = root.GetString("format");
-  if (format != kScenarioFormat) {
-    root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kScenarioFormat + ")");
-  }
-  Scenario s;
-  s.source = path;
-  s.name = root.GetString("name");
-  if (root.Has("description")) s.description = root.GetString("description");
-  const std::filesystem::path robot = root.GetString("robot");
-  s.robot_file = (robot.is_absolute() ? robot : std::filesystem::path(path).parent_path() / robot).lexically_normal();
-  if (!std::filesystem::exists(s.robot_file)) root.Child("robot").Fail("no such file: " + s.robot_file);
-  s.robot = model::LoadRobotDescription(s.robot_file);
-  const int n = s.robot.num_legs();
-  s.duration_s = root.GetDouble("duration_s", Range::Positive());
-  if (root.Has("metrics_from_s")) s.metrics_from_s = root.GetDouble("metrics_from_s", Range::NonNegative());
+namespace {
+
+// start: the platform's position and yaw, the actual start's offset.
+void ParseStart(const ConfigNode& root, Scenario& s) {
   if (const auto st = root.OptionalChild("start")) {
     st->ExpectOnlyKeys({"position", "yaw_deg", "offset"});
     if (st->Has("position")) s.start_position = st->GetVector3("position");
     if (st->Has("yaw_deg")) s.start_yaw = st->GetDouble("yaw_deg", Range::Closed(-180, 180)) * kDeg;
     if (st->Has("offset")) s.start_offset = st->GetVector3("offset", Range::Closed(-1, 1));
   }
-  const bool beyond = root.Has("beyond_leg_limits") && root.Child("beyond_leg_limits").AsBool();
-  if (root.Has("teleop_cutoff_hz")) s.teleop_cutoff_hz = root.GetDouble("teleop_cutoff_hz", Range::Open(0, 10));
+}
+
+// teleop: the operator's input segments (eq. 27); legs within the robot
+// file's limits, or beyond them by kBeyondLegLimitsDeg.
+void ParseTeleop(const ConfigNode& root, Scenario& s, bool beyond) {
+  const int n = s.robot.num_legs();
   if (const auto t = root.OptionalChild("teleop")) {
     for (std::size_t k = 0; k < t->Size(); ++k) {
       const ConfigNode e = t->At(k);
@@ -180,13 +151,10 @@ Scenario LoadScenario(const std::string& path) {
       s.teleop.push_back(seg);
     }
   }
-  if (beyond) {
-    // The operator filter and the agents hold the robot's leg limits at run
-    // time; a scenario that goes past them on purpose widens them by its
-    // margin, as a robot file that claimed them would.
-    s.robot.leg_angle_min -= kBeyondLegLimitsDeg * kDeg;
-    s.robot.leg_angle_max += kBeyondLegLimitsDeg * kDeg;
-  }
+}
+
+// The world: disturbances, boards, tool, load and the contact window.
+void ParseWorld(const ConfigNode& root, Scenario& s) {
   if (const auto d = root.OptionalChild("disturbances")) {
     for (std::size_t k = 0; k < d->Size(); ++k) {
       const ConfigNode e = d->At(k);
@@ -233,6 +201,10 @@ Scenario LoadScenario(const std::string& path) {
     if (c->Has("force_n")) s.contact_force_n = c->GetDouble("force_n", Range::Positive());
     std::tie(s.contact_from_s, s.contact_to_s) = Interval(*c, s.duration_s);
   }
+}
+
+// sensors, wind, the simulated operator.
+void ParseSensorsWindOperator(const ConfigNode& root, Scenario& s) {
   if (const auto sn = root.OptionalChild("sensors")) {
     sn->ExpectOnlyKeys(
         {"gyro_noise_rad_s", "gyro_bias_rad_s", "gyro_bias_walk", "attitude_noise_deg", "velocity_noise_m_s"});
@@ -263,11 +235,10 @@ Scenario LoadScenario(const std::string& path) {
     if (o->Has("max_speed")) op.max_speed = o->GetDouble("max_speed", Range::Positive());
     s.op = op;
   }
-  if (root.Has("controller_mode")) {
-    s.sim.mode = root.Child("controller_mode").AsEnum({"centralized", "decentralized"}) == "centralized"
-                     ? ControllerMode::kCentralized
-                     : ControllerMode::kDecentralized;
-  }
+}
+
+// estimation: what the agents measure, the cameras.
+void ParseEstimation(const ConfigNode& root, const std::string& path, Scenario& s) {
   if (const auto e = root.OptionalChild("estimation")) {
     e->ExpectOnlyKeys({"mode", "camera", "marker_size", "camera_rate_hz", "exposure_s", "latency_s", "noise_sigma"});
     if (e->Has("mode")) {
@@ -275,8 +246,7 @@ Scenario LoadScenario(const std::string& path) {
                                                                                         : EstimationMode::kNoisyTruth;
     }
     if (e->Has("camera")) {
-      const std::filesystem::path cam = e->GetString("camera");
-      s.camera_file = (cam.is_absolute() ? cam : std::filesystem::path(path).parent_path() / cam).lexically_normal();
+      s.camera_file = Beside(path, e->GetString("camera"));
       if (!std::filesystem::exists(s.camera_file)) e->Child("camera").Fail("no such file: " + s.camera_file);
     }
     CameraSimConfig& c = s.sim.cameras;
@@ -288,6 +258,82 @@ Scenario LoadScenario(const std::string& path) {
     if (e->Has("latency_s")) c.latency_s = e->GetDouble("latency_s", Range::Closed(0, 0.25));
     if (e->Has("noise_sigma")) c.render.noise_sigma = e->GetDouble("noise_sigma", Range::Closed(0, 50));
   }
+}
+
+// simulator: rates, physics step, heading drift.
+void ParseSimulator(const ConfigNode& root, Scenario& s) {
+  if (const auto m = root.OptionalChild("simulator")) {
+    m->ExpectOnlyKeys({"timestep_s", "yaw_drift_deg_s", "autopilot_rate_hz", "control_rate_hz"});
+    if (m->Has("autopilot_rate_hz"))
+      s.sim.autopilot_rate_hz = m->GetDouble("autopilot_rate_hz", Range::Closed(50, 1000));
+    if (m->Has("control_rate_hz")) s.sim.control_rate_hz = m->GetDouble("control_rate_hz", Range::Closed(10, 250));
+    if (m->Has("timestep_s")) s.sim.world.timestep = m->GetDouble("timestep_s", Range::Closed(1e-4, 4e-3));
+    if (m->Has("yaw_drift_deg_s")) s.sim.yaw_drift_rad_s = m->GetDouble("yaw_drift_deg_s", Range::Closed(-5, 5)) * kDeg;
+  }
+}
+
+}  // namespace
+
+Scenario LoadScenario(const std::string& path) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  root.ExpectOnlyKeys({"format",
+                       "name",
+                       "description",
+                       "robot",
+                       "duration_s",
+                       "metrics_from_s",
+                       "start",
+                       "teleop",
+                       "teleop_cutoff_hz",
+                       "disturbances",
+                       "controller",
+                       "simulator",
+                       "boards",
+                       "tool",
+                       "load",
+                       "contact_metrics",
+                       "sensors",
+                       "wind",
+                       "operator",
+                       "controller_mode",
+                       "estimation",
+                       "faults",
+                       "success",
+                       "beyond_leg_limits",
+                       "target"});
+  const std::string format = root.GetString("format");
+  if (format != kScenarioFormat) {
+    root.Child("format").Fail("unsupported format '" + format + "' (this build reads " + kScenarioFormat + ")");
+  }
+  Scenario s;
+  s.source = path;
+  s.name = root.GetString("name");
+  if (root.Has("description")) s.description = root.GetString("description");
+  s.robot_file = Beside(path, root.GetString("robot"));
+  if (!std::filesystem::exists(s.robot_file)) root.Child("robot").Fail("no such file: " + s.robot_file);
+  s.robot = model::LoadRobotDescription(s.robot_file);
+  const int n = s.robot.num_legs();
+  s.duration_s = root.GetDouble("duration_s", Range::Positive());
+  if (root.Has("metrics_from_s")) s.metrics_from_s = root.GetDouble("metrics_from_s", Range::NonNegative());
+  ParseStart(root, s);
+  const bool beyond = root.Has("beyond_leg_limits") && root.Child("beyond_leg_limits").AsBool();
+  if (root.Has("teleop_cutoff_hz")) s.teleop_cutoff_hz = root.GetDouble("teleop_cutoff_hz", Range::Open(0, 10));
+  ParseTeleop(root, s, beyond);
+  if (beyond) {
+    // The operator filter and the agents hold the robot's leg limits at run
+    // time; a scenario that goes past them on purpose widens them by its
+    // margin, as a robot file that claimed them would.
+    s.robot.leg_angle_min -= kBeyondLegLimitsDeg * kDeg;
+    s.robot.leg_angle_max += kBeyondLegLimitsDeg * kDeg;
+  }
+  ParseWorld(root, s);
+  ParseSensorsWindOperator(root, s);
+  if (root.Has("controller_mode")) {
+    s.sim.mode = root.Child("controller_mode").AsEnum({"centralized", "decentralized"}) == "centralized"
+                     ? ControllerMode::kCentralized
+                     : ControllerMode::kDecentralized;
+  }
+  ParseEstimation(root, path, s);
   if (const auto f = root.OptionalChild("faults")) ParseFaults(*f, n, s.duration_s, s.sim);
   if (root.Has("target")) s.target = root.GetVector3("target");
   if (const auto sc = root.OptionalChild("success")) {
@@ -297,14 +343,7 @@ Scenario LoadScenario(const std::string& path) {
   }
   s.sim.controller = ControllerConfigFor(s.robot);
   if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
-  if (const auto m = root.OptionalChild("simulator")) {
-    m->ExpectOnlyKeys({"timestep_s", "yaw_drift_deg_s", "autopilot_rate_hz", "control_rate_hz"});
-    if (m->Has("autopilot_rate_hz"))
-      s.sim.autopilot_rate_hz = m->GetDouble("autopilot_rate_hz", Range::Closed(50, 1000));
-    if (m->Has("control_rate_hz")) s.sim.control_rate_hz = m->GetDouble("control_rate_hz", Range::Closed(10, 250));
-    if (m->Has("timestep_s")) s.sim.world.timestep = m->GetDouble("timestep_s", Range::Closed(1e-4, 4e-3));
-    if (m->Has("yaw_drift_deg_s")) s.sim.yaw_drift_rad_s = m->GetDouble("yaw_drift_deg_s", Range::Closed(-5, 5)) * kDeg;
-  }
+  ParseSimulator(root, s);
   return s;
 }
 

@@ -224,6 +224,107 @@ void Simulation::Reset(const Eigen::VectorXd& q0) {
   ResetNodes();
 }
 
+void Simulation::ReadSensors(double t, double dt_ap, bool control_step) {
+  const SensorConfig& sc = config_.sensors;
+  const int n = model_.num_legs();
+  // The quadrotors' sensors: gyro and attitude estimate (in O_i) at the
+  // autopilot rate, body velocity at the control rate.
+  for (int i = 0; i < n; ++i) {
+    QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
+    qs.truth = world_.Quadrotor(i);
+    Eigen::Vector3d& bias = gyro_bias_[static_cast<std::size_t>(i)];
+    bias += Noise3(sc.gyro_bias_walk * std::sqrt(dt_ap));
+    qs.gyro = qs.truth.w_WB_B + bias + Noise3(sc.gyro_noise_rad_s);
+    const Eigen::Quaterniond q_OW(Eigen::AngleAxisd(YawOffset(i, t), Eigen::Vector3d::UnitZ()));
+    qs.q_OB = q_OW * Eigen::Quaterniond(qs.truth.X_WB.linear()) * QuaternionExp(Noise3(sc.attitude_noise_rad));
+    if (control_step) qs.v_B = qs.truth.X_WB.linear().transpose() * qs.truth.v_WB_W + Noise3(sc.velocity_noise_m_s);
+  }
+}
+
+void Simulation::CentralizedStep(double t, TimeNs t_ns) {
+  const int n = model_.num_legs();
+  for (int i = 0; i < n; ++i) {
+    const QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
+    control::QuadrotorMeasurement& m = measurements_[static_cast<std::size_t>(i)];
+    m.q_WB = Eigen::Quaterniond(qs.truth.X_WB.linear());
+    m.yaw_O = std::remainder(RollPitchYawFromRotation(qs.truth.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
+  }
+  controller_.Step(t_ns, q_, nu_, measurements_, reference_);
+  // The commands reach the autopilots unless the link is cut; then
+  // each holds the last setpoint it received.
+  if (!bus_.CutOff(t)) central_commands_ = controller_.commands();
+}
+
+void Simulation::DecentralizedStep(TimeNs t_ns) {
+  const int n = model_.num_legs();
+  // Each drone on its own onboard program: the operator's command and
+  // the peers' zeta that have arrived (all received before any steps,
+  // so that none sees a zeta published at this same instant), its
+  // relative pose (noisy truth, or its filter's), its autopilot's
+  // attitude and its body velocity; it publishes its zeta.
+  control::FlatReferenceFromWorld(reference_, reference_H_);
+  operator_command_.t_ns = t_ns;
+  operator_command_.reference = reference_H_;
+  bus_.PublishOperator(t_ns, operator_command_);
+  for (onboard::DroneNode& node : nodes_) node.Receive(t_ns);
+  const Pose X_WP = PoseFromPositionQuaternion(q_.head<3>(), model::PlatformQuaternion(q_));
+  const NoisyTruthConfig& nt = config_.noisy_truth;
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    QuadrotorSample& qs = quads_[k];
+    onboard::DroneNode& node = nodes_[k];
+    qs.X_PB = Compose(Inverse(X_WP), qs.truth.X_WB);
+    const onboard::AutopilotState autopilot{RollPitchYawFromRotation(qs.q_OB.toRotationMatrix()), qs.v_B};
+    const control::DroneMeasurement* used = nullptr;
+    if (cameras_.empty()) {
+      control::DroneMeasurement dm;
+      dm.X_PB = qs.X_PB;
+      dm.X_PB.translation() += Noise3(nt.position_sigma_m);
+      dm.X_PB.linear() = dm.X_PB.linear() * QuaternionExp(Noise3(nt.rotation_sigma_rad)).toRotationMatrix();
+      dm.rpy_O = autopilot.rpy_O;
+      dm.v_WB_B = autopilot.v_WB_B;
+      used = &node.Step(t_ns, dm);
+    } else {
+      Camera& c = cameras_[k];
+      qs.has_raw = c.has_raw;
+      qs.X_PB_raw = c.X_PB_raw;
+      qs.X_PB_raw_truth = c.X_PB_raw_truth;
+      c.has_raw = false;
+      used = &node.Step(t_ns, autopilot);
+    }
+    qs.X_PB_estimate = used->X_PB;
+    qs.tracking = used->relative_pose_tracking;
+    qs.mode = node.agent().mode();
+  }
+}
+
+void Simulation::FillSample(double t) {
+  const int n = model_.num_legs();
+  sample_.t = t;
+  sample_.q = q_;
+  sample_.nu = nu_;
+  sample_.q_d = reference_.q_d;
+  sample_.nu_d = reference_.nu_d;
+  const bool central = config_.mode == ControllerMode::kCentralized;
+  sample_.tau_e_hat = central ? controller_.wrench_estimate() : agent(0).wrench_estimate();
+  sample_.thrust_forces = central ? controller_.thrust_forces() : agent(0).thrust_forces();
+  sample_.thrust_n.resize(n);
+  long saturations = controller_.saturation_count() + autopilot_saturations();
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    sample_.thrust_n(i) = central ? controller_.attitude_thrusts()[k].thrust_n : agent(i).zeta().thrust_n;
+    if (!central) saturations += agent(i).saturation_count();
+  }
+  sample_.saturations = saturations;
+  sample_.board_force_W = world_.BoardForceOnRobot();
+  sample_.load_attached = world_.load_attached();
+  sample_.quads = quads_;
+}
+
+Eigen::Vector3d Simulation::Noise3(double sigma) {
+  return Eigen::Vector3d(sigma * gauss_(rng_), sigma * gauss_(rng_), sigma * gauss_(rng_));
+}
+
 void Simulation::Run(double seconds, const ReferenceFn& reference,
                      const std::function<void(const SimulationSample&)>& record) {
   const int n = model_.num_legs();
@@ -233,27 +334,12 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
       std::max(1, static_cast<int>(std::lround(config_.autopilot_rate_hz / config_.control_rate_hz)));
   const double t_end = world_.time() + seconds - 1e-9;
   int ap_step = 0;
-  std::normal_distribution<double> gauss(0, 1);
-  const auto noise3 = [&](double sigma) {
-    return Eigen::Vector3d(sigma * gauss(rng_), sigma * gauss(rng_), sigma * gauss(rng_));
-  };
-  const SensorConfig& sc = config_.sensors;
+  gauss_.reset();  // each run from the generator's state alone (reproducible in pieces)
   quads_.resize(static_cast<std::size_t>(n));
   while (world_.time() < t_end) {
     const double t = world_.time();
     const bool control_step = ap_step % ap_per_control == 0;
-    // The quadrotors' sensors: gyro and attitude estimate (in O_i) at the
-    // autopilot rate, body velocity at the control rate.
-    for (int i = 0; i < n; ++i) {
-      QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
-      qs.truth = world_.Quadrotor(i);
-      Eigen::Vector3d& bias = gyro_bias_[static_cast<std::size_t>(i)];
-      bias += noise3(sc.gyro_bias_walk * std::sqrt(dt_ap));
-      qs.gyro = qs.truth.w_WB_B + bias + noise3(sc.gyro_noise_rad_s);
-      const Eigen::Quaterniond q_OW(Eigen::AngleAxisd(YawOffset(i, t), Eigen::Vector3d::UnitZ()));
-      qs.q_OB = q_OW * Eigen::Quaterniond(qs.truth.X_WB.linear()) * QuaternionExp(noise3(sc.attitude_noise_rad));
-      if (control_step) qs.v_B = qs.truth.X_WB.linear().transpose() * qs.truth.v_WB_W + noise3(sc.velocity_noise_m_s);
-    }
+    ReadSensors(t, dt_ap, control_step);
     if (!cameras_.empty()) StepCameras(NsFromSeconds(t));
     if (control_step) {
       // Control step: the truth in (the motion-capture case), a command per autopilot out.
@@ -261,78 +347,13 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
       if (reference) reference(t, reference_);
       const TimeNs t_ns = NsFromSeconds(t);
       if (config_.mode == ControllerMode::kCentralized) {
-        for (int i = 0; i < n; ++i) {
-          const QuadrotorSample& qs = quads_[static_cast<std::size_t>(i)];
-          control::QuadrotorMeasurement& m = measurements_[static_cast<std::size_t>(i)];
-          m.q_WB = Eigen::Quaterniond(qs.truth.X_WB.linear());
-          m.yaw_O = std::remainder(RollPitchYawFromRotation(qs.truth.X_WB.linear()).z() + YawOffset(i, t), 2 * M_PI);
-        }
-        controller_.Step(t_ns, q_, nu_, measurements_, reference_);
-        // The commands reach the autopilots unless the link is cut; then
-        // each holds the last setpoint it received.
-        if (!bus_.CutOff(t)) central_commands_ = controller_.commands();
+        CentralizedStep(t, t_ns);
       } else {
-        // Each drone on its own onboard program: the operator's command and
-        // the peers' zeta that have arrived (all received before any steps,
-        // so that none sees a zeta published at this same instant), its
-        // relative pose (noisy truth, or its filter's), its autopilot's
-        // attitude and its body velocity; it publishes its zeta.
-        control::FlatReferenceFromWorld(reference_, reference_H_);
-        operator_command_.t_ns = t_ns;
-        operator_command_.reference = reference_H_;
-        bus_.PublishOperator(t_ns, operator_command_);
-        for (onboard::DroneNode& node : nodes_) node.Receive(t_ns);
-        const Pose X_WP = PoseFromPositionQuaternion(q_.head<3>(), model::PlatformQuaternion(q_));
-        const NoisyTruthConfig& nt = config_.noisy_truth;
-        for (int i = 0; i < n; ++i) {
-          const std::size_t k = static_cast<std::size_t>(i);
-          QuadrotorSample& qs = quads_[k];
-          onboard::DroneNode& node = nodes_[k];
-          qs.X_PB = Compose(Inverse(X_WP), qs.truth.X_WB);
-          const onboard::AutopilotState autopilot{RollPitchYawFromRotation(qs.q_OB.toRotationMatrix()), qs.v_B};
-          const control::DroneMeasurement* used = nullptr;
-          if (cameras_.empty()) {
-            control::DroneMeasurement dm;
-            dm.X_PB = qs.X_PB;
-            dm.X_PB.translation() += noise3(nt.position_sigma_m);
-            dm.X_PB.linear() = dm.X_PB.linear() * QuaternionExp(noise3(nt.rotation_sigma_rad)).toRotationMatrix();
-            dm.rpy_O = autopilot.rpy_O;
-            dm.v_WB_B = autopilot.v_WB_B;
-            used = &node.Step(t_ns, dm);
-          } else {
-            Camera& c = cameras_[k];
-            qs.has_raw = c.has_raw;
-            qs.X_PB_raw = c.X_PB_raw;
-            qs.X_PB_raw_truth = c.X_PB_raw_truth;
-            c.has_raw = false;
-            used = &node.Step(t_ns, autopilot);
-          }
-          qs.X_PB_estimate = used->X_PB;
-          qs.tracking = used->relative_pose_tracking;
-          qs.mode = node.agent().mode();
-        }
+        DecentralizedStep(t_ns);
       }
       for (int i = 0; i < n; ++i) quads_[static_cast<std::size_t>(i)].q_OB_d = Command(i).q_OB;
       if (record) {
-        sample_.t = t;
-        sample_.q = q_;
-        sample_.nu = nu_;
-        sample_.q_d = reference_.q_d;
-        sample_.nu_d = reference_.nu_d;
-        const bool central = config_.mode == ControllerMode::kCentralized;
-        sample_.tau_e_hat = central ? controller_.wrench_estimate() : agent(0).wrench_estimate();
-        sample_.thrust_forces = central ? controller_.thrust_forces() : agent(0).thrust_forces();
-        sample_.thrust_n.resize(n);
-        long saturations = controller_.saturation_count() + autopilot_saturations();
-        for (int i = 0; i < n; ++i) {
-          const std::size_t k = static_cast<std::size_t>(i);
-          sample_.thrust_n(i) = central ? controller_.attitude_thrusts()[k].thrust_n : agent(i).zeta().thrust_n;
-          if (!central) saturations += agent(i).saturation_count();
-        }
-        sample_.saturations = saturations;
-        sample_.board_force_W = world_.BoardForceOnRobot();
-        sample_.load_attached = world_.load_attached();
-        sample_.quads = quads_;
+        FillSample(t);
         record(sample_);
       }
     }

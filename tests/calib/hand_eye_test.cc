@@ -7,8 +7,8 @@
 // OpenCV's Shah closed form on the same data.
 #include "fpr/calib/hand_eye.h"
 
-#include "fpr/calib/opencv_pose.h"
 #include "fpr/vision/board.h"
+#include "fpr/vision/opencv_convert.h"
 
 #include <gtest/gtest.h>
 
@@ -27,6 +27,9 @@
 
 namespace fpr::calib {
 namespace {
+
+using vision::PoseFromCv;
+using vision::ToCv;
 constexpr double kSize = 0.109;
 
 struct Data {

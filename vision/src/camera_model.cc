@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "fpr/common/config.h"
+#include "fpr/vision/opencv_convert.h"
 
 namespace fpr::vision {
 
@@ -40,13 +41,7 @@ void CameraModel::Validate(const std::string& source) const {
 }
 
 Eigen::Vector2d CameraModel::Distort(const Eigen::Vector2d& xy) const {
-  const double x = xy.x();
-  const double y = xy.y();
-  const auto [k1, k2, p1, p2, k3] = distortion;
-  const double r2 = x * x + y * y;
-  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
-  return {x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x),
-          y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y};
+  return PlumbBobDistort(distortion, xy.x(), xy.y());
 }
 
 std::optional<Eigen::Vector2d> CameraModel::Project(const Eigen::Vector3d& p_C) const {
@@ -67,10 +62,8 @@ void CameraModel::UndistortToNormalized(std::span<const Eigen::Vector2d> pixels,
   std::vector<cv::Point2d> src(pixels.size());
   for (std::size_t i = 0; i < pixels.size(); ++i) src[i] = {pixels[i].x(), pixels[i].y()};
   std::vector<cv::Point2d> dst;
-  const cv::Matx33d Kcv(fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0);
-  const cv::Matx<double, 1, 5> D(distortion[0], distortion[1], distortion[2], distortion[3], distortion[4]);
   // Iterate until the reprojection moves less than 1e-10 (OpenCV's EPS criterion).
-  cv::undistortPoints(src, dst, Kcv, D, cv::noArray(), cv::noArray(),
+  cv::undistortPoints(src, dst, CvCameraMatrix(*this), CvDistortion(*this), cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-10));
   for (std::size_t i = 0; i < pixels.size(); ++i) out[i] = {dst[i].x, dst[i].y};
 }

@@ -185,8 +185,14 @@ class Simulation {
   void ResetNodes();
   // Vision mode, one autopilot step: gyro to the estimators, frames exposed and delivered.
   void StepCameras(TimeNs t_ns);
-  Pose PlatformPose();                                 // X_WP now (reads the world into q_, nu_)
-  Pose MarkerInCamera(int i, const Pose& X_WP) const;  // X_CM of drone i now, from the world's truth
+  // The parts of an autopilot step of Run.
+  void ReadSensors(double t, double dt_ap, bool control_step);  // quads_: truth and readings
+  void CentralizedStep(double t, TimeNs t_ns);                  // the controller on the truth
+  void DecentralizedStep(TimeNs t_ns);                          // the drones' nodes on their own
+  void FillSample(double t);                                    // sample_ of this control step
+  Eigen::Vector3d Noise3(double sigma);                         // white, per axis, from rng_
+  Pose PlatformPose();                                          // X_WP now (reads the world into q_, nu_)
+  Pose MarkerInCamera(int i, const Pose& X_WP) const;           // X_CM of drone i now, from the world's truth
   const control::AutopilotCommand& Command(int i) const;
 
   model::RobotModel model_;
@@ -196,6 +202,7 @@ class Simulation {
   std::vector<Px4LikeVehicle> vehicles_;
   std::vector<control::QuadrotorMeasurement> measurements_;
   std::mt19937_64 rng_;
+  std::normal_distribution<double> gauss_{0.0, 1.0};
   std::vector<Eigen::Vector3d> gyro_bias_;
   std::vector<QuadrotorSample> quads_;  // this autopilot step's truth and readings
   control::ControlReference reference_, reference_H_;

@@ -16,6 +16,17 @@
 
 namespace fpr::vision {
 
+// Plumb_bob (Brown-Conrady) on normalized coordinates (x/z, y/z) with the
+// coefficients k = (k1, k2, p1, p2, k3), OpenCV's order. A template so that
+// Ceres' automatic differentiation runs the same arithmetic as the camera.
+template <typename T>
+Eigen::Matrix<T, 2, 1> PlumbBobDistort(const std::array<double, 5>& k, const T& x, const T& y) {
+  const T r2 = x * x + y * y;
+  const T radial = T(1.0) + r2 * (T(k[0]) + r2 * (T(k[1]) + r2 * T(k[4])));
+  return {x * radial + T(2.0 * k[2]) * x * y + T(k[3]) * (r2 + T(2.0) * x * x),
+          y * radial + T(k[2]) * (r2 + T(2.0) * y * y) + T(2.0 * k[3]) * x * y};
+}
+
 struct CameraModel {
   std::string name = "camera";
   int width = 0;              // px
