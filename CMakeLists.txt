@@ -40,7 +40,7 @@ if(FPR_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
-# Modules, in dependency order (DESIGN.md section 2).
+# Modules, in dependency order (README.md, Layout).
 add_subdirectory(common)
 add_subdirectory(model)
 add_subdirectory(vision)

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "data_path.h"
+#include "exit_code.h"
 #include "fpr/calib/hand_eye.h"
 #include "fpr/calib/intrinsics.h"
 #include "fpr/common/config.h"
@@ -744,7 +745,7 @@ int main(int argc, char** argv) {
 
   HandEyeArgs ha;
   CLI::App* he = app.add_subcommand("handeye", "X_BC and X_PM from a hand-eye dataset (images + mocap.csv)");
-  he->add_option("--dataset", ha.dataset, "hand-eye dataset folder (DESIGN.md section 5)")->required();
+  he->add_option("--dataset", ha.dataset, "hand-eye dataset folder (docs/formats.md)")->required();
   AddMarkerOptions(he, ha.marker);
   he->add_option("--out", ha.out, "extrinsics YAML to write")->required();
   he->add_option("--report", ha.report, "also write the report (Markdown) to this file");
@@ -818,8 +819,7 @@ int main(int argc, char** argv) {
     if (s_intr->parsed()) return RunSynthIntrinsics(sa, argv[0]);
     if (s_he->parsed()) return RunSynthHandEye(sa, argv[0]);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fpr-calibrate: %s\n", e.what());
-    return 2;
+    return fpr::apps::Fail("fpr-calibrate", e);
   }
-  return 2;
+  return fpr::kExitBadInput;  // CLI11 requires a subcommand: not reached
 }

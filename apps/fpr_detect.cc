@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/common/pose.h"
 #include "fpr/io/image_source.h"
@@ -124,8 +125,7 @@ int main(int argc, char** argv) {
     options.decimation = decimation;
     detector = fpr::vision::MarkerDetector::Create(family, camera, options);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fpr-detect: %s\n", e.what());
-    return 2;
+    return fpr::apps::Fail("fpr-detect", e);
   }
 
   nlohmann::json all = nlohmann::json::array();
@@ -223,5 +223,5 @@ int main(int argc, char** argv) {
     }
     std::printf("\n");
   }
-  return failures == 0 ? 0 : 1;
+  return failures == 0 ? fpr::kExitOk : fpr::kExitPartial;  // some images could not be read
 }

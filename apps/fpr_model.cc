@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/model/robot_model.h"
@@ -198,8 +199,7 @@ int main(int argc, char** argv) {
       PrintSummary(model, s);
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fpr-model: %s\n", e.what());
-    return 1;
+    return fpr::apps::Fail("fpr-model", e);
   }
   return 0;
 }

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/estimation/consistency.h"
 #include "fpr/estimation/reconstruction.h"
@@ -310,8 +311,7 @@ int main(int argc, char** argv) {
       }
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fpr-replay: %s\n", e.what());
-    return 2;
+    return fpr::apps::Fail("fpr-replay", e);
   }
   return 0;
 }

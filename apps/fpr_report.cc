@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "exit_code.h"
 #include "fpr/common/config.h"
 
 namespace {
@@ -188,8 +189,7 @@ int main(int argc, char** argv) {
       std::printf("%s\n", (dir / "summary.md").string().c_str());
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fpr-report: %s\n", e.what());
-    return 2;
+    return fpr::apps::Fail("fpr-report", e);
   }
   return 0;
 }

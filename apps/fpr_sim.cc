@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "data_path.h"
+#include "exit_code.h"
 #include "fpr/sim/scenario.h"
 #include "fpr/sim/scenario_run.h"
 #include "fpr/sim/simulation.h"
@@ -171,8 +172,7 @@ int main(int argc, char** argv) {
       }
     }
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fpr-sim: %s\n", e.what());
-    return 2;
+    return fpr::apps::Fail("fpr-sim", e);
   }
   return 0;
 }

@@ -1,11 +1,11 @@
-// fpr-synth-sequence: writes a synthetic marker sequence dataset (DESIGN.md
-// section 5) from the synthetic camera: smooth random relative motion, sensor
-// noise, motion blur, ground truth. For trying fpr-detect --sequence, and for
-// tests and studies without hardware.
+// fpr-synth-sequence: writes a synthetic marker sequence dataset (docs/formats.md) from the synthetic camera: smooth
+// random relative motion, sensor noise, motion blur, ground truth. For trying fpr-detect --sequence, and for tests and
+// studies without hardware.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <string>
 
+#include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/synth/flight_sequence.h"
 #include "fpr/synth/marker_sequence.h"
@@ -85,8 +85,7 @@ int main(int argc, char** argv) {
           "%d IMU samples\n",
           flight.c_str(), duration, out.c_str(), s.frames, s.in_view, s.hidden, s.false_pose, s.imu_samples);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "fpr-synth-sequence: %s\n", e.what());
-      return 2;
+      return fpr::apps::Fail("fpr-synth-sequence", e);
     }
     return 0;
   }
@@ -100,8 +99,7 @@ int main(int argc, char** argv) {
     std::printf("fpr-synth-sequence: %d frames of %s id %d in %s (marker wholly in view in %d)\n", o.frames,
                 o.marker.family.c_str(), o.marker.id, out.c_str(), in_view);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "fpr-synth-sequence: %s\n", e.what());
-    return 2;
+    return fpr::apps::Fail("fpr-synth-sequence", e);
   }
   return 0;
 }

@@ -85,7 +85,7 @@ void BM_Dynamics(benchmark::State& st) {
   }
 }
 
-// The target: all three, as one control step calls them.
+// The target: all three, as one control step calls them.
 void BM_AllThree(benchmark::State& st) {
   State s(static_cast<int>(st.range(0)));
   for (auto _ : st) {

@@ -1,6 +1,6 @@
 // Simulation speed on one core (targets: >= 200 times real time with
 // ground-truth feedback; >= 5 with three rendered cameras and >= 100 on
-// noisy truth, issue 6): one simulated second of the hover and of the
+// noisy truth): one simulated second of the hover and of the
 // contact scenario's world per iteration, the whole closed loop (MuJoCo at
 // 4 ms, three PX4-like autopilots at 250 Hz with sensor noise, the
 // centralized controller at 50 Hz, or the three decentralized agents). Baseline in the same run: MuJoCo alone stepping
@@ -43,7 +43,7 @@ void RunClosedLoop(benchmark::State& st, bool board) {
       benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
 
-// The decentralized loop (issue 6): three agents sharing zeta over the bus,
+// The decentralized loop: three agents sharing zeta over the bus,
 // each on noisy truth or on its own rendered 640x480 camera at 20 Hz (the
 // marker detected and tracked, the filter on the gyro). One simulated second
 // of hover per iteration, after a second of settling.

@@ -1,5 +1,5 @@
 # Debian's mujoco target lists /usr/include/libqhull_r in its include path, so
-# libqhull-dev must be installed for the generate step (DEPS.md).
+# libqhull-dev must be installed for the generate step.
 find_package(mujoco 2.2 REQUIRED)
 
 fpr_add_library(sim

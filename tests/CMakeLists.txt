@@ -10,6 +10,7 @@ fpr_set_warnings(fpr_test_vision_support)
 fpr_add_test(common_pose_test SOURCES common/pose_test.cc DEPS fpr::common)
 fpr_add_test(common_config_test SOURCES common/config_test.cc DEPS fpr::common)
 fpr_add_test(common_time_test SOURCES common/time_test.cc DEPS fpr::common)
+fpr_add_test(common_error_test SOURCES common/error_test.cc DEPS fpr::common)
 
 fpr_add_test(model_robot_description_test SOURCES model/robot_description_test.cc DEPS fpr_test_support)
 fpr_add_test(model_robot_model_test SOURCES model/robot_model_test.cc DEPS fpr_test_support)

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "fpr/common/error.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_pose.h"
 #include "fpr/vision/opencv_convert.h"
@@ -272,7 +273,7 @@ std::string AxisText(const Eigen::Vector3d& a) {
 }  // namespace
 
 DegenerateMotionError::DegenerateMotionError(MotionDiagnostics diagnostics)
-    : std::invalid_argument([&] {
+    : InsufficientData([&] {
         std::string m = "degenerate hand-eye data: ";
         for (std::size_t i = 0; i < diagnostics.problems.size(); ++i) m += (i ? "; " : "") + diagnostics.problems[i];
         return m;
@@ -456,8 +457,8 @@ HandEyeResult SolveFromPoses(const vision::CameraModel& camera, std::span<const 
 
 void RequireViews(std::size_t used, std::size_t total, const char* what) {
   if (used < 3) {
-    throw std::invalid_argument(std::string("hand-eye calibration needs at least 3 views with a trusted ") + what +
-                                " pose, got " + std::to_string(used) + " of " + std::to_string(total));
+    throw InsufficientData(std::string("hand-eye calibration needs at least 3 views with a trusted ") + what +
+                           " pose, got " + std::to_string(used) + " of " + std::to_string(total));
   }
 }
 
@@ -517,7 +518,7 @@ HandEyeResult CalibrateMarkerWithKnownCamera(const vision::CameraModel& camera, 
     p += X.translation();
     used.push_back(k);
   }
-  if (used.empty()) throw std::invalid_argument("no view with a trusted marker pose");
+  if (used.empty()) throw InsufficientData("no view with a trusted marker pose");
   HandEyeResult result;
   result.views = static_cast<int>(used.size());
   result.used = used;

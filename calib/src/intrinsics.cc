@@ -7,6 +7,7 @@
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
 
+#include "fpr/common/error.h"
 #include "fpr/vision/opencv_convert.h"
 
 namespace fpr::calib {
@@ -107,7 +108,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
       for (const ViewReport& r : result.views) {
         if (!r.used && listed++ < 5) why += "; " + r.name + ": " + r.reason;
       }
-      throw std::invalid_argument(why);
+      throw InsufficientData(why);
     }
     result.rms_px =
         cv::calibrateCamera(obj, img, cv::Size(width, height), K, dist, rvecs, tvecs, std_intr, std_extr, per_view,

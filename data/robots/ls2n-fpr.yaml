@@ -2,7 +2,7 @@
 # carried by three quadrotors on passive rigid legs. Format: docs/robot-file.md.
 #
 # Sources: "paper" = the article (section 5); "authors' config" = the public
-# configuration of the authors' earlier work, quoted in DESIGN.md section 4.
+# configuration of the authors' earlier work, quoted in docs/robot-file.md.
 # Values marked ASSUMPTION are not published; measure them on your robot.
 format: fpr-robot/1
 name: ls2n-fpr
@@ -29,7 +29,7 @@ leg:
   inertia: [1.0e-5, 0.035, 0.035]
 
 quadrotors:
-  mass: 1.2              # kg each, ASSUMPTION: not published (DESIGN.md section 4)
+  mass: 1.2              # kg each, ASSUMPTION: not published (docs/robot-file.md)
   thrust_min: 0.5        # N, ASSUMPTION: idle thrust of the motors
   thrust_max: 26.0       # N, ASSUMPTION: about twice the hover thrust
   thrust_model_factor: 0.3  # PX4's THR_MDL_FAC, ASSUMPTION: set it to your autopilots' value

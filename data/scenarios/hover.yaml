@@ -1,5 +1,5 @@
 # Hover: the platform held at 1.5 m, level, legs at their nominal angle, from
-# a start 5 cm and 3 cm off. Ground-truth feedback (issue 5's first targets:
+# a start 5 cm and 3 cm off. Ground-truth feedback (the first targets:
 # roll/pitch and leg-angle RMSE <= 1 degree). Format: docs/simulator.md.
 format: fpr-scenario/1
 name: hover

@@ -1,7 +1,7 @@
 #include "fpr/onboard/drone_node.h"
 
-#include <stdexcept>
 #include <string>
+#include "fpr/common/error.h"
 
 namespace fpr::onboard {
 
@@ -10,7 +10,7 @@ DroneNode::DroneNode(const model::RobotModel& model, int drone, const control::D
     : agent_(model, drone, agent), transport_(transport), estimator_(std::move(estimator)) {}
 
 const RelativePoseEstimator& DroneNode::estimator() const {
-  if (!estimator_) throw std::logic_error("DroneNode " + std::to_string(drone()) + " has no estimator");
+  FPR_INVARIANT(estimator_, "DroneNode " + std::to_string(drone()) + " has no estimator");
   return *estimator_;
 }
 
@@ -19,7 +19,7 @@ void DroneNode::AddGyro(TimeNs t_ns, const Eigen::Vector3d& w_WB_B) {
 }
 
 FrameResult DroneNode::AddFrame(TimeNs t_exposure_ns, const cv::Mat& gray) {
-  if (!estimator_) throw std::logic_error("DroneNode " + std::to_string(drone()) + ": a frame without an estimator");
+  FPR_INVARIANT(estimator_, "DroneNode " + std::to_string(drone()) + ": a frame without an estimator");
   return estimator_->AddFrame(t_exposure_ns, gray);
 }
 
@@ -41,7 +41,7 @@ void DroneNode::Receive(TimeNs t_ns) {
 }
 
 const control::DroneMeasurement& DroneNode::Step(TimeNs t_ns, const AutopilotState& autopilot) {
-  if (!estimator_) throw std::logic_error("DroneNode " + std::to_string(drone()) + ": Step needs a relative pose");
+  FPR_INVARIANT(estimator_, "DroneNode " + std::to_string(drone()) + ": Step needs a relative pose");
   const estimation::FilterEstimate e = estimator_->Estimate(t_ns);
   control::DroneMeasurement m;
   m.X_PB = e.X_PB;

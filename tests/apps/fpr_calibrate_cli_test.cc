@@ -167,7 +167,7 @@ double AngleDeg(const fpr::Pose& a, const fpr::Pose& b) {
 }
 
 // Rendered images of the prototype's marker, 100 views, 0.5 mm / 0.05 degree
-// motion capture: within issue 7's 3 mm / 0.2 degree.
+// motion capture: within the 3 mm / 0.2 degree.
 TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
   const std::string dir = Fresh("he");
   ASSERT_EQ(Calibrate("synth handeye --views 100 --seed 3 --out " + dir).exit_code, 0);
@@ -204,7 +204,7 @@ TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
   EXPECT_GT(rms_of(w.out), 5 * rms_of(c.out));
 }
 
-// Issue 7's variant as a lab runs it: a board on the platform for X_BC,
+// The variant as a lab runs it: a board on the platform for X_BC,
 // then the marker's dataset for X_PM with X_BC held; the same poses (same
 // seed) as the marker alone.
 TEST(FprCalibrateCli, BoardOnThePlatformThenTheMarker) {

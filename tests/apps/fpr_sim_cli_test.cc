@@ -1,4 +1,4 @@
-// fpr-sim as a user runs it: the shipped scenarios against issue 5's targets,
+// fpr-sim as a user runs it: the shipped scenarios against the targets,
 // saturation reported, reproducibility, the physics step's convergence, and
 // clear errors for bad scenario files.
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // The paper's experiments as fpr-sim runs them, with vision in the loop:
 // three agents, each on its own rendered camera, marker detection and filter,
-// sharing only zeta (eq. 28). Bounds are issue 6's targets; one seed here,
+// sharing only zeta (eq. 28). Bounds are the targets; one seed here,
 // three in the closing note's study. Also: the fault scenarios and the
 // --faults file.
 #include <gtest/gtest.h>

@@ -101,7 +101,7 @@ TEST(HandEye, NoiseFreeViewsGiveTheTruth) {
   EXPECT_LT(r.refined.reprojection_rms_px, 1e-4);
 }
 
-// Issue 7's accuracy bounds (3 mm, 0.2 degree) on its data: 100 views with
+// The accuracy bounds (3 mm, 0.2 degree) on its data: 100 views with
 // the drone turned up to 35 degrees (views that lose the marker dropped),
 // 0.1 px corners, 0.5 mm / 0.05 degree motion capture.
 TEST(HandEye, HundredViewsAtThirtyFiveDegreesMeetTheIssueBounds) {
@@ -126,12 +126,12 @@ TEST(HandEye, HundredViewsAtThirtyFiveDegreesMeetTheIssueBounds) {
     worst_ratio = std::min(
         {worst_ratio, (c.bc_mm + c.pm_mm) / (e.bc_mm + e.pm_mm), (c.bc_deg + c.pm_deg) / (e.bc_deg + e.pm_deg)});
   }
-  // Issue 7's "2x lower than Shah" is out of any solver's reach in
+  // The "2x lower than Shah" is out of any solver's reach in
   // position on this data (MocapDominatedDataTheRefinementReachesTheLimitOfTheData); printed.
   std::printf("closed-form error over refined error, worst of position and rotation over 3 seeds: %.1f\n", worst_ratio);
 }
 
-// The reported covariance is honest (issue 7: in at least 95 % of 50 seeded
+// The reported covariance is honest (in at least 95 % of 50 seeded
 // trials): the true error of each transform, as a 6-vector [dp, dtheta] in
 // the covariance's own convention, lies within the 3-sigma ellipsoid (chi^2,
 // 6 degrees of freedom, 99.7 %: 20.06). 50 trials of 40 views, turns up to
@@ -350,13 +350,13 @@ Comparison Compare(double corner_px, double mocap_m, double mocap_deg, int trial
   return c;
 }
 
-// Issue 7's setting (the drone turned up to 35 degrees, views that lose the
+// The setting (the drone turned up to 35 degrees, views that lose the
 // marker dropped; 0.1 px corners, 0.5 mm / 0.05 degree motion capture): the
 // motion capture dominates. The refinement reaches the limit of the data,
 // which its own predicted error gives (its covariance: the Cramer-Rao bound
 // of this noise model), and is the most accurate solver on every metric;
 // but Shah's positions are already near that bound, so no estimator can be
-// 2 times better there (the issue's target; measured against Shah: 1.4x and
+// 2 times better there (the target; measured against Shah: 1.4x and
 // 1.2x in position, 2.1x and 1.8x in rotation).
 TEST(HandEye, MocapDominatedDataTheRefinementReachesTheLimitOfTheData) {
   std::printf("turns 35 deg, corner 0.1 px, mocap 0.5 mm / 0.05 deg, 6 trials of 50 views, RMS:\n");
@@ -381,7 +381,7 @@ TEST(HandEye, MocapDominatedDataTheRefinementReachesTheLimitOfTheData) {
 // Accurate motion capture (0.05 mm / 0.005 degree), 0.1 px corners, turns
 // up to 35 degrees: the corners dominate and the reprojection refinement is
 // at least 2 times more accurate than every closed form on both transforms
-// (issue 7's target, in the regime where a solver can make the difference).
+// (the target, in the regime where a solver can make the difference).
 TEST(HandEye, CornerDominatedDataTheRefinementIsTwiceAsAccurateAsTheClosedForms) {
   std::printf("turns 35 deg, corner 0.1 px, mocap 0.05 mm / 0.005 deg, 6 trials of 50 views, RMS:\n");
   Comparison c = Compare(0.1, 0.00005, 0.005, 6, 50);
@@ -455,7 +455,7 @@ TEST(HandEye, TimeOffsetIsEstimatedFromTheMotion) {
   EXPECT_EQ(ignored.time_offset_s, 0.0);
 }
 
-// Issue 7's variant: a calibration board (a 3 x 3 AprilTag grid, 0.136 m
+// The variant: a calibration board (a 3 x 3 AprilTag grid, 0.136 m
 // across: about the flight marker's size, 36 points) fixed to the platform
 // in the marker's place gives X_BC; X_PM then follows from the marker views
 // with X_BC held under its covariance. Compared with the joint calibration
@@ -521,7 +521,7 @@ TEST(HandEye, BoardOnThePlatformThenMarkerBeatsTheMarkerAlone) {
 
 TEST(HandEye, TooFewViewsAreRefused) {
   const Data d = MakeData(2, 10, 0.1, 0, 0, 5);
-  EXPECT_THROW(CalibrateHandEye(d.camera, kSize, d.views), std::invalid_argument);
+  EXPECT_THROW(CalibrateHandEye(d.camera, kSize, d.views), InsufficientData);
 }
 
 }  // namespace

@@ -1,5 +1,5 @@
 // Camera intrinsics against a known truth: the solver on exact projections
-// with injected corner noise (issue 7's targets), the whole pipeline on
+// with injected corner noise (the targets), the whole pipeline on
 // rendered images, the rejections and the advice, and ViSP's real
 // calibration-grid images against ViSP's own solver. The boards themselves:
 // board_test.cc.
@@ -26,7 +26,7 @@ namespace {
 using test_data::Camera;
 using test_data::kRenderableBoards;
 
-// Issue 7's targets: 20 views, 0.2 px corner noise: focal length within 0.1
+// The targets: 20 views, 0.2 px corner noise: focal length within 0.1
 // %, principal point within 0.5 px, global RMS within 10 % of the noise. The
 // data decides the principal point: with a 6 x 6 AprilTag grid (144 points a
 // view) filling 60-95 % of the image width and tilted up to 45 degrees (the
@@ -149,7 +149,7 @@ TEST(Intrinsics, TooFewUsableViewsThrowWithTheReasons) {
   try {
     CalibrateIntrinsics(spec, truth.width, truth.height, obs, {});
     FAIL() << "no usable view accepted";
-  } catch (const std::invalid_argument& e) {
+  } catch (const InsufficientData& e) {
     EXPECT_NE(std::string(e.what()).find("got 0 of 6"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("view 0: board not found"), std::string::npos) << e.what();
   }

@@ -18,7 +18,7 @@ vpHomogeneousMatrix ToVisp(const Matrix4& m) {
   return h;
 }
 
-// vpHandEyeCalibration::calibrate prints to stdout (DEPS.md): the file
+// vpHandEyeCalibration::calibrate prints to stdout (ViSP 3.5): the file
 // descriptor is pointed at /dev/null for the call.
 class SilenceStdoutFd {
  public:

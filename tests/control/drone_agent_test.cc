@@ -1,4 +1,4 @@
-// The agent's own modes (issue 6): camera loss (hold, then the latched
+// The agent's own modes: camera loss (hold, then the latched
 // failsafe), the failsafe flag reaching the peers through zeta, the operator
 // command timeout. The flights themselves are in fpr_sim_experiments_test.
 #include "fpr/control/drone_agent.h"

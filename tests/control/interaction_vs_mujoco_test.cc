@@ -143,7 +143,7 @@ TEST(WrenchObserver, RecoversAConstantExternalWrenchOnEachAxis) {
         axis, k, 100 * at3, 100 * std::exp(-3 * k), 100 * worst_shape, 100 * worst_cross);
     EXPECT_LT(worst_shape, 0.02) << "axis " << axis;
     EXPECT_LT(worst_cross, 0.02) << "axis " << axis;
-    // The bound, 5 % after 3 s; with K_O = 1 it is the first-order
+    // The bound, 5 % after 3 s; with K_O = 1 it is the first-order
     // filter's own exp(-3) = 4.98 %, so the observer must follow the ideal
     // response closely to meet it.
     EXPECT_LT(at3, 0.05) << "axis " << axis;

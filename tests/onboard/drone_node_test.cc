@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "../support/marker_scenes.h"
+#include "fpr/common/error.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/synth/marker_renderer.h"
 
@@ -141,9 +142,9 @@ TEST(DroneNode, WithoutAnEstimatorAVisionStepOrAFrameIsAProgrammingError) {
   RecordingTransport net;
   DroneNode node(f.model, 0, control::DroneAgentConfig{}, net);
   EXPECT_FALSE(node.has_estimator());
-  EXPECT_THROW(node.Step(0, AutopilotState{}), std::logic_error);
-  EXPECT_THROW(node.AddFrame(0, cv::Mat(10, 10, CV_8UC1)), std::logic_error);
-  EXPECT_THROW(node.estimator(), std::logic_error);
+  EXPECT_THROW(node.Step(0, AutopilotState{}), InvariantError);
+  EXPECT_THROW(node.AddFrame(0, cv::Mat(10, 10, CV_8UC1)), InvariantError);
+  EXPECT_THROW(node.estimator(), InvariantError);
   node.AddGyro(0, Eigen::Vector3d::Zero());  // nothing to feed: ignored
   EXPECT_TRUE(net.published.empty());
 }

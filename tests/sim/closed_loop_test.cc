@@ -189,7 +189,7 @@ TEST(ClosedLoop, TheVisionAgentsUseNoGroundTruthPosition) {
   EXPECT_LT(worst, 1e-6);  // measured 7e-15: the same images, the same detections
 }
 
-// Faults on the network between the agents (issue 6): 20 % loss with 40 ms
+// Faults on the network between the agents: 20 % loss with 40 ms
 // latency, and a 2 s blackout of every message; the robot keeps flying.
 TEST(ClosedLoop, DecentralizedAgentsSurviveLossLatencyAndABlackout) {
   const model::RobotDescription robot = model::LoadRobotDescription(test::SourcePath("data/robots/ls2n-fpr.yaml"));
@@ -290,7 +290,7 @@ TEST(ClosedLoop, TheObserverRecoversAConstantExternalWrenchOnEachAxis) {
         "axis %d (K_O %.0f): from 3 s after the step, error %.2f %% (ideal filter %.2f %%), other axes %.2f %%; "
         "from 6 s %.2f %%; off the ideal response %.2f %%\n",
         axis, k, 100 * worst, 100 * std::exp(-3 * k), 100 * worst_other, 100 * worst_late, 100 * worst_shape);
-    // The issue's bound: 5 % after 3 s. With the authors' K_O = 1 (moments,
+    // The bound: 5 % after 3 s. With the authors' K_O = 1 (moments,
     // legs) the ideal first-order filter of eq. 9 is itself at exp(-3) =
     // 4.98 % at 3 s, and the actuators' lag (the observer takes the commanded
     // thrust, as the drones share it) adds to that during the transient: there

@@ -121,7 +121,7 @@ synth::RenderOptions LowContrast() {
 
 void CheckEveryCase(const std::string& family) {
   // name, distance, tilt, options, blur; bounds below.
-  // Every case must meet the corner target: RMS <= 0.15 px against the
+  // Every case must meet the corner target: RMS <= 0.15 px against the
   // true projection, mean offset <= 0.02 px.
   const CornerStats fronto = MeasureCase(family, {"fronto-parallel", 1.0, 0, Plain()}, 20, 1);
   const CornerStats oblique = MeasureCase(family, {"60 deg oblique", 0.8, 60, Plain()}, 20, 2);
@@ -194,7 +194,7 @@ TEST(MarkerDetector, TrackingSearchesThePredictionFirstThenTheFullFrame) {
 
 TEST(ArucoDetector, AprilTagDictionariesReadOfficialTagImagesInMarkerOrder) {
   // OpenCV < 5 lists corners of its DICT_APRILTAG_* markers rotated by 180
-  // degrees relative to the official tag images (DEPS.md); we draw the official
+  // degrees relative to the official tag images (checked against them); we draw the official
   // images and rotate OpenCV's list back. Corners must land on the truth.
   const CameraModel cam = Camera();
   for (const char* family : {"aruco:DICT_APRILTAG_16h5", "aruco:DICT_APRILTAG_25h9", "aruco:DICT_APRILTAG_36h10",

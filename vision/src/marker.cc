@@ -97,7 +97,7 @@ const cv::aruco::PREDEFINED_DICTIONARY_NAME* FindAruco(const std::string& family
 
 // OpenCV's DICT_APRILTAG_* dictionaries hold the AprilTag codes: their markers
 // are printed from the official AprilTag images, so that is what we draw
-// (OpenCV < 5's own drawMarker gives them rotated by 180 degrees, DEPS.md).
+// (OpenCV < 5's own drawMarker gives them rotated by 180 degrees, checked against the official images).
 const AprilTagFamilyEntry* OfficialAprilTagOf(const std::string& family) {
   const std::string prefix = std::string(kArucoPrefix) + "DICT_APRILTAG_";
   if (family.rfind(prefix, 0) != 0) return nullptr;

@@ -24,7 +24,7 @@ class ArucoDetector final : public MarkerDetector {
         apriltag_dictionary_(apriltag_dictionary),
         parameters_(cv::aruco::DetectorParameters::create()) {
     // Corners are refined by RefineMarkerCorners; OpenCV's own refinements are
-    // biased (DEPS.md).
+    // biased (measured: docs/vision.md).
     parameters_->cornerRefinementMethod = cv::aruco::CORNER_REFINE_NONE;
   }
 
@@ -39,7 +39,7 @@ class ArucoDetector final : public MarkerDetector {
       d.id = ids[k];
       for (int c = 0; c < 4; ++c) {
         // OpenCV < 5 lists AprilTag-dictionary corners rotated by 180 degrees
-        // relative to the official tag images (DEPS.md): rotate the list by two.
+        // relative to the official tag images (checked against them): rotate the list by two.
         const int src = apriltag_dictionary_ ? (c + 2) % 4 : c;
         d.raw_corners[static_cast<std::size_t>(c)] = {corners[k][static_cast<std::size_t>(src)].x,
                                                       corners[k][static_cast<std::size_t>(src)].y};

@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "fpr/common/error.h"
 #include "fpr/common/pose.h"
 #include "fpr/vision/camera_model.h"
 #include "fpr/vision/corner_refinement.h"
@@ -107,8 +108,9 @@ struct MotionDiagnostics {
 
 MotionDiagnostics AnalyzeHandEyeMotions(std::span<const Pose> X_BP, const HandEyeOptions& options = {});
 
-// Thrown by CalibrateHandEye on degenerate data; what() joins the problems.
-class DegenerateMotionError : public std::invalid_argument {
+// Thrown by CalibrateHandEye on degenerate data (data that cannot support
+// the result: more varied motions would); what() joins the problems.
+class DegenerateMotionError : public InsufficientData {
  public:
   explicit DegenerateMotionError(MotionDiagnostics diagnostics);
   const MotionDiagnostics& diagnostics() const { return diagnostics_; }
@@ -137,8 +139,8 @@ struct HandEyeResult {
   double time_offset_s = 0, time_offset_sd_s = 0;  // when estimated
 };
 
-// Throws std::invalid_argument with fewer than 3 usable views,
-// DegenerateMotionError on degenerate motions (unless allowed).
+// Throws InsufficientData with fewer than 3 usable views,
+// DegenerateMotionError (one) on degenerate motions (unless allowed).
 HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
                                std::span<const HandEyeView> views, const HandEyeOptions& options = {});
 

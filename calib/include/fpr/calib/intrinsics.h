@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "fpr/common/error.h"
 #include "fpr/common/pose.h"
 #include "fpr/vision/board.h"
 #include "fpr/vision/camera_model.h"
@@ -65,16 +66,17 @@ struct IntrinsicsResult {
 };
 
 // `views[k]` was detected in an image of `width` x `height` named
-// `names[k]` (names may be empty). Throws std::invalid_argument when fewer
-// than min_views views are usable, naming each rejected view's reason.
+// `names[k]` (names may be empty). Throws InsufficientData when fewer than
+// min_views views are usable, naming each rejected view's reason, and
+// std::invalid_argument for a non-positive image size.
 IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int height,
                                      std::span<const BoardObservation> views, std::span<const std::string> names,
                                      const IntrinsicsOptions& options = {});
 
 // A view's reprojection RMS (px) with given intrinsics: the board's pose by
-// PnP (OpenCV's iterative solver), then its points projected back. For
+// PnP (vision::SolvePlanarTargetPose), then its points projected back. For
 // checking an old calibration on new views. Throws std::invalid_argument
-// with fewer than 4 points.
+// with fewer than 4 points or no pose.
 double BoardViewResidualRms(const vision::CameraModel& camera, const BoardSpec& board, const BoardObservation& view);
 
 }  // namespace fpr::calib

@@ -87,7 +87,7 @@ class ConfigNode {
   // A 3x3 matrix written as three rows [[a, b, c], [d, e, f], [g, h, i]], or as
   // its diagonal [a, e, i].
   Eigen::Matrix3d AsMatrix3() const;
-  // A pose {p: [x, y, z], q: [qw, qx, qy, qz]} (DESIGN.md section 5), the one
+  // A pose {p: [x, y, z], q: [qw, qx, qy, qz]} (docs/formats.md), the one
   // rule for every file: q of unit norm within 1e-3 (a hand-typed or rounded
   // one passes, a wrong order or a typo does not), then normalized.
   Pose AsPose() const;

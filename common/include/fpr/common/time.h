@@ -1,5 +1,5 @@
 // Time stamps. Every stamp in the toolkit is a signed 64-bit count of nanoseconds
-// (DESIGN.md section 3): exact, totally ordered, and good for 292 years either side
+// (docs/frames.md): exact, totally ordered, and good for 292 years either side
 // of the epoch. Core libraries receive stamps as arguments and never read a clock.
 #pragma once
 

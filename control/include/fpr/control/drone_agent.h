@@ -44,7 +44,7 @@ struct AgentMode {
 };
 
 // The gains with zero stiffness on the platform's position and yaw, which no
-// drone observes (DESIGN.md section 4).
+// drone observes (docs/control.md).
 ImpedanceGains VelocityLevel(ImpedanceGains gains);
 
 struct DroneAgentConfig {

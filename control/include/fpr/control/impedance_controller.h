@@ -7,7 +7,7 @@
 // and, through the dynamics (7), the stacked thrust forces
 //   f = [J^T]^+ (M u + C nu + g - tau_e_hat).                              (12)
 //
-// Sign convention (DESIGN.md section 4): tau_e is the wrench the environment
+// Sign convention (docs/control.md): tau_e is the wrench the environment
 // applies to the robot, tau_e_d the one the robot should apply to the
 // environment, so eps_tau vanishes when pushing with the desired wrench.
 //
@@ -24,7 +24,7 @@
 namespace fpr::control {
 
 // Diagonals of M_d, B_d, K_d by group. Defaults: the authors' values
-// (DESIGN.md section 4). A zero stiffness makes that coordinate
+// (docs/control.md). A zero stiffness makes that coordinate
 // velocity-level (no pose feedback): the decentralized controller does so
 // for the platform's position and yaw, which no drone observes.
 struct ImpedanceGains {

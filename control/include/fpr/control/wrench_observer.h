@@ -19,7 +19,7 @@ namespace fpr::control {
 
 struct ObserverGains {
   // Diagonal of K_O (1/s) by group: platform force, platform moment, legs.
-  // The authors' values (DESIGN.md section 4).
+  // The authors' values (docs/control.md).
   double position = 2.0;
   double orientation = 1.0;
   double leg = 1.0;

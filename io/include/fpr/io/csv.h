@@ -1,4 +1,4 @@
-// CSV files of the dataset formats (DESIGN.md section 5): a header row, then
+// CSV files of the dataset formats (docs/formats.md): a header row, then
 // comma-separated values; readers go by column name, so columns may come in
 // any order and extra columns are ignored. No quoting: no field of ours holds a
 // comma (the writer refuses one).

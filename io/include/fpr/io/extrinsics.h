@@ -1,7 +1,6 @@
 // The calibrated fixed transforms of eq. 14, X_BC (camera in the quadrotor
-// body) and X_PM (marker in the platform), in extrinsics.yaml (DESIGN.md
-// section 5): each as {p: [x, y, z], q: [qw, qx, qy, qz]}. Calibration adds an
-// optional `calibration` map (residuals, covariances) that readers keep as text.
+// body) and X_PM (marker in the platform), in extrinsics.yaml (docs/formats.md): each as {p: [x, y, z], q: [qw, qx, qy,
+// qz]}. Calibration adds an optional `calibration` map (residuals, covariances) that readers keep as text.
 #pragma once
 
 #include <string>

@@ -1,7 +1,7 @@
 // Camera frames from anywhere behind one interface, each stamped: a sequence
 // dataset, an image folder or list, a video file, a V4L2 camera. This module
 // (not vision/) owns the files and devices, so the vision algorithms stay free
-// of I/O (DESIGN.md section 2) and of OpenCV's videoio.
+// of I/O (README.md, Layout) and of OpenCV's videoio.
 #pragma once
 
 #include <memory>

@@ -1,4 +1,4 @@
-// Sequence datasets (DESIGN.md section 5): one drone's recording, replayable,
+// Sequence datasets (docs/formats.md): one drone's recording, replayable,
 // and what the synthetic camera and the simulator write.
 //
 //   DIR/meta.yaml        format fpr-sequence/1, marker {family, id, size[, dictionary]}, rates

@@ -2,7 +2,7 @@
 // (paper section 2.1, eq. 1-8). Frames and notation: docs/frames.md; the
 // derivation and its checks: docs/model.md.
 //
-// Generalized coordinates and velocity (DESIGN.md section 4):
+// Generalized coordinates and velocity (docs/model.md):
 //   q  = [p_WP (3), q_WP as qw qx qy qz (4), theta_1..n]        size 7 + n
 //   nu = [v_WP_W (3), w_WP_P (3), thetadot_1..n]               size 6 + n
 // v_WP_W is the platform centre of mass's velocity in W; w_WP_P the platform's

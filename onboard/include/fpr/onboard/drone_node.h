@@ -15,6 +15,7 @@
 #include <memory>
 #include <opencv2/core.hpp>
 
+#include "fpr/common/error.h"
 #include "fpr/common/time.h"
 #include "fpr/control/drone_agent.h"
 #include "fpr/control/transport.h"
@@ -41,7 +42,7 @@ class DroneNode {
   // The gyro, w_WB_B at t_ns, to the estimator (ignored without one).
   void AddGyro(TimeNs t_ns, const Eigen::Vector3d& w_WB_B);
   // A camera frame exposed at t_exposure_ns (mid-exposure), delivered now.
-  // Throws std::logic_error without an estimator.
+  // Throws InvariantError without an estimator.
   FrameResult AddFrame(TimeNs t_exposure_ns, const cv::Mat& gray);
 
   // Takes what the transport has for this drone by t_ns: the peers' zeta and
@@ -53,7 +54,7 @@ class DroneNode {
 
   // One control step at t_ns on the estimator's relative pose: receive, the
   // agent's step on the last operator command, zeta_i published. Throws
-  // std::logic_error without an estimator. Returns what the agent measured.
+  // InvariantError without an estimator. Returns what the agent measured.
   const control::DroneMeasurement& Step(TimeNs t_ns, const AutopilotState& autopilot);
   // The same with the relative pose given (X_PB and its tracking flag in m).
   const control::DroneMeasurement& Step(TimeNs t_ns, const control::DroneMeasurement& m);

@@ -1,4 +1,4 @@
-// The flying parallel robot in MuJoCo as the simulator's plant (issue 5): the
+// The flying parallel robot in MuJoCo as the simulator's plant: the
 // platform on a free joint, the legs on their hinges, each quadrotor a rigid
 // body with its own inertia on a ball joint at its leg's tip (its centre of
 // mass, so the joint passes no torque), four rotors each (thrust along z_B and

@@ -1,7 +1,7 @@
 // Owning handle of a MuJoCo model and its data, loaded from an XML string.
 //
 // MuJoCo's default error handler prints and then waits for Enter on stdin, which
-// hangs a headless run (DEPS.md). Loading installs handlers that throw
+// hangs a headless run (seen with Debian's libmujoco 2.2). Loading installs handlers that throw
 // MujocoError instead (libmujoco carries unwind tables on this platform, so the
 // exception crosses its frames) and collect warnings.
 #pragma once

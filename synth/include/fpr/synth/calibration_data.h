@@ -1,6 +1,6 @@
 // Synthetic calibration data with a known truth, from the synthetic camera:
-// board views for the intrinsics, and hand-eye datasets (DESIGN.md section
-// 5: a sequence dataset with mocap.csv) for X_BC and X_PM. What
+// board views for the intrinsics, and hand-eye datasets (docs/formats.md:
+// a sequence dataset with mocap.csv) for X_BC and X_PM. What
 // `fpr-calibrate synth` writes and the calibration tests use.
 #pragma once
 

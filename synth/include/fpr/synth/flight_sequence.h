@@ -1,6 +1,6 @@
 // Synthetic flight sequences for one quadrotor of an FPR: the relative motion
 // between the quadrotor and the platform as in flight, its IMU and camera, as a
-// sequence dataset (DESIGN.md section 5) that fpr-replay and the estimation
+// sequence dataset (docs/formats.md) that fpr-replay and the estimation
 // tests read.
 //
 // Truth: the platform hovers with a slow tilt and drift, the drone's leg angle

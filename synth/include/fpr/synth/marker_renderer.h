@@ -4,7 +4,7 @@
 // blur between two poses, partial occlusion). It is the source of every
 // image-sequence test and of vision-in-the-loop simulation.
 //
-// Why our own renderer rather than ViSP's vpImageSimulator: DEPS.md measured a
+// Why our own renderer rather than ViSP's vpImageSimulator: we measured a
 // scale bias in vpImageSimulator's texture mapping, and the detector tests need
 // geometry exact to well under 0.05 px. Here every pixel is integrated over its
 // own footprint: the marker plane is mapped per sample through the exact

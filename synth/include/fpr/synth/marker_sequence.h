@@ -1,8 +1,7 @@
 // Synthetic marker sequences: a smooth random relative motion of the marker in
 // the camera view, rendered frame by frame by the synthetic camera with the
-// motion blur of each exposure, and written as a sequence dataset (DESIGN.md
-// section 5) with groundtruth.csv. The vision tests and benchmarks use the
-// frames in memory; `WriteMarkerSequence` puts them on disk for fpr-detect
+// motion blur of each exposure, and written as a sequence dataset (docs/formats.md) with groundtruth.csv. The vision
+// tests and benchmarks use the frames in memory; `WriteMarkerSequence` puts them on disk for fpr-detect
 // --sequence and, later, replay.
 #pragma once
 

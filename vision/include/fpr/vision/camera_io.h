@@ -1,5 +1,5 @@
 // Camera intrinsics files: ROS camera_info YAML (read and write) and ViSP's XML
-// (read, through ViSP's own parser). DESIGN.md section 5.
+// (read, through ViSP's own parser). docs/formats.md.
 #pragma once
 
 #include <string>

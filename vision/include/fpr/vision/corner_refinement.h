@@ -2,7 +2,7 @@
 //
 // Why our own: OpenCV 4.6's refinements measured 0.44-0.71 px RMS against the
 // true projection on rendered 40-120 px markers, and its AprilTag-style one a
-// systematic +0.43 px offset (DEPS.md, issue 3); corner error becomes pose
+// systematic +0.43 px offset (measured: docs/vision.md); corner error becomes pose
 // error, filter bias and hand-eye bias downstream. Here each side of the black
 // square is measured where it is sharpest, along its whole length, and the
 // corners are intersections of straight lines fitted in undistorted

@@ -1,5 +1,5 @@
 // Pose of a square marker from its four corners: X_CM, the marker frame M in
-// the camera frame C (paper eq. 13), in DESIGN.md's marker frame whatever the
+// the camera frame C (paper eq. 13), in the marker frame of docs/frames.md whatever the
 // detector backend.
 //
 // A planar square seen by a pinhole camera has two poses that explain the

@@ -1,0 +1,18 @@
+// One ending for every program: the reason on one line of stderr, the exit
+// code by the failure's grade (fpr/common/error.h, docs/formats.md).
+#pragma once
+
+#include <cstdio>
+#include <exception>
+
+#include "fpr/common/error.h"
+
+namespace fpr::apps {
+
+inline int Fail(const char* program, const std::exception& e) {
+  const int code = ExitCodeOf(e);
+  std::fprintf(stderr, "%s: %s%s\n", program, code == kExitBug ? "internal error, please report: " : "", e.what());
+  return code;
+}
+
+}  // namespace fpr::apps
