@@ -177,7 +177,7 @@ int main(int argc, char** argv) {
         const double leg_angle = has && joint ? estimation::LegAngle(*joint, e.X_PB.translation()) : 0.0;
         // Eq. 23-24 with the onboard roll/pitch nearest before this output.
         const std::size_t k = next_imu > 0 ? next_imu - 1 : 0;
-        const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy.x(), imu[k].rpy.y(), e.X_PB.linear());
+        const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy_O.x(), imu[k].rpy_O.y(), e.X_PB.linear());
         if (has) {
           if (joint) leg = io::CsvWriter::Num(leg_angle / kDeg);
           roll = io::CsvWriter::Num(rp.x() / kDeg);

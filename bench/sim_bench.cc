@@ -32,7 +32,7 @@ void RunClosedLoop(benchmark::State& st, bool board) {
   config.controller = sim::ControllerConfigFor(robot);
   if (board) {
     config.world.tool = true;
-    config.world.boards.push_back(sim::BoardSpec{});
+    config.world.boards.push_back(sim::ContactBoard{});
   }
   sim::Simulation simulation(robot, config);
   const Eigen::VectorXd q_d = Hover(simulation.model());

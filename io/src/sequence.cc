@@ -198,7 +198,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
       s.t_ns = imu.Int64(r, tc);
       // Values are kept as read (NaN included): rejecting them is the filter's job.
       s.w_WB_B = {imu.Double(r, c[0]), imu.Double(r, c[1]), imu.Double(r, c[2])};
-      s.rpy = {imu.Double(r, c[3]), imu.Double(r, c[4]), imu.Double(r, c[5])};
+      s.rpy_O = {imu.Double(r, c[3]), imu.Double(r, c[4]), imu.Double(r, c[5])};
       if (vel) {
         s.has_velocity = true;
         s.v_WB_B = {imu.Double(r, cv[0]), imu.Double(r, cv[1]), imu.Double(r, cv[2])};
@@ -274,7 +274,7 @@ void SequenceWriter::AddImu(const ImuSample& u) {
     imu_.emplace((fs::path(dir_) / "imu.csv").string(), header);
   }
   std::vector<std::string> row = {std::to_string(u.t_ns), n(u.w_WB_B.x()), n(u.w_WB_B.y()), n(u.w_WB_B.z()),
-                                  n(u.rpy.x()),           n(u.rpy.y()),    n(u.rpy.z())};
+                                  n(u.rpy_O.x()),         n(u.rpy_O.y()),  n(u.rpy_O.z())};
   if (imu_velocity_) row.insert(row.end(), {n(u.v_WB_B.x()), n(u.v_WB_B.y()), n(u.v_WB_B.z())});
   imu_->Row(row);
   last_imu_ = u.t_ns;

@@ -28,7 +28,7 @@ std::string BuildFlightMjcf(const model::RobotDescription& robot, const FlightWo
     x << "    <geom name=\"ground\" type=\"plane\" size=\"20 20 0.1\" contype=\"1\" conaffinity=\"2\"/>\n";
   }
   for (std::size_t b = 0; b < o.boards.size(); ++b) {
-    const BoardSpec& bd = o.boards[b];
+    const ContactBoard& bd = o.boards[b];
     x << "    <geom name=\"board" << b << "\" type=\"box\" pos=\"" << Vec(bd.center_W) << "\" quat=\""
       << Quat(Eigen::Quaterniond(RotationFromRollPitchYaw(bd.rpy))) << "\" size=\"" << Vec(bd.half_size)
       << "\" contype=\"1\" conaffinity=\"2\" friction=\"" << Num(bd.friction)

@@ -170,7 +170,7 @@ void ParseWorld(const ConfigNode& root, Scenario& s) {
     for (std::size_t k = 0; k < b->Size(); ++k) {
       const ConfigNode e = b->At(k);
       e.ExpectOnlyKeys({"center", "half_size", "rpy_deg", "friction"});
-      BoardSpec board;
+      ContactBoard board;
       board.center_W = e.GetVector3("center");
       if (e.Has("half_size")) board.half_size = e.GetVector3("half_size", Range::Positive());
       if (e.Has("rpy_deg")) board.rpy = e.GetVector3("rpy_deg", Range::Closed(-180, 180)) * kDeg;

@@ -128,9 +128,9 @@ void RunLog::Add(const SimulationSample& s) {
     add_pose(qs.truth.X_WB);
     add(qs.truth.w_WB_B);
     add(qs.truth.v_WB_W);
-    add(qs.gyro);
+    add(qs.w_WB_B);
     add_q(qs.q_OB);
-    add(qs.v_B);
+    add(qs.v_WB_B);
     add_q(qs.q_OB_d);
     if (decentralized_) {
       for (const Pose* X : {&qs.X_PB, &qs.X_PB_estimate, &qs.X_PB_raw, &qs.X_PB_raw_truth}) add_pose(*X);

@@ -138,7 +138,7 @@ void Simulation::StepCameras(TimeNs t_ns) {
   const Pose X_WP = PlatformPose();
   for (int i = 0; i < model_.num_legs(); ++i) {
     Camera& c = cameras_[static_cast<std::size_t>(i)];
-    nodes_[static_cast<std::size_t>(i)].AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].gyro);
+    nodes_[static_cast<std::size_t>(i)].AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].w_WB_B);
     std::rotate(c.X_CM_history.rbegin(), c.X_CM_history.rbegin() + 1, c.X_CM_history.rend());
     c.X_CM_history.front() = MarkerInCamera(i, X_WP);
     if (t_ns < c.next_exposure_end_ns) continue;
@@ -234,10 +234,10 @@ void Simulation::ReadSensors(double t, double dt_ap, bool control_step) {
     qs.truth = world_.Quadrotor(i);
     Eigen::Vector3d& bias = gyro_bias_[static_cast<std::size_t>(i)];
     bias += Noise3(sc.gyro_bias_walk * std::sqrt(dt_ap));
-    qs.gyro = qs.truth.w_WB_B + bias + Noise3(sc.gyro_noise_rad_s);
+    qs.w_WB_B = qs.truth.w_WB_B + bias + Noise3(sc.gyro_noise_rad_s);
     const Eigen::Quaterniond q_OW(Eigen::AngleAxisd(YawOffset(i, t), Eigen::Vector3d::UnitZ()));
     qs.q_OB = q_OW * Eigen::Quaterniond(qs.truth.X_WB.linear()) * QuaternionExp(Noise3(sc.attitude_noise_rad));
-    if (control_step) qs.v_B = qs.truth.X_WB.linear().transpose() * qs.truth.v_WB_W + Noise3(sc.velocity_noise_m_s);
+    if (control_step) qs.v_WB_B = qs.truth.X_WB.linear().transpose() * qs.truth.v_WB_W + Noise3(sc.velocity_noise_m_s);
   }
 }
 
@@ -274,7 +274,7 @@ void Simulation::DecentralizedStep(TimeNs t_ns) {
     QuadrotorSample& qs = quads_[k];
     onboard::DroneNode& node = nodes_[k];
     qs.X_PB = Compose(Inverse(X_WP), qs.truth.X_WB);
-    const onboard::AutopilotState autopilot{RollPitchYawFromRotation(qs.q_OB.toRotationMatrix()), qs.v_B};
+    const onboard::AutopilotState autopilot{RollPitchYawFromRotation(qs.q_OB.toRotationMatrix()), qs.v_WB_B};
     const control::DroneMeasurement* used = nullptr;
     if (cameras_.empty()) {
       control::DroneMeasurement dm;
@@ -360,7 +360,7 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
     // Autopilots, on their own sensors.
     for (int i = 0; i < n; ++i) {
       const std::size_t k = static_cast<std::size_t>(i);
-      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, Command(i), quads_[k].q_OB, quads_[k].gyro));
+      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, Command(i), quads_[k].q_OB, quads_[k].w_WB_B));
     }
     for (int k = 0; k < physics_per_ap; ++k) world_.Step();
     ++ap_step;

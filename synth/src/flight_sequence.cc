@@ -198,9 +198,9 @@ FlightSequenceSummary WriteFlightSequence(const vision::CameraModel& camera, con
     io::ImuSample s;
     s.t_ns = NsFromSeconds(t);
     s.w_WB_B = truth.w_WB_B(t) + bias + o.gyro_noise_rad_s * Eigen::Vector3d(n(rng), n(rng), n(rng));
-    s.rpy =
+    s.rpy_O =
         RollPitchYawFromRotation(X_WB.linear()) + o.attitude_noise_deg * kDeg * Eigen::Vector3d(n(rng), n(rng), n(rng));
-    s.rpy.z() = std::remainder(s.rpy.z() + o.yaw_offset_rad + o.yaw_drift_rad_s * t, 2 * kPi);
+    s.rpy_O.z() = std::remainder(s.rpy_O.z() + o.yaw_offset_rad + o.yaw_drift_rad_s * t, 2 * kPi);
     s.has_velocity = true;
     s.v_WB_B =
         X_WB.linear().transpose() * truth.v_WB_W(t) + o.velocity_noise_m_s * Eigen::Vector3d(n(rng), n(rng), n(rng));

@@ -45,7 +45,7 @@ struct SequenceMeta {
 struct ImuSample {
   TimeNs t_ns = 0;
   Eigen::Vector3d w_WB_B = Eigen::Vector3d::Zero();
-  Eigen::Vector3d rpy = Eigen::Vector3d::Zero();  // roll, pitch, yaw (eq. 24's convention)
+  Eigen::Vector3d rpy_O = Eigen::Vector3d::Zero();  // the autopilot's roll, pitch, yaw in its level frame O_i (eq. 24)
   bool has_velocity = false;
   Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();
 };

@@ -26,8 +26,9 @@
 
 namespace fpr::sim {
 
-// A rigid board fixed in the world, to push on (contact with friction).
-struct BoardSpec {
+// A rigid board fixed in the world, to push on (contact with friction); not
+// vision::BoardSpec, the calibration target.
+struct ContactBoard {
   Eigen::Vector3d center_W = Eigen::Vector3d(0, 0, 2.0);
   Eigen::Vector3d half_size = Eigen::Vector3d(0.5, 0.5, 0.01);  // m, in the board's frame
   Eigen::Vector3d rpy = Eigen::Vector3d::Zero();                // rad, the board's attitude
@@ -55,7 +56,7 @@ struct FlightWorldOptions {
   // A contact tool on top of the platform (a sphere on z_P), for boards.
   bool tool = false;
   double tool_height = 0.03;  // m above P
-  std::vector<BoardSpec> boards;
+  std::vector<ContactBoard> boards;
   std::optional<LoadSpec> load;
 };
 

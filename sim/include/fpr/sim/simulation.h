@@ -111,10 +111,11 @@ struct SimulationConfig {
 
 // One quadrotor at a control step: the truth and what its sensors read.
 struct QuadrotorSample {
-  QuadrotorState truth;                                      // X_WB, w_WB_B, v_WB_W
-  Eigen::Vector3d gyro = Eigen::Vector3d::Zero();            // w_WB_B with bias and noise, rad/s
+  QuadrotorState truth;  // X_WB, w_WB_B, v_WB_W
+  // What its sensors read, named as io::ImuSample and the estimators name them.
+  Eigen::Vector3d w_WB_B = Eigen::Vector3d::Zero();          // the gyro: w_WB_B with bias and noise, rad/s
   Eigen::Quaterniond q_OB = Eigen::Quaterniond::Identity();  // the autopilot's attitude estimate, in O_i
-  Eigen::Vector3d v_B = Eigen::Vector3d::Zero();             // body velocity v_WB_B with noise, m/s
+  Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();          // body velocity with noise, m/s
   // Decentralized: what the agent knew and did at this control step.
   Pose X_PB = Pose::Identity();            // the truth
   Pose X_PB_estimate = Pose::Identity();   // what its agent used (noisy truth, or its filter's estimate)
