@@ -57,7 +57,10 @@ fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS f
 fpr_add_test(vision_board_test SOURCES vision/board_test.cc DEPS fpr::vision fpr::synth)
 
 # ---- io
-fpr_add_test(io_test SOURCES io/io_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
+fpr_add_test(io_csv_test SOURCES io/csv_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
+fpr_add_test(io_extrinsics_test SOURCES io/extrinsics_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
+fpr_add_test(io_sequence_test SOURCES io/sequence_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
+fpr_add_test(io_image_source_test SOURCES io/image_source_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
 
 # ---- estimation (eq. 14-26)
 fpr_add_test(estimation_relative_pose_filter_test SOURCES estimation/relative_pose_filter_test.cc DEPS fpr::estimation)
@@ -71,7 +74,8 @@ get_target_property(_estimation_sources fpr_estimation SOURCES)
 list(TRANSFORM _estimation_sources PREPEND "${PROJECT_SOURCE_DIR}/estimation/")
 fpr_add_test(control_interaction_vs_mujoco_test SOURCES control/interaction_vs_mujoco_test.cc
   DEPS fpr::control fpr::sim fpr_test_support)
-fpr_add_test(control_law_test SOURCES control/control_law_test.cc DEPS fpr::control fpr_test_support)
+fpr_add_test(control_impedance_controller_test SOURCES control/impedance_controller_test.cc DEPS fpr::control fpr_test_support)
+fpr_add_test(control_thrust_command_test SOURCES control/thrust_command_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_drone_agent_test SOURCES control/drone_agent_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_wrench_observer_test SOURCES control/wrench_observer_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_teleop_reference_test SOURCES control/teleop_reference_test.cc DEPS fpr::control fpr_test_support)

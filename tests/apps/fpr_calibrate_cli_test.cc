@@ -24,13 +24,6 @@ using fpr::test::TempPath;
 
 CommandResult Calibrate(const std::string& args) { return fpr::test::RunTool("fpr-calibrate", args); }
 
-// A fresh folder path (removed if left by an earlier run).
-std::string Fresh(const std::string& name) {
-  const std::string p = TempPath(name);
-  fs::remove_all(p);
-  return p;
-}
-
 bool OneLineError(const CommandResult& r) {
   return r.exit_code == 2 && r.err.find("fpr-calibrate: ") == 0 && r.err.find('\n') == r.err.size() - 1;
 }
@@ -46,7 +39,7 @@ TEST(FprCalibrateCli, HelpOnEachSubcommand) {
 }
 
 TEST(FprCalibrateCli, IntrinsicsFromSyntheticBoardViews) {
-  const std::string dir = Fresh("intr");
+  const std::string dir = fpr::test::FreshPath("intr");
   const std::string board = "aprilgrid:6x6:0.03:0.3";
   ASSERT_EQ(Calibrate("synth intrinsics --board " + board + " --views 20 --out " + dir).exit_code, 0);
   const std::string cam = dir + "/camera.yaml", xml = dir + "/camera.xml", report = dir + "/report.md";
@@ -75,7 +68,7 @@ TEST(FprCalibrateCli, LiveModeUnderXvfbTakesUndoesAndShowsTheViews) {
   if (fpr::test::RunCommand("command -v xvfb-run").exit_code != 0) {
     GTEST_SKIP() << "xvfb-run not installed (scripts/setup installs it)";
   }
-  const std::string dir = Fresh("live");
+  const std::string dir = fpr::test::FreshPath("live");
   const std::string board = "aprilgrid:6x6:0.03:0.3";
   ASSERT_EQ(Calibrate("synth intrinsics --board " + board + " --views 12 --seed 7 --out " + dir).exit_code, 0);
   const std::string shot = dir + "/window.png", cam = dir + "/camera.yaml";
@@ -117,7 +110,7 @@ TEST(FprCalibrateCli, LiveModeUnderXvfbTakesUndoesAndShowsTheViews) {
 // From a video file (Motion-JPEG, as a phone or webcam records), one frame
 // in two taken.
 TEST(FprCalibrateCli, IntrinsicsFromAVideo) {
-  const std::string dir = Fresh("intr_video");
+  const std::string dir = fpr::test::FreshPath("intr_video");
   const std::string board = "chessboard:9x6:0.025";
   ASSERT_EQ(Calibrate("synth intrinsics --board " + board + " --views 24 --seed 9 --out " + dir).exit_code, 0);
   const std::string video = dir + "/shots.avi";
@@ -138,7 +131,7 @@ TEST(FprCalibrateCli, IntrinsicsFromAVideo) {
 }
 
 TEST(FprCalibrateCli, IntrinsicsBadInput) {
-  const std::string dir = Fresh("intr_bad");
+  const std::string dir = fpr::test::FreshPath("intr_bad");
   fs::create_directories(dir + "/blank");
   fs::create_directories(dir + "/sizes");
   const cv::Mat blank(480, 640, CV_8UC1, cv::Scalar(128));
@@ -169,7 +162,7 @@ double AngleDeg(const fpr::Pose& a, const fpr::Pose& b) {
 // Rendered images of the prototype's marker, 100 views, 0.5 mm / 0.05 degree
 // motion capture: within the 3 mm / 0.2 degree.
 TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
-  const std::string dir = Fresh("he");
+  const std::string dir = fpr::test::FreshPath("he");
   ASSERT_EQ(Calibrate("synth handeye --views 100 --seed 3 --out " + dir).exit_code, 0);
   const std::string out = dir + "/extrinsics_calibrated.yaml", report = dir + "/report.md";
   const CommandResult r = Calibrate("handeye --quiet --dataset " + dir + " --out " + out + " --report " + report);
@@ -209,7 +202,7 @@ TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
 // seed) as the marker alone.
 TEST(FprCalibrateCli, BoardOnThePlatformThenTheMarker) {
   const std::string board = "aprilgrid:3x3:0.035:0.3";
-  const std::string bdir = Fresh("he_board"), mdir = Fresh("he_marker");
+  const std::string bdir = fpr::test::FreshPath("he_board"), mdir = fpr::test::FreshPath("he_marker");
   ASSERT_EQ(Calibrate("synth handeye --views 60 --seed 5 --turn-deg 35 --board " + board + " --out " + bdir).exit_code,
             0);
   ASSERT_EQ(Calibrate("synth handeye --views 60 --seed 5 --turn-deg 35 --out " + mdir).exit_code, 0);
@@ -243,7 +236,7 @@ TEST(FprCalibrateCli, BoardOnThePlatformThenTheMarker) {
 }
 
 TEST(FprCalibrateCli, HandEyeBadInput) {
-  const std::string dir = Fresh("he_bad");
+  const std::string dir = fpr::test::FreshPath("he_bad");
   ASSERT_EQ(Calibrate("synth handeye --views 12 --out " + dir).exit_code, 0);
   // The mocap rows stop before the last images.
   std::ifstream in(dir + "/mocap.csv");
@@ -267,7 +260,7 @@ TEST(FprCalibrateCli, HandEyeBadInput) {
 }
 
 TEST(FprCalibrateCli, DegenerateMotionsAreRefusedWithTheMotionsToAdd) {
-  const std::string dir = Fresh("he_degenerate");
+  const std::string dir = fpr::test::FreshPath("he_degenerate");
   ASSERT_EQ(Calibrate("synth handeye --views 20 --turn-deg 0.5 --out " + dir).exit_code, 0);
   const CommandResult r = Calibrate("handeye --quiet --dataset " + dir + " --out " + dir + "/x.yaml");
   EXPECT_TRUE(OneLineError(r)) << r.err;

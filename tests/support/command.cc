@@ -1,11 +1,14 @@
 #include "command.h"
 
+#include "fpr/common/config.h"
+
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -19,6 +22,21 @@ std::string ReadTextFile(const std::string& path) {
 }
 
 std::string TempPath(const std::string& name) { return testing::TempDir() + std::to_string(::getpid()) + "_" + name; }
+
+std::string FreshPath(const std::string& name) {
+  const std::string dir = TempPath(name);
+  std::filesystem::remove_all(dir);
+  return dir;
+}
+
+void ExpectConfigError(const std::function<void()>& f, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "no error, expected one with '" << needle << "'";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
 
 CommandResult RunCommand(const std::string& command_line) {
   static int call = 0;

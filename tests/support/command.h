@@ -1,6 +1,7 @@
 // Running the toolkit's commands from tests, as a user would, and small file helpers.
 #pragma once
 
+#include <functional>
 #include <string>
 
 namespace fpr::test {
@@ -23,5 +24,10 @@ std::string ReadTextFile(const std::string& path);
 
 // A path in the test temp dir, unique to this process.
 std::string TempPath(const std::string& name);
+// TempPath(name), removed if it exists: a fresh folder name.
+std::string FreshPath(const std::string& name);
+
+// f() throws ConfigError whose message contains `needle` (a test failure otherwise).
+void ExpectConfigError(const std::function<void()>& f, const std::string& needle);
 
 }  // namespace fpr::test
