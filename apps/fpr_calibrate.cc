@@ -142,127 +142,152 @@ std::string IntrinsicsReport(const vision::BoardSpec& board, const calib::Intrin
   return s;
 }
 
-int RunIntrinsics(const IntrinsicsArgs& a) {
-  const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
-  std::unique_ptr<io::ImageSource> source;
-  if (!a.folder.empty()) {
-    source = io::OpenFolderSource(a.folder, 1.0);
-  } else if (!a.video.empty()) {
-    source = io::OpenVideoSource(a.video);
-  } else if (!a.device.empty()) {
-    source = io::OpenV4l2Source(a.device, 640, 480, 30);
-  } else if (!a.images.empty()) {
-    source = io::OpenFileListSource(a.images, 1.0);
-  } else {
-    throw ConfigError("no input: give --folder, --video, --device or image files");
-  }
+std::unique_ptr<io::ImageSource> OpenIntrinsicsSource(const IntrinsicsArgs& a) {
+  if (!a.folder.empty()) return io::OpenFolderSource(a.folder, 1.0);
+  if (!a.video.empty()) return io::OpenVideoSource(a.video);
+  if (!a.device.empty()) return io::OpenV4l2Source(a.device, 640, 480, 30);
+  if (!a.images.empty()) return io::OpenFileListSource(a.images, 1.0);
+  throw ConfigError("no input: give --folder, --video, --device or image files");
+}
+
+// The views kept for the solve, with their names, their images (for the
+// AprilTag grid's second pass) and, for the live display, the coverage of
+// the points taken so far.
+struct IntrinsicsViews {
+  explicit IntrinsicsViews(const vision::BoardSpec& b)
+      : board(b), coverage(static_cast<std::size_t>(cover.coverage_cols * cover.coverage_rows), 0) {}
+  const vision::BoardSpec& board;
+  calib::IntrinsicsOptions cover;  // the coverage grid's size
   std::vector<vision::BoardObservation> views;
   std::vector<std::string> names;
-  std::vector<cv::Mat> kept;  // the images, for the AprilTag grid's second pass
-  std::optional<vision::BoardDetector> detector;
-  int width = 0, height = 0, found = 0, read = 0;
-  io::StampedImage frame;
-  // Live: every frame shown with its detection; views are taken by key
-  // (c or space: take, u: undo, q or Enter: finish), scripted by --keys
-  // (one key per frame, '.' for none) for demos and tests.
-  std::unique_ptr<apps::LiveDisplay> live;
-  calib::IntrinsicsOptions cover;  // the coverage grid's size
-  std::vector<int> coverage(static_cast<std::size_t>(cover.coverage_cols * cover.coverage_rows), 0);
+  std::vector<cv::Mat> kept;
+  std::vector<int> coverage;
   std::vector<std::array<double, 2>> taken_points;
+  int found = 0, width = 0, height = 0;
+
+  std::size_t Cell(const Eigen::Vector2d& p) const {
+    const int c = std::clamp(static_cast<int>(cover.coverage_cols * (p.x() + 0.5) / width), 0, cover.coverage_cols - 1);
+    const int r =
+        std::clamp(static_cast<int>(cover.coverage_rows * (p.y() + 0.5) / height), 0, cover.coverage_rows - 1);
+    return static_cast<std::size_t>(r * cover.coverage_cols + c);
+  }
+  void Take(vision::BoardObservation obs, const io::StampedImage& frame, bool count_coverage) {
+    if (count_coverage) {
+      for (const Eigen::Vector2d& p : obs.pixels) {
+        ++coverage[Cell(p)];
+        taken_points.push_back({p.x(), p.y()});
+      }
+    }
+    kept.push_back(board.type == vision::BoardType::kAprilGrid && obs.found ? frame.gray.clone() : cv::Mat());
+    found += obs.found;
+    views.push_back(std::move(obs));
+    names.push_back(frame.name);
+  }
+  void Undo() {
+    for (const Eigen::Vector2d& p : views.back().pixels) --coverage[Cell(p)];
+    taken_points.resize(taken_points.size() - views.back().pixels.size());
+    views.pop_back();
+    names.pop_back();
+    kept.pop_back();
+    --found;
+  }
+};
+
+// Live: every frame shown with its detection; views are taken by key (c or
+// space: take, u: undo, q or Enter: finish), scripted by --keys (one key
+// per frame, '.' for none) for demos and tests. True when finished.
+bool LiveIntrinsicsFrame(const IntrinsicsArgs& a, apps::LiveDisplay& live, const io::StampedImage& frame,
+                         const vision::BoardObservation& obs, std::size_t key_index, IntrinsicsViews& v,
+                         std::string& status) {
+  char key = live.PollKey();
+  if (key == 0 && key_index < a.keys.size()) key = a.keys[key_index];
+  const bool finish = key == 'q' || key == '\r' || key == '\n';
+  if (key == 'c' || key == ' ') {
+    if (obs.found) {
+      v.Take(obs, frame, true);
+      status = Fmt("view %d taken (%zu points)", v.found, obs.pixels.size());
+    } else {
+      status = "no board in this frame: nothing taken";
+    }
+  } else if (key == 'u' && !v.views.empty()) {
+    v.Undo();
+    status = Fmt("last view undone: %d left", v.found);
+  }
+  apps::LiveDisplay::Overlay overlay;
+  for (const Eigen::Vector2d& p : obs.pixels) overlay.current.push_back({p.x(), p.y()});
+  overlay.taken = v.taken_points;
+  overlay.coverage = v.coverage;
+  overlay.cols = v.cover.coverage_cols;
+  overlay.rows = v.cover.coverage_rows;
+  const int covered =
+      static_cast<int>(std::count_if(v.coverage.begin(), v.coverage.end(), [](int n) { return n > 0; }));
+  overlay.lines = {Fmt("%s: %s   views taken: %d   coverage %.0f %%", v.board.text.c_str(),
+                       obs.found ? Fmt("%zu points", obs.pixels.size()).c_str() : "no board", v.found,
+                       100.0 * covered / static_cast<double>(v.coverage.size())),
+                   status};
+  live.Show(frame.gray.data, static_cast<int>(frame.gray.step), overlay);
+  return finish || v.found >= a.max_views;
+}
+
+// The solve; for the AprilTag grid a second pass: the tags' edges are
+// straight only after undistortion, so refined through the first
+// calibration the corners lose the lens's bias (calib_intrinsics_test:
+// focal error 0.12 % -> 0.01 %).
+calib::IntrinsicsResult SolveIntrinsics(const IntrinsicsArgs& a, IntrinsicsViews& v) {
+  calib::IntrinsicsOptions o;
+  o.fix_k3 = !a.fit_k3;
+  calib::IntrinsicsResult r = calib::CalibrateIntrinsics(v.board, v.width, v.height, v.views, v.names, o);
+  if (v.board.type == vision::BoardType::kAprilGrid) {
+    const vision::BoardDetector second(v.board, r.camera);
+    for (std::size_t k = 0; k < v.views.size(); ++k) {
+      if (!v.kept[k].empty()) v.views[k] = second.Detect(v.kept[k]);
+    }
+    r = calib::CalibrateIntrinsics(v.board, v.width, v.height, v.views, v.names, o);
+  }
+  r.camera.name = a.name;
+  return r;
+}
+
+int RunIntrinsics(const IntrinsicsArgs& a) {
+  const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
+  const std::unique_ptr<io::ImageSource> source = OpenIntrinsicsSource(a);
+  IntrinsicsViews v(board);
+  std::optional<vision::BoardDetector> detector;
+  std::unique_ptr<apps::LiveDisplay> live;
   std::string status = "c / space: take the view   u: undo   q / Enter: calibrate";
   Progress progress("detecting " + board.text, a.images.empty() ? 0 : static_cast<int>(a.images.size()),
                     a.quiet || a.live);
+  int read = 0;
+  io::StampedImage frame;
   for (int k = 0; source->Next(frame); ++k) {
     if (!a.device.empty() && k >= a.device_frames) break;
     if (k % a.every != 0) continue;
     if (!frame.error.empty()) throw ConfigError(frame.name + ": " + frame.error);
-    if (width == 0) {
-      width = frame.gray.cols;
-      height = frame.gray.rows;
-      detector.emplace(board, width, height);
-      if (a.live) live = std::make_unique<apps::LiveDisplay>(width, height, "fpr-calibrate intrinsics " + board.text);
-    } else if (frame.gray.cols != width || frame.gray.rows != height) {
+    if (v.width == 0) {
+      v.width = frame.gray.cols;
+      v.height = frame.gray.rows;
+      detector.emplace(board, v.width, v.height);
+      if (a.live)
+        live = std::make_unique<apps::LiveDisplay>(v.width, v.height, "fpr-calibrate intrinsics " + board.text);
+    } else if (frame.gray.cols != v.width || frame.gray.rows != v.height) {
       throw ConfigError(Fmt("%s: image is %dx%d but the first was %dx%d (one camera, one size)", frame.name.c_str(),
-                            frame.gray.cols, frame.gray.rows, width, height));
+                            frame.gray.cols, frame.gray.rows, v.width, v.height));
     }
     vision::BoardObservation obs = detector->Detect(frame.gray);
     ++read;
     if (live) {
-      const std::size_t key_index = static_cast<std::size_t>(read - 1);
-      char key = live->PollKey();
-      if (key == 0 && key_index < a.keys.size()) key = a.keys[key_index];
-      bool finish = key == 'q' || key == '\r' || key == '\n';
-      const auto cell = [&](const Eigen::Vector2d& p) {
-        const int c =
-            std::clamp(static_cast<int>(cover.coverage_cols * (p.x() + 0.5) / width), 0, cover.coverage_cols - 1);
-        const int r =
-            std::clamp(static_cast<int>(cover.coverage_rows * (p.y() + 0.5) / height), 0, cover.coverage_rows - 1);
-        return static_cast<std::size_t>(r * cover.coverage_cols + c);
-      };
-      if (key == 'c' || key == ' ') {
-        if (obs.found) {
-          for (const Eigen::Vector2d& p : obs.pixels) {
-            ++coverage[cell(p)];
-            taken_points.push_back({p.x(), p.y()});
-          }
-          views.push_back(obs);
-          names.push_back(frame.name);
-          kept.push_back(board.type == vision::BoardType::kAprilGrid ? frame.gray.clone() : cv::Mat());
-          ++found;
-          status = Fmt("view %d taken (%zu points)", found, obs.pixels.size());
-        } else {
-          status = "no board in this frame: nothing taken";
-        }
-      } else if (key == 'u' && !views.empty()) {
-        for (const Eigen::Vector2d& p : views.back().pixels) --coverage[cell(p)];
-        taken_points.resize(taken_points.size() - views.back().pixels.size());
-        views.pop_back();
-        names.pop_back();
-        kept.pop_back();
-        --found;
-        status = Fmt("last view undone: %d left", found);
-      }
-      apps::LiveDisplay::Overlay overlay;
-      for (const Eigen::Vector2d& p : obs.pixels) overlay.current.push_back({p.x(), p.y()});
-      overlay.taken = taken_points;
-      overlay.coverage = coverage;
-      overlay.cols = cover.coverage_cols;
-      overlay.rows = cover.coverage_rows;
-      const int covered =
-          static_cast<int>(std::count_if(coverage.begin(), coverage.end(), [](int n) { return n > 0; }));
-      overlay.lines = {Fmt("%s: %s   views taken: %d   coverage %.0f %%", board.text.c_str(),
-                           obs.found ? Fmt("%zu points", obs.pixels.size()).c_str() : "no board", found,
-                           100.0 * covered / static_cast<double>(coverage.size())),
-                       status};
-      live->Show(frame.gray.data, static_cast<int>(frame.gray.step), overlay);
-      if (finish || found >= a.max_views) break;
+      if (LiveIntrinsicsFrame(a, *live, frame, obs, static_cast<std::size_t>(read - 1), v, status)) break;
       continue;
     }
-    views.push_back(std::move(obs));
-    names.push_back(frame.name);
-    kept.push_back(board.type == vision::BoardType::kAprilGrid && views.back().found ? frame.gray.clone() : cv::Mat());
-    found += views.back().found;
-    progress.Step(read, Fmt("board in %d", found));
-    if (found >= a.max_views) break;
+    v.Take(std::move(obs), frame, false);
+    progress.Step(read, Fmt("board in %d", v.found));
+    if (v.found >= a.max_views) break;
   }
   if (live && !a.screenshot.empty()) live->SaveScreenshot(a.screenshot);
-  if (live && views.empty()) throw ConfigError("no views taken (press c or space with the board in view)");
-  if (views.empty()) throw ConfigError(source->Describe() + ": no images");
-  progress.Done(Fmt("board in %d of %d images", found, read));
-  calib::IntrinsicsOptions o;
-  o.fix_k3 = !a.fit_k3;
-  calib::IntrinsicsResult r = calib::CalibrateIntrinsics(board, width, height, views, names, o);
-  if (board.type == vision::BoardType::kAprilGrid) {
-    // Second pass: the tags' edges are straight only after undistortion;
-    // refined through the first calibration, the corners lose the lens's
-    // bias (calib_intrinsics_test: focal error 0.12 % -> 0.01 %).
-    const vision::BoardDetector second(board, r.camera);
-    for (std::size_t k = 0; k < views.size(); ++k) {
-      if (!kept[k].empty()) views[k] = second.Detect(kept[k]);
-    }
-    r = calib::CalibrateIntrinsics(board, width, height, views, names, o);
-  }
-  r.camera.name = a.name;
+  if (live && v.views.empty()) throw ConfigError("no views taken (press c or space with the board in view)");
+  if (v.views.empty()) throw ConfigError(source->Describe() + ": no images");
+  progress.Done(Fmt("board in %d of %d images", v.found, read));
+  const calib::IntrinsicsResult r = SolveIntrinsics(a, v);
   const std::string report = IntrinsicsReport(board, r);
   vision::SaveCameraInfoYaml(r.camera, a.out);
   std::printf("%s\n", report.c_str());

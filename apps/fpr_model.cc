@@ -28,18 +28,9 @@ Eigen::VectorXd ParseList(const std::string& option, const std::string& text, in
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    while (used < item.size() && std::isspace(static_cast<unsigned char>(item[used]))) ++used;
-    if (used == 0 || used != item.size() || !std::isfinite(v)) {
-      throw fpr::ConfigError(option + ": '" + item + "' is not a finite number");
-    }
-    values.push_back(v);
+    const std::optional<double> v = fpr::ParseNumber(item);
+    if (!v) throw fpr::ConfigError(option + ": '" + item + "' is not a finite number");
+    values.push_back(*v);
   }
   if (static_cast<int>(values.size()) != expected) {
     throw fpr::ConfigError(option + ": expected " + std::to_string(expected) + " comma-separated numbers (" + layout +

@@ -40,9 +40,9 @@ target_compile_options(model_no_allocation_test PRIVATE -UNDEBUG)
 # ---- vision
 fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision ${OpenCV_LIBS})
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-fpr_add_test(vision_opencv_convert_test SOURCES vision/opencv_convert_test.cc DEPS fpr::vision ${OpenCV_LIBS})
+fpr_add_test(vision_opencv_convert_test SOURCES vision/opencv_convert_test.cc DEPS fpr::vision fpr_test_vision_support ${OpenCV_LIBS})
 target_include_directories(vision_opencv_convert_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision fpr_test_support)
+fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision fpr_test_vision_support)
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc
   DEPS fpr::synth fpr_test_vision_support opencv_imgcodecs)
 # ARUCO_MIP_36h12 against js-aruco2's own detector (run with Node.js).

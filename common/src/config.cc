@@ -2,7 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <cerrno>
+#include <cctype>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -19,28 +20,33 @@ std::string FormatNumber(double v) {
   return os.str();
 }
 
-// Strict number parsing: the whole scalar must be a finite number. yaml-cpp's
-// as<double>() accepts ".nan" and ".inf", which a robot file must never contain.
-bool ParseFiniteDouble(const std::string& text, double& out) {
-  if (text.empty()) return false;
-  const char* begin = text.c_str();
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtod(begin, &end);
-  if (end == begin || *end != '\0' || errno == ERANGE) return false;
-  return std::isfinite(out);
-}
-
-bool ParseInteger(const std::string& text, long long& out) {
-  if (text.empty()) return false;
-  const char* begin = text.c_str();
-  char* end = nullptr;
-  errno = 0;
-  out = std::strtoll(begin, &end, 10);
-  return end != begin && *end == '\0' && errno != ERANGE;
-}
-
 }  // namespace
+
+namespace {
+std::string_view Trimmed(std::string_view t) {
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.front()))) t.remove_prefix(1);
+  while (!t.empty() && std::isspace(static_cast<unsigned char>(t.back()))) t.remove_suffix(1);
+  if (t.size() > 1 && t.front() == '+' && t[1] != '-' && t[1] != '+') t.remove_prefix(1);
+  return t;
+}
+}  // namespace
+
+std::optional<double> ParseNumber(std::string_view text, bool allow_non_finite) {
+  const std::string_view t = Trimmed(text);
+  double v = 0;
+  const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (t.empty() || ec != std::errc() || end != t.data() + t.size()) return std::nullopt;
+  if (!allow_non_finite && !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+std::optional<long long> ParseInteger(std::string_view text) {
+  const std::string_view t = Trimmed(text);
+  long long v = 0;
+  const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (t.empty() || ec != std::errc() || end != t.data() + t.size()) return std::nullopt;
+  return v;
+}
 
 bool Range::Contains(double v) const {
   if (min_open ? !(v > min) : !(v >= min)) return false;
@@ -162,7 +168,9 @@ double ConfigNode::AsDouble(const Range& range) const {
   if (!impl_->node.IsScalar()) Fail("expected a number");
   const std::string& text = impl_->node.Scalar();
   double v = 0.0;
-  if (!ParseFiniteDouble(text, v)) Fail("'" + text + "' is not a finite number");
+  const std::optional<double> parsed = ParseNumber(text);
+  if (!parsed) Fail("'" + text + "' is not a finite number");
+  v = *parsed;
   if (!range.Contains(v)) Fail("value " + text + " is out of range: must be " + range.Describe());
   return v;
 }
@@ -171,7 +179,9 @@ long long ConfigNode::AsInt(long long min, long long max) const {
   if (!impl_->node.IsScalar()) Fail("expected an integer");
   const std::string& text = impl_->node.Scalar();
   long long v = 0;
-  if (!ParseInteger(text, v)) Fail("'" + text + "' is not an integer");
+  const std::optional<long long> parsed = ParseInteger(text);
+  if (!parsed) Fail("'" + text + "' is not an integer");
+  v = *parsed;
   if (v < min || v > max) {
     Fail("value " + text + " is out of range: must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
   }

@@ -10,8 +10,6 @@ using Matrix7d = Eigen::Matrix<double, 7, 7>;
 using Matrix12d = Eigen::Matrix<double, 12, 12>;
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 
-double Seconds(TimeNs dt) { return static_cast<double>(dt) * 1e-9; }
-
 // d(q) for R = R_hat exp([dtheta]x): q = q_hat (x) [1, dtheta / 2], so
 // dq = G dtheta with G = 1/2 [-v^T; w I + [v]x] (q_hat = [w, v]).
 Eigen::Matrix<double, 4, 3> QuaternionFromTangent(const Eigen::Quaterniond& q) {
@@ -150,7 +148,7 @@ RelativePoseFilter::GyroRecord& RelativePoseFilter::Record(int age) {
 }
 
 void RelativePoseFilter::Predict(State& s, const Eigen::Vector3d& w, TimeNs t_to) const {
-  const double dt = Seconds(t_to - s.t_ns);
+  const double dt = SecondsFromNs(t_to - s.t_ns);
   if (dt <= 0) return;
   s.t_ns = t_to;
   const double qp = config_.position_random_walk * config_.position_random_walk * dt;
@@ -370,7 +368,7 @@ MeasurementOutcome RelativePoseFilter::AddMeasurement(TimeNs t_ns, const Relativ
     return done(MeasurementOutcome::kRejectedInvalid);
   }
   if (initialized_ && t_ns <= last_accepted_t_) return done(MeasurementOutcome::kDroppedOutOfOrder);
-  if (any_gyro_ && Seconds(last_gyro_t_ - t_ns) > config_.max_measurement_age_s) {
+  if (any_gyro_ && SecondsFromNs(last_gyro_t_ - t_ns) > config_.max_measurement_age_s) {
     return done(MeasurementOutcome::kDroppedTooOld);
   }
 
@@ -387,7 +385,7 @@ MeasurementOutcome RelativePoseFilter::AddMeasurement(TimeNs t_ns, const Relativ
   } else if (Status(t_ns) == FilterStatus::kLost) {
     // Re-acquisition: two consecutive measurements that agree with each other.
     const bool agree =
-        has_candidate_ && Seconds(t_ns - candidate_t_) < config_.lost_after_s &&
+        has_candidate_ && SecondsFromNs(t_ns - candidate_t_) < config_.lost_after_s &&
         (m.X_PB.translation() - candidate_.X_PB.translation()).norm() <= config_.outlier_position_m &&
         RotationAngleBetween(Eigen::Quaterniond(m.X_PB.linear()), Eigen::Quaterniond(candidate_.X_PB.linear())) <=
             config_.outlier_rotation_rad;
@@ -450,7 +448,7 @@ std::optional<Pose> RelativePoseFilter::PredictionAt(TimeNs t_ns) const {
 
 FilterStatus RelativePoseFilter::Status(TimeNs t_ns) const {
   if (!initialized_) return FilterStatus::kUninitialized;
-  return Seconds(t_ns - last_accepted_t_) > config_.lost_after_s ? FilterStatus::kLost : FilterStatus::kTracking;
+  return SecondsFromNs(t_ns - last_accepted_t_) > config_.lost_after_s ? FilterStatus::kLost : FilterStatus::kTracking;
 }
 
 FilterEstimate RelativePoseFilter::Estimate(TimeNs t_ns) const {

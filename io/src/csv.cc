@@ -72,24 +72,22 @@ std::size_t CsvTable::Column(const std::string& name) const {
 
 double CsvTable::Double(std::size_t row, std::size_t column) const {
   const std::string& s = rows_[row][column];
-  double v = 0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size() || s.empty()) {
+  const std::optional<double> v = ParseNumber(s, /*allow_non_finite=*/true);
+  if (!v) {
     throw ConfigError(path_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[column] + "': '" + s +
                       "' is not a number");
   }
-  return v;
+  return *v;
 }
 
 std::int64_t CsvTable::Int64(std::size_t row, std::size_t column) const {
   const std::string& s = rows_[row][column];
-  std::int64_t v = 0;
-  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (ec != std::errc() || end != s.data() + s.size() || s.empty()) {
+  const std::optional<long long> v = ParseInteger(s);
+  if (!v) {
     throw ConfigError(path_ + ":" + std::to_string(lines_[row]) + ": column '" + header_[column] + "': '" + s +
                       "' is not a 64-bit integer");
   }
-  return v;
+  return static_cast<std::int64_t>(*v);
 }
 
 CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& header)

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <unistd.h>
 #include <cstdio>
 
@@ -121,4 +123,22 @@ TEST(Config, PosesHaveOneRule) {
 }
 
 }  // namespace
+// The one number parser: whole text, spaces around, locale-free, finite
+// unless asked.
+TEST(ParseNumber, WholeTextFiniteAndLocaleFree) {
+  EXPECT_EQ(ParseNumber("0.25"), 0.25);
+  EXPECT_EQ(ParseNumber(" -1e-3 "), -1e-3);
+  EXPECT_EQ(ParseNumber("+2"), 2.0);
+  EXPECT_FALSE(ParseNumber(""));
+  EXPECT_FALSE(ParseNumber("1.5m"));
+  EXPECT_FALSE(ParseNumber("1,5"));
+  EXPECT_FALSE(ParseNumber("nan"));
+  EXPECT_FALSE(ParseNumber("inf"));
+  EXPECT_FALSE(ParseNumber("1e999"));
+  EXPECT_TRUE(std::isnan(*ParseNumber("nan", true)));
+  EXPECT_EQ(ParseInteger(" 42"), 42);
+  EXPECT_FALSE(ParseInteger("4.2"));
+  EXPECT_FALSE(ParseInteger("99999999999999999999"));
+}
+
 }  // namespace fpr

@@ -1,5 +1,7 @@
 #include "marker_scenes.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -23,6 +25,14 @@ Pose RandomMarkerPose(std::mt19937& rng, double distance, double tilt_deg) {
           .toRotationMatrix();
   X.translation() = Eigen::Vector3d(0.15 * distance * u(rng), 0.1 * distance * u(rng), distance);
   return X;
+}
+
+void ExpectSameIntrinsics(const vision::CameraModel& got, const vision::CameraModel& want) {
+  EXPECT_EQ(got.fx, want.fx);
+  EXPECT_EQ(got.fy, want.fy);
+  EXPECT_EQ(got.cx, want.cx);
+  EXPECT_EQ(got.cy, want.cy);
+  EXPECT_EQ(got.distortion, want.distortion);
 }
 
 }  // namespace fpr::test

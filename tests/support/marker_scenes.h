@@ -11,6 +11,8 @@ namespace fpr::test {
 
 // data/cameras/rpi-v2-640x480.yaml, the default camera.
 vision::CameraModel ShippedCamera();
+// The intrinsics (focal lengths, principal point, distortion) agree exactly.
+void ExpectSameIntrinsics(const vision::CameraModel& got, const vision::CameraModel& want);
 
 // X_CM of a marker facing the camera at `distance`, tilted by `tilt_deg` about
 // a random in-plane axis, turned randomly about its normal, and placed

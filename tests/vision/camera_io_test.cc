@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/marker_scenes.h"
+
 #include <cmath>
 #include <fstream>
 
@@ -63,11 +65,7 @@ TEST(CameraInfoYaml, WriteThenReadIsExact) {
   const CameraModel back = LoadCameraInfoYaml(path);
   EXPECT_EQ(back.name, cam.name);
   EXPECT_EQ(back.width, cam.width);
-  EXPECT_EQ(back.fx, cam.fx);
-  EXPECT_EQ(back.fy, cam.fy);
-  EXPECT_EQ(back.cx, cam.cx);
-  EXPECT_EQ(back.cy, cam.cy);
-  EXPECT_EQ(back.distortion, cam.distortion);
+  test::ExpectSameIntrinsics(back, cam);
 }
 
 TEST(CameraInfoYaml, BadFilesNameTheProblem) {

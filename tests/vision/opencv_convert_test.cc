@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../support/marker_scenes.h"
+
 #include <opencv2/calib3d.hpp>
 
 namespace fpr::vision {
@@ -36,11 +38,7 @@ TEST(OpencvConvert, IntrinsicsRoundTrip) {
   const CameraModel c = Camera();
   CameraModel back;
   SetIntrinsicsFromCv(cv::Mat(CvCameraMatrix(c)), cv::Mat(CvDistortion(c)), back);
-  EXPECT_EQ(back.fx, c.fx);
-  EXPECT_EQ(back.fy, c.fy);
-  EXPECT_EQ(back.cx, c.cx);
-  EXPECT_EQ(back.cy, c.cy);
-  EXPECT_EQ(back.distortion, c.distortion);
+  test::ExpectSameIntrinsics(back, c);
 }
 
 TEST(OpencvConvert, PlanarTargetPoseFromProjectedPoints) {

@@ -33,14 +33,9 @@ std::vector<std::string> Split(const std::string& s, char sep) {
 }
 
 double Number(const std::string& text, const std::string& field, const std::string& what) {
-  try {
-    std::size_t used = 0;
-    const double v = std::stod(field, &used);
-    if (used != field.size() || !std::isfinite(v) || v <= 0) throw std::invalid_argument("");
-    return v;
-  } catch (const std::exception&) {
-    Bad(text, what + " '" + field + "' is not a positive number");
-  }
+  const std::optional<double> v = ParseNumber(field);
+  if (!v || *v <= 0) Bad(text, what + " '" + field + "' is not a positive number");
+  return *v;
 }
 
 // OpenCV 4.6's predefined dictionaries, by name (vision's table).
@@ -109,14 +104,9 @@ BoardSpec ParseBoardSpec(const std::string& text) {
   const std::vector<std::string> size = Split(f[1], 'x');
   if (size.size() != 2) Bad(text, "size '" + f[1] + "' is not COLSxROWS");
   const auto count = [&](const std::string& v) {
-    try {
-      std::size_t used = 0;
-      const int n = std::stoi(v, &used);
-      if (used != v.size() || n < 1 || n > 1000) throw std::invalid_argument("");
-      return n;
-    } catch (const std::exception&) {
-      Bad(text, "count '" + v + "' is not a whole number in 1..1000");
-    }
+    const std::optional<long long> n = ParseInteger(v);
+    if (!n || *n < 1 || *n > 1000) Bad(text, "count '" + v + "' is not a whole number in 1..1000");
+    return static_cast<int>(*n);
   };
   s.cols = count(size[0]);
   s.rows = count(size[1]);

@@ -21,6 +21,15 @@
 namespace fpr {
 
 // Bad input or configuration: the message is meant for the user.
+// The one number parser for text a user writes (YAML scalars, CSV cells,
+// command-line lists, board specs): the whole of `text`, spaces around it
+// allowed, must be a number in C syntax, independently of the locale
+// (std::from_chars). Finite only unless `allow_non_finite` ("nan", "inf"
+// pass then: a CSV keeps a sensor's NaN for the filter to reject).
+std::optional<double> ParseNumber(std::string_view text, bool allow_non_finite = false);
+// The same for a base-10 integer.
+std::optional<long long> ParseInteger(std::string_view text);
+
 class ConfigError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
