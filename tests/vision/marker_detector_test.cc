@@ -1,5 +1,5 @@
 // Detection and corner accuracy on frames from the synthetic camera, whose
-// geometry is exact (tests/sim/marker_renderer_test.cc): each case has its own
+// geometry is exact (tests/synth/marker_renderer_test.cc): each case has its own
 // bounds on the refined corners against the true projection.
 #include "fpr/vision/marker_detector.h"
 
