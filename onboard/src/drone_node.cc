@@ -24,7 +24,6 @@ FrameResult DroneNode::AddFrame(TimeNs t_exposure_ns, const cv::Mat& gray) {
 }
 
 void DroneNode::Receive(TimeNs t_ns) {
-  received_ = true;
   received_ns_ = t_ns;
   const int self = drone();
   // A transport end delivers only what is addressed to its drone; the check
@@ -52,7 +51,7 @@ const control::DroneMeasurement& DroneNode::Step(TimeNs t_ns, const AutopilotSta
 }
 
 const control::DroneMeasurement& DroneNode::Step(TimeNs t_ns, const control::DroneMeasurement& m) {
-  if (!received_ || received_ns_ != t_ns) Receive(t_ns);
+  if (received_ns_ != t_ns) Receive(t_ns);
   measured_ = m;
   agent_.Step(t_ns, measured_);
   transport_.Publish(t_ns, agent_.zeta());

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 
 #include "fpr/common/error.h"
 #include "fpr/common/time.h"
@@ -70,8 +71,7 @@ class DroneNode {
   control::Transport& transport_;
   std::unique_ptr<RelativePoseEstimator> estimator_;
   control::DroneMeasurement measured_;
-  TimeNs received_ns_ = 0;
-  bool received_ = false;
+  std::optional<TimeNs> received_ns_;  // the instant of the last Receive
 };
 
 }  // namespace fpr::onboard
