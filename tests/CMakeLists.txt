@@ -126,6 +126,7 @@ fpr_add_test(sim_statics_vs_mujoco_test SOURCES sim/statics_vs_mujoco_test.cc DE
 fpr_add_test(sim_closed_loop_test SOURCES sim/closed_loop_test.cc DEPS fpr::sim fpr_test_support)
 fpr_add_test(sim_flight_world_test SOURCES sim/flight_world_test.cc DEPS fpr::sim fpr_test_support)
 fpr_add_test(sim_message_bus_test SOURCES sim/message_bus_test.cc DEPS fpr::sim)
+fpr_add_test(sim_scenario_test SOURCES sim/scenario_test.cc DEPS fpr::sim fpr_test_support)
 fpr_add_test(sim_scenario_run_test SOURCES sim/scenario_run_test.cc DEPS fpr::sim fpr_test_support)
 
 # ---- apps: the commands as a user runs them

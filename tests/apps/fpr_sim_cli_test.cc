@@ -207,15 +207,12 @@ TEST(FprSimCli, BadScenariosAreClearErrors) {
     EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   };
+  // The command's side: names, options against the file, and one file
+  // mistake for the exit code and the one line (the file's mistakes
+  // themselves: tests/sim/scenario_test.cc).
   fails("--scenario no-such-scenario", "no scenario named 'no-such-scenario'");
   fails("--scenario hover --duration 1", "metrics_from_s");
   fails("--scenario " + Scenario("typo", "duration_s: 3\nteleop:\n  - {from_s: 1, to_s: 2, vH: [0, 0, 1]}\n"), "vH");
-  fails("--scenario " + Scenario("backwards", "duration_s: 3\nteleop:\n  - {from_s: 2, to_s: 1}\n"), "to_s");
-  fails("--scenario " + Scenario("legs", "duration_s: 3\nteleop:\n  - {from_s: 1, to_s: 2, legs_deg: [80, 50, 50]}\n"),
-        "legs_deg");
-  const std::string no_robot = TempPath("norobot.yaml");
-  std::ofstream(no_robot) << "format: fpr-scenario/1\nname: x\nrobot: missing.yaml\nduration_s: 1\n";
-  fails("--scenario " + no_robot, "missing.yaml");
   const std::string dir = TempPath("a_folder");
   std::filesystem::create_directories(dir);
   fails("--scenario " + dir, "is a directory");
