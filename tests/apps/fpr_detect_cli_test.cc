@@ -96,8 +96,7 @@ TEST(FprDetectCli, BadCameraOrFamilyFailsBeforeAnyImage) {
 }
 
 TEST(FprDetectCli, SequenceGivesPerFrameErrorsAgainstItsGroundTruth) {
-  const std::string dir = TempPath("cli_sequence");
-  std::filesystem::remove_all(dir);
+  const std::string dir = fpr::test::FreshPath("cli_sequence");
   fpr::synth::MarkerSequenceOptions o;
   o.frames = 8;
   o.seed = 21;
@@ -128,8 +127,7 @@ TEST(FprDetectCli, SequenceGivesPerFrameErrorsAgainstItsGroundTruth) {
 }
 
 TEST(FprSynthSequenceCli, WritesASequenceThatFprDetectReads) {
-  const std::string dir = TempPath("synth_cli");
-  std::filesystem::remove_all(dir);
+  const std::string dir = fpr::test::FreshPath("synth_cli");
   const std::string args = "--out " + dir + " --camera " + kCamera + " --frames 5 --marker tag36h11 --id 3 --seed 4";
   const CommandResult w = fpr::test::RunTool("fpr-synth-sequence", args);
   ASSERT_EQ(w.exit_code, 0) << w.err;

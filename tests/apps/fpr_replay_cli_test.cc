@@ -20,8 +20,7 @@ const std::string kCamera = std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-
 const std::string kRobot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
 
 std::string Flight(const std::string& name, const std::string& preset, const std::string& extra) {
-  const std::string dir = TempPath(name);
-  std::filesystem::remove_all(dir);
+  const std::string dir = fpr::test::FreshPath(name);
   const CommandResult r = RunTool("fpr-synth-sequence", "--camera " + kCamera + " --robot " + kRobot + " --out " + dir +
                                                             " --flight " + preset + " " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.err;

@@ -31,8 +31,7 @@ std::string Fixed2(double v) {
 }
 
 TEST(FprReportCli, TablesAndPlotsOfAVisionRunAndASummaryOfRuns) {
-  const std::string runs = TempPath("report_runs");
-  std::filesystem::remove_all(runs);
+  const std::string runs = fpr::test::FreshPath("report_runs");
   for (const char* seed : {"1", "2"}) {
     const CommandResult r = RunTool("fpr-sim", std::string("--scenario hover --duration 3 --controller decentralized "
                                                            "--estimation vision --quiet --seed ") +

@@ -22,8 +22,7 @@ const std::string kRobot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.
 
 nlohmann::json Sim(const std::string& scenario, const std::string& out, const std::string& extra = "",
                    CommandResult* result = nullptr) {
-  const std::string dir = TempPath(out);
-  std::filesystem::remove_all(dir);
+  const std::string dir = fpr::test::FreshPath(out);
   const CommandResult r = RunTool("fpr-sim", "--scenario " + scenario + " --out " + dir + " " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   if (result) *result = r;
@@ -59,8 +58,7 @@ TEST(FprSimCli, HoverAndTeleopMeetTheAttitudeAndLegTargets) {
 }
 
 TEST(FprSimCli, QuadrotorSensorsCarryTheirConfiguredNoise) {
-  const std::string dir = TempPath("sim_sensors");
-  std::filesystem::remove_all(dir);
+  const std::string dir = fpr::test::FreshPath("sim_sensors");
   ASSERT_EQ(RunTool("fpr-sim", "--scenario hover --duration 10 --out " + dir).exit_code, 0);
   std::istringstream in(ReadTextFile(dir + "/quadrotors.csv"));
   std::string line;
@@ -224,8 +222,7 @@ TEST(FprSimCli, BadScenariosAreClearErrors) {
 // `fpr-sim --scenario hover --out hover` run twice from one folder: the
 // first run's output folder does not hide the shipped scenario.
 TEST(FprSimCli, AnOutputFolderNamedLikeAScenarioDoesNotHideIt) {
-  const std::string cwd = TempPath("cwd_shadow");
-  std::filesystem::remove_all(cwd);
+  const std::string cwd = fpr::test::FreshPath("cwd_shadow");
   std::filesystem::create_directories(cwd + "/hover");
   const CommandResult r = fpr::test::RunCommand("cd " + cwd + " && " + std::string(FPR_BINARY_DIR) +
                                                 "/bin/fpr-sim --scenario hover --duration 3 --out hover");

@@ -20,8 +20,7 @@ using fpr::test::RunTool;
 using fpr::test::TempPath;
 
 nlohmann::json Sim(const std::string& args, const std::string& out, CommandResult* result = nullptr) {
-  const std::string dir = TempPath(out);
-  std::filesystem::remove_all(dir);
+  const std::string dir = fpr::test::FreshPath(out);
   const CommandResult r = RunTool("fpr-sim", args + " --out " + dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   std::printf("%s", r.out.c_str());

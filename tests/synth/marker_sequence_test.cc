@@ -38,8 +38,7 @@ TEST(MarkerSequence, MotionStaysWithinItsBounds) {
 }
 
 TEST(MarkerSequence, WrittenDatasetGivesBackFramesAndTheExactPose) {
-  const std::string dir = test::TempPath("marker_sequence");
-  std::filesystem::remove_all(dir);
+  const std::string dir = fpr::test::FreshPath("marker_sequence");
   MarkerSequenceOptions o;
   o.frames = 12;
   o.seed = 3;
