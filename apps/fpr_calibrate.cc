@@ -36,7 +36,7 @@
 #include "fpr/model/robot_description.h"
 #include "fpr/synth/calibration_data.h"
 #include "fpr/vision/board.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
 #include "live_display.h"
@@ -289,10 +289,10 @@ int RunIntrinsics(const IntrinsicsArgs& a) {
   progress.Done(Fmt("board in %d of %d images", v.found, read));
   const calib::IntrinsicsResult r = SolveIntrinsics(a, v);
   const std::string report = IntrinsicsReport(board, r);
-  vision::SaveCameraInfoYaml(r.camera, a.out);
+  io::SaveCameraInfoYaml(r.camera, a.out);
   std::printf("%s\n", report.c_str());
   if (!a.visp_xml.empty()) {
-    const vision::VispXmlFit fit = vision::SaveVispXml(r.camera, a.visp_xml);
+    const io::VispXmlFit fit = io::SaveVispXml(r.camera, a.visp_xml);
     std::printf("ViSP XML %s: one radial term each way, kud %.5f (largest error %.3f px), kdu %.5f (%.3f px)\n",
                 a.visp_xml.c_str(), fit.kud, fit.max_error_kud_px, fit.kdu, fit.max_error_kdu_px);
   }
@@ -318,7 +318,7 @@ void FillMarker(MarkerArgs& m, const io::SequenceDataset& d, vision::CameraModel
   }
   if (m.size == 0) m.size = spec.size;
   if (m.id < 0) m.id = spec.id;
-  camera = m.camera.empty() ? d.camera() : vision::LoadCamera(m.camera);
+  camera = m.camera.empty() ? d.camera() : io::LoadCamera(m.camera);
   if (camera.width <= 0) throw ConfigError(d.dir() + ": no camera (give --camera)");
 }
 
@@ -606,7 +606,7 @@ int RunCheck(CheckArgs a) {
   if (!a.board.empty()) {
     // Intrinsics: each view's board pose by PnP with the given camera, then its residuals.
     if (a.folder.empty() || a.marker.camera.empty()) throw ConfigError("check --board needs --folder and --camera");
-    const vision::CameraModel camera = vision::LoadCamera(a.marker.camera);
+    const vision::CameraModel camera = io::LoadCamera(a.marker.camera);
     const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
     const vision::BoardDetector detector(board, camera.width, camera.height);
     const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
@@ -667,7 +667,7 @@ struct SynthArgs {
 };
 
 int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
-  const vision::CameraModel camera = vision::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
+  const vision::CameraModel camera = io::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
   const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
   synth::BoardViewsOptions o;
   o.views = a.views > 0 ? a.views : 20;
@@ -687,7 +687,7 @@ int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
                io::CsvWriter::Num(pq.q.w()), io::CsvWriter::Num(pq.q.x()), io::CsvWriter::Num(pq.q.y()),
                io::CsvWriter::Num(pq.q.z())});
   }
-  vision::SaveCameraInfoYaml(camera, a.out + "/truth/camera.yaml");
+  io::SaveCameraInfoYaml(camera, a.out + "/truth/camera.yaml");
   WriteText(a.out + "/truth/board.txt", board.text + "\n");
   std::printf("wrote %zu views of %s to %s/images (truth: %s/truth/camera.yaml, poses.csv = X_CG)\n", views.size(),
               board.text.c_str(), a.out.c_str(), a.out.c_str());
@@ -695,7 +695,7 @@ int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
 }
 
 int RunSynthHandEye(const SynthArgs& a, const char* argv0) {
-  const vision::CameraModel camera = vision::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
+  const vision::CameraModel camera = io::LoadCamera(apps::ResolveData(a.camera, "cameras", "camera", argv0));
   const std::string robot_file = apps::ResolveData(a.robot, "robots", "robot", argv0);
   const model::RobotDescription robot = model::LoadRobotDescription(robot_file);
   synth::HandEyeSynthOptions o;

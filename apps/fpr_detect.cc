@@ -21,7 +21,7 @@
 #include "fpr/common/pose.h"
 #include "fpr/io/image_source.h"
 #include "fpr/io/sequence.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
 #include "fpr/vision/marker_pose.h"
@@ -101,13 +101,13 @@ int main(int argc, char** argv) {
       }
       if (size == 0.0) size = m.size;
       if (only_id < 0) only_id = m.id;
-      camera = camera_file.empty() ? dataset->camera() : fpr::vision::LoadCamera(camera_file);
+      camera = camera_file.empty() ? dataset->camera() : fpr::io::LoadCamera(camera_file);
       source = fpr::io::OpenSequenceSource(*dataset);
     } else {
       if (camera_file.empty() || family.empty() || size == 0.0) {
         throw fpr::ConfigError("--camera, --marker and --size are required (unless --sequence gives them)");
       }
-      camera = fpr::vision::LoadCamera(camera_file);
+      camera = fpr::io::LoadCamera(camera_file);
       if (!folder.empty()) {
         source = fpr::io::OpenFolderSource(folder, rate_hz);
       } else if (!video.empty()) {

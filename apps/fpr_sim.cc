@@ -19,7 +19,7 @@
 #include "fpr/sim/scenario.h"
 #include "fpr/sim/scenario_run.h"
 #include "fpr/sim/simulation.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace {
 
@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
                                       : !sc.camera_file.empty()
                                           ? sc.camera_file
                                           : ResolveData("rpi-v2-640x480", "cameras", "camera", argv[0]);
-      sc.sim.cameras.camera = vision::LoadCameraInfoYaml(camera_file);
+      sc.sim.cameras.camera = io::LoadCameraInfoYaml(camera_file);
     }
     if (!faults_arg.empty()) sim::LoadFaults(faults_arg, sc.robot.num_legs(), sc.duration_s, sc.sim);
     if (!(sc.duration_s > sc.metrics_from_s)) {

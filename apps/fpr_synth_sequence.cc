@@ -9,7 +9,7 @@
 #include "fpr/common/config.h"
 #include "fpr/synth/flight_sequence.h"
 #include "fpr/synth/marker_sequence.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Render a synthetic marker sequence (images, ground truth, camera, extrinsics) into a new folder.",
@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
       if (false_fraction >= 0) f.false_fraction = false_fraction;
       if (missing_fraction >= 0) f.missing_fraction = missing_fraction;
       const fpr::synth::FlightSequenceSummary s =
-          fpr::synth::WriteFlightSequence(fpr::vision::LoadCamera(camera_file), robot_file, f, out);
+          fpr::synth::WriteFlightSequence(fpr::io::LoadCamera(camera_file), robot_file, f, out);
       std::printf(
           "fpr-synth-sequence: %s flight of %.1f s in %s: %d frames (marker in view %d, hidden %d, false %d), "
           "%d IMU samples\n",
@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
       throw fpr::ConfigError("--min-distance " + std::to_string(o.min_distance_m) + " is above --max-distance " +
                              std::to_string(o.max_distance_m));
     }
-    const fpr::vision::CameraModel camera = fpr::vision::LoadCamera(camera_file);
+    const fpr::vision::CameraModel camera = fpr::io::LoadCamera(camera_file);
     const int in_view = fpr::synth::WriteMarkerSequence(camera, o, out);
     std::printf("fpr-synth-sequence: %d frames of %s id %d in %s (marker wholly in view in %d)\n", o.frames,
                 o.marker.family.c_str(), o.marker.id, out.c_str(), in_view);

@@ -14,7 +14,7 @@
 #include "fpr/sim/simulation.h"
 #include "fpr/synth/flight_sequence.h"
 #include "fpr/synth/marker_renderer.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace {
 
@@ -55,7 +55,7 @@ void RunDecentralized(benchmark::State& st, bool vision) {
   config.mode = sim::ControllerMode::kDecentralized;
   if (vision) {
     config.estimation = sim::EstimationMode::kVision;
-    config.cameras.camera = vision::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml");
+    config.cameras.camera = io::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml");
   }
   sim::Simulation simulation(robot, config);
   const Eigen::VectorXd q_d = Hover(simulation.model());
@@ -102,7 +102,7 @@ void RenderFrame(benchmark::State& st, bool in_loop) {
   const model::RobotDescription robot = Robot();
   const io::Extrinsics ext = synth::FlightExtrinsics(robot, 0);
   const vision::MarkerSpec marker{"aruco:ARUCO_MIP_36h12", 0, 0.109, ""};
-  const synth::MarkerRenderer renderer(vision::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml"),
+  const synth::MarkerRenderer renderer(io::LoadCameraInfoYaml(FPR_SOURCE_DIR "/data/cameras/rpi-v2-640x480.yaml"),
                                        vision::MakeMarkerBitmap(marker), marker.size);
   const model::RobotModel model(robot);
   model::ModelWorkspace ws(model);

@@ -30,8 +30,8 @@
 #include <string>
 #include <vector>
 
+#include "fpr/io/camera_io.h"
 #include "fpr/synth/marker_sequence.h"
-#include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker_detector.h"
 #include "fpr/vision/marker_pose.h"
 #include "visp_baseline.h"
@@ -55,7 +55,7 @@ const Frames& Load(const std::string& family) {
   static std::map<std::string, Frames> cache;
   if (auto it = cache.find(family); it != cache.end()) return it->second;
   Frames f;
-  f.camera = LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  f.camera = fpr::io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
   fpr::synth::MarkerSequenceOptions o;
   o.marker = {family, 0, 0.109, ""};
   o.frames = g_frames;

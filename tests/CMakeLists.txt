@@ -7,7 +7,7 @@ target_compile_definitions(fpr_test_support PUBLIC FPR_SOURCE_DIR="${PROJECT_SOU
   FPR_BINARY_DIR="${PROJECT_BINARY_DIR}")
 fpr_set_warnings(fpr_test_support)
 add_library(fpr_test_vision_support STATIC support/marker_scenes.cc)
-target_link_libraries(fpr_test_vision_support PUBLIC fpr_test_support fpr::vision)
+target_link_libraries(fpr_test_vision_support PUBLIC fpr_test_support fpr::vision fpr::io)
 fpr_set_warnings(fpr_test_vision_support)
 
 find_package(nlohmann_json 3 REQUIRED)
@@ -38,11 +38,10 @@ target_compile_definitions(model_no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MAL
 target_compile_options(model_no_allocation_test PRIVATE -UNDEBUG)
 
 # ---- vision
-fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision ${OpenCV_LIBS})
+fpr_add_test(vision_camera_model_test SOURCES vision/camera_model_test.cc DEPS fpr::vision fpr::io ${OpenCV_LIBS})
 target_include_directories(vision_camera_model_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 fpr_add_test(vision_opencv_convert_test SOURCES vision/opencv_convert_test.cc DEPS fpr::vision fpr_test_vision_support ${OpenCV_LIBS})
 target_include_directories(vision_opencv_convert_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-fpr_add_test(vision_camera_io_test SOURCES vision/camera_io_test.cc DEPS fpr::vision fpr_test_vision_support)
 fpr_add_test(vision_marker_detector_test SOURCES vision/marker_detector_test.cc
   DEPS fpr::synth fpr_test_vision_support opencv_imgcodecs)
 # ARUCO_MIP_36h12 against js-aruco2's own detector (run with Node.js).
@@ -57,6 +56,7 @@ fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS f
 fpr_add_test(vision_board_test SOURCES vision/board_test.cc DEPS fpr::vision fpr::synth)
 
 # ---- io
+fpr_add_test(io_camera_io_test SOURCES io/camera_io_test.cc DEPS fpr::io fpr_test_vision_support)
 fpr_add_test(io_csv_test SOURCES io/csv_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
 fpr_add_test(io_extrinsics_test SOURCES io/extrinsics_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
 fpr_add_test(io_sequence_test SOURCES io/sequence_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)

@@ -8,7 +8,7 @@
 #include <stdexcept>
 
 #include "fpr/common/config.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace fpr::io {
 
@@ -146,7 +146,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
   SequenceDataset d;
   d.dir_ = dir;
   d.meta_ = ParseMeta(ConfigNode::LoadFile((fs::path(dir) / "meta.yaml").string()), dir);
-  d.camera_ = vision::LoadCameraInfoYaml((fs::path(dir) / "camera.yaml").string());
+  d.camera_ = io::LoadCameraInfoYaml((fs::path(dir) / "camera.yaml").string());
   if (const fs::path e = fs::path(dir) / "extrinsics.yaml"; fs::exists(e)) d.extrinsics_ = LoadExtrinsics(e.string());
 
   const CsvTable images = CsvTable::Load((fs::path(dir) / "images.csv").string());
@@ -240,7 +240,7 @@ SequenceWriter::SequenceWriter(const std::string& dir, const SequenceMeta& meta,
   std::ofstream meta_out(fs::path(dir) / "meta.yaml");
   meta_out << MetaYaml(meta);
   if (!meta_out) throw ConfigError(dir + "/meta.yaml: write error");
-  vision::SaveCameraInfoYaml(camera, (fs::path(dir) / "camera.yaml").string());
+  io::SaveCameraInfoYaml(camera, (fs::path(dir) / "camera.yaml").string());
   if (extrinsics) SaveExtrinsics(*extrinsics, (fs::path(dir) / "extrinsics.yaml").string());
 }
 

@@ -14,7 +14,7 @@
 #include "../support/command.h"
 #include "fpr/common/pose.h"
 #include "fpr/io/extrinsics.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace {
 
@@ -47,13 +47,13 @@ TEST(FprCalibrateCli, IntrinsicsFromSyntheticBoardViews) {
                                     cam + " --visp-xml " + xml + " --report " + report + " --name test_cam");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("20 of 20 views used"), std::string::npos) << r.out;
-  const fpr::vision::CameraModel truth = fpr::vision::LoadCamera(dir + "/truth/camera.yaml");
-  const fpr::vision::CameraModel got = fpr::vision::LoadCamera(cam);
+  const fpr::vision::CameraModel truth = fpr::io::LoadCamera(dir + "/truth/camera.yaml");
+  const fpr::vision::CameraModel got = fpr::io::LoadCamera(cam);
   EXPECT_EQ(got.name, "test_cam");
   EXPECT_LT(std::abs(got.fx / truth.fx - 1), 0.001);
   EXPECT_LT(std::abs(got.fy / truth.fy - 1), 0.001);
   EXPECT_LT(std::hypot(got.cx - truth.cx, got.cy - truth.cy), 0.5);
-  EXPECT_NEAR(fpr::vision::LoadVispXml(xml).fx, got.fx, 1e-6);
+  EXPECT_NEAR(fpr::io::LoadVispXml(xml).fx, got.fx, 1e-6);
   EXPECT_NE(fpr::test::ReadTextFile(report).find("| fx (px) |"), std::string::npos);
   // check: the new calibration on the same views.
   const CommandResult c = Calibrate("check --board " + board + " --folder " + dir + "/images --camera " + cam);
@@ -97,7 +97,7 @@ TEST(FprCalibrateCli, LiveModeUnderXvfbTakesUndoesAndShowsTheViews) {
   EXPECT_GT(green, 500);
   EXPECT_GT(yellow, 100);
   EXPECT_GT(cyan, 200);
-  const fpr::vision::CameraModel got = fpr::vision::LoadCamera(cam);
+  const fpr::vision::CameraModel got = fpr::io::LoadCamera(cam);
   EXPECT_LT(std::abs(got.fx / 530.0 - 1), 0.002);
   // Without a display: a one-line reason.
   const CommandResult none = fpr::test::RunCommand("env -u DISPLAY " + std::string(FPR_BINARY_DIR) +
@@ -126,7 +126,7 @@ TEST(FprCalibrateCli, IntrinsicsFromAVideo) {
       Calibrate("intrinsics --quiet --board " + board + " --video " + video + " --every 2 --out " + dir + "/cam.yaml");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("of 12 views used"), std::string::npos) << r.out;
-  const fpr::vision::CameraModel got = fpr::vision::LoadCamera(dir + "/cam.yaml");
+  const fpr::vision::CameraModel got = fpr::io::LoadCamera(dir + "/cam.yaml");
   EXPECT_LT(std::abs(got.fx / 530.0 - 1), 0.005);  // through JPEG compression
 }
 

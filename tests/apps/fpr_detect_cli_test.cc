@@ -12,7 +12,7 @@
 #include "../support/command.h"
 #include "fpr/synth/marker_renderer.h"
 #include "fpr/synth/marker_sequence.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace {
 
@@ -33,7 +33,7 @@ fpr::Pose TruePose() {
 }
 
 std::string RenderedImage(const std::string& family, int id) {
-  const fpr::vision::CameraModel cam = fpr::vision::LoadCameraInfoYaml(kCamera);
+  const fpr::vision::CameraModel cam = fpr::io::LoadCameraInfoYaml(kCamera);
   fpr::synth::MarkerRenderer renderer(cam, fpr::vision::MakeMarkerBitmap({family, id, 0.109, ""}), 0.109);
   fpr::synth::RenderOptions o;
   o.noise_sigma = 2;
@@ -100,7 +100,7 @@ TEST(FprDetectCli, SequenceGivesPerFrameErrorsAgainstItsGroundTruth) {
   fpr::synth::MarkerSequenceOptions o;
   o.frames = 8;
   o.seed = 21;
-  ASSERT_EQ(fpr::synth::WriteMarkerSequence(fpr::vision::LoadCameraInfoYaml(kCamera), o, dir), 8);
+  ASSERT_EQ(fpr::synth::WriteMarkerSequence(fpr::io::LoadCameraInfoYaml(kCamera), o, dir), 8);
   // Camera, marker and size come from the dataset.
   const CommandResult r = RunDetect("--sequence " + dir + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;

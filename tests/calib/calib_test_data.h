@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace fpr::calib::test_data {
 
@@ -12,7 +12,7 @@ inline constexpr const char* kRenderableBoards[] = {"chessboard:9x6:0.025", "cha
                                                     "aprilgrid:5x4:0.03:0.3"};
 
 inline vision::CameraModel Camera() {
-  return vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  return io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
 }
 
 }  // namespace fpr::calib::test_data

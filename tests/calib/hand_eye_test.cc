@@ -20,7 +20,7 @@
 
 #include "fpr/model/robot_model.h"
 #include "fpr/synth/calibration_data.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_pose.h"
 #include "visp_hand_eye.h"
@@ -47,7 +47,7 @@ Data MakeData(int count, double turn_deg, double corner_px, double mocap_m, doub
   const model::RobotDescription robot =
       model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
   Data d;
-  d.camera = vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  d.camera = io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
   synth::HandEyeSynthOptions o;
   o.views = count;
   o.turn_deg = turn_deg;
@@ -400,7 +400,7 @@ TEST(HandEye, TimeOffsetIsEstimatedFromTheMotion) {
   const model::RobotDescription robot =
       model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
   const vision::CameraModel camera =
-      vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+      io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
   synth::HandEyeSynthOptions so;
   so.views = 60;
   so.turn_deg = 35;

@@ -17,7 +17,7 @@
 #include "fpr/common/config.h"
 #include "fpr/synth/calibration_data.h"
 #include "fpr/vision/board.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 #include "visp_calibration.h"
 
 namespace fpr::calib {

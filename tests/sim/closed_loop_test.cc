@@ -10,7 +10,7 @@
 #include "fpr/common/config.h"
 #include "fpr/control/impedance_controller.h"
 #include "fpr/sim/simulation.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace fpr::sim {
 namespace {
@@ -182,7 +182,7 @@ TEST(ClosedLoop, TheVisionAgentsUseNoGroundTruthPosition) {
   SimulationConfig config;
   config.mode = ControllerMode::kDecentralized;
   config.estimation = EstimationMode::kVision;
-  config.cameras.camera = vision::LoadCameraInfoYaml(test::SourcePath("data/cameras/rpi-v2-640x480.yaml"));
+  config.cameras.camera = io::LoadCameraInfoYaml(test::SourcePath("data/cameras/rpi-v2-640x480.yaml"));
   const double worst = LargestShiftedDifference(HoverFrom(robot, config, Eigen::Vector3d::Zero(), 3.0),
                                                 HoverFrom(robot, config, shift, 3.0), shift);
   std::printf("vision agents, 5 m away: largest difference from the run at the reference %.2g\n", worst);

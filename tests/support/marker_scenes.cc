@@ -6,12 +6,12 @@
 #include <numbers>
 #include <string>
 
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace fpr::test {
 
 vision::CameraModel ShippedCamera() {
-  return vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  return io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
 }
 
 Pose RandomMarkerPose(std::mt19937& rng, double distance, double tilt_deg) {

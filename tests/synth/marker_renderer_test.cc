@@ -14,13 +14,13 @@
 #include <cmath>
 #include <numbers>
 
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace fpr::synth {
 namespace {
 
 vision::CameraModel Camera() {
-  return vision::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  return io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
 }
 
 // One black module in a 3x3 grid with a white quiet zone: a plain black square.

@@ -11,7 +11,6 @@
 #include "../calib/calib_test_data.h"
 #include "fpr/common/config.h"
 #include "fpr/synth/calibration_data.h"
-#include "fpr/vision/camera_io.h"
 
 namespace fpr::vision {
 namespace {

@@ -7,12 +7,14 @@
 #include <vector>
 
 #include "fpr/common/config.h"
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 namespace fpr::vision {
 namespace {
 
-CameraModel Nominal() { return LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml"); }
+CameraModel Nominal() {
+  return io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+}
 
 TEST(CameraModel, ProjectionMatchesOpenCvProjectPoints) {
   std::mt19937 rng(1);

@@ -13,7 +13,6 @@
 #include "../support/marker_scenes.h"
 #include "fpr/common/config.h"
 #include "fpr/synth/marker_renderer.h"
-#include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker_pose.h"
 
 namespace fpr::vision {

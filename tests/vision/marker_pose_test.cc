@@ -7,14 +7,16 @@
 #include <numbers>
 #include <random>
 
+#include "fpr/io/camera_io.h"
 #include "fpr/synth/marker_renderer.h"
-#include "fpr/vision/camera_io.h"
 #include "fpr/vision/marker_detector.h"
 
 namespace fpr::vision {
 namespace {
 
-CameraModel Camera() { return LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml"); }
+CameraModel Camera() {
+  return io::LoadCameraInfoYaml(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+}
 
 Pose Facing(double tilt_deg, double axis_deg, double spin_deg, const Eigen::Vector3d& p) {
   const double pi = std::numbers::pi;

@@ -1,5 +1,7 @@
-// Internal boundary to ViSP's AprilTag detector, C++17-clean (ViSP 3.5's
-// headers do not compile as C++20; see visp_camera_xml.h).
+// Internal boundary to ViSP's AprilTag detector. ViSP 3.5's headers do not
+// compile as C++20 (vpArray2D declares constructors as `vpArray2D<Type>()`,
+// which C++20 forbids), so the one file that includes them is built as C++17
+// and talks to the rest of vision through this C++17-clean header.
 #pragma once
 
 #include <memory>

@@ -1,4 +1,4 @@
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 #include <cmath>
 #include <cstdio>
@@ -8,7 +8,9 @@
 #include "fpr/common/config.h"
 #include "visp_camera_xml.h"
 
-namespace fpr::vision {
+namespace fpr::io {
+
+using vision::CameraModel;
 
 namespace {
 
@@ -195,4 +197,4 @@ CameraModel LoadCamera(const std::string& path) {
   throw ConfigError(path + ": unknown camera file type (expected .yaml/.yml camera_info or .xml ViSP)");
 }
 
-}  // namespace fpr::vision
+}  // namespace fpr::io

@@ -1,4 +1,4 @@
-#include "fpr/vision/camera_io.h"
+#include "fpr/io/camera_io.h"
 
 #include <gtest/gtest.h>
 
@@ -10,8 +10,10 @@
 #include "../support/command.h"
 #include "fpr/common/config.h"
 
-namespace fpr::vision {
+namespace fpr::io {
 namespace {
+
+using vision::CameraModel;
 
 std::string Path(const std::string& rel) { return std::string(FPR_SOURCE_DIR) + "/" + rel; }
 
@@ -177,4 +179,4 @@ TEST(VispXml, MissingCameraOrFileIsAnError) {
 }
 
 }  // namespace
-}  // namespace fpr::vision
+}  // namespace fpr::io

@@ -6,24 +6,24 @@
 
 #include "fpr/vision/camera_model.h"
 
-namespace fpr::vision {
+namespace fpr::io {
 
 // ROS camera_info YAML: image_width, image_height, camera_name, camera_matrix,
 // distortion_model (plumb_bob), distortion_coefficients, rectification_matrix,
 // projection_matrix. Throws ConfigError naming the file, key and problem.
-CameraModel LoadCameraInfoYaml(const std::string& path);
-CameraModel CameraInfoFromYaml(const std::string& text, const std::string& source_name);
+vision::CameraModel LoadCameraInfoYaml(const std::string& path);
+vision::CameraModel CameraInfoFromYaml(const std::string& text, const std::string& source_name);
 
 // Writes camera_info YAML (projection_matrix = [K | 0], rectification identity:
 // a monocular, unrectified camera). Throws ConfigError if the file cannot be written.
-void SaveCameraInfoYaml(const CameraModel& camera, const std::string& path);
-std::string CameraInfoToYaml(const CameraModel& camera);
+void SaveCameraInfoYaml(const vision::CameraModel& camera, const std::string& path);
+std::string CameraInfoToYaml(const vision::CameraModel& camera);
 
 // ViSP camera XML (vpXmlParserCamera). `camera_name` empty takes the first
 // camera. perspectiveProjWithDistortion maps to plumb_bob k1 = kud (ViSP's
 // u = u0 + px x (1 + kud r^2)); without distortion all coefficients are 0.
 // Kannala-Brandt models are rejected (not plumb_bob).
-CameraModel LoadVispXml(const std::string& path, const std::string& camera_name = "");
+vision::CameraModel LoadVispXml(const std::string& path, const std::string& camera_name = "");
 
 // Writes ViSP camera XML, both perspective models. ViSP's distortion has one
 // radial term each way (u = u0 + px x (1 + kud r^2) from undistorted x, and
@@ -34,9 +34,9 @@ struct VispXmlFit {
   double kud = 0, kdu = 0;
   double max_error_kud_px = 0, max_error_kdu_px = 0;
 };
-VispXmlFit SaveVispXml(const CameraModel& camera, const std::string& path);
+VispXmlFit SaveVispXml(const vision::CameraModel& camera, const std::string& path);
 
 // By extension: .yaml / .yml -> camera_info, .xml -> ViSP.
-CameraModel LoadCamera(const std::string& path);
+vision::CameraModel LoadCamera(const std::string& path);
 
-}  // namespace fpr::vision
+}  // namespace fpr::io

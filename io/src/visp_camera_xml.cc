@@ -9,7 +9,7 @@
 #include <iostream>
 #include <sstream>
 
-namespace fpr::vision::internal {
+namespace fpr::io::internal {
 
 namespace {
 
@@ -101,4 +101,4 @@ bool WriteVispCameraXml(const std::string& path, const VispCameraXml& c, std::st
   return true;
 }
 
-}  // namespace fpr::vision::internal
+}  // namespace fpr::io::internal

@@ -6,7 +6,7 @@
 
 #include <string>
 
-namespace fpr::vision::internal {
+namespace fpr::io::internal {
 
 struct VispCameraXml {
   std::string name;
@@ -25,4 +25,4 @@ bool WriteVispCameraXml(const std::string& path, const VispCameraXml& camera, st
 
 bool ReadVispCameraXml(const std::string& path, const std::string& camera_name, VispCameraXml& out, std::string& error);
 
-}  // namespace fpr::vision::internal
+}  // namespace fpr::io::internal
