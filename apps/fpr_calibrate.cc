@@ -29,6 +29,7 @@
 #include "fpr/calib/hand_eye.h"
 #include "fpr/calib/intrinsics.h"
 #include "fpr/common/config.h"
+#include "fpr/io/camera_io.h"
 #include "fpr/io/csv.h"
 #include "fpr/io/extrinsics.h"
 #include "fpr/io/image_source.h"
@@ -36,7 +37,6 @@
 #include "fpr/model/robot_description.h"
 #include "fpr/synth/calibration_data.h"
 #include "fpr/vision/board.h"
-#include "fpr/io/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_detector.h"
 #include "live_display.h"
@@ -452,7 +452,7 @@ std::vector<calib::TargetView> ReadBoardViews(const io::SequenceDataset& d, cons
 
 // X_BC and its covariance from an extrinsics file written by handeye.
 std::pair<Pose, calib::Matrix6d> LoadCameraWithCovariance(const std::string& path) {
-  const io::Extrinsics e = io::LoadExtrinsics(path);
+  const Pose X_BC = io::LoadCameraInBody(path);
   const ConfigNode root = ConfigNode::LoadFile(path);
   const auto cal = root.OptionalChild("calibration");
   if (!cal || !cal->Has("covariance_BC")) {
@@ -461,10 +461,21 @@ std::pair<Pose, calib::Matrix6d> LoadCameraWithCovariance(const std::string& pat
   const std::vector<double> c = cal->Child("covariance_BC").AsDoubleList(Range::Any(), 36);
   calib::Matrix6d cov;
   for (int i = 0; i < 36; ++i) cov(i / 6, i % 6) = c[static_cast<std::size_t>(i)];
-  return {e.X_BC, cov};
+  return {X_BC, cov};
 }
 
-std::string CalibrationYaml(const calib::HandEyeResult& r, const HandEyeArgs& a, int images) {
+// The target's pose in P under its own name: the marker's X_PM, or a board's
+// X_PT (which a flight cannot use: it needs the marker's).
+const Pose& TargetPose(const calib::HandEyeSolution& s) { return s.X_PM; }
+const Pose& TargetPose(const calib::TargetHandEyeSolution& s) { return s.X_PT; }
+const calib::Matrix6d& TargetCovariance(const calib::HandEyeSolution& s) { return s.covariance_PM; }
+const calib::Matrix6d& TargetCovariance(const calib::TargetHandEyeSolution& s) { return s.covariance_PT; }
+constexpr const char* TargetName(const calib::HandEyeResult&) { return "PM"; }
+constexpr const char* TargetName(const calib::TargetHandEyeResult&) { return "PT"; }
+
+template <class Result>
+std::string CalibrationYaml(const Result& r, const HandEyeArgs& a, int images) {
+  const std::string t = TargetName(r);
   std::string s;
   s += "  method: shah-closed-form+ceres-joint-reprojection\n";
   s += Fmt("  images: %d\n  views: %d\n", images, r.views);
@@ -478,13 +489,13 @@ std::string CalibrationYaml(const calib::HandEyeResult& r, const HandEyeArgs& a,
     s += "  time_offset_s: " + io::CsvWriter::Num(r.time_offset_s) + "\n";
     s += "  time_offset_sd_s: " + io::CsvWriter::Num(r.time_offset_sd_s) + "\n";
   }
-  if (!a.board.empty()) s += "  target: " + YamlQuoted("board " + a.board + " (X_PM is the board's frame in P)") + "\n";
+  if (!a.board.empty()) s += "  target: " + YamlQuoted("board " + a.board + " (X_PT is the board's frame in P)") + "\n";
   if (!a.hold_bc.empty()) s += "  X_BC_from: " + YamlQuoted(a.hold_bc) + "\n";
   s += "  # 6x6 covariances of [dp (m), dtheta (rad)], row-major; R = exp([dtheta]x) R_hat (left, in B / in P)\n";
   s += "  covariance_BC: " + YamlList(r.refined.covariance_BC.data(), 36) + "\n";
-  s += "  covariance_PM: " + YamlList(r.refined.covariance_PM.data(), 36) + "\n";
-  s += "  closed_form: {X_BC: " + io::PoseToYaml(r.closed_form.X_BC) + ", X_PM: " + io::PoseToYaml(r.closed_form.X_PM) +
-       "}\n";
+  s += "  covariance_" + t + ": " + YamlList(TargetCovariance(r.refined).data(), 36) + "\n";
+  s += "  closed_form: {X_BC: " + io::PoseToYaml(r.closed_form.X_BC) + ", X_" + t + ": " +
+       io::PoseToYaml(TargetPose(r.closed_form)) + "}\n";
   if (!r.motions.warnings.empty()) {
     s += "  warnings:\n";
     for (const std::string& w : r.motions.warnings) s += "    - " + YamlQuoted(w) + "\n";
@@ -492,18 +503,13 @@ std::string CalibrationYaml(const calib::HandEyeResult& r, const HandEyeArgs& a,
   return s;
 }
 
-int RunHandEye(HandEyeArgs a) {
-  const io::SequenceDataset d = io::SequenceDataset::Open(a.dataset);
-  vision::CameraModel camera;
-  FillMarker(a.marker, d, camera);
+calib::HandEyeOptions HandEyeOptionsOf(const HandEyeArgs& a, const io::SequenceDataset& d) {
   calib::HandEyeOptions o;
   o.corner_sigma_px = a.corner_sigma_px;
   o.mocap_position_sigma_m = a.mocap_mm * 1e-3;
   o.mocap_rotation_sigma_rad = a.mocap_deg * kDeg;
   o.allow_degenerate = a.allow_degenerate;
   o.estimate_time_offset = a.time_offset;
-  Progress progress("refining X_BC and X_PM", o.max_iterations, a.quiet);
-  o.on_iteration = [&](int it, double cost) { progress.Step(it, Fmt("cost %.4g", cost)); };
   if (a.time_offset && d.mocap().size() >= 2) {
     // The offset is read from the motion between mocap samples: it needs
     // the motion capture's own rate, not one pose per still view.
@@ -516,71 +522,65 @@ int RunHandEye(HandEyeArgs a) {
               d.dir().c_str(), period));
     }
   }
-  calib::HandEyeResult r;
-  DatasetViews data;
-  std::string what;
-  if (!a.board.empty()) {
-    const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
-    const std::vector<calib::TargetView> views = ReadBoardViews(d, camera, board, a.quiet, data.images);
-    r = calib::CalibrateHandEyeTarget(camera, views, o);
-    what = Fmt("board %s in %zu of %d images", board.text.c_str(), views.size(), data.images);
-  } else {
-    data = ReadHandEyeViews(d, camera, a.marker, a.quiet);
-    if (!a.hold_bc.empty()) {
-      const auto [X_BC, cov] = LoadCameraWithCovariance(a.hold_bc);
-      r = calib::CalibrateMarkerWithKnownCamera(camera, a.marker.size, data.views, X_BC, cov, o);
-    } else {
-      r = calib::CalibrateHandEye(camera, a.marker.size, data.views, o);
-    }
-    what = Fmt("marker in %zu of %d images", data.views.size(), data.images);
-  }
-  progress.Done(r.converged ? "converged" : "stopped before convergence");
+  return o;
+}
 
+// The views that fit worst, for a user hunting a bad frame.
+std::string WorstViews(const vision::CameraModel& camera, double marker_size, const DatasetViews& data,
+                       const calib::HandEyeResult& r) {
+  std::vector<std::pair<double, std::string>> per_view;
+  for (std::size_t i = 0; i < r.used.size(); ++i) {
+    const calib::HandEyeView& v = data.views[r.used[i]];
+    const vision::MarkerCorners c = calib::ProjectMarkerCorners(camera, marker_size, v, r.refined.X_BC, r.refined.X_PM);
+    double sq = 0;
+    for (int j = 0; j < 4; ++j) sq += (c[j] - v.corners[j]).squaredNorm();
+    per_view.emplace_back(std::sqrt(sq / 4), data.names[r.used[i]]);
+  }
+  std::sort(per_view.rbegin(), per_view.rend());
+  std::string s = "Worst views (corner RMS with the result, before the mocap corrections):";
+  for (std::size_t i = 0; i < std::min<std::size_t>(5, per_view.size()); ++i) {
+    s += Fmt(" %s %.2f px;", fs::path(per_view[i].second).filename().c_str(), per_view[i].first);
+  }
+  return s + "\n\n";
+}
+
+// The report (Markdown) of a result; `what` names the data, `worst` lists
+// the worst views (marker runs only).
+template <class Result>
+std::string HandEyeReport(const Result& r, const HandEyeArgs& a, const std::string& what, const std::string& worst) {
+  const std::string t = std::string("X_") + TargetName(r);
   std::string report = "# Hand-eye calibration\n\n";
   report += Fmt("Dataset `%s`: %s, %d views with a trusted pose.\n\n", a.dataset.c_str(), what.c_str(), r.views);
   if (!a.hold_bc.empty()) report += "X_BC held (under its covariance) from `" + a.hold_bc + "`; X_PM solved.\n\n";
-  if (!a.board.empty()) report += "Target: the board on the platform; X_PM below is the board's frame in P.\n\n";
+  if (!a.board.empty()) {
+    report +=
+        "Target: the board on the platform; X_PT below is the board's frame in P. For a flight, solve X_PM "
+        "on the marker's dataset with this X_BC held (`handeye --hold-bc " +
+        a.out + "`).\n\n";
+  }
   if (a.time_offset) {
     report +=
         Fmt("Camera-to-mocap time offset %.2f ms (1-sigma %.2f ms): an image at stamp t shows the poses the "
             "motion capture has at t + offset.\n\n",
             1e3 * r.time_offset_s, 1e3 * r.time_offset_sd_s);
   }
-  const auto pose_line = [](const char* name, const Pose& X) {
+  const auto pose_line = [](const std::string& name, const Pose& X) {
     const PositionQuaternion pq = ToPositionQuaternion(X);
     const Eigen::Vector3d rpy = RollPitchYawFromRotation(X.linear()) / kDeg;
-    return Fmt("| %s | %.4f, %.4f, %.4f | %.2f, %.2f, %.2f |\n", name, pq.p.x(), pq.p.y(), pq.p.z(), rpy.x(), rpy.y(),
-               rpy.z());
+    return Fmt("| %s | %.4f, %.4f, %.4f | %.2f, %.2f, %.2f |\n", name.c_str(), pq.p.x(), pq.p.y(), pq.p.z(), rpy.x(),
+               rpy.y(), rpy.z());
   };
   report += "| transform | p (m) | roll, pitch, yaw (deg) |\n|---|---|---|\n";
-  report += pose_line("X_BC", r.refined.X_BC) + pose_line("X_PM", r.refined.X_PM);
-  const char* start = a.hold_bc.empty() ? "Shah" : "start";
-  report += pose_line(Fmt("X_BC (%s)", start).c_str(), r.closed_form.X_BC) +
-            pose_line(Fmt("X_PM (%s)", start).c_str(), r.closed_form.X_PM);
+  report += pose_line("X_BC", r.refined.X_BC) + pose_line(t, TargetPose(r.refined));
+  const std::string start = a.hold_bc.empty() ? " (Shah)" : " (start)";
+  report += pose_line("X_BC" + start, r.closed_form.X_BC) + pose_line(t + start, TargetPose(r.closed_form));
   report +=
       Fmt("\nReprojection RMS %.3f px refined, %.3f px closed form (assumed corner noise %.2f px, motion capture "
           "%.2f mm / %.3f deg).\n",
           r.refined.reprojection_rms_px, r.closed_form.reprojection_rms_px, a.corner_sigma_px, a.mocap_mm, a.mocap_deg);
   report += Fmt("Rotation diversity of X_BP: %.1f, %.1f, %.1f deg rms about its principal axes.\n\n",
                 r.motions.spread_deg(0), r.motions.spread_deg(1), r.motions.spread_deg(2));
-  if (!data.views.empty() && a.board.empty()) {
-    // The views that fit worst, for a user hunting a bad frame.
-    std::vector<std::pair<double, std::string>> per_view;
-    for (std::size_t i = 0; i < r.used.size(); ++i) {
-      const calib::HandEyeView& v = data.views[r.used[i]];
-      const vision::MarkerCorners c =
-          calib::ProjectMarkerCorners(camera, a.marker.size, v, r.refined.X_BC, r.refined.X_PM);
-      double sq = 0;
-      for (int j = 0; j < 4; ++j) sq += (c[j] - v.corners[j]).squaredNorm();
-      per_view.emplace_back(std::sqrt(sq / 4), data.names[r.used[i]]);
-    }
-    std::sort(per_view.rbegin(), per_view.rend());
-    report += "Worst views (corner RMS with the result, before the mocap corrections):";
-    for (std::size_t i = 0; i < std::min<std::size_t>(5, per_view.size()); ++i) {
-      report += Fmt(" %s %.2f px;", fs::path(per_view[i].second).filename().c_str(), per_view[i].first);
-    }
-    report += "\n\n";
-  }
+  report += worst;
   report += "## Uncertainty\n\n";
   for (const std::string& line : calib::HandEyeAdvice(r)) report += "- " + line + "\n";
   if (!r.motions.warnings.empty()) {
@@ -588,9 +588,47 @@ int RunHandEye(HandEyeArgs a) {
     for (const std::string& w : r.motions.warnings) report += "- " + w + "\n";
   }
   if (!r.converged) report += "\nThe refinement stopped before converging: treat the result with care.\n";
-  io::SaveExtrinsics({r.refined.X_BC, r.refined.X_PM}, a.out, CalibrationYaml(r, a, data.images));
+  return report;
+}
+
+void WriteHandEyeReport(const HandEyeArgs& a, const std::string& report) {
   if (!a.report.empty()) WriteText(a.report, report);
   std::printf("%s\nwrote %s\n", report.c_str(), a.out.c_str());
+}
+
+int RunHandEye(HandEyeArgs a) {
+  const io::SequenceDataset d = io::SequenceDataset::Open(a.dataset);
+  vision::CameraModel camera;
+  FillMarker(a.marker, d, camera);
+  calib::HandEyeOptions o = HandEyeOptionsOf(a, d);
+  Progress progress(a.board.empty() ? "refining X_BC and X_PM" : "refining X_BC and X_PT", o.max_iterations, a.quiet);
+  o.on_iteration = [&](int it, double cost) { progress.Step(it, Fmt("cost %.4g", cost)); };
+  if (!a.board.empty()) {
+    // A board on the platform: X_BC, and the board's own pose X_PT.
+    const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
+    int images = 0;
+    const std::vector<calib::TargetView> views = ReadBoardViews(d, camera, board, a.quiet, images);
+    const calib::TargetHandEyeResult r = calib::CalibrateHandEyeTarget(camera, views, o);
+    progress.Done(r.converged ? "converged" : "stopped before convergence");
+    const std::string what = Fmt("board %s in %zu of %d images", board.text.c_str(), views.size(), images);
+    const std::string report = HandEyeReport(r, a, what, "");
+    io::SaveBoardExtrinsics(r.refined.X_BC, r.refined.X_PT, a.out, CalibrationYaml(r, a, images));
+    WriteHandEyeReport(a, report);
+    return 0;
+  }
+  const DatasetViews data = ReadHandEyeViews(d, camera, a.marker, a.quiet);
+  calib::HandEyeResult r;
+  if (!a.hold_bc.empty()) {
+    const auto [X_BC, cov] = LoadCameraWithCovariance(a.hold_bc);
+    r = calib::CalibrateMarkerWithKnownCamera(camera, a.marker.size, data.views, X_BC, cov, o);
+  } else {
+    r = calib::CalibrateHandEye(camera, a.marker.size, data.views, o);
+  }
+  progress.Done(r.converged ? "converged" : "stopped before convergence");
+  const std::string what = Fmt("marker in %zu of %d images", data.views.size(), data.images);
+  const std::string report = HandEyeReport(r, a, what, WorstViews(camera, a.marker.size, data, r));
+  io::SaveExtrinsics({r.refined.X_BC, r.refined.X_PM}, a.out, CalibrationYaml(r, a, data.images));
+  WriteHandEyeReport(a, report);
   return 0;
 }
 

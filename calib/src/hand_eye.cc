@@ -367,10 +367,14 @@ MotionDiagnostics AnalyzeHandEyeMotions(std::span<const Pose> X_BP, const HandEy
   return d;
 }
 
-std::vector<std::string> HandEyeAdvice(const HandEyeResult& r, double target_position_m, double target_rotation_deg) {
+namespace {
+
+// One line per transform (X_BC, then the target's) from its covariance.
+std::vector<std::string> Advice(const Matrix6d& covariance_BC, const char* target_name,
+                                const Matrix6d& covariance_target, int views, const MotionDiagnostics& motions,
+                                double target_position_m, double target_rotation_deg) {
   std::vector<std::string> out;
-  const std::pair<const char*, const Matrix6d*> items[] = {{"X_BC", &r.refined.covariance_BC},
-                                                           {"X_PM", &r.refined.covariance_PM}};
+  const std::pair<const char*, const Matrix6d*> items[] = {{"X_BC", &covariance_BC}, {target_name, &covariance_target}};
   for (const auto& [name, cov] : items) {
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ep(cov->topLeftCorner<3, 3>());
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> er(cov->bottomRightCorner<3, 3>());
@@ -389,22 +393,35 @@ std::vector<std::string> HandEyeAdvice(const HandEyeResult& r, double target_pos
                     target_rotation_deg);
       line += buf;
     } else {
-      const int needed = static_cast<int>(std::ceil(r.views * ratio * ratio));
+      const int needed = static_cast<int>(std::ceil(views * ratio * ratio));
       std::snprintf(buf, sizeof buf,
                     ": above the target (%.1f mm, %.2f deg); about %d views of the same kind would reach it (the "
                     "sigma falls as 1/sqrt(views)), or wider turns",
                     1e3 * target_position_m, target_rotation_deg, needed);
       line += buf;
-      if (r.motions.spread_deg(2) < 0.5 * r.motions.spread_deg(0)) {
+      if (motions.spread_deg(2) < 0.5 * motions.spread_deg(0)) {
         std::snprintf(buf, sizeof buf, ", above all about [%.2f, %.2f, %.2f] in B (%.1f deg rms against %.1f)",
-                      r.motions.axes_B(0, 2), r.motions.axes_B(1, 2), r.motions.axes_B(2, 2), r.motions.spread_deg(2),
-                      r.motions.spread_deg(0));
+                      motions.axes_B(0, 2), motions.axes_B(1, 2), motions.axes_B(2, 2), motions.spread_deg(2),
+                      motions.spread_deg(0));
         line += buf;
       }
     }
     out.push_back(line);
   }
   return out;
+}
+
+}  // namespace
+
+std::vector<std::string> HandEyeAdvice(const HandEyeResult& r, double target_position_m, double target_rotation_deg) {
+  return Advice(r.refined.covariance_BC, "X_PM", r.refined.covariance_PM, r.views, r.motions, target_position_m,
+                target_rotation_deg);
+}
+
+std::vector<std::string> HandEyeAdvice(const TargetHandEyeResult& r, double target_position_m,
+                                       double target_rotation_deg) {
+  return Advice(r.refined.covariance_BC, "X_PT", r.refined.covariance_PT, r.views, r.motions, target_position_m,
+                target_rotation_deg);
 }
 
 vision::MarkerCorners ProjectMarkerCorners(const vision::CameraModel& camera, double marker_size,
@@ -481,8 +498,23 @@ HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_
   return SolveFromPoses(camera, targets, used, X_CM, options);
 }
 
-HandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::span<const TargetView> views,
-                                     const HandEyeOptions& options) {
+namespace {
+
+// The solver's marker M is any target T: the same numbers under T's names.
+TargetHandEyeSolution AsTarget(const HandEyeSolution& s) {
+  TargetHandEyeSolution t;
+  t.X_BC = s.X_BC;
+  t.X_PT = s.X_PM;
+  t.covariance_BC = s.covariance_BC;
+  t.covariance_PT = s.covariance_PM;
+  t.reprojection_rms_px = s.reprojection_rms_px;
+  return t;
+}
+
+}  // namespace
+
+TargetHandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::span<const TargetView> views,
+                                           const HandEyeOptions& options) {
   std::vector<std::size_t> used;
   std::vector<Pose> X_CT;
   for (std::size_t k = 0; k < views.size(); ++k) {
@@ -493,7 +525,17 @@ HandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::spa
     X_CT.push_back(pose->X_CT);
   }
   RequireViews(used.size(), views.size(), "target");
-  return SolveFromPoses(camera, views, used, X_CT, options);
+  const HandEyeResult r = SolveFromPoses(camera, views, used, X_CT, options);
+  TargetHandEyeResult t;
+  t.closed_form = AsTarget(r.closed_form);
+  t.refined = AsTarget(r.refined);
+  t.views = r.views;
+  t.used = r.used;
+  t.converged = r.converged;
+  t.motions = r.motions;
+  t.time_offset_s = r.time_offset_s;
+  t.time_offset_sd_s = r.time_offset_sd_s;
+  return t;
 }
 
 HandEyeResult CalibrateMarkerWithKnownCamera(const vision::CameraModel& camera, double marker_size,

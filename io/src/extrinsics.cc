@@ -15,22 +15,50 @@ std::string PoseToYaml(const Pose& X) {
 
 Extrinsics LoadExtrinsics(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
-  root.ExpectOnlyKeys({"X_BC", "X_PM", "calibration"});
+  root.ExpectOnlyKeys({"X_BC", "X_PM", "X_PT", "calibration"});
+  if (root.Has("X_PT") && !root.Has("X_PM")) {
+    throw ConfigError(path +
+                      ": a board calibration (X_BC and X_PT, the board in the platform), not the marker's X_PM: run "
+                      "fpr-calibrate handeye --hold-bc " +
+                      path + " on a dataset of the marker");
+  }
   Extrinsics e;
   e.X_BC = root.Child("X_BC").AsPose();
   e.X_PM = root.Child("X_PM").AsPose();
   return e;
 }
 
-void SaveExtrinsics(const Extrinsics& e, const std::string& path, const std::string& calibration) {
+Pose LoadCameraInBody(const std::string& path) { return ConfigNode::LoadFile(path).Child("X_BC").AsPose(); }
+
+namespace {
+
+void Save(const std::string& path, const std::string& poses, const std::string& calibration) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) throw ConfigError(path + ": cannot write extrinsics file");
-  out << "# X_BC: camera C in the quadrotor body B; X_PM: marker M in the platform P (eq. 14).\n"
-      << "# p in metres, q = [qw, qx, qy, qz].\n"
-      << "X_BC: " << PoseToYaml(e.X_BC) << "\n"
-      << "X_PM: " << PoseToYaml(e.X_PM) << "\n";
+  out << poses;
   if (!calibration.empty()) out << "calibration:\n" << calibration << (calibration.back() == '\n' ? "" : "\n");
   if (!out) throw ConfigError(path + ": write error");
+}
+
+}  // namespace
+
+void SaveExtrinsics(const Extrinsics& e, const std::string& path, const std::string& calibration) {
+  Save(path,
+       "# X_BC: camera C in the quadrotor body B; X_PM: marker M in the platform P (eq. 14).\n"
+       "# p in metres, q = [qw, qx, qy, qz].\n"
+       "X_BC: " +
+           PoseToYaml(e.X_BC) + "\nX_PM: " + PoseToYaml(e.X_PM) + "\n",
+       calibration);
+}
+
+void SaveBoardExtrinsics(const Pose& X_BC, const Pose& X_PT, const std::string& path, const std::string& calibration) {
+  Save(path,
+       "# A board calibration: X_BC, camera C in the quadrotor body B; X_PT, the board T in the platform P.\n"
+       "# Not a flight file (no X_PM): fpr-calibrate handeye --hold-bc THIS on the marker's dataset gives it.\n"
+       "# p in metres, q = [qw, qx, qy, qz].\n"
+       "X_BC: " +
+           PoseToYaml(X_BC) + "\nX_PT: " + PoseToYaml(X_PT) + "\n",
+       calibration);
 }
 
 }  // namespace fpr::io

@@ -13,8 +13,8 @@
 
 #include "../support/command.h"
 #include "fpr/common/pose.h"
-#include "fpr/io/extrinsics.h"
 #include "fpr/io/camera_io.h"
+#include "fpr/io/extrinsics.h"
 
 namespace {
 
@@ -210,6 +210,17 @@ TEST(FprCalibrateCli, BoardOnThePlatformThenTheMarker) {
   CommandResult r = Calibrate("handeye --quiet --dataset " + bdir + " --board " + board + " --out " + bc);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("in 60 of 60 images"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| X_PT |"), std::string::npos) << r.out;
+  // The board's pose is not the marker's: its file gives X_BC, never X_PM.
+  try {
+    fpr::io::LoadExtrinsics(bc);
+    ADD_FAILURE() << bc << " read as a flight's extrinsics";
+  } catch (const fpr::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("--hold-bc"), std::string::npos) << e.what();
+  }
+  r = Calibrate("check --dataset " + mdir + " --extrinsics " + bc);
+  EXPECT_TRUE(OneLineError(r)) << r.err;
+  EXPECT_NE(r.err.find("X_PT"), std::string::npos) << r.err;
   r = Calibrate("handeye --quiet --dataset " + mdir + " --hold-bc " + bc + " --out " + pm);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = Calibrate("handeye --quiet --dataset " + mdir + " --out " + joint);

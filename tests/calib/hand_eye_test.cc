@@ -18,9 +18,9 @@
 #include <opencv2/calib3d.hpp>
 #include <random>
 
+#include "fpr/io/camera_io.h"
 #include "fpr/model/robot_model.h"
 #include "fpr/synth/calibration_data.h"
-#include "fpr/io/camera_io.h"
 #include "fpr/vision/marker.h"
 #include "fpr/vision/marker_pose.h"
 #include "visp_hand_eye.h"
@@ -485,7 +485,15 @@ TEST(HandEye, BoardOnThePlatformThenMarkerBeatsTheMarkerAlone) {
       board_views.push_back(tv);
     }
     const HandEyeResult joint = CalibrateHandEye(d.camera, kSize, d.views);
-    const HandEyeResult with_board = CalibrateHandEyeTarget(d.camera, board_views);
+    const TargetHandEyeResult with_board = CalibrateHandEyeTarget(d.camera, board_views);
+    // The board's own pose in P, under its own name.
+    EXPECT_LT((with_board.refined.X_PT.translation() - X_PG.translation()).norm(), 3e-3);
+    EXPECT_LT(
+        RotationAngleBetween(Eigen::Quaterniond(with_board.refined.X_PT.linear()), Eigen::Quaterniond(X_PG.linear())) /
+            kDeg,
+        0.2);
+    EXPECT_GT(with_board.refined.covariance_PT.trace(), 0);
+    EXPECT_EQ(HandEyeAdvice(with_board)[1].rfind("X_PT: ", 0), 0u);
     const HandEyeResult marker = CalibrateMarkerWithKnownCamera(d.camera, kSize, d.views, with_board.refined.X_BC,
                                                                 with_board.refined.covariance_BC);
     HandEyeSolution two;

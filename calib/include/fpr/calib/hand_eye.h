@@ -129,26 +129,39 @@ struct HandEyeSolution {
   double reprojection_rms_px = 0;  // over every corner of the views used
 };
 
-struct HandEyeResult {
-  HandEyeSolution closed_form;    // Shah's method on the views' marker poses
-  HandEyeSolution refined;        // the joint reprojection refinement
-  int views = 0;                  // with a trusted marker pose
+// The same for any target T fixed to the platform (a board): X_PT in place of
+// X_PM, its covariance left-perturbed in P.
+struct TargetHandEyeSolution {
+  Pose X_BC = Pose::Identity();
+  Pose X_PT = Pose::Identity();
+  Matrix6d covariance_BC = Matrix6d::Zero();
+  Matrix6d covariance_PT = Matrix6d::Zero();
+  double reprojection_rms_px = 0;
+};
+
+template <class Solution>
+struct BasicHandEyeResult {
+  Solution closed_form;           // Shah's method on the views' target poses
+  Solution refined;               // the joint reprojection refinement
+  int views = 0;                  // with a trusted target pose
   std::vector<std::size_t> used;  // their indices in the input
   bool converged = false;
   MotionDiagnostics motions;
   double time_offset_s = 0, time_offset_sd_s = 0;  // when estimated
 };
+using HandEyeResult = BasicHandEyeResult<HandEyeSolution>;              // X_BC and X_PM
+using TargetHandEyeResult = BasicHandEyeResult<TargetHandEyeSolution>;  // X_BC and X_PT
 
 // Throws InsufficientData with fewer than 3 usable views,
 // DegenerateMotionError (one) on degenerate motions (unless allowed).
 HandEyeResult CalibrateHandEye(const vision::CameraModel& camera, double marker_size,
                                std::span<const HandEyeView> views, const HandEyeOptions& options = {});
 
-// X_BC and X_PT (in the result's X_PM fields) from views of any target on
-// the platform; each view's closed-form start by PnP (OpenCV's IPPE for
-// planar targets), views whose PnP fit is poor (> 2 px) left out.
-HandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::span<const TargetView> views,
-                                     const HandEyeOptions& options = {});
+// X_BC and X_PT from views of any target T on the platform; each view's
+// closed-form start by PnP (OpenCV's IPPE for planar targets), views whose
+// PnP fit is poor (> 2 px) left out. Throws as CalibrateHandEye.
+TargetHandEyeResult CalibrateHandEyeTarget(const vision::CameraModel& camera, std::span<const TargetView> views,
+                                           const HandEyeOptions& options = {});
 
 // X_PM alone, with X_BC known (e.g. from a board on the platform): X_BC
 // enters with its covariance as a prior, so that X_PM's covariance carries
@@ -163,6 +176,8 @@ HandEyeResult CalibrateMarkerWithKnownCamera(const vision::CameraModel& camera, 
 // the data that would reach it (views scale the sigma as 1/sqrt(n); a weak
 // rotation axis names the turns to add).
 std::vector<std::string> HandEyeAdvice(const HandEyeResult& result, double target_position_m = 0.003,
+                                       double target_rotation_deg = 0.2);
+std::vector<std::string> HandEyeAdvice(const TargetHandEyeResult& result, double target_position_m = 0.003,
                                        double target_rotation_deg = 0.2);
 
 // The reprojection of view v's corners by a solution (px), for checks.

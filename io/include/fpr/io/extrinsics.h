@@ -15,12 +15,20 @@ struct Extrinsics {
   Pose X_PM = Pose::Identity();
 };
 
-// Throws ConfigError naming the file, line and key.
+// Throws ConfigError naming the file, line and key; a board calibration's
+// file (X_BC and X_PT, no X_PM) is refused with what to run for X_PM.
 Extrinsics LoadExtrinsics(const std::string& path);
+// X_BC alone, from either kind of file.
+Pose LoadCameraInBody(const std::string& path);
 // Throws ConfigError when the file cannot be written. `calibration`, when
 // not empty, is written under a `calibration:` key as given (YAML lines, each
 // indented by two spaces): the residuals and covariances of a calibration.
 void SaveExtrinsics(const Extrinsics& extrinsics, const std::string& path, const std::string& calibration = "");
+// A board calibration's file: X_BC and X_PT (the board T in the platform),
+// which is not the marker's X_PM: the flight needs a marker calibration with
+// this X_BC held (fpr-calibrate handeye --hold-bc).
+void SaveBoardExtrinsics(const Pose& X_BC, const Pose& X_PT, const std::string& path,
+                         const std::string& calibration = "");
 
 // A pose as one YAML flow map {p: [..], q: [qw, qx, qy, qz]} (ConfigNode::AsPose
 // reads it), with round-trip precision.
