@@ -54,6 +54,8 @@ fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr
 fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(vision_board_test SOURCES vision/board_test.cc DEPS fpr::vision fpr::synth)
+fpr_add_test(vision_corner_refinement_test SOURCES vision/corner_refinement_test.cc DEPS fpr::synth fpr_test_vision_support)
+fpr_add_test(vision_marker_tracker_test SOURCES vision/marker_tracker_test.cc DEPS fpr::synth fpr_test_vision_support)
 
 # ---- io
 fpr_add_test(io_camera_io_test SOURCES io/camera_io_test.cc DEPS fpr::io fpr_test_vision_support)
@@ -63,6 +65,7 @@ fpr_add_test(io_sequence_test SOURCES io/sequence_test.cc DEPS fpr::io fpr_test_
 fpr_add_test(io_image_source_test SOURCES io/image_source_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
 
 # ---- estimation (eq. 14-26)
+fpr_add_test(estimation_relative_pose_measurement_test SOURCES estimation/relative_pose_measurement_test.cc DEPS fpr::estimation)
 fpr_add_test(estimation_relative_pose_filter_test SOURCES estimation/relative_pose_filter_test.cc DEPS fpr::estimation)
 fpr_add_test(estimation_consistency_test SOURCES estimation/consistency_test.cc DEPS fpr::estimation)
 fpr_add_test(estimation_reconstruction_test SOURCES estimation/reconstruction_test.cc DEPS fpr::estimation fpr_test_support)
@@ -76,6 +79,7 @@ fpr_add_test(control_interaction_vs_mujoco_test SOURCES control/interaction_vs_m
   DEPS fpr::control fpr::sim fpr_test_support)
 fpr_add_test(control_impedance_controller_test SOURCES control/impedance_controller_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_thrust_command_test SOURCES control/thrust_command_test.cc DEPS fpr::control fpr_test_support)
+fpr_add_test(control_centralized_controller_test SOURCES control/centralized_controller_test.cc DEPS fpr::control)
 fpr_add_test(control_drone_agent_test SOURCES control/drone_agent_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_wrench_observer_test SOURCES control/wrench_observer_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_teleop_reference_test SOURCES control/teleop_reference_test.cc DEPS fpr::control fpr_test_support)
@@ -118,6 +122,8 @@ set_source_files_properties(calib/visp_calibration.cc PROPERTIES COMPILE_OPTIONS
 # ---- synth
 fpr_add_test(synth_marker_renderer_test SOURCES synth/marker_renderer_test.cc DEPS fpr::synth)
 fpr_add_test(synth_marker_sequence_test SOURCES synth/marker_sequence_test.cc
+  DEPS fpr::synth fpr_test_vision_support opencv_imgcodecs)
+fpr_add_test(synth_flight_sequence_test SOURCES synth/flight_sequence_test.cc
   DEPS fpr::synth fpr_test_vision_support opencv_imgcodecs)
 
 # ---- sim (MuJoCo)
