@@ -54,6 +54,7 @@ fpr_add_test(vision_real_images_test SOURCES vision/real_images_test.cc DEPS fpr
 fpr_add_test(vision_occlusion_test SOURCES vision/occlusion_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(vision_family_sweep_test SOURCES vision/family_sweep_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(vision_board_test SOURCES vision/board_test.cc DEPS fpr::vision fpr::synth)
+fpr_add_test(vision_marker_test SOURCES vision/marker_test.cc DEPS fpr::vision)
 fpr_add_test(vision_corner_refinement_test SOURCES vision/corner_refinement_test.cc DEPS fpr::synth fpr_test_vision_support)
 fpr_add_test(vision_marker_tracker_test SOURCES vision/marker_tracker_test.cc DEPS fpr::synth fpr_test_vision_support)
 
