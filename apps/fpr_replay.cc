@@ -82,6 +82,254 @@ void AppendPose(std::vector<std::string>& row, const std::optional<Pose>& X) {
   }
 }
 
+const std::vector<std::string> kEstimateColumns = {"t_ns",
+                                                   "status",
+                                                   "px",
+                                                   "py",
+                                                   "pz",
+                                                   "qw",
+                                                   "qx",
+                                                   "qy",
+                                                   "qz",
+                                                   "raw_t_ns",
+                                                   "raw_px",
+                                                   "raw_py",
+                                                   "raw_pz",
+                                                   "raw_qw",
+                                                   "raw_qx",
+                                                   "raw_qy",
+                                                   "raw_qz",
+                                                   "leg_angle_deg",
+                                                   "platform_roll_deg",
+                                                   "platform_pitch_deg",
+                                                   "vx",
+                                                   "vy",
+                                                   "vz"};
+
+// What the replay measures against the sequence's truth, as it goes.
+struct ReplayMetrics {
+  estimation::PoseRmse raw, filtered;
+  // The filter right after each accepted frame, and that frame's raw
+  // vision, at the frame's exposure: the filter against its own input.
+  estimation::PoseRmse posterior, raw_at_posterior;
+  std::vector<TimeNs> lag_t;  // tracking outputs with a truth, for the lag
+  std::vector<Eigen::Vector3d> lag_p;
+  double leg_sq = 0;
+  int leg_n = 0;
+  Eigen::Vector2d platform_sq = Eigen::Vector2d::Zero();  // roll, pitch of P against mocap.csv
+  int platform_n = 0;
+  int lost_outputs = 0, outputs = 0;
+
+  double LegRmseDeg() const { return std::sqrt(leg_sq / std::max(1, leg_n)) / kDeg; }
+  Eigen::Vector2d PlatformRmseDeg() const { return (platform_sq / std::max(1, platform_n)).cwiseSqrt() / kDeg; }
+};
+
+// One replay: the sequence, its filter and what it writes.
+class Replay {
+ public:
+  Replay(const io::SequenceDataset& data, const estimation::RelativePoseFilterConfig& fc,
+         const model::JointDescription* joint, const std::string& out_dir)
+      : data_(data),
+        joint_(joint),
+        estimator_(data.camera(), data.meta().marker, data.extrinsics()->X_BC, data.extrinsics()->X_PM, fc),
+        csv_(CreateEstimates(out_dir)) {}
+
+  // Every IMU sample and frame in the order they would arrive on board
+  // (frames `camera_latency_s` after their exposure), the filter read at
+  // 50 Hz in between.
+  void Run() {
+    const TimeNs latency = NsFromSeconds(data_.meta().camera_latency_s);
+    const auto& imu = data_.imu();
+    const auto& frames = data_.frames();
+    std::size_t next_imu = 0, next_frame = 0;
+    TimeNs next_out = (imu.front().t_ns / kOutputStep + 1) * kOutputStep;
+    while (next_imu < imu.size() || next_frame < frames.size()) {
+      const TimeNs t_imu = next_imu < imu.size() ? imu[next_imu].t_ns : std::numeric_limits<TimeNs>::max();
+      const TimeNs t_frame =
+          next_frame < frames.size() ? frames[next_frame].t_ns + latency : std::numeric_limits<TimeNs>::max();
+      const TimeNs t_next = std::min(t_imu, t_frame);
+      // Outputs due before the next event.
+      for (; next_out <= t_next && next_out <= imu.back().t_ns; next_out += kOutputStep) {
+        Output(next_out, imu[next_imu > 0 ? next_imu - 1 : 0]);
+      }
+      if (t_imu <= t_frame) {
+        estimator_.AddGyro(imu[next_imu].t_ns, imu[next_imu].w_WB_B);
+        ++next_imu;
+      } else {
+        Frame(frames[next_frame++]);
+      }
+    }
+  }
+
+  const onboard::RelativePoseEstimator& estimator() const { return estimator_; }
+  const ReplayMetrics& metrics() const { return m_; }
+
+ private:
+  static constexpr TimeNs kOutputStep = 20'000'000;  // 50 Hz
+
+  // The output folder is made once the estimator stands (a bad marker or
+  // camera leaves nothing behind).
+  static io::CsvWriter CreateEstimates(const std::string& out_dir) {
+    std::filesystem::create_directories(out_dir);
+    return io::CsvWriter(out_dir + "/estimates.csv", kEstimateColumns);
+  }
+
+  // The filter's output at t_ns, with eq. 23-24 on `imu`, the onboard
+  // roll/pitch nearest before it: one row, and its errors.
+  void Output(TimeNs t_ns, const io::ImuSample& imu) {
+    const estimation::FilterEstimate e = estimator_.Estimate(t_ns);
+    ++m_.outputs;
+    if (e.status == estimation::FilterStatus::kLost) ++m_.lost_outputs;
+    const bool has = e.status != estimation::FilterStatus::kUninitialized;
+    std::vector<std::string> row = {std::to_string(t_ns), estimation::ToString(e.status)};
+    AppendPose(row, has ? std::optional<Pose>(e.X_PB) : std::nullopt);
+    row.push_back(last_raw_ ? std::to_string(last_raw_->first) : "");
+    AppendPose(row, last_raw_ ? std::optional<Pose>(last_raw_->second) : std::nullopt);
+    std::string leg, roll, pitch, vx, vy, vz;
+    const double leg_angle = has && joint_ ? estimation::LegAngle(*joint_, e.X_PB.translation()) : 0.0;
+    const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu.rpy_O.x(), imu.rpy_O.y(), e.X_PB.linear());
+    if (has) {
+      if (joint_) leg = io::CsvWriter::Num(leg_angle / kDeg);
+      roll = io::CsvWriter::Num(rp.x() / kDeg);
+      pitch = io::CsvWriter::Num(rp.y() / kDeg);
+      vx = io::CsvWriter::Num(e.v_PB_P.x());
+      vy = io::CsvWriter::Num(e.v_PB_P.y());
+      vz = io::CsvWriter::Num(e.v_PB_P.z());
+    }
+    row.insert(row.end(), {leg, roll, pitch, vx, vy, vz});
+    csv_.Row(row);
+    if (e.status != estimation::FilterStatus::kTracking) return;
+    if (const auto truth = data_.GroundTruthAt(t_ns)) {
+      m_.filtered.Add(estimation::AxisErrors(e.X_PB, *truth));
+      m_.lag_t.push_back(t_ns);
+      m_.lag_p.push_back(e.X_PB.translation());
+      if (joint_) {
+        m_.leg_sq += std::pow(leg_angle - estimation::LegAngle(*joint_, truth->translation()), 2);
+        ++m_.leg_n;
+      }
+    }
+    if (const auto mocap = data_.MocapAt(t_ns)) {
+      const Eigen::Vector3d rpy_P = RollPitchYawFromRotation(mocap->X_WP.linear());
+      m_.platform_sq += (rp - rpy_P.head<2>()).cwiseAbs2();
+      ++m_.platform_n;
+    }
+  }
+
+  // A camera frame, delivered now, applied at its exposure time.
+  void Frame(const io::SequenceFrame& f) {
+    const cv::Mat gray = cv::imread(data_.ImagePath(f), cv::IMREAD_GRAYSCALE);
+    if (gray.empty()) throw ConfigError(data_.ImagePath(f) + ": cannot read the image");
+    const onboard::FrameResult r = estimator_.AddFrame(f.t_ns, gray);
+    if (!r.measured) return;
+    last_raw_ = {f.t_ns, r.measured->X_PB};
+    if (const auto truth = data_.GroundTruthAt(f.t_ns)) {
+      m_.raw.Add(estimation::AxisErrors(r.measured->X_PB, *truth));
+      if (r.outcome == estimation::MeasurementOutcome::kAccepted) {
+        m_.posterior.Add(estimation::AxisErrors(estimator_.filter().last_posterior().X_PB, *truth));
+        m_.raw_at_posterior.Add(estimation::AxisErrors(r.measured->X_PB, *truth));
+      }
+    }
+  }
+
+  const io::SequenceDataset& data_;
+  const model::JointDescription* joint_;
+  onboard::RelativePoseEstimator estimator_;
+  io::CsvWriter csv_;
+  ReplayMetrics m_;
+  std::optional<std::pair<TimeNs, Pose>> last_raw_;
+};
+
+// The lag: the shift of the truth that best matches the filter's outputs
+// (outputs whose shifted truth lies outside the ground truth left out).
+std::optional<double> FilteredLag(const io::SequenceDataset& data, const ReplayMetrics& m) {
+  constexpr double kMaxShiftS = 0.2;
+  std::vector<TimeNs> shift_t;
+  std::vector<Eigen::Vector3d> shift_p;
+  for (std::size_t k = 0; k < m.lag_t.size(); ++k) {
+    if (data.GroundTruthAt(m.lag_t[k] - NsFromSeconds(kMaxShiftS)) &&
+        data.GroundTruthAt(m.lag_t[k] + NsFromSeconds(kMaxShiftS))) {
+      shift_t.push_back(m.lag_t[k]);
+      shift_p.push_back(m.lag_p[k]);
+    }
+  }
+  if (shift_t.empty()) return std::nullopt;
+  return estimation::BestTimeShift(
+      shift_t, shift_p, [&](TimeNs t) -> Eigen::Vector3d { return data.GroundTruthAt(t)->translation(); }, kMaxShiftS);
+}
+
+nlohmann::json MetricsJson(const std::string& sequence_dir, const io::SequenceDataset& data,
+                           const estimation::RelativePoseFilterConfig& fc, const Replay& replay) {
+  const ReplayMetrics& m = replay.metrics();
+  const estimation::FilterCounters& c = replay.estimator().filter().counters();
+  const std::size_t frames = data.frames().size();
+  nlohmann::json metrics = {
+      {"sequence", sequence_dir},
+      {"filter", estimation::ToString(fc.form)},
+      {"frames", frames},
+      {"detection_rate",
+       frames == 0 ? 0.0
+                   : static_cast<double>(replay.estimator().vision_counters().trusted) / static_cast<double>(frames)},
+      {"rejected_outliers", c.rejected_outliers + c.rejected_gate},
+      {"rejected_by_rule", c.rejected_outliers},
+      {"rejected_by_gate", c.rejected_gate},
+      {"rejected_invalid", c.rejected_invalid},
+      {"dropped_out_of_order", c.dropped_out_of_order},
+      {"dropped_too_old", c.dropped_too_old},
+      {"reacquisitions", c.reacquisitions},
+      {"lost_seconds", m.lost_outputs * 0.02},
+      {"outputs", m.outputs}};
+  if (m.raw.n > 0) metrics["raw"] = io::PoseRmseJson(m.raw.Value(), m.raw.n);
+  if (m.filtered.n > 0) metrics["filtered"] = io::PoseRmseJson(m.filtered.Value(), m.filtered.n);
+  if (m.posterior.n > 0) {
+    metrics["filtered_at_exposures"] = io::PoseRmseJson(m.posterior.Value(), m.posterior.n);
+    metrics["raw_at_accepted_exposures"] = io::PoseRmseJson(m.raw_at_posterior.Value(), m.raw_at_posterior.n);
+  }
+  if (const std::optional<double> lag = FilteredLag(data, m)) metrics["filtered_lag_s"] = *lag;
+  if (m.leg_n > 0) metrics["leg_angle_rmse_deg"] = m.LegRmseDeg();
+  if (m.platform_n > 0) {
+    metrics["platform_roll_rmse_deg"] = m.PlatformRmseDeg().x();
+    metrics["platform_pitch_rmse_deg"] = m.PlatformRmseDeg().y();
+  }
+  return metrics;
+}
+
+// The summary line and a table shaped like the paper's Table 2.
+void PrintSummary(const std::string& sequence_dir, const estimation::RelativePoseFilterConfig& fc, const Replay& replay,
+                  const nlohmann::json& metrics) {
+  const ReplayMetrics& m = replay.metrics();
+  const estimation::FilterCounters& c = replay.estimator().filter().counters();
+  std::printf(
+      "%s: %zu frames, marker in %.1f %%, filter %s: %lld accepted, %lld rejected, %lld invalid inputs, "
+      "lost %.2f s\n",
+      sequence_dir.c_str(), metrics["frames"].get<std::size_t>(), 100.0 * metrics["detection_rate"].get<double>(),
+      estimation::ToString(fc.form), static_cast<long long>(c.accepted),
+      static_cast<long long>(c.rejected_outliers + c.rejected_gate), static_cast<long long>(c.rejected_invalid),
+      m.lost_outputs * 0.02);
+  if (m.raw.n == 0 || m.filtered.n == 0) return;
+  const char* names[] = {"x (cm)", "y (cm)", "z (cm)", "roll (deg)", "pitch (deg)", "yaw (deg)"};
+  const auto table = [&](const Eigen::Matrix<double, 6, 1>& a, const Eigen::Matrix<double, 6, 1>& b) {
+    for (int k = 0; k < 6; ++k) {
+      const double s = k < 3 ? 100.0 : 1 / kDeg;
+      std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * a(k), s * b(k));
+    }
+  };
+  std::printf("RMSE of X_PB (cf. the paper's Table 2)   raw vision   filtered\n");
+  table(m.raw.Value(), m.filtered.Value());
+  if (m.posterior.n > 0) {
+    std::printf("at the accepted exposures (the filter right after each frame):\n");
+    table(m.raw_at_posterior.Value(), m.posterior.Value());
+  }
+  if (metrics.contains("filtered_lag_s")) {
+    std::printf("  lag of the filtered position (ms)      %8s   %8.1f\n", "",
+                1e3 * metrics["filtered_lag_s"].get<double>());
+  }
+  if (m.leg_n > 0) std::printf("  leg angle (deg)                        %8s   %8.2f\n", "", m.LegRmseDeg());
+  if (m.platform_n > 0) {
+    std::printf("  platform roll (deg)                    %8s   %8.2f\n", "", m.PlatformRmseDeg().x());
+    std::printf("  platform pitch (deg)                   %8s   %8.2f\n", "", m.PlatformRmseDeg().y());
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -107,209 +355,17 @@ int main(int argc, char** argv) {
       fc.form = filter_name == "paper" ? estimation::FilterForm::kPaper : estimation::FilterForm::kErrorState;
     std::optional<model::RobotDescription> robot;
     if (!data.robot_file().empty() && data.meta().leg >= 0) robot = model::LoadRobotDescription(data.robot_file());
-    // The leg's joint shapes the error-state form's motion model (B on a
-    // circle about it); `use_leg_joint: false` in --config turns that off.
-    if (robot && use_leg_joint) fc.leg_joint = robot->joints.at(static_cast<std::size_t>(data.meta().leg));
-
-    onboard::RelativePoseEstimator estimator(data.camera(), data.meta().marker, data.extrinsics()->X_BC,
-                                             data.extrinsics()->X_PM, fc);
-    std::filesystem::create_directories(out_dir);
-    io::CsvWriter csv(out_dir + "/estimates.csv", {"t_ns",
-                                                   "status",
-                                                   "px",
-                                                   "py",
-                                                   "pz",
-                                                   "qw",
-                                                   "qx",
-                                                   "qy",
-                                                   "qz",
-                                                   "raw_t_ns",
-                                                   "raw_px",
-                                                   "raw_py",
-                                                   "raw_pz",
-                                                   "raw_qw",
-                                                   "raw_qx",
-                                                   "raw_qy",
-                                                   "raw_qz",
-                                                   "leg_angle_deg",
-                                                   "platform_roll_deg",
-                                                   "platform_pitch_deg",
-                                                   "vx",
-                                                   "vy",
-                                                   "vz"});
-
-    const TimeNs latency = NsFromSeconds(data.meta().camera_latency_s);
-    const TimeNs out_step = 20'000'000;  // 50 Hz
-    const auto& imu = data.imu();
-    const auto& frames = data.frames();
-    std::size_t next_imu = 0, next_frame = 0;
-    TimeNs next_out = (imu.front().t_ns / out_step + 1) * out_step;
-    estimation::PoseRmse raw_rmse, filtered_rmse;
-    // The filter right after each accepted frame, and that frame's raw
-    // vision, at the frame's exposure: the filter against its own input.
-    estimation::PoseRmse posterior_rmse, raw_at_posterior_rmse;
-    std::vector<TimeNs> lag_t;  // tracking outputs with a truth, for the lag
-    std::vector<Eigen::Vector3d> lag_p;
-    double leg_sq = 0;
-    int leg_n = 0;
-    Eigen::Vector2d platform_sq = Eigen::Vector2d::Zero();  // roll, pitch of P against mocap.csv
-    int platform_n = 0;
-    int lost_outputs = 0, outputs = 0;
-    std::optional<std::pair<TimeNs, Pose>> last_raw;
     const model::JointDescription* joint =
         robot ? &robot->joints.at(static_cast<std::size_t>(data.meta().leg)) : nullptr;
-    while (next_imu < imu.size() || next_frame < frames.size()) {
-      const TimeNs t_imu = next_imu < imu.size() ? imu[next_imu].t_ns : std::numeric_limits<TimeNs>::max();
-      const TimeNs t_frame =
-          next_frame < frames.size() ? frames[next_frame].t_ns + latency : std::numeric_limits<TimeNs>::max();
-      const TimeNs t_next = std::min(t_imu, t_frame);
-      // Outputs due before the next event.
-      while (next_out <= t_next && next_out <= imu.back().t_ns) {
-        const estimation::FilterEstimate e = estimator.Estimate(next_out);
-        ++outputs;
-        if (e.status == estimation::FilterStatus::kLost) ++lost_outputs;
-        const bool has = e.status != estimation::FilterStatus::kUninitialized;
-        std::vector<std::string> row = {std::to_string(next_out), estimation::ToString(e.status)};
-        AppendPose(row, has ? std::optional<Pose>(e.X_PB) : std::nullopt);
-        row.push_back(last_raw ? std::to_string(last_raw->first) : "");
-        AppendPose(row, last_raw ? std::optional<Pose>(last_raw->second) : std::nullopt);
-        std::string leg, roll, pitch, vx, vy, vz;
-        const double leg_angle = has && joint ? estimation::LegAngle(*joint, e.X_PB.translation()) : 0.0;
-        // Eq. 23-24 with the onboard roll/pitch nearest before this output.
-        const std::size_t k = next_imu > 0 ? next_imu - 1 : 0;
-        const Eigen::Vector2d rp = estimation::PlatformRollPitch(imu[k].rpy_O.x(), imu[k].rpy_O.y(), e.X_PB.linear());
-        if (has) {
-          if (joint) leg = io::CsvWriter::Num(leg_angle / kDeg);
-          roll = io::CsvWriter::Num(rp.x() / kDeg);
-          pitch = io::CsvWriter::Num(rp.y() / kDeg);
-          vx = io::CsvWriter::Num(e.v_PB_P.x());
-          vy = io::CsvWriter::Num(e.v_PB_P.y());
-          vz = io::CsvWriter::Num(e.v_PB_P.z());
-        }
-        row.insert(row.end(), {leg, roll, pitch, vx, vy, vz});
-        csv.Row(row);
-        if (e.status == estimation::FilterStatus::kTracking) {
-          if (const auto truth = data.GroundTruthAt(next_out)) {
-            filtered_rmse.Add(estimation::AxisErrors(e.X_PB, *truth));
-            lag_t.push_back(next_out);
-            lag_p.push_back(e.X_PB.translation());
-            if (joint) {
-              leg_sq += std::pow(leg_angle - estimation::LegAngle(*joint, truth->translation()), 2);
-              ++leg_n;
-            }
-          }
-          if (const auto mocap = data.MocapAt(next_out)) {
-            const Eigen::Vector3d rpy_P = RollPitchYawFromRotation(mocap->X_WP.linear());
-            platform_sq += (rp - rpy_P.head<2>()).cwiseAbs2();
-            ++platform_n;
-          }
-        }
-        next_out += out_step;
-      }
-      if (t_imu <= t_frame) {
-        estimator.AddGyro(imu[next_imu].t_ns, imu[next_imu].w_WB_B);
-        ++next_imu;
-        continue;
-      }
-      // A camera frame, delivered now, applied at its exposure time.
-      const io::SequenceFrame& f = frames[next_frame++];
-      const cv::Mat gray = cv::imread(data.ImagePath(f), cv::IMREAD_GRAYSCALE);
-      if (gray.empty()) throw ConfigError(data.ImagePath(f) + ": cannot read the image");
-      const onboard::FrameResult r = estimator.AddFrame(f.t_ns, gray);
-      if (r.measured) {
-        last_raw = {f.t_ns, r.measured->X_PB};
-        if (const auto truth = data.GroundTruthAt(f.t_ns)) {
-          raw_rmse.Add(estimation::AxisErrors(r.measured->X_PB, *truth));
-          if (r.outcome == estimation::MeasurementOutcome::kAccepted) {
-            posterior_rmse.Add(estimation::AxisErrors(estimator.filter().last_posterior().X_PB, *truth));
-            raw_at_posterior_rmse.Add(estimation::AxisErrors(r.measured->X_PB, *truth));
-          }
-        }
-      }
-    }
+    // The leg's joint shapes the error-state form's motion model (B on a
+    // circle about it); `use_leg_joint: false` in --config turns that off.
+    if (joint && use_leg_joint) fc.leg_joint = *joint;
 
-    const estimation::FilterCounters& c = estimator.filter().counters();
-    nlohmann::json metrics = {
-        {"sequence", sequence_dir},
-        {"filter", estimation::ToString(fc.form)},
-        {"frames", frames.size()},
-        {"detection_rate", frames.empty() ? 0.0
-                                          : static_cast<double>(estimator.vision_counters().trusted) /
-                                                static_cast<double>(frames.size())},
-        {"rejected_outliers", c.rejected_outliers + c.rejected_gate},
-        {"rejected_by_rule", c.rejected_outliers},
-        {"rejected_by_gate", c.rejected_gate},
-        {"rejected_invalid", c.rejected_invalid},
-        {"dropped_out_of_order", c.dropped_out_of_order},
-        {"dropped_too_old", c.dropped_too_old},
-        {"reacquisitions", c.reacquisitions},
-        {"lost_seconds", lost_outputs * 0.02},
-        {"outputs", outputs}};
-    if (raw_rmse.n > 0) metrics["raw"] = io::PoseRmseJson(raw_rmse.Value(), raw_rmse.n);
-    if (filtered_rmse.n > 0) metrics["filtered"] = io::PoseRmseJson(filtered_rmse.Value(), filtered_rmse.n);
-    if (posterior_rmse.n > 0) {
-      metrics["filtered_at_exposures"] = io::PoseRmseJson(posterior_rmse.Value(), posterior_rmse.n);
-      metrics["raw_at_accepted_exposures"] = io::PoseRmseJson(raw_at_posterior_rmse.Value(), raw_at_posterior_rmse.n);
-    }
-    // The lag: the shift of the truth that best matches the filter's outputs
-    // (outputs whose shifted truth lies outside the ground truth left out).
-    constexpr double kMaxShiftS = 0.2;
-    std::vector<TimeNs> shift_t;
-    std::vector<Eigen::Vector3d> shift_p;
-    for (std::size_t k = 0; k < lag_t.size(); ++k) {
-      if (data.GroundTruthAt(lag_t[k] - NsFromSeconds(kMaxShiftS)) &&
-          data.GroundTruthAt(lag_t[k] + NsFromSeconds(kMaxShiftS))) {
-        shift_t.push_back(lag_t[k]);
-        shift_p.push_back(lag_p[k]);
-      }
-    }
-    if (!shift_t.empty()) {
-      metrics["filtered_lag_s"] = estimation::BestTimeShift(
-          shift_t, shift_p, [&](TimeNs t) -> Eigen::Vector3d { return data.GroundTruthAt(t)->translation(); },
-          kMaxShiftS);
-    }
-    const double leg_rmse_deg = std::sqrt(leg_sq / std::max(1, leg_n)) / kDeg;
-    if (leg_n > 0) metrics["leg_angle_rmse_deg"] = leg_rmse_deg;
-    const Eigen::Vector2d platform_rmse_deg = (platform_sq / std::max(1, platform_n)).cwiseSqrt() / kDeg;
-    if (platform_n > 0) {
-      metrics["platform_roll_rmse_deg"] = platform_rmse_deg.x();
-      metrics["platform_pitch_rmse_deg"] = platform_rmse_deg.y();
-    }
+    Replay replay(data, fc, joint, out_dir);
+    replay.Run();
+    const nlohmann::json metrics = MetricsJson(sequence_dir, data, fc, replay);
     std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
-
-    std::printf(
-        "%s: %zu frames, marker in %.1f %%, filter %s: %lld accepted, %lld rejected, %lld invalid inputs, "
-        "lost %.2f s\n",
-        sequence_dir.c_str(), frames.size(), 100.0 * metrics["detection_rate"].get<double>(),
-        estimation::ToString(fc.form), static_cast<long long>(c.accepted),
-        static_cast<long long>(c.rejected_outliers + c.rejected_gate), static_cast<long long>(c.rejected_invalid),
-        lost_outputs * 0.02);
-    if (raw_rmse.n > 0 && filtered_rmse.n > 0) {
-      const auto r = raw_rmse.Value(), fl = filtered_rmse.Value();
-      std::printf("RMSE of X_PB (cf. the paper's Table 2)   raw vision   filtered\n");
-      const char* names[] = {"x (cm)", "y (cm)", "z (cm)", "roll (deg)", "pitch (deg)", "yaw (deg)"};
-      for (int k = 0; k < 6; ++k) {
-        const double s = k < 3 ? 100.0 : 1 / kDeg;
-        std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * r(k), s * fl(k));
-      }
-      if (posterior_rmse.n > 0) {
-        const auto a = raw_at_posterior_rmse.Value(), b = posterior_rmse.Value();
-        std::printf("at the accepted exposures (the filter right after each frame):\n");
-        for (int k = 0; k < 6; ++k) {
-          const double s = k < 3 ? 100.0 : 1 / kDeg;
-          std::printf("  %-12s                           %8.2f   %8.2f\n", names[k], s * a(k), s * b(k));
-        }
-      }
-      if (metrics.contains("filtered_lag_s")) {
-        std::printf("  lag of the filtered position (ms)      %8s   %8.1f\n", "",
-                    1e3 * metrics["filtered_lag_s"].get<double>());
-      }
-      if (leg_n > 0) std::printf("  leg angle (deg)                        %8s   %8.2f\n", "", leg_rmse_deg);
-      if (platform_n > 0) {
-        std::printf("  platform roll (deg)                    %8s   %8.2f\n", "", platform_rmse_deg.x());
-        std::printf("  platform pitch (deg)                   %8s   %8.2f\n", "", platform_rmse_deg.y());
-      }
-    }
+    PrintSummary(sequence_dir, fc, replay, metrics);
   } catch (const std::exception& e) {
     return fpr::apps::Fail("fpr-replay", e);
   }
