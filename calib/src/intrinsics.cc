@@ -48,12 +48,12 @@ std::vector<std::string> EmptyRegions(const std::vector<Eigen::Vector2d>& points
 
 }  // namespace
 
-IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int height,
-                                     std::span<const BoardObservation> views, std::span<const std::string> names,
-                                     const IntrinsicsOptions& options) {
-  if (width <= 0 || height <= 0) throw std::invalid_argument("image size must be positive");
-  IntrinsicsResult result;
-  const std::vector<Eigen::Vector3d> object = BoardPoints(board);
+namespace {
+
+// Each view kept or left out with its reason: not found, too few points,
+// blurred against the others.
+void SelectViews(std::span<const BoardObservation> views, std::span<const std::string> names,
+                 const IntrinsicsOptions& options, IntrinsicsResult& result) {
   result.views.resize(views.size());
   std::vector<double> sharpness;
   for (std::size_t k = 0; k < views.size(); ++k) {
@@ -78,21 +78,33 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
                      100 * r.sharpness / median_sharpness);
     }
   }
+}
 
+// OpenCV's solve on the kept views.
+struct CvSolution {
   cv::Mat K, dist, std_intr, std_extr, per_view;
   std::vector<cv::Mat> rvecs, tvecs;
-  std::vector<std::size_t> used;
+  std::vector<std::size_t> used;  // the views solved on, in the order of rvecs / per_view
+};
+
+// Solves, drops the worst view while its residuals are outliers against the
+// median, and solves again. Throws InsufficientData below min_views.
+CvSolution SolveRejectingOutliers(const BoardSpec& board, int width, int height,
+                                  std::span<const BoardObservation> views, const IntrinsicsOptions& options,
+                                  IntrinsicsResult& result) {
+  const std::vector<Eigen::Vector3d> object = BoardPoints(board);
+  CvSolution s;
   int flags = 0;
   if (options.fix_k3) flags |= cv::CALIB_FIX_K3;
   if (options.fix_k2) flags |= cv::CALIB_FIX_K2;
   if (options.fix_tangential) flags |= cv::CALIB_ZERO_TANGENT_DIST;
   for (;;) {
-    used.clear();
+    s.used.clear();
     std::vector<std::vector<cv::Point3f>> obj;
     std::vector<std::vector<cv::Point2f>> img;
     for (std::size_t k = 0; k < views.size(); ++k) {
       if (!result.views[k].used) continue;
-      used.push_back(k);
+      s.used.push_back(k);
       obj.emplace_back();
       img.emplace_back();
       for (std::size_t i = 0; i < views[k].ids.size(); ++i) {
@@ -101,49 +113,47 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
         img.back().emplace_back(static_cast<float>(views[k].pixels[i].x()), static_cast<float>(views[k].pixels[i].y()));
       }
     }
-    if (static_cast<int>(used.size()) < options.min_views) {
+    if (static_cast<int>(s.used.size()) < options.min_views) {
       std::string why = "intrinsics need at least " + std::to_string(options.min_views) + " usable views, got " +
-                        std::to_string(used.size()) + " of " + std::to_string(views.size());
+                        std::to_string(s.used.size()) + " of " + std::to_string(views.size());
       int listed = 0;
       for (const ViewReport& r : result.views) {
         if (!r.used && listed++ < 5) why += "; " + r.name + ": " + r.reason;
       }
       throw InsufficientData(why);
     }
-    result.rms_px =
-        cv::calibrateCamera(obj, img, cv::Size(width, height), K, dist, rvecs, tvecs, std_intr, std_extr, per_view,
-                            flags, cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+    result.rms_px = cv::calibrateCamera(obj, img, cv::Size(width, height), s.K, s.dist, s.rvecs, s.tvecs, s.std_intr,
+                                        s.std_extr, s.per_view, flags,
+                                        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
     std::vector<double> rms;
-    for (std::size_t i = 0; i < used.size(); ++i) rms.push_back(per_view.at<double>(static_cast<int>(i)));
+    for (std::size_t i = 0; i < s.used.size(); ++i) rms.push_back(s.per_view.at<double>(static_cast<int>(i)));
     const double median = Median(rms);
     const auto worst = std::max_element(rms.begin(), rms.end());
     const double limit = std::max(options.outlier_factor * median, options.outlier_min_px);
-    if (*worst <= limit || static_cast<int>(used.size()) <= options.min_views) break;
-    ViewReport& r = result.views[used[static_cast<std::size_t>(worst - rms.begin())]];
+    if (*worst <= limit || static_cast<int>(s.used.size()) <= options.min_views) return s;
+    ViewReport& r = result.views[s.used[static_cast<std::size_t>(worst - rms.begin())]];
     r.used = false;
     r.rms_px = *worst;
     r.reason = Fmt("outlier residuals (rms %.2f px against a median of %.2f)", *worst, median);
   }
+}
 
-  vision::CameraModel& cam = result.camera;
-  cam.width = width;
-  cam.height = height;
-  vision::SetIntrinsicsFromCv(K, dist, cam);
-  // OpenCV's order: fx, fy, cx, cy, k1, k2, p1, p2, k3, ...
-  for (int i = 0; i < 9; ++i) result.std_dev[static_cast<std::size_t>(i)] = std_intr.at<double>(i);
-  result.used_views = static_cast<int>(used.size());
-
+// Each used view's residual, board pose and tilt, and the points' coverage
+// of the image; returns the points.
+std::vector<Eigen::Vector2d> ViewGeometry(int width, int height, std::span<const BoardObservation> views,
+                                          const CvSolution& s, const IntrinsicsOptions& options,
+                                          IntrinsicsResult& result) {
   result.coverage_map = cv::Mat::zeros(options.coverage_rows, options.coverage_cols, CV_32S);
   std::vector<Eigen::Vector2d> all_points;
-  for (std::size_t i = 0; i < used.size(); ++i) {
-    ViewReport& r = result.views[used[i]];
-    r.rms_px = per_view.at<double>(static_cast<int>(i));
-    r.X_CG = vision::PoseFromCv(rvecs[i], tvecs[i]);
+  for (std::size_t i = 0; i < s.used.size(); ++i) {
+    ViewReport& r = result.views[s.used[i]];
+    r.rms_px = s.per_view.at<double>(static_cast<int>(i));
+    r.X_CG = vision::PoseFromCv(s.rvecs[i], s.tvecs[i]);
     Eigen::Vector3d n = r.X_CG.linear().col(2);
     if (n.z() < 0) n = -n;
     r.tilt_deg = Eigen::Vector2d(std::atan2(n.y(), n.z()), std::atan2(n.x(), n.z())) / kDeg;
     result.max_tilt_deg = result.max_tilt_deg.cwiseMax(r.tilt_deg.cwiseAbs());
-    for (const Eigen::Vector2d& p : views[used[i]].pixels) {
+    for (const Eigen::Vector2d& p : views[s.used[i]].pixels) {
       all_points.push_back(p);
       const int c =
           std::clamp(static_cast<int>(options.coverage_cols * (p.x() + 0.5) / width), 0, options.coverage_cols - 1);
@@ -154,13 +164,19 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   }
   result.coverage =
       static_cast<double>(cv::countNonZero(result.coverage_map)) / static_cast<double>(result.coverage_map.total());
+  return all_points;
+}
 
+// What the data lacks, with the views that would supply it: coverage, the
+// parameters' own uncertainty, tilt about each image axis.
+void AddWarnings(const std::vector<Eigen::Vector2d>& points, int width, int height, const IntrinsicsOptions& options,
+                 IntrinsicsResult& result) {
   if (result.coverage < options.min_coverage) {
     std::string w =
         Fmt("the points cover %.0f %% of the image (%.0f %% wanted): the distortion is extrapolated "
             "where there are none",
             100 * result.coverage, 100 * options.min_coverage);
-    const std::vector<std::string> empty = EmptyRegions(all_points, width, height);
+    const std::vector<std::string> empty = EmptyRegions(points, width, height);
     if (!empty.empty()) {
       w += "; add views with the board in the image's";
       for (std::size_t i = 0; i < empty.size(); ++i) w += (i ? ", " : " ") + empty[i];
@@ -169,6 +185,7 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   }
   // The parameters' own uncertainty, against the targets a flight needs
   // (focal length to 0.1 %, principal point to 0.5 px).
+  const vision::CameraModel& cam = result.camera;
   const double sd_pp = std::max(result.std_dev[2], result.std_dev[3]);
   const double sd_f = std::max(result.std_dev[0] / cam.fx, result.std_dev[1] / cam.fy);
   if (sd_pp > 0.5 || sd_f > 0.001) {
@@ -191,6 +208,26 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
             "(%.0f wanted): add views with it turned 30-45 degrees left and right",
             result.max_tilt_deg.y(), options.min_tilt_deg));
   }
+}
+
+}  // namespace
+
+IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int height,
+                                     std::span<const BoardObservation> views, std::span<const std::string> names,
+                                     const IntrinsicsOptions& options) {
+  if (width <= 0 || height <= 0) throw std::invalid_argument("image size must be positive");
+  IntrinsicsResult result;
+  SelectViews(views, names, options, result);
+  const CvSolution s = SolveRejectingOutliers(board, width, height, views, options, result);
+  vision::CameraModel& cam = result.camera;
+  cam.width = width;
+  cam.height = height;
+  vision::SetIntrinsicsFromCv(s.K, s.dist, cam);
+  // OpenCV's order: fx, fy, cx, cy, k1, k2, p1, p2, k3, ...
+  for (int i = 0; i < 9; ++i) result.std_dev[static_cast<std::size_t>(i)] = s.std_intr.at<double>(i);
+  result.used_views = static_cast<int>(s.used.size());
+  const std::vector<Eigen::Vector2d> points = ViewGeometry(width, height, views, s, options, result);
+  AddWarnings(points, width, height, options, result);
   return result;
 }
 
