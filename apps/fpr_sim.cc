@@ -16,91 +16,140 @@
 
 #include "data_path.h"
 #include "exit_code.h"
+#include "fpr/io/camera_io.h"
 #include "fpr/sim/scenario.h"
 #include "fpr/sim/scenario_run.h"
 #include "fpr/sim/simulation.h"
-#include "fpr/io/camera_io.h"
 
 namespace {
 
 using namespace fpr;
 using apps::ResolveData;
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"Run a scenario in the simulator and write log.csv and metrics.json.", "fpr-sim"};
-  std::string scenario_arg, out_dir;
+struct SimArgs {
+  std::string scenario, out_dir, controller, estimation, camera, faults;
   unsigned seed = 1;
   double duration = 0;
-  app.add_option("--scenario", scenario_arg,
+  bool quiet = false;
+};
+
+void AddOptions(CLI::App& app, SimArgs& a) {
+  app.add_option("--scenario", a.scenario,
                  "scenario file, or the name of one in data/scenarios: the paper's experiment1, experiment2, appendix; "
                  "comm-blackout, wide-legs, hover, teleop, contact, pickup, gusts")
       ->required();
-  app.add_option("--out", out_dir, "folder for log.csv and metrics.json (created)")->required();
-  app.add_option("--seed", seed, "random seed (noise and disturbances; same seed, same run)");
-  app.add_option("--duration", duration, "override the scenario's duration, s")->check(CLI::PositiveNumber);
-  std::string controller, estimation, camera_arg, faults_arg;
-  app.add_option("--controller", controller,
+  app.add_option("--out", a.out_dir, "folder for log.csv and metrics.json (created)")->required();
+  app.add_option("--seed", a.seed, "random seed (noise and disturbances; same seed, same run)");
+  app.add_option("--duration", a.duration, "override the scenario's duration, s")->check(CLI::PositiveNumber);
+  app.add_option("--controller", a.controller,
                  "centralized (one controller on the true state) or decentralized (one agent per drone on its "
                  "own measurements, zeta shared over the simulated network); default: the scenario's "
                  "(controller_mode), else centralized")
       ->check(CLI::IsMember({"centralized", "decentralized"}));
-  app.add_option("--estimation", estimation,
+  app.add_option("--estimation", a.estimation,
                  "what the decentralized agents measure: vision (each drone's rendered camera, marker detection "
                  "and filter) or noisy-truth (the paper's appendix noise on X_PB: 4 cm, 4 degrees); default: the "
                  "scenario's, else noisy-truth")
       ->check(CLI::IsMember({"vision", "noisy-truth"}));
-  app.add_option("--camera", camera_arg,
+  app.add_option("--camera", a.camera,
                  "camera intrinsics (camera_info YAML, or a name in data/cameras) for vision; default: the "
                  "scenario's, else rpi-v2-640x480");
-  app.add_option("--faults", faults_arg,
+  app.add_option("--faults", a.faults,
                  "faults file (format fpr-faults/1: frame_drop, camera_blackouts, network latency/jitter/loss/"
                  "blackouts/silent peers), added to the scenario's");
-  bool quiet = false;
-  app.add_flag("--quiet", quiet, "no progress line on stderr");
+  app.add_flag("--quiet", a.quiet, "no progress line on stderr");
+}
+
+// The scenario with the options applied over it; `a.controller` and
+// `a.estimation` end up naming what runs. Throws ConfigError.
+sim::Scenario ConfigureScenario(SimArgs& a, const char* argv0) {
+  sim::Scenario sc = sim::LoadScenario(ResolveData(a.scenario, "scenarios", "scenario", argv0));
+  if (a.duration > 0) sc.duration_s = a.duration;
+  sc.sim.seed = a.seed;
+  if (!a.controller.empty()) {
+    sc.sim.mode =
+        a.controller == "decentralized" ? sim::ControllerMode::kDecentralized : sim::ControllerMode::kCentralized;
+  }
+  a.controller = sc.sim.mode == sim::ControllerMode::kDecentralized ? "decentralized" : "centralized";
+  if (sc.sim.mode == sim::ControllerMode::kDecentralized) {
+    // The scenario's settings, with no stiffness on what no drone observes
+    // (the platform's position and yaw).
+    sc.sim.agent = control::DroneAgentConfig::FromController(sc.sim.controller);
+  }
+  if (a.controller == "centralized" && a.estimation.empty()) {
+    a.estimation = "noisy-truth";  // the baseline flies on the truth, whatever the scenario's agents measure
+  }
+  if (!a.estimation.empty()) {
+    sc.sim.estimation = a.estimation == "vision" ? sim::EstimationMode::kVision : sim::EstimationMode::kNoisyTruth;
+  }
+  const bool vision = sc.sim.estimation == sim::EstimationMode::kVision;
+  a.estimation = vision ? "vision" : "noisy-truth";
+  if (vision && sc.sim.mode != sim::ControllerMode::kDecentralized) {
+    throw ConfigError(
+        "--estimation vision needs --controller decentralized (the centralized controller flies on "
+        "the truth)");
+  }
+  if (vision) {
+    const std::string camera_file = !a.camera.empty() ? ResolveData(a.camera, "cameras", "camera", argv0)
+                                    : !sc.camera_file.empty()
+                                        ? sc.camera_file
+                                        : ResolveData("rpi-v2-640x480", "cameras", "camera", argv0);
+    sc.sim.cameras.camera = io::LoadCameraInfoYaml(camera_file);
+  }
+  if (!a.faults.empty()) sim::LoadFaults(a.faults, sc.robot.num_legs(), sc.duration_s, sc.sim);
+  if (!(sc.duration_s > sc.metrics_from_s)) {
+    throw ConfigError("the duration (" + std::to_string(sc.duration_s) +
+                      " s) must be longer than the scenario's metrics_from_s (" + std::to_string(sc.metrics_from_s) +
+                      " s)");
+  }
+  return sc;
+}
+
+// The run in one-second pieces (a whole number of control periods), with a
+// progress line for runs longer than a few seconds. Returns the wall time;
+// a divergence ends the run and is reported in `metrics` and `diverged`.
+double RunScenario(const sim::Scenario& sc, sim::Simulation& simulation, sim::ScenarioDriver& driver, sim::RunLog& log,
+                   sim::RunMetrics& metrics, bool quiet, std::string& diverged) {
+  const auto record = [&](const sim::SimulationSample& s) {
+    log.Add(s);
+    metrics.Add(s, driver.ScoredPosition(s));
+  };
+  const auto wall_start = std::chrono::steady_clock::now();
+  const auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  };
+  const bool progress = !quiet && sc.duration_s > 5;
+  double done = 0, last_report = 0;
+  while (done < sc.duration_s - 1e-9 && diverged.empty()) {
+    const double piece = std::min(1.0, sc.duration_s - done);
+    try {
+      simulation.Run(piece, std::ref(driver), record);
+    } catch (const sim::SimulationDiverged& e) {
+      // The robot went out of control: the run ends here, reported as a crash.
+      diverged = e.what();
+      metrics.Diverged(diverged, simulation.time());
+    }
+    done += piece;
+    if (progress && (elapsed() - last_report > 2 || done >= sc.duration_s - 1e-9)) {
+      last_report = elapsed();
+      std::fprintf(stderr, "fpr-sim: %s %.0f/%.0f s simulated, %.1fx real time%s\n", sc.name.c_str(), done,
+                   sc.duration_s, done / std::max(elapsed(), 1e-9), metrics.crashed() ? ", CRASHED" : "");
+    }
+  }
+  return elapsed();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Run a scenario in the simulator and write log.csv and metrics.json.", "fpr-sim"};
+  SimArgs a;
+  AddOptions(app, a);
   CLI11_PARSE(app, argc, argv);
 
   try {
-    sim::Scenario sc = sim::LoadScenario(ResolveData(scenario_arg, "scenarios", "scenario", argv[0]));
-    if (duration > 0) sc.duration_s = duration;
-    sc.sim.seed = seed;
-    if (!controller.empty()) {
-      sc.sim.mode =
-          controller == "decentralized" ? sim::ControllerMode::kDecentralized : sim::ControllerMode::kCentralized;
-    }
-    controller = sc.sim.mode == sim::ControllerMode::kDecentralized ? "decentralized" : "centralized";
-    if (sc.sim.mode == sim::ControllerMode::kDecentralized) {
-      // The scenario's settings, with no stiffness on what no drone observes
-      // (the platform's position and yaw).
-      sc.sim.agent = control::DroneAgentConfig::FromController(sc.sim.controller);
-    }
-    if (controller == "centralized" && estimation.empty()) {
-      estimation = "noisy-truth";  // the baseline flies on the truth, whatever the scenario's agents measure
-    }
-    if (!estimation.empty()) {
-      sc.sim.estimation = estimation == "vision" ? sim::EstimationMode::kVision : sim::EstimationMode::kNoisyTruth;
-    }
+    const sim::Scenario sc = ConfigureScenario(a, argv[0]);
     const bool vision = sc.sim.estimation == sim::EstimationMode::kVision;
-    estimation = vision ? "vision" : "noisy-truth";
-    if (vision && sc.sim.mode != sim::ControllerMode::kDecentralized) {
-      throw ConfigError(
-          "--estimation vision needs --controller decentralized (the centralized controller flies on "
-          "the truth)");
-    }
-    if (vision) {
-      const std::string camera_file = !camera_arg.empty() ? ResolveData(camera_arg, "cameras", "camera", argv[0])
-                                      : !sc.camera_file.empty()
-                                          ? sc.camera_file
-                                          : ResolveData("rpi-v2-640x480", "cameras", "camera", argv[0]);
-      sc.sim.cameras.camera = io::LoadCameraInfoYaml(camera_file);
-    }
-    if (!faults_arg.empty()) sim::LoadFaults(faults_arg, sc.robot.num_legs(), sc.duration_s, sc.sim);
-    if (!(sc.duration_s > sc.metrics_from_s)) {
-      throw ConfigError("the duration (" + std::to_string(sc.duration_s) +
-                        " s) must be longer than the scenario's metrics_from_s (" + std::to_string(sc.metrics_from_s) +
-                        " s)");
-    }
     sim::Simulation simulation(sc.robot, sc.sim);
     const model::RobotModel& model = simulation.model();
     const int n = model.num_legs();
@@ -111,56 +160,28 @@ int main(int argc, char** argv) {
     simulation.Reset(q0);
 
     const bool decentralized = sc.sim.mode == sim::ControllerMode::kDecentralized;
-    sim::ScenarioDriver driver(sc, simulation, q_start, seed);
-    sim::RunLog log(out_dir, n, decentralized);
+    sim::ScenarioDriver driver(sc, simulation, q_start, a.seed);
+    sim::RunLog log(a.out_dir, n, decentralized);
     sim::RunMetrics metrics(sc, n, decentralized);
-    const auto record = [&](const sim::SimulationSample& s) {
-      log.Add(s);
-      metrics.Add(s, driver.ScoredPosition(s));
-    };
-    const auto wall_start = std::chrono::steady_clock::now();
-    const auto elapsed = [&] {
-      return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    };
-    // In one-second pieces (a whole number of control periods), with a
-    // progress line for runs longer than a few seconds.
-    const bool progress = !quiet && sc.duration_s > 5;
-    double done = 0, last_report = 0;
     std::string diverged;
-    while (done < sc.duration_s - 1e-9 && diverged.empty()) {
-      const double piece = std::min(1.0, sc.duration_s - done);
-      try {
-        simulation.Run(piece, std::ref(driver), record);
-      } catch (const sim::SimulationDiverged& e) {
-        // The robot went out of control: the run ends here, reported as a crash.
-        diverged = e.what();
-        metrics.Diverged(diverged, simulation.time());
-      }
-      done += piece;
-      if (progress && (elapsed() - last_report > 2 || done >= sc.duration_s - 1e-9)) {
-        last_report = elapsed();
-        std::fprintf(stderr, "fpr-sim: %s %.0f/%.0f s simulated, %.1fx real time%s\n", sc.name.c_str(), done,
-                     sc.duration_s, done / std::max(elapsed(), 1e-9), metrics.crashed() ? ", CRASHED" : "");
-      }
-    }
-    const double wall = elapsed();
+    const double wall = RunScenario(sc, simulation, driver, log, metrics, a.quiet, diverged);
 
     nlohmann::json m = metrics.Json(simulation);
     m["scenario"] = sc.name;
-    m["controller"] = controller;
-    m["estimation"] = decentralized ? estimation : "truth";
+    m["controller"] = a.controller;
+    m["estimation"] = decentralized ? a.estimation : "truth";
     m["scenario_file"] = sc.source;
-    m["seed"] = seed;
+    m["seed"] = a.seed;
     m["duration_s"] = sc.duration_s;
     m["metrics_from_s"] = sc.metrics_from_s;
     m["realtime_factor"] = sc.duration_s / std::max(wall, 1e-9);
     m["wall_s"] = wall;
-    std::ofstream(out_dir + "/metrics.json") << m.dump(2) << "\n";
+    std::ofstream(a.out_dir + "/metrics.json") << m.dump(2) << "\n";
     if (!diverged.empty()) std::fprintf(stderr, "fpr-sim: %s\n", diverged.c_str());
     std::printf(
         "%s (%s, %s): %.1f s simulated in %.2f s (%.1fx real time); from %.1f s: position %.3f m, roll %.2f, "
         "pitch %.2f, legs %.2f deg RMS; %ld saturations%s\n",
-        sc.name.c_str(), controller.c_str(), decentralized ? estimation.c_str() : "truth", sc.duration_s, wall,
+        sc.name.c_str(), a.controller.c_str(), decentralized ? a.estimation.c_str() : "truth", sc.duration_s, wall,
         sc.duration_s / std::max(wall, 1e-9), sc.metrics_from_s, metrics.position_rmse_m(), metrics.roll_rmse_deg(),
         metrics.pitch_rmse_deg(), metrics.leg_rmse_deg(), metrics.saturations(), metrics.crashed() ? "; CRASHED" : "");
     if (vision) {
