@@ -28,7 +28,7 @@ fpr_set_warnings(fpr-sim)
 install(TARGETS fpr-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(fpr-report fpr_report.cc)
-target_link_libraries(fpr-report PRIVATE fpr::common CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(fpr-report PRIVATE fpr::common fpr::io CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(fpr-report PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fpr_set_warnings(fpr-report)
 install(TARGETS fpr-report RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -33,6 +33,7 @@
 #include "fpr/io/csv.h"
 #include "fpr/io/extrinsics.h"
 #include "fpr/io/image_source.h"
+#include "fpr/io/output.h"
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/synth/calibration_data.h"
@@ -80,12 +81,7 @@ std::string Fmt(const char* format, ...) {
   return buf;
 }
 
-void WriteText(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw ConfigError(path + ": cannot write");
-  out << text;
-  if (!out) throw ConfigError(path + ": write error");
-}
+void WriteText(const std::string& path, const std::string& text) { io::WriteFileAtomically(path, text); }
 
 std::string YamlList(const double* v, int n) {
   std::string s = "[";
@@ -725,6 +721,7 @@ int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
                io::CsvWriter::Num(pq.q.w()), io::CsvWriter::Num(pq.q.x()), io::CsvWriter::Num(pq.q.y()),
                io::CsvWriter::Num(pq.q.z())});
   }
+  poses.Close();
   io::SaveCameraInfoYaml(camera, a.out + "/truth/camera.yaml");
   WriteText(a.out + "/truth/board.txt", board.text + "\n");
   std::printf("wrote %zu views of %s to %s/images (truth: %s/truth/camera.yaml, poses.csv = X_CG)\n", views.size(),

@@ -25,6 +25,7 @@
 #include "fpr/io/csv.h"
 #include "fpr/io/image_source.h"
 #include "fpr/io/metrics_json.h"
+#include "fpr/io/output.h"
 #include "fpr/io/sequence.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/onboard/relative_pose_estimator.h"
@@ -161,16 +162,15 @@ class Replay {
     }
   }
 
+  // estimates.csv complete under its name.
+  void Close() { csv_.Close(); }
   const onboard::RelativePoseEstimator& estimator() const { return estimator_; }
   const ReplayMetrics& metrics() const { return m_; }
 
  private:
   static constexpr TimeNs kOutputStep = 20'000'000;  // 50 Hz
 
-  // The output folder is made once the estimator stands (a bad marker or
-  // camera leaves nothing behind).
   static io::CsvWriter CreateEstimates(const std::string& out_dir) {
-    std::filesystem::create_directories(out_dir);
     return io::CsvWriter(out_dir + "/estimates.csv", kEstimateColumns);
   }
 
@@ -341,6 +341,8 @@ int main(int argc, char** argv) {
   app.add_option("--filter", filter_name, "filter form (default: error_state, or the --config file's)")
       ->check(CLI::IsMember({"paper", "error_state"}));
   app.add_option("--config", config_file, "filter configuration YAML");
+  bool force = false;
+  app.add_flag("--force", force, "replace the replay already in --out");
   CLI11_PARSE(app, argc, argv);
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
 
@@ -361,10 +363,12 @@ int main(int argc, char** argv) {
     // circle about it); `use_leg_joint: false` in --config turns that off.
     if (joint && use_leg_joint) fc.leg_joint = *joint;
 
+    io::PrepareRunFolder(out_dir, {"metrics.json", "estimates.csv"}, force);
     Replay replay(data, fc, joint, out_dir);
     replay.Run();
     const nlohmann::json metrics = MetricsJson(sequence_dir, data, fc, replay);
-    std::ofstream(out_dir + "/metrics.json") << metrics.dump(2) << "\n";
+    replay.Close();
+    io::WriteFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
     PrintSummary(sequence_dir, fc, replay, metrics);
   } catch (const std::exception& e) {
     return fpr::apps::Fail("fpr-replay", e);

@@ -18,6 +18,8 @@
 
 #include "exit_code.h"
 #include "fpr/common/config.h"
+#include "fpr/io/output.h"
+#include "fpr/io/process.h"
 
 namespace {
 
@@ -120,14 +122,54 @@ void Plot(const fs::path& script, const fs::path& run, const fs::path& out) {
         "plots need /usr/bin/python3 with matplotlib (scripts/setup installs python3-matplotlib); "
         "--no-plots writes the tables only");
   }
-  const std::string cmd = python + " '" + script.string() + "' '" + run.string() + "' '" + out.string() + "' > '" +
-                          (out / "plots.txt").string() + "' 2>&1";
-  if (std::system(cmd.c_str()) != 0) {
-    std::ifstream in(out / "plots.txt");
+  // An argument vector, no shell: a folder's name is never a command.
+  const std::string log = (out / "plots.txt").string();
+  const fpr::io::ExitStatus s =
+      fpr::io::RunProcess({python, script.string(), run.string(), out.string()}, {log, log}, 600.0);
+  if (!s.Ok()) {
+    std::ifstream in(log);
     std::string last, line;
     while (std::getline(in, line)) last = line;
-    throw fpr::ConfigError(run.string() + ": plotting failed: " + last);
+    throw fpr::ConfigError(run.string() + ": plotting failed (" + s.Describe() + "): " + last + " (all of it in " +
+                           log + ")");
   }
+}
+
+// One run's report.md (and plots); returns its summary row. json's own
+// exceptions (a value of the wrong type) become errors naming the file.
+std::string ReportRun(const fs::path& run, const fs::path& script, bool no_plots) {
+  const json m = ReadMetrics(run);
+  std::ostringstream row;
+  try {
+    if (!m.is_object()) throw fpr::ConfigError("not a JSON object");
+    fpr::io::WriteFileAtomically((run / "report.md").string(), Tables(m));
+    double detection = 2, pos = -1, rot = -1;
+    for (const json& d : m.value("drones", json::array())) {
+      if (d.contains("detection_rate")) detection = std::min(detection, d["detection_rate"].get<double>());
+      if (!d.contains("relative_pose_filtered")) continue;
+      const json& f = d["relative_pose_filtered"];
+      for (const char* k : {"x_rmse_m", "y_rmse_m", "z_rmse_m"}) pos = std::max(pos, 100 * f.value(k, 0.0));
+      for (const char* k : {"roll_rmse_deg", "pitch_rmse_deg", "yaw_rmse_deg"}) rot = std::max(rot, f.value(k, 0.0));
+    }
+    row << "| " << run.filename().string() << " | " << m.value("scenario", "?") << " | " << m.value("controller", "?")
+        << " | " << m.value("estimation", "?") << " | " << m.value("seed", 0) << " | "
+        << (m.value("crashed", false) ? "yes" : "no") << " | " << Num(m, "roll_rmse_deg", 2) << " | "
+        << Num(m, "pitch_rmse_deg", 2) << " | " << Num(m, "leg_angle_rmse_deg", 2) << " | "
+        << (detection <= 1 ? Fixed(100 * detection, 1) + " %" : "-") << " | " << (pos >= 0 ? Fixed(pos, 2) : "-")
+        << " | " << (rot >= 0 ? Fixed(rot, 2) : "-") << " | "
+        << (m.contains("success") ? (m["success"].get<bool>() ? "yes" : "no") : "-") << " | "
+        << Num(m, "final_error_m", 3) << " | " << Num(m, "force_est_err_n", 2) << " | " << Num(m, "force_rmse_n", 2)
+        << " | " << Num(m, "target_xy_error_rmse_m", 3) << " | " << Num(m, "max_tilt_deg", 1) << " | "
+        << Num(m, "realtime_factor", 1) << " |\n";
+  } catch (const json::exception& e) {
+    throw fpr::ConfigError((run / "metrics.json").string() + ": a value of the wrong kind (" + e.what() + ")");
+  } catch (const fpr::ConfigError& e) {
+    const std::string what = e.what();
+    if (what.find(run.string()) != std::string::npos) throw;
+    throw fpr::ConfigError((run / "metrics.json").string() + ": " + what);
+  }
+  if (!no_plots) Plot(script, run, run);
+  return row.str();
 }
 
 }  // namespace
@@ -154,39 +196,37 @@ int main(int argc, char** argv) {
     }
     if (runs.empty()) throw fpr::ConfigError(dir_arg + ": no metrics.json in it or in its sub-folders (fpr-sim --out)");
     const fs::path script = no_plots ? fs::path() : PlotScript(argv[0]);
-    std::ostringstream summary;
-    summary << "# Summary of " << runs.size() << " runs\n\n"
-            << "| run | scenario | controller | estimation | seed | crashed | roll (deg) | pitch (deg) | legs (deg) | "
-               "detection (min) | filter pos. (cm, max) | filter rot. (deg, max) | success | final error (m) | load "
-               "error (N) | force RMSE (N) | xy error (m) | max tilt (deg) | real time |\n"
-            << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string rows;
+    std::vector<std::pair<fs::path, std::string>> bad;  // runs not reported, and why
     for (const fs::path& run : runs) {
-      const json m = ReadMetrics(run);
-      std::ofstream(run / "report.md") << Tables(m);
-      if (!no_plots) Plot(script, run, run);
-      double detection = 2, pos = -1, rot = -1;
-      for (const json& d : m.value("drones", json::array())) {
-        if (d.contains("detection_rate")) detection = std::min(detection, d["detection_rate"].get<double>());
-        if (!d.contains("relative_pose_filtered")) continue;
-        const json& f = d["relative_pose_filtered"];
-        for (const char* k : {"x_rmse_m", "y_rmse_m", "z_rmse_m"}) pos = std::max(pos, 100 * f.value(k, 0.0));
-        for (const char* k : {"roll_rmse_deg", "pitch_rmse_deg", "yaw_rmse_deg"}) rot = std::max(rot, f.value(k, 0.0));
+      // One bad run is listed with its reason; the others are still reported.
+      try {
+        rows += ReportRun(run, script, no_plots);
+        std::printf("%s: report.md%s\n", run.string().c_str(), no_plots ? "" : " and plots");
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "fpr-report: %s\n", e.what());
+        bad.emplace_back(run, e.what());
       }
-      summary << "| " << run.filename().string() << " | " << m.value("scenario", "?") << " | "
-              << m.value("controller", "?") << " | " << m.value("estimation", "?") << " | " << m.value("seed", 0)
-              << " | " << (m.value("crashed", false) ? "yes" : "no") << " | " << Num(m, "roll_rmse_deg", 2) << " | "
-              << Num(m, "pitch_rmse_deg", 2) << " | " << Num(m, "leg_angle_rmse_deg", 2) << " | "
-              << (detection <= 1 ? Fixed(100 * detection, 1) + " %" : "-") << " | " << (pos >= 0 ? Fixed(pos, 2) : "-")
-              << " | " << (rot >= 0 ? Fixed(rot, 2) : "-") << " | "
-              << (m.contains("success") ? (m["success"].get<bool>() ? "yes" : "no") : "-") << " | "
-              << Num(m, "final_error_m", 3) << " | " << Num(m, "force_est_err_n", 2) << " | "
-              << Num(m, "force_rmse_n", 2) << " | " << Num(m, "target_xy_error_rmse_m", 3) << " | "
-              << Num(m, "max_tilt_deg", 1) << " | " << Num(m, "realtime_factor", 1) << " |\n";
-      std::printf("%s: report.md%s\n", run.string().c_str(), no_plots ? "" : " and plots");
     }
     if (runs.size() > 1 || runs.front() != dir) {
-      std::ofstream(dir / "summary.md") << summary.str();
+      std::ostringstream summary;
+      summary
+          << "# Summary of " << runs.size() - bad.size() << " runs\n\n"
+          << "| run | scenario | controller | estimation | seed | crashed | roll (deg) | pitch (deg) | legs (deg) | "
+             "detection (min) | filter pos. (cm, max) | filter rot. (deg, max) | success | final error (m) | load "
+             "error (N) | force RMSE (N) | xy error (m) | max tilt (deg) | real time |\n"
+          << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+          << rows;
+      if (!bad.empty()) {
+        summary << "\n## Not reported\n\n";
+        for (const auto& [run, why] : bad) summary << "- " << run.filename().string() << ": " << why << "\n";
+      }
+      fpr::io::WriteFileAtomically((dir / "summary.md").string(), summary.str());
       std::printf("%s\n", (dir / "summary.md").string().c_str());
+    }
+    if (!bad.empty()) {
+      std::fprintf(stderr, "fpr-report: %zu of %zu runs not reported\n", bad.size(), runs.size());
+      return bad.size() == runs.size() ? fpr::kExitBadInput : fpr::kExitPartial;
     }
   } catch (const std::exception& e) {
     return fpr::apps::Fail("fpr-report", e);

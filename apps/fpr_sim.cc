@@ -17,6 +17,7 @@
 #include "data_path.h"
 #include "exit_code.h"
 #include "fpr/io/camera_io.h"
+#include "fpr/io/output.h"
 #include "fpr/sim/scenario.h"
 #include "fpr/sim/scenario_run.h"
 #include "fpr/sim/simulation.h"
@@ -31,6 +32,7 @@ struct SimArgs {
   unsigned seed = 1;
   double duration = 0;
   bool quiet = false;
+  bool force = false;
 };
 
 void AddOptions(CLI::App& app, SimArgs& a) {
@@ -58,6 +60,7 @@ void AddOptions(CLI::App& app, SimArgs& a) {
                  "faults file (format fpr-faults/1: frame_drop, camera_blackouts, network latency/jitter/loss/"
                  "blackouts/silent peers), added to the scenario's");
   app.add_flag("--quiet", a.quiet, "no progress line on stderr");
+  app.add_flag("--force", a.force, "replace the run already in --out");
 }
 
 // The scenario with the options applied over it; `a.controller` and
@@ -149,6 +152,7 @@ int main(int argc, char** argv) {
 
   try {
     const sim::Scenario sc = ConfigureScenario(a, argv[0]);
+    io::PrepareRunFolder(a.out_dir, {"metrics.json", "log.csv", "quadrotors.csv"}, a.force);
     const bool vision = sc.sim.estimation == sim::EstimationMode::kVision;
     sim::Simulation simulation(sc.robot, sc.sim);
     const model::RobotModel& model = simulation.model();
@@ -176,7 +180,10 @@ int main(int argc, char** argv) {
     m["metrics_from_s"] = sc.metrics_from_s;
     m["realtime_factor"] = sc.duration_s / std::max(wall, 1e-9);
     m["wall_s"] = wall;
-    std::ofstream(a.out_dir + "/metrics.json") << m.dump(2) << "\n";
+    // The logs complete first, metrics.json last: its presence marks a
+    // complete run.
+    log.Close();
+    io::WriteFileAtomically(a.out_dir + "/metrics.json", m.dump(2) + "\n");
     if (!diverged.empty()) std::fprintf(stderr, "fpr-sim: %s\n", diverged.c_str());
     std::printf(
         "%s (%s, %s): %.1f s simulated in %.2f s (%.1fx real time); from %.1f s: position %.3f m, roll %.2f, "

@@ -59,6 +59,7 @@ fpr_add_test(vision_corner_refinement_test SOURCES vision/corner_refinement_test
 fpr_add_test(vision_marker_tracker_test SOURCES vision/marker_tracker_test.cc DEPS fpr::synth fpr_test_vision_support)
 
 # ---- io
+fpr_add_test(io_process_test SOURCES io/process_test.cc DEPS fpr::io fpr_test_support)
 fpr_add_test(io_camera_io_test SOURCES io/camera_io_test.cc DEPS fpr::io fpr_test_vision_support)
 fpr_add_test(io_csv_test SOURCES io/csv_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
 fpr_add_test(io_extrinsics_test SOURCES io/extrinsics_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
@@ -152,6 +153,10 @@ fpr_add_test(apps_fpr_sim_experiments_test SOURCES apps/fpr_sim_experiments_test
 add_dependencies(apps_fpr_sim_experiments_test fpr-sim)
 fpr_add_test(apps_fpr_report_cli_test SOURCES apps/fpr_report_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_report_cli_test fpr-sim fpr-report)
+# Hostile input, one suite per class of defect (the programs by argument vector).
+fpr_add_test(apps_hostile_input_test SOURCES apps/hostile_input_test.cc
+  DEPS fpr_test_support fpr::io nlohmann_json::nlohmann_json)
+add_dependencies(apps_hostile_input_test fpr-sim fpr-report fpr-replay fpr-synth-sequence)
 fpr_add_test(apps_fpr_calibrate_cli_test SOURCES apps/fpr_calibrate_cli_test.cc
   DEPS fpr_test_support fpr::io fpr::vision opencv_imgcodecs opencv_imgproc opencv_videoio LABELS prebuilt-ceres)
 add_dependencies(apps_fpr_calibrate_cli_test fpr-calibrate)

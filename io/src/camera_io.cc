@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "fpr/common/config.h"
+#include "fpr/io/output.h"
 #include "visp_camera_xml.h"
 
 namespace fpr::io {
@@ -112,10 +113,7 @@ std::string CameraInfoToYaml(const CameraModel& c) {
 }
 
 void SaveCameraInfoYaml(const CameraModel& camera, const std::string& path) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw ConfigError(path + ": cannot write camera file");
-  out << CameraInfoToYaml(camera);
-  if (!out) throw ConfigError(path + ": write error");
+  WriteFileAtomically(path, CameraInfoToYaml(camera));
 }
 
 CameraModel LoadVispXml(const std::string& path, const std::string& camera_name) {

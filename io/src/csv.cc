@@ -1,7 +1,10 @@
 #include "fpr/io/csv.h"
 
+#include <cerrno>
 #include <charconv>
 #include <cstdio>
+#include <cstring>
+#include <exception>
 #include <stdexcept>
 
 #include "fpr/common/config.h"
@@ -9,6 +12,11 @@
 namespace fpr::io {
 
 namespace {
+
+// A stream's failure, with the system's reason when it left one.
+std::string WriteErrorReason() {
+  return errno != 0 ? std::string("cannot write (") + std::strerror(errno) + ")" : std::string("write error");
+}
 
 std::vector<std::string> SplitLine(const std::string& line) {
   std::vector<std::string> fields;
@@ -91,9 +99,33 @@ std::int64_t CsvTable::Int64(std::size_t row, std::size_t column) const {
 }
 
 CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& header)
-    : path_(path), columns_(header.size()), out_(path, std::ios::binary | std::ios::trunc) {
+    : path_(path),
+      columns_(header.size()),
+      out_(path + ".partial", std::ios::binary | std::ios::trunc),
+      exceptions_(std::uncaught_exceptions()) {
   if (!out_) throw ConfigError(path + ": cannot write CSV file");
   Row(header);
+}
+
+CsvWriter::~CsvWriter() {
+  if (closed_ || path_.empty() || !out_.is_open()) return;
+  if (std::uncaught_exceptions() > exceptions_) return;  // a failed run: left as .partial
+  try {
+    Close();
+  } catch (const ConfigError&) {
+    // Left as .partial; a caller that must know calls Close itself.
+  }
+}
+
+void CsvWriter::Close() {
+  if (closed_) return;
+  out_.flush();
+  out_.close();
+  if (!out_) throw ConfigError(path_ + ": " + WriteErrorReason());
+  if (std::rename((path_ + ".partial").c_str(), path_.c_str()) != 0) {
+    throw ConfigError(path_ + ": cannot write (" + std::strerror(errno) + ")");
+  }
+  closed_ = true;
 }
 
 void CsvWriter::Row(const std::vector<std::string>& fields) {
@@ -108,7 +140,7 @@ void CsvWriter::Row(const std::vector<std::string>& fields) {
     out_ << (i ? "," : "") << fields[i];
   }
   out_ << '\n';
-  if (!out_) throw ConfigError(path_ + ": write error");
+  if (!out_) throw ConfigError(path_ + ": " + WriteErrorReason());
 }
 
 std::string CsvWriter::Num(double value) {

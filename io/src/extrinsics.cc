@@ -3,6 +3,7 @@
 #include <fstream>
 
 #include "fpr/io/csv.h"
+#include "fpr/io/output.h"
 
 namespace fpr::io {
 
@@ -33,11 +34,9 @@ Pose LoadCameraInBody(const std::string& path) { return ConfigNode::LoadFile(pat
 namespace {
 
 void Save(const std::string& path, const std::string& poses, const std::string& calibration) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) throw ConfigError(path + ": cannot write extrinsics file");
-  out << poses;
-  if (!calibration.empty()) out << "calibration:\n" << calibration << (calibration.back() == '\n' ? "" : "\n");
-  if (!out) throw ConfigError(path + ": write error");
+  std::string text = poses;
+  if (!calibration.empty()) text += "calibration:\n" + calibration + (calibration.back() == '\n' ? "" : "\n");
+  WriteFileAtomically(path, text);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -9,6 +10,7 @@
 
 #include "fpr/common/config.h"
 #include "fpr/io/camera_io.h"
+#include "fpr/io/output.h"
 
 namespace fpr::io {
 
@@ -127,8 +129,10 @@ std::optional<std::pair<const Sample*, double>> Bracket(const std::vector<Sample
 // Creates DIR/images and returns the path of images.csv; refuses a folder that
 // already holds a sequence.
 std::string PrepareFolder(const std::string& dir) {
-  if (fs::exists(fs::path(dir) / "meta.yaml")) {
-    throw ConfigError(dir + ": already holds a sequence (meta.yaml); choose an empty folder");
+  for (const char* f : {"meta.yaml", "images.csv", "images.csv.partial"}) {
+    if (fs::exists(fs::path(dir) / f)) {
+      throw ConfigError(dir + ": already holds a sequence (" + f + "); choose an empty folder");
+    }
   }
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "images", ec);
@@ -141,6 +145,11 @@ std::string PrepareFolder(const std::string& dir) {
 SequenceDataset SequenceDataset::Open(const std::string& dir) {
   if (!fs::is_directory(dir)) throw ConfigError(dir + ": not a sequence folder (no such directory)");
   if (!fs::is_regular_file(fs::path(dir) / "meta.yaml")) {
+    if (fs::exists(fs::path(dir) / "images.csv.partial")) {
+      throw ConfigError(dir +
+                        ": an incomplete sequence (its writer stopped before the end: images.csv.partial, no "
+                        "meta.yaml)");
+    }
     throw ConfigError(dir + ": not a sequence folder (no meta.yaml)");
   }
   SequenceDataset d;
@@ -236,12 +245,33 @@ std::optional<Pose> SequenceDataset::CameraToMarkerAt(TimeNs t_ns) const {
 
 SequenceWriter::SequenceWriter(const std::string& dir, const SequenceMeta& meta, const vision::CameraModel& camera,
                                const std::optional<Extrinsics>& extrinsics)
-    : dir_(dir), camera_(camera), images_(PrepareFolder(dir), {"t_ns", "file"}) {
-  std::ofstream meta_out(fs::path(dir) / "meta.yaml");
-  meta_out << MetaYaml(meta);
-  if (!meta_out) throw ConfigError(dir + "/meta.yaml: write error");
+    : dir_(dir),
+      meta_yaml_(MetaYaml(meta)),
+      camera_(camera),
+      images_(PrepareFolder(dir), {"t_ns", "file"}),
+      exceptions_(std::uncaught_exceptions()) {
   io::SaveCameraInfoYaml(camera, (fs::path(dir) / "camera.yaml").string());
   if (extrinsics) SaveExtrinsics(*extrinsics, (fs::path(dir) / "extrinsics.yaml").string());
+}
+
+SequenceWriter::~SequenceWriter() {
+  if (finished_ || std::uncaught_exceptions() > exceptions_) return;  // a failed writer: no meta.yaml
+  try {
+    Finish();
+  } catch (const ConfigError&) {
+    // Left incomplete (no meta.yaml); a caller that must know calls Finish.
+  }
+}
+
+void SequenceWriter::Finish() {
+  if (finished_) return;
+  images_.Close();
+  for (std::optional<CsvWriter>* w : {&groundtruth_, &imu_, &mocap_}) {
+    if (*w) (*w)->Close();
+  }
+  // Last: its presence marks a complete sequence.
+  WriteFileAtomically((fs::path(dir_) / "meta.yaml").string(), meta_yaml_);
+  finished_ = true;
 }
 
 void SequenceWriter::AddFrame(TimeNs t_ns, const cv::Mat& gray) {

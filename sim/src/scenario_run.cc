@@ -102,6 +102,11 @@ RunLog::RunLog(const std::string& dir, int drones, bool decentralized)
       log_((std::filesystem::create_directories(dir), dir + "/log.csv"), LogColumns(drones)),
       quads_(dir + "/quadrotors.csv", QuadrotorColumns(decentralized)) {}
 
+void RunLog::Close() {
+  log_.Close();
+  quads_.Close();
+}
+
 void RunLog::Add(const SimulationSample& s) {
   using io::CsvWriter;
   row_.assign(1, CsvWriter::Num(s.t));

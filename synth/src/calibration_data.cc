@@ -195,6 +195,7 @@ HandEyeSynthData WriteHandEyeDataset(const std::string& dir, const model::RobotD
     writer.AddFrame(t, renderer->Render(Compose(d.views[k].X_CM, X_M_pattern), r));
     writer.AddMocap(t, d.views[k].X_WB, d.views[k].X_WP);
   }
+  writer.Finish();
   std::filesystem::create_directories(dir + "/truth");
   io::SaveExtrinsics(truth, dir + "/truth/extrinsics.yaml");
   return d;

@@ -241,6 +241,7 @@ FlightSequenceSummary WriteFlightSequence(const vision::CameraModel& camera, con
     ++sum.frames;
     sum.in_view += in_view ? 1 : 0;
   }
+  writer.Finish();
   return sum;
 }
 

@@ -93,6 +93,7 @@ int WriteMarkerSequence(const vision::CameraModel& camera, const MarkerSequenceO
                           Compose(Compose(options.extrinsics.X_PM, Inverse(f.X_CM)), Inverse(options.extrinsics.X_BC)));
     in_view += AllCornersInView(f.corners, camera) ? 1 : 0;
   }
+  writer.Finish();
   return in_view;
 }
 

@@ -34,14 +34,27 @@ class CsvTable {
   std::vector<int> lines_;  // file line of each row, for messages
 };
 
+// Writes `path` under the name `path.partial` while it grows, renamed to
+// `path` by Close (io/output.h's rule): a run that stops early, by an
+// exception or a signal, leaves a ".partial" file, never a cut-off one
+// under the real name, and the previous `path` stays until the new one is
+// complete.
 class CsvWriter {
  public:
-  // Creates (truncates) `path` and writes the header. Throws ConfigError when
-  // the file cannot be written.
+  // Creates (truncates) `path.partial` and writes the header. Throws
+  // ConfigError when the file cannot be written.
   CsvWriter(const std::string& path, const std::vector<std::string>& header);
+  CsvWriter(CsvWriter&&) = default;
+  // Without Close: renamed if no exception is unwinding and every write
+  // succeeded, else left as `path.partial`.
+  ~CsvWriter();
   // Throws std::invalid_argument for a wrong field count or a field with a
-  // comma or line break.
+  // comma or line break; ConfigError on a write error.
   void Row(const std::vector<std::string>& fields);
+  // Flushes and renames to `path`. Throws ConfigError on a write error (the
+  // file then stays `path.partial`).
+  void Close();
+  const std::string& path() const { return path_; }
   // Shortest text that reads back to the same double.
   static std::string Num(double value);
 
@@ -49,6 +62,8 @@ class CsvWriter {
   std::string path_;
   std::size_t columns_;
   std::ofstream out_;
+  int exceptions_ = 0;  // std::uncaught_exceptions() at construction
+  bool closed_ = false;
 };
 
 }  // namespace fpr::io

@@ -108,12 +108,22 @@ class SequenceDataset {
 };
 
 // Writes a dataset. The folder is created; it must not already hold a
-// meta.yaml (nothing is overwritten by accident). Images are written as PNG,
-// losslessly, named by frame index.
+// sequence (nothing is overwritten by accident). Images are written as PNG,
+// losslessly, named by frame index; the CSV files grow as ".partial" and
+// meta.yaml comes last, so that a writer stopped early (an exception, a
+// signal) leaves a folder Open refuses as incomplete.
 class SequenceWriter {
  public:
   SequenceWriter(const std::string& dir, const SequenceMeta& meta, const vision::CameraModel& camera,
                  const std::optional<Extrinsics>& extrinsics);
+  SequenceWriter(const SequenceWriter&) = delete;
+  SequenceWriter& operator=(const SequenceWriter&) = delete;
+  // Finishes unless an exception is unwinding (the folder then has no
+  // meta.yaml: an incomplete sequence, refused by Open).
+  ~SequenceWriter();
+  // Completes the CSV files and writes meta.yaml, last. Throws ConfigError
+  // on a write error.
+  void Finish();
   // Throws std::invalid_argument for a stamp not after the previous one or an
   // image of the wrong size or type; ConfigError for a write error.
   void AddFrame(TimeNs t_ns, const cv::Mat& gray);
@@ -126,6 +136,7 @@ class SequenceWriter {
 
  private:
   std::string dir_;
+  std::string meta_yaml_;
   vision::CameraModel camera_;
   CsvWriter images_;
   std::optional<CsvWriter> groundtruth_;
@@ -136,6 +147,8 @@ class SequenceWriter {
   TimeNs last_imu_ = 0;
   int frames_ = 0;
   TimeNs last_frame_ = 0;
+  int exceptions_ = 0;  // std::uncaught_exceptions() at construction
+  bool finished_ = false;
   TimeNs last_truth_ = 0;
   bool any_truth_ = false;
 };

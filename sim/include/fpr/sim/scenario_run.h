@@ -55,12 +55,14 @@ class ScenarioDriver {
 // its sensors; decentralized runs add what the agent knew and did.
 class RunLog {
  public:
-  // Creates (truncates) dir/log.csv and dir/quadrotors.csv; throws
-  // ConfigError when they cannot be written.
+  // Creates dir/log.csv and dir/quadrotors.csv (as ".partial" until Close);
+  // throws ConfigError when they cannot be written.
   RunLog(const std::string& dir, int drones, bool decentralized);
   static std::vector<std::string> LogColumns(int drones);
   static std::vector<std::string> QuadrotorColumns(bool decentralized);
   void Add(const SimulationSample& s);
+  // Both files complete under their names; throws ConfigError on a write error.
+  void Close();
 
  private:
   int n_;
