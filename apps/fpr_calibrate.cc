@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "data_path.h"
 #include "exit_code.h"
 #include "fpr/calib/hand_eye.h"
@@ -754,8 +755,8 @@ void AddMarkerOptions(CLI::App* app, MarkerArgs& m) {
   app->add_option("--camera", m.camera, "camera intrinsics, camera_info .yaml or ViSP .xml (default: the dataset's)");
   app->add_option("--marker", m.family, "marker family as in fpr-detect (default: the dataset's meta.yaml)");
   app->add_option("--size", m.size, "side of the marker's black square, m (default: meta.yaml)")
-      ->check(CLI::PositiveNumber);
-  app->add_option("--id", m.id, "marker id (default: meta.yaml)")->check(CLI::NonNegativeNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
+  app->add_option("--id", m.id, "marker id (default: meta.yaml)")->check(fpr::apps::Number(fpr::Range::NonNegative()));
   app->add_option("--dictionary", m.dictionary, "ArUco dictionary file (OpenCV readDictionary YAML)");
 }
 
@@ -785,13 +786,13 @@ int main(int argc, char** argv) {
   }
   intr->add_option("--every", ia.every, "take one frame in this many (videos)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   intr->add_option("--max-views", ia.max_views, "stop after this many views with the board")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   intr->add_option("--frames", ia.device_frames, "frames to read from --device")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   intr->add_option("--out", ia.out, "camera_info YAML to write")->required();
   intr->add_option("--visp-xml", ia.visp_xml, "also write ViSP camera XML");
   intr->add_option("--report", ia.report, "also write the report (Markdown) to this file");
@@ -811,13 +812,13 @@ int main(int argc, char** argv) {
   he->add_option("--report", ha.report, "also write the report (Markdown) to this file");
   he->add_option("--corner-sigma", ha.corner_sigma_px, "the corners' noise, px")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   he->add_option("--mocap-mm", ha.mocap_mm, "motion-capture position noise per pose, mm")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   he->add_option("--mocap-deg", ha.mocap_deg, "motion-capture rotation noise per pose, deg")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   he->add_flag("--allow-degenerate", ha.allow_degenerate, "solve even when the motions are degenerate");
   he->add_flag("--time-offset", ha.time_offset,
                "also estimate the camera-to-mocap time offset (needs motion during the recording)");
@@ -846,31 +847,34 @@ int main(int argc, char** argv) {
   s_intr->add_option("--board", sa.board, board_help)->required();
   CLI::App* s_he = synth->add_subcommand("handeye", "a hand-eye dataset; truth in OUT/truth/extrinsics.yaml");
   s_he->add_option("--robot", sa.robot, "robot description (name in data/robots or a file)")->capture_default_str();
-  s_he->add_option("--leg", sa.leg, "which quadrotor")->check(CLI::NonNegativeNumber);
+  s_he->add_option("--leg", sa.leg, "which quadrotor")->check(fpr::apps::Number(fpr::Range::NonNegative()));
   s_he->add_option("--marker", sa.family, "marker family")->capture_default_str();
-  s_he->add_option("--size", sa.size, "marker size, m")->capture_default_str()->check(CLI::PositiveNumber);
+  s_he->add_option("--size", sa.size, "marker size, m")
+      ->capture_default_str()
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   s_he->add_option("--turn-deg", sa.turn_deg, "the drone turned about B by up to this, per axis")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   s_he->add_option("--board", sa.board,
                    "a calibration board on the platform in the marker's place (same seed: same X_BC and poses)");
   s_he->add_option("--mocap-mm", sa.mocap_mm, "motion-capture position noise, mm")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(fpr::apps::Number(fpr::Range::NonNegative()));
   s_he->add_option("--mocap-deg", sa.mocap_deg, "motion-capture rotation noise, deg")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(fpr::apps::Number(fpr::Range::NonNegative()));
   for (CLI::App* s : {s_intr, s_he}) {
     s->add_option("--out", sa.out, "folder to create")->required();
     s->add_option("--camera", sa.camera, "camera (name in data/cameras or a file)")->capture_default_str();
-    s->add_option("--views", sa.views, "views (default 20 boards, 100 hand-eye)")->check(CLI::PositiveNumber);
+    s->add_option("--views", sa.views, "views (default 20 boards, 100 hand-eye)")
+        ->check(fpr::apps::Number(fpr::Range::Positive()));
     s->add_option("--seed", sa.seed, "random seed")->capture_default_str();
     s->add_option("--noise", sa.noise, "sensor noise, grey levels")
         ->capture_default_str()
-        ->check(CLI::NonNegativeNumber);
+        ->check(fpr::apps::Number(fpr::Range::NonNegative()));
   }
 
-  CLI11_PARSE(app, argc, argv);
+  FPR_PARSE(app, argc, argv);
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   try {
     if (intr->parsed()) return RunIntrinsics(ia);

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/common/pose.h"
@@ -58,23 +59,25 @@ void AddOptions(CLI::App& app, DetectArgs& a) {
                  "marker family: tag36h11, tag25h9, tag16h5, tagCircle21h7, ..., aruco:ARUCO_MIP_36h12, "
                  "aruco:DICT_6X6_250, ... (default with --sequence: its meta.yaml)");
   app.add_option("--size", a.size, "side of the marker's black square, metres (default with --sequence: meta.yaml)")
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   app.add_option("--dictionary", a.dictionary_file,
                  "ArUco dictionary in OpenCV's readDictionary YAML; --marker is then aruco:NAME with any NAME");
-  app.add_option("--id", a.only_id, "report only this id (default: every id)");
+  app.add_option("--id", a.only_id, "report only this id (default: every id)")
+      ->check(fpr::apps::Number(fpr::Range::NonNegative()));
   app.add_flag("--json", a.json, "print one JSON array with an object per image");
   app.add_option("--decimation", a.decimation,
                  "search first on the image shrunk by this factor, then at full resolution if nothing is found "
                  "(corners are always refined at full resolution); 1 for scenes of several small markers")
-      ->check(CLI::Range(1, 8));
+      ->check(fpr::apps::Number(fpr::Range::Closed(1, 8)));
   app.add_flag("--track", a.track, "search around the previous detection first (region-of-interest tracking)");
   auto* seq_opt = app.add_option("--sequence", a.sequence_dir, "sequence dataset folder (meta.yaml, images.csv, ...)");
   auto* folder_opt = app.add_option("--folder", a.folder, "every image of a folder, in name order");
   auto* video_opt = app.add_option("--video", a.video, "a video file");
   auto* device_opt = app.add_option("--device", a.device, "a V4L2 camera, e.g. /dev/video0");
-  app.add_option("--frames", a.device_frames, "frames to take from --device")->check(CLI::PositiveNumber);
+  app.add_option("--frames", a.device_frames, "frames to take from --device")
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   app.add_option("--rate", a.rate_hz, "frame rate that stamps image files and --folder, Hz")
-      ->check(CLI::PositiveNumber);
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   auto* images_opt = app.add_option("images", a.images, "image files (any format OpenCV reads)");
   for (auto* x : {seq_opt, folder_opt, video_opt, device_opt, images_opt}) {
     for (auto* y : {seq_opt, folder_opt, video_opt, device_opt, images_opt}) {
@@ -250,7 +253,7 @@ int main(int argc, char** argv) {
       "fpr-detect"};
   DetectArgs a;
   AddOptions(app, a);
-  CLI11_PARSE(app, argc, argv);
+  FPR_PARSE(app, argc, argv);
   // Our own one-line errors replace OpenCV's warnings on unreadable files.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/model/robot_description.h"
@@ -165,7 +166,7 @@ int main(int argc, char** argv) {
                  "configuration px,py,pz,qw,qx,qy,qz,theta_1..theta_n (m, quaternion normalized on input, rad)");
   app.add_option("--nu", nu_text, "velocity vx,vy,vz,wx,wy,wz,thetadot_1..n (v in W, w in P; m/s, rad/s)");
   app.add_flag("--json", json, "print one JSON object instead of the text summary");
-  CLI11_PARSE(app, argc, argv);
+  FPR_PARSE(app, argc, argv);
 
   try {
     const RobotModel model(fpr::model::LoadRobotDescription(robot_file));

@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/estimation/consistency.h"
@@ -120,6 +121,7 @@ struct ReplayMetrics {
   Eigen::Vector2d platform_sq = Eigen::Vector2d::Zero();  // roll, pitch of P against mocap.csv
   int platform_n = 0;
   int lost_outputs = 0, outputs = 0;
+  int bad_frames = 0;  // unreadable, or not the camera's size
 
   double LegRmseDeg() const { return std::sqrt(leg_sq / std::max(1, leg_n)) / kDeg; }
   Eigen::Vector2d PlatformRmseDeg() const { return (platform_sq / std::max(1, platform_n)).cwiseSqrt() / kDeg; }
@@ -216,9 +218,22 @@ class Replay {
   }
 
   // A camera frame, delivered now, applied at its exposure time.
+  // A frame that cannot be used (unreadable, or not the camera's size: its
+  // pose would be wrong) is rejected, named and counted; the replay goes on.
   void Frame(const io::SequenceFrame& f) {
-    const cv::Mat gray = cv::imread(data_.ImagePath(f), cv::IMREAD_GRAYSCALE);
-    if (gray.empty()) throw ConfigError(data_.ImagePath(f) + ": cannot read the image");
+    const vision::CameraModel& camera = data_.camera();
+    std::string problem;
+    // The header is checked against camera.yaml before decoding.
+    const cv::Mat gray = io::ReadGrayImage(data_.ImagePath(f), problem, cv::Size(camera.width, camera.height));
+    if (problem.empty() && (gray.cols != camera.width || gray.rows != camera.height)) {
+      problem = "the image is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + ", the camera " +
+                std::to_string(camera.width) + "x" + std::to_string(camera.height) + " (camera.yaml)";
+    }
+    if (!problem.empty()) {
+      std::fprintf(stderr, "fpr-replay: %s: %s; frame skipped\n", data_.ImagePath(f).c_str(), problem.c_str());
+      ++m_.bad_frames;
+      return;
+    }
     const onboard::FrameResult r = estimator_.AddFrame(f.t_ns, gray);
     if (!r.measured) return;
     last_raw_ = {f.t_ns, r.measured->X_PB};
@@ -238,6 +253,46 @@ class Replay {
   ReplayMetrics m_;
   std::optional<std::pair<TimeNs, Pose>> last_raw_;
 };
+
+// A dataset the replay can say something true about: an IMU that is there,
+// mostly finite, without gaps a filter cannot bridge, over the frames' time.
+// (Without these an all-NaN IMU printed a table of -nan, a stamp near the end
+// of time wrote rows for ever, and an IMU 100 s after the images gave empty
+// output, each with exit 0.)
+void CheckReplayable(const io::SequenceDataset& data) {
+  const std::string imu_csv = data.dir() + "/imu.csv";
+  const auto& imu = data.imu();
+  if (imu.empty()) throw ConfigError(data.dir() + ": replay needs imu.csv (gyro), and there is none");
+  if (imu.size() < 2) {
+    throw ConfigError(imu_csv + ": replay needs the gyro, and it has " + std::to_string(imu.size()) +
+                      (imu.size() == 1 ? " sample" : " samples"));
+  }
+  std::size_t finite = 0;
+  constexpr double kMaxGapS = 1.0;
+  for (std::size_t k = 0; k < imu.size(); ++k) {
+    finite += imu[k].w_WB_B.allFinite() ? 1 : 0;
+    if (k == 0) continue;
+    const double gap = SecondsFromNs(imu[k].t_ns - imu[k - 1].t_ns);
+    if (gap > kMaxGapS) {
+      throw ConfigError(imu_csv + ": row " + std::to_string(k + 2) + ": " + io::CsvWriter::Num(gap) +
+                        " s after the previous sample (the gyro must not stop for more than " +
+                        io::CsvWriter::Num(kMaxGapS) + " s)");
+    }
+  }
+  if (2 * finite < imu.size()) {
+    throw ConfigError(imu_csv + ": " + std::to_string(imu.size() - finite) + " of " + std::to_string(imu.size()) +
+                      " gyro samples are not finite numbers");
+  }
+  if (!data.frames().empty()) {
+    const TimeNs f0 = data.frames().front().t_ns, f1 = data.frames().back().t_ns;
+    if (f1 < imu.front().t_ns || f0 > imu.back().t_ns) {
+      throw ConfigError(data.dir() + ": the frames (" + io::CsvWriter::Num(SecondsFromNs(f0)) + " to " +
+                        io::CsvWriter::Num(SecondsFromNs(f1)) + " s) and imu.csv (" +
+                        io::CsvWriter::Num(SecondsFromNs(imu.front().t_ns)) + " to " +
+                        io::CsvWriter::Num(SecondsFromNs(imu.back().t_ns)) + " s) do not overlap");
+    }
+  }
+}
 
 // The lag: the shift of the truth that best matches the filter's outputs
 // (outputs whose shifted truth lies outside the ground truth left out).
@@ -277,6 +332,7 @@ nlohmann::json MetricsJson(const std::string& sequence_dir, const io::SequenceDa
       {"dropped_too_old", c.dropped_too_old},
       {"reacquisitions", c.reacquisitions},
       {"lost_seconds", m.lost_outputs * 0.02},
+      {"bad_frames", m.bad_frames},
       {"outputs", m.outputs}};
   if (m.raw.n > 0) metrics["raw"] = io::PoseRmseJson(m.raw.Value(), m.raw.n);
   if (m.filtered.n > 0) metrics["filtered"] = io::PoseRmseJson(m.filtered.Value(), m.filtered.n);
@@ -343,12 +399,12 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_file, "filter configuration YAML");
   bool force = false;
   app.add_flag("--force", force, "replace the replay already in --out");
-  CLI11_PARSE(app, argc, argv);
+  FPR_PARSE(app, argc, argv);
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
 
   try {
     const io::SequenceDataset data = io::SequenceDataset::Open(sequence_dir);
-    if (data.imu().empty()) throw ConfigError(sequence_dir + ": replay needs imu.csv (gyro), and there is none");
+    CheckReplayable(data);
     if (!data.extrinsics()) throw ConfigError(sequence_dir + ": replay needs extrinsics.yaml (X_BC, X_PM)");
     estimation::RelativePoseFilterConfig fc;
     bool use_leg_joint = true;
@@ -370,6 +426,12 @@ int main(int argc, char** argv) {
     replay.Close();
     io::WriteFileAtomically(out_dir + "/metrics.json", metrics.dump(2) + "\n");
     PrintSummary(sequence_dir, fc, replay, metrics);
+    if (replay.metrics().bad_frames > 0) {
+      std::fprintf(stderr, "fpr-replay: %d of %zu frames skipped (named above)\n", replay.metrics().bad_frames,
+                   data.frames().size());
+      if (replay.metrics().bad_frames == static_cast<int>(data.frames().size())) return kExitBadInput;
+      return kExitPartial;
+    }
   } catch (const std::exception& e) {
     return fpr::apps::Fail("fpr-replay", e);
   }

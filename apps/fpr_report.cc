@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/io/output.h"
@@ -181,7 +182,7 @@ int main(int argc, char** argv) {
   bool no_plots = false;
   app.add_option("DIR", dir_arg, "an fpr-sim --out folder, or a folder of them (then also summary.md)")->required();
   app.add_flag("--no-plots", no_plots, "tables only");
-  CLI11_PARSE(app, argc, argv);
+  FPR_PARSE(app, argc, argv);
   try {
     const fs::path dir(dir_arg);
     if (!fs::is_directory(dir)) throw fpr::ConfigError(dir_arg + ": no such folder");

@@ -14,9 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "cli.h"
 #include "data_path.h"
 #include "exit_code.h"
 #include "fpr/io/camera_io.h"
+#include "fpr/io/csv.h"
 #include "fpr/io/output.h"
 #include "fpr/sim/scenario.h"
 #include "fpr/sim/scenario_run.h"
@@ -33,6 +35,7 @@ struct SimArgs {
   double duration = 0;
   bool quiet = false;
   bool force = false;
+  bool allow_long = false;
 };
 
 void AddOptions(CLI::App& app, SimArgs& a) {
@@ -42,7 +45,8 @@ void AddOptions(CLI::App& app, SimArgs& a) {
       ->required();
   app.add_option("--out", a.out_dir, "folder for log.csv and metrics.json (created)")->required();
   app.add_option("--seed", a.seed, "random seed (noise and disturbances; same seed, same run)");
-  app.add_option("--duration", a.duration, "override the scenario's duration, s")->check(CLI::PositiveNumber);
+  app.add_option("--duration", a.duration, "override the scenario's duration, s")
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
   app.add_option("--controller", a.controller,
                  "centralized (one controller on the true state) or decentralized (one agent per drone on its "
                  "own measurements, zeta shared over the simulated network); default: the scenario's "
@@ -61,6 +65,7 @@ void AddOptions(CLI::App& app, SimArgs& a) {
                  "blackouts/silent peers), added to the scenario's");
   app.add_flag("--quiet", a.quiet, "no progress line on stderr");
   app.add_flag("--force", a.force, "replace the run already in --out");
+  app.add_flag("--allow-long", a.allow_long, "a run longer than an hour of simulated time (its logs run to gigabytes)");
 }
 
 // The scenario with the options applied over it; `a.controller` and
@@ -87,6 +92,10 @@ sim::Scenario ConfigureScenario(SimArgs& a, const char* argv0) {
   }
   const bool vision = sc.sim.estimation == sim::EstimationMode::kVision;
   a.estimation = vision ? "vision" : "noisy-truth";
+  // What the chosen run would ignore is refused, not dropped.
+  if (!vision && !a.camera.empty()) {
+    throw ConfigError("--camera does nothing without --estimation vision (no drone here looks through a camera)");
+  }
   if (vision && sc.sim.mode != sim::ControllerMode::kDecentralized) {
     throw ConfigError(
         "--estimation vision needs --controller decentralized (the centralized controller flies on "
@@ -100,6 +109,16 @@ sim::Scenario ConfigureScenario(SimArgs& a, const char* argv0) {
     sc.sim.cameras.camera = io::LoadCameraInfoYaml(camera_file);
   }
   if (!a.faults.empty()) sim::LoadFaults(a.faults, sc.robot.num_legs(), sc.duration_s, sc.sim);
+  if (!vision && (sc.sim.faults.frame_drop > 0 || !sc.sim.faults.camera_blackouts.empty())) {
+    throw ConfigError("camera faults (frame_drop, camera_blackouts) do nothing without --estimation vision" +
+                      std::string(a.faults.empty() ? " (they come from the scenario)" : " (" + a.faults + ")"));
+  }
+  constexpr double kHour = 3600;
+  if (sc.duration_s > kHour && !a.allow_long) {
+    throw ConfigError(
+        "a duration of " + io::CsvWriter::Num(sc.duration_s) + " s is over an hour: its logs would take about " +
+        io::CsvWriter::Num(std::round(sc.duration_s * 2e-4 * 10) / 10) + " GB; --allow-long runs it anyway");
+  }
   if (!(sc.duration_s > sc.metrics_from_s)) {
     throw ConfigError("the duration (" + std::to_string(sc.duration_s) +
                       " s) must be longer than the scenario's metrics_from_s (" + std::to_string(sc.metrics_from_s) +
@@ -148,7 +167,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Run a scenario in the simulator and write log.csv and metrics.json.", "fpr-sim"};
   SimArgs a;
   AddOptions(app, a);
-  CLI11_PARSE(app, argc, argv);
+  FPR_PARSE(app, argc, argv);
 
   try {
     const sim::Scenario sc = ConfigureScenario(a, argv[0]);

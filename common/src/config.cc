@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -18,6 +19,33 @@ std::string FormatNumber(double v) {
   os.precision(10);
   os << v;
   return os.str();
+}
+
+// yaml-cpp keeps every entry of a map, and a lookup finds the first: a key
+// given twice would silently lose its second value. Refused instead, with
+// both lines.
+void RefuseDuplicateKeys(const YAML::Node& node, const std::string& source, const std::string& path) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i) {
+      RefuseDuplicateKeys(node[i], source, path + "[" + std::to_string(i) + "]");
+    }
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::vector<std::pair<std::string, int>> seen;  // key, line
+  for (const auto& kv : node) {
+    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string();
+    const int line = kv.first.Mark().line + 1;
+    const std::string child = path.empty() ? key : path + "." + key;
+    for (const auto& [k, first] : seen) {
+      if (k == key && !key.empty()) {
+        throw ConfigError(source + ":" + std::to_string(line) + ": key '" + child + "' given twice (first at line " +
+                          std::to_string(first) + ")");
+      }
+    }
+    seen.emplace_back(key, line);
+    RefuseDuplicateKeys(kv.second, source, child);
+  }
 }
 
 }  // namespace
@@ -84,10 +112,12 @@ ConfigNode ConfigNode::LoadString(const std::string& text, const std::string& so
   }
   if (!root || root.IsNull()) throw ConfigError(source_name + ": file is empty");
   if (!root.IsMap()) throw ConfigError(source_name + ": expected a map of keys at the top level");
+  RefuseDuplicateKeys(root, source_name, "");
   return ConfigNode(std::make_shared<const Impl>(Impl{root, source, ""}));
 }
 
 ConfigNode ConfigNode::LoadFile(const std::string& path) {
+  if (std::filesystem::is_directory(path)) throw ConfigError(path + ": is a folder, not a YAML file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open file");
   std::ostringstream text;

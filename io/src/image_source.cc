@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <fstream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -20,8 +23,44 @@ TimeNs FrameTime(std::size_t index, double rate_hz) { return NsFromSeconds(stati
 void ReadFile(const std::string& path, StampedImage& frame) {
   frame.name = path;
   frame.error.clear();
-  frame.gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
-  if (frame.gray.empty()) frame.error = "cannot read the image (missing, empty or not an image)";
+  frame.gray = ReadGrayImage(path, frame.error);
+}
+
+std::uint32_t BigEndian(const unsigned char* p, int bytes) {
+  std::uint32_t v = 0;
+  for (int i = 0; i < bytes; ++i) v = (v << 8) | p[i];
+  return v;
+}
+
+// A JPEG's SOFn segment: its frame size.
+std::optional<cv::Size> JpegSize(std::ifstream& in) {
+  in.seekg(2);
+  unsigned char m[4];
+  for (int segments = 0; segments < 1000 && in.read(reinterpret_cast<char*>(m), 4); ++segments) {
+    if (m[0] != 0xFF) return std::nullopt;
+    const int marker = m[1];
+    const std::uint32_t length = BigEndian(m + 2, 2);
+    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (sof) {
+      unsigned char f[5];
+      if (!in.read(reinterpret_cast<char*>(f), 5)) return std::nullopt;
+      return cv::Size(static_cast<int>(BigEndian(f + 3, 2)), static_cast<int>(BigEndian(f + 1, 2)));
+    }
+    if (length < 2) return std::nullopt;
+    in.seekg(length - 2, std::ios::cur);
+  }
+  return std::nullopt;
+}
+
+// A JPEG ends with its EOI marker (FF D9), perhaps followed by padding.
+bool JpegComplete(const std::string& path) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  const std::streamoff size = in.tellg();
+  const std::streamoff tail = std::min<std::streamoff>(size, 64);
+  std::string t(static_cast<std::size_t>(tail), '\0');
+  in.seekg(size - tail);
+  in.read(t.data(), tail);
+  return t.find("\xFF\xD9") != std::string::npos;
 }
 
 class FileListSource final : public ImageSource {
@@ -92,6 +131,83 @@ void CheckRate(double rate_hz) {
 }
 
 }  // namespace
+
+std::optional<cv::Size> ImageHeaderSize(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char h[26] = {};
+  if (!in.read(reinterpret_cast<char*>(h), 2)) return std::nullopt;
+  if (h[0] == 0xFF && h[1] == 0xD8) return JpegSize(in);
+  in.read(reinterpret_cast<char*>(h + 2), 24);
+  const std::streamsize got = 2 + in.gcount();
+  if (got >= 24 && h[0] == 0x89 && h[1] == 'P' && h[2] == 'N' && h[3] == 'G') {
+    return cv::Size(static_cast<int>(BigEndian(h + 16, 4)), static_cast<int>(BigEndian(h + 20, 4)));
+  }
+  if (got >= 26 && h[0] == 'B' && h[1] == 'M') {
+    const auto le = [&](int o) {
+      return static_cast<std::int32_t>(h[o] | (h[o + 1] << 8) | (h[o + 2] << 16) |
+                                       (static_cast<std::uint32_t>(h[o + 3]) << 24));
+    };
+    return cv::Size(std::abs(le(18)), std::abs(le(22)));
+  }
+  if (h[0] == 'P' && h[1] >= '1' && h[1] <= '6') {
+    // Netpbm: "P5 <w> <h> ...", comments allowed between the fields.
+    in.clear();
+    in.seekg(2);
+    long long dims[2] = {0, 0};
+    for (long long& d : dims) {
+      in >> std::ws;
+      while (in.peek() == '#') {
+        std::string comment;
+        std::getline(in, comment);
+        in >> std::ws;
+      }
+      if (!(in >> d) || d < 0 || d > std::numeric_limits<int>::max()) return std::nullopt;
+    }
+    return cv::Size(static_cast<int>(dims[0]), static_cast<int>(dims[1]));
+  }
+  return std::nullopt;
+}
+
+cv::Mat ReadGrayImage(const std::string& path, std::string& error, std::optional<cv::Size> expected,
+                      long long max_pixels) {
+  error.clear();
+  if (fs::is_directory(path)) {
+    error = "is a folder, not an image";
+    return {};
+  }
+  if (const std::optional<cv::Size> s = ImageHeaderSize(path)) {
+    const long long pixels = static_cast<long long>(s->width) * s->height;
+    if (pixels > max_pixels) {
+      error = "the image declares " + std::to_string(s->width) + "x" + std::to_string(s->height) +
+              " pixels, more than " + std::to_string(max_pixels) + " (not decoded)";
+      return {};
+    }
+    if (expected && *s != *expected) {
+      error = "the image is " + std::to_string(s->width) + "x" + std::to_string(s->height) + ", the camera " +
+              std::to_string(expected->width) + "x" + std::to_string(expected->height) + " (not decoded)";
+      return {};
+    }
+  }
+  cv::Mat gray;
+  try {
+    gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    error = std::string("cannot decode the image (") + e.what() + ")";
+    return {};
+  }
+  if (gray.empty()) {
+    error = "cannot read the image (missing, empty or not an image)";
+    return {};
+  }
+  std::ifstream in(path, std::ios::binary);
+  unsigned char m[2] = {};
+  in.read(reinterpret_cast<char*>(m), 2);
+  if (m[0] == 0xFF && m[1] == 0xD8 && !JpegComplete(path)) {
+    error = "the JPEG is cut short (no end marker): part of the image is missing";
+    return {};
+  }
+  return gray;
+}
 
 std::unique_ptr<ImageSource> OpenSequenceSource(const SequenceDataset& dataset) {
   std::vector<std::string> files;

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 
 #include "../support/command.h"
@@ -107,32 +108,173 @@ TEST(NothingLost, AnInterruptedRunLeavesNothingThatLooksComplete) {
   EXPECT_NE(r.err.find("no metrics.json"), std::string::npos) << r.err;
 }
 
-TEST(NothingLost, AFailedReplayLeavesThePreviousEstimatesAndNoCompleteLookingFiles) {
+// A short synthetic flight to replay, made once per test.
+std::string Flight(const std::string& base) {
+  const std::string seq = base + "/seq";
+  const Result r = RunProgram(
+      "fpr-synth-sequence",
+      {"--out", seq, "--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--flight",
+       "paper-like", "--robot", std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml", "--duration", "1"},
+      base + "/synth");
+  EXPECT_TRUE(r.status.Ok()) << r.err;
+  return seq;
+}
+
+TEST(NothingLost, AReplayIntoAFolderHoldingOneIsRefusedAndTheFirstKept) {
   const std::string base = fpr::test::FreshPath("hostile_replay");
   fs::create_directories(base);
-  const std::string seq = base + "/seq";
-  ASSERT_TRUE(RunProgram("fpr-synth-sequence",
-                         {"--out", seq, "--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml",
-                          "--flight", "paper-like", "--robot",
-                          std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml", "--duration", "1"},
-                         base + "/synth")
-                  .status.Ok());
+  const std::string seq = Flight(base);
   ASSERT_TRUE(RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/one"}, base + "/r1").status.Ok());
   const std::string estimates = ReadTextFile(base + "/one/estimates.csv");
-  // Again into the same folder: refused, the first replay untouched.
-  Result r = RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/one"}, base + "/r2");
+  const Result r = RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/one"}, base + "/r2");
   EXPECT_EQ(r.status.code, 2);
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
   EXPECT_EQ(ReadTextFile(base + "/one/estimates.csv"), estimates);
-  // A frame that cannot be read half-way: the failed replay leaves no
-  // estimates.csv or metrics.json.
-  const std::string frame = seq + "/images/000010.png";
-  ASSERT_TRUE(fs::exists(frame));
-  std::ofstream(frame, std::ios::trunc) << "not a png";
-  r = RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/two"}, base + "/r3");
+}
+
+// ------------------------------------------------- nothing silently wrong
+
+// Rewrites imu.csv keeping its header and the rows `keep` says.
+void EditImu(const std::string& seq, const std::function<std::string(int, const std::string&)>& edit) {
+  std::ifstream in(seq + "/imu.csv");
+  std::string line, out;
+  for (int k = 0; std::getline(in, line); ++k) out += k == 0 ? line + "\n" : edit(k, line);
+  in.close();
+  std::ofstream(seq + "/imu.csv", std::ios::trunc) << out;
+}
+
+TEST(NothingSilentlyWrong, ReplayRefusesAnImuItCannotUse) {
+  const std::string base = fpr::test::FreshPath("hostile_imu");
+  fs::create_directories(base);
+  const std::string seq = Flight(base);
+  const std::string saved = ReadTextFile(seq + "/imu.csv");
+  const auto expect_refused = [&](const std::string& what, const std::string& needle) {
+    const Result r = RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/" + what}, base + "/" + what);
+    EXPECT_EQ(r.status.code, 2) << what << ": " << r.out;
+    EXPECT_TRUE(OneLine(r.err)) << what << ": " << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << what << ": " << r.err;
+    EXPECT_FALSE(fs::exists(base + "/" + what + "/metrics.json")) << what;
+    std::ofstream(seq + "/imu.csv", std::ios::trunc) << saved;
+  };
+  EditImu(seq, [](int k, const std::string& l) { return k == 1 ? l + "\n" : std::string(); });
+  expect_refused("one_row", "has 1 sample");
+  EditImu(seq, [](int, const std::string& l) {
+    // Every gyro field non-finite (t_ns, then wx, wy, wz).
+    std::string out = l.substr(0, l.find(','));
+    std::size_t pos = l.find(',');
+    for (int f = 0; pos != std::string::npos; ++f) {
+      const std::size_t next = l.find(',', pos + 1);
+      out += "," + (f < 3 ? std::string("nan") : l.substr(pos + 1, next == std::string::npos ? next : next - pos - 1));
+      pos = next;
+    }
+    return out + "\n";
+  });
+  expect_refused("all_nan", "are not finite numbers");
+  EditImu(seq, [](int, const std::string& l) {  // 100 s after the images
+    const long long t = std::stoll(l.substr(0, l.find(','))) + 100'000'000'000LL;
+    return std::to_string(t) + l.substr(l.find(',')) + "\n";
+  });
+  expect_refused("late", "do not overlap");
+  EditImu(seq, [](int k, const std::string& l) {  // the last row near the end of time
+    if (k < 200) return l + "\n";
+    return k == 200 ? "9223372036854775000" + l.substr(l.find(',')) + "\n" : std::string();
+  });
+  expect_refused("end_of_time", "the gyro must not stop");
+}
+
+TEST(NothingSilentlyWrong, ReplaySkipsAndCountsFramesNotTheCamerasSize) {
+  const std::string base = fpr::test::FreshPath("hostile_frames");
+  fs::create_directories(base);
+  const std::string seq = Flight(base);
+  // One frame at half size, one unreadable, one that declares 65535 x 65535.
+  {
+    std::ofstream(seq + "/images/000007.png", std::ios::trunc) << "not a png";
+    const std::string src = seq + "/images/000003.png";
+    ASSERT_TRUE(RunProgram("/usr/bin/python3",
+                           {"-c",
+                            "import sys; d=open(sys.argv[1],'rb').read(); open(sys.argv[1],'wb').write(d[:16]+"
+                            "(320).to_bytes(4,'big')+(240).to_bytes(4,'big')+d[24:])",
+                            src},
+                           base + "/py")
+                    .status.Ok());
+  }
+  std::string huge = "\x89PNG\r\n\x1a\n" + std::string("\0\0\0\x0d", 4) + "IHDR" +
+                     std::string("\0\0\xff\xff\0\0\xff\xff", 8) + std::string("\x08\0\0\0\0", 5);
+  huge += std::string(69 - huge.size(), '\0');
+  std::ofstream(seq + "/images/000011.png", std::ios::binary | std::ios::trunc) << huge;
+  Result r = RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/run"}, base + "/r");
+  EXPECT_EQ(r.status.code, 1) << r.err;  // done, with frames skipped
+  for (const char* f : {"000003.png: the image is 320x240, the camera 640x480", "000007.png: cannot read",
+                        "000011.png: the image declares 65535x65535"}) {
+    EXPECT_NE(r.err.find(f), std::string::npos) << f << "\n" << r.err;
+  }
+  EXPECT_EQ(nlohmann::json::parse(ReadTextFile(base + "/run/metrics.json"))["bad_frames"], 3);
+  // A camera.yaml of another size than the images: every frame skipped,
+  // refused. (One of 8 x 8 is refused when read: its principal point is
+  // outside it.)
+  std::string cam = ReadTextFile(seq + "/camera.yaml");
+  cam.replace(cam.find("image_width: 640"), 16, "image_width: 1280");
+  cam.replace(cam.find("image_height: 480"), 17, "image_height: 960");
+  std::ofstream(seq + "/camera.yaml", std::ios::trunc) << cam;
+  r = RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/run8"}, base + "/r8");
   EXPECT_EQ(r.status.code, 2) << r.err;
-  EXPECT_NE(r.err.find("000010.png"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(base + "/two/estimates.csv"));
-  EXPECT_FALSE(fs::exists(base + "/two/metrics.json"));
+  EXPECT_NE(r.err.find("20 of 20 frames skipped"), std::string::npos) << r.err;
+}
+
+// --------------------------------------------- numbers and useless options
+
+TEST(BadOptions, NumbersMustBeFiniteAndInRangeAndLongRunsAreAskedFor) {
+  const std::string base = fpr::test::FreshPath("hostile_numbers");
+  fs::create_directories(base);
+  const auto refused = [&](const std::string& tool, const std::vector<std::string>& args, const std::string& needle) {
+    const Result r = RunProgram(tool, args, base + "/x");
+    EXPECT_EQ(r.status.code, 2) << tool << " " << args.back() << ": " << r.out;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_LT(r.err.size(), 200u) << r.err;  // no 309-digit DBL_MAX
+  };
+  const std::string out = base + "/run";
+  refused("fpr-sim", {"--scenario", "hover", "--out", out, "--duration", "nan"}, "--duration: 'nan' is not a finite");
+  refused("fpr-sim", {"--scenario", "hover", "--out", out, "--duration", "-1"}, "'-1' is not > 0");
+  refused("fpr-sim", {"--scenario", "hover", "--out", out, "--duration", "1e9"}, "--allow-long");
+  refused("fpr-detect", {"--camera", "c.yaml", "--marker", "tag36h11", "--size", "nan", "x.png"},
+          "--size: 'nan' is not a finite");
+  refused("fpr-detect", {"--camera", "c.yaml", "--marker", "tag36h11", "--size", "0.1", "--id", "-1", "x.png"},
+          "--id: '-1' is not >= 0");
+  refused("fpr-synth-sequence",
+          {"--out", out, "--camera", "c.yaml", "--flight", "paper-like", "--duration", "1e9", "--robot", "r.yaml"},
+          "--allow-long");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(BadOptions, OptionsThatWouldDoNothingAreRefused) {
+  const std::string base = fpr::test::FreshPath("hostile_useless");
+  fs::create_directories(base);
+  const std::string cam = std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml";
+  Result r =
+      RunProgram("fpr-sim", {"--scenario", "hover", "--out", base + "/a", "--camera", "rpi-v2-640x480"}, base + "/a");
+  EXPECT_EQ(r.status.code, 2);
+  EXPECT_NE(r.err.find("--camera does nothing without --estimation vision"), std::string::npos) << r.err;
+  std::ofstream(base + "/faults.yaml") << "format: fpr-faults/1\nframe_drop: 0.2\n";
+  r = RunProgram("fpr-sim", {"--scenario", "hover", "--out", base + "/b", "--faults", base + "/faults.yaml"},
+                 base + "/b");
+  EXPECT_EQ(r.status.code, 2);
+  EXPECT_NE(r.err.find("camera faults"), std::string::npos) << r.err;
+  r = RunProgram("fpr-synth-sequence", {"--out", base + "/c", "--camera", cam, "--false-fraction", "0.1"}, base + "/c");
+  EXPECT_EQ(r.status.code, 2);
+  EXPECT_NE(r.err.find("--false-fraction is for --flight sequences only"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(base + "/c"));
+}
+
+TEST(BadOptions, AKeyGivenTwiceInAScenarioIsRefused) {
+  const std::string base = fpr::test::FreshPath("hostile_dupkey");
+  fs::create_directories(base);
+  std::string sc = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/scenarios/hover.yaml");
+  sc.replace(sc.find("robot: ../robots/"), 17, "robot: " + std::string(FPR_SOURCE_DIR) + "/data/robots/");
+  sc += "duration_s: 5\n";
+  std::ofstream(base + "/s.yaml") << sc;
+  const Result r = RunProgram("fpr-sim", {"--scenario", base + "/s.yaml", "--out", base + "/run"}, base + "/r");
+  EXPECT_EQ(r.status.code, 2);
+  EXPECT_NE(r.err.find("'duration_s' given twice (first at line"), std::string::npos) << r.err;
 }
 
 // In a private mount namespace: a tiny tmpfs that fills up, then read-only.

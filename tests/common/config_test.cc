@@ -98,6 +98,20 @@ TEST(Config, FileErrors) {
   std::ofstream(path) << "x: 2\n";
   EXPECT_DOUBLE_EQ(ConfigNode::LoadFile(path).GetDouble("x"), 2.0);
   std::remove(path.c_str());
+  // A folder is not an empty file.
+  ExpectConfigError([] { ConfigNode::LoadFile(testing::TempDir()); }, {"is a folder"});
+}
+
+// yaml-cpp keeps the first of two equal keys; every file kind goes through
+// LoadString, which refuses them with both lines, at any depth.
+TEST(Config, AKeyGivenTwiceIsRefusedWithBothLines) {
+  ExpectConfigError([] { ConfigNode::LoadString("mass: 1\nlegs: 3\nmass: 2\n", "d.yaml"); },
+                    {"d.yaml:3", "'mass' given twice", "first at line 1"});
+  ExpectConfigError([] { ConfigNode::LoadString("a:\n  b: 1\n  c: 2\n  b: 3\n", "d.yaml"); },
+                    {"d.yaml:4", "'a.b' given twice", "line 2"});
+  ExpectConfigError([] { ConfigNode::LoadString("l:\n  - {x: 1, x: 2}\n", "d.yaml"); }, {"'l[0].x' given twice"});
+  ExpectConfigError([] { ConfigNode::LoadString("{p: [0, 0, 0], p: [1, 1, 1]}\n", "d.yaml"); }, {"'p' given twice"});
+  EXPECT_NO_THROW(ConfigNode::LoadString("a: {b: 1}\nc: {b: 2}\n", "ok.yaml"));  // the same key in two maps
 }
 
 // One pose rule for every file: {p, q}, q = [qw, qx, qy, qz] of unit norm

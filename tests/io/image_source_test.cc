@@ -18,6 +18,59 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// A PNG of 69 bytes whose header declares `w` x `h` pixels.
+std::string WriteHugePngHeader(const std::string& path, std::uint32_t w, std::uint32_t h) {
+  std::string b = "\x89PNG\r\n\x1a\n";
+  b += std::string("\0\0\0\x0d", 4) + "IHDR";
+  for (std::uint32_t v : {w, h}) {
+    for (int k = 3; k >= 0; --k) b += static_cast<char>((v >> (8 * k)) & 0xFF);
+  }
+  b += std::string("\x08\0\0\0\0", 5);
+  b += std::string(69 - b.size(), '\0');
+  std::ofstream(path, std::ios::binary) << b;
+  return path;
+}
+
+// The header sizes against what OpenCV itself writes, in each format read.
+TEST(ImageFiles, HeadersGiveTheSizeWithoutDecoding) {
+  const std::string dir = test::FreshPath("image_headers");
+  fs::create_directories(dir);
+  const cv::Mat img(37, 53, CV_8UC1, cv::Scalar(90));
+  for (const char* ext : {".png", ".jpg", ".pgm", ".bmp"}) {
+    const std::string path = dir + "/a" + ext;
+    ASSERT_TRUE(cv::imwrite(path, img)) << ext;
+    const std::optional<cv::Size> s = ImageHeaderSize(path);
+    ASSERT_TRUE(s) << ext;
+    EXPECT_EQ(*s, cv::Size(53, 37)) << ext;
+    std::string error;
+    EXPECT_FALSE(ReadGrayImage(path, error).empty()) << ext << ": " << error;
+    EXPECT_TRUE(ReadGrayImage(path, error, cv::Size(640, 480)).empty()) << ext;
+    EXPECT_NE(error.find("53x37, the camera 640x480"), std::string::npos) << error;
+  }
+  EXPECT_FALSE(ImageHeaderSize(dir + "/missing.png"));
+}
+
+TEST(ImageFiles, AHugeDeclaredImageIsRefusedBeforeDecodingAndACutJpegIsRefused) {
+  const std::string dir = test::FreshPath("image_hostile");
+  fs::create_directories(dir);
+  std::string error;
+  const std::string huge = WriteHugePngHeader(dir + "/huge.png", 65535, 65535);
+  EXPECT_TRUE(ReadGrayImage(huge, error).empty());
+  EXPECT_NE(error.find("declares 65535x65535"), std::string::npos) << error;
+  // A JPEG cut in half: libjpeg only warns and fills the rest.
+  const cv::Mat img(120, 160, CV_8UC1, cv::Scalar(0));
+  cv::randu(img, 0, 255);
+  ASSERT_TRUE(cv::imwrite(dir + "/whole.jpg", img));
+  std::ifstream in(dir + "/whole.jpg", std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  std::ofstream(dir + "/cut.jpg", std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+  EXPECT_FALSE(ReadGrayImage(dir + "/whole.jpg", error).empty()) << error;
+  EXPECT_TRUE(ReadGrayImage(dir + "/cut.jpg", error).empty());
+  EXPECT_NE(error.find("cut short"), std::string::npos) << error;
+  EXPECT_TRUE(ReadGrayImage(dir, error).empty());
+  EXPECT_NE(error.find("folder"), std::string::npos) << error;
+}
+
 TEST(ImageSources, FolderFilesAndVideoAreStampedAndBadFramesDoNotStopThem) {
   const std::string dir = test::FreshPath("folder_source");
   fs::create_directories(dir);
@@ -65,7 +118,8 @@ TEST(ImageSources, FolderFilesAndVideoAreStampedAndBadFramesDoNotStopThem) {
   test::ExpectConfigError([] { (void)OpenVideoSource("/no/such.avi"); }, "no such video file");
   test::ExpectConfigError([&] { (void)OpenVideoSource(dir + "/notes.txt"); }, "cannot open this video");
   // No camera on a CI machine: the error path only.
-  test::ExpectConfigError([] { (void)OpenV4l2Source("/dev/video99", 640, 480, 20); }, "/dev/video99: no such camera device");
+  test::ExpectConfigError([] { (void)OpenV4l2Source("/dev/video99", 640, 480, 20); },
+                          "/dev/video99: no such camera device");
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,23 @@ struct StampedImage {
   std::string name;   // file name, or "frame N"
   std::string error;  // why this frame could not be read; the source goes on
 };
+
+// Larger than any camera the toolkit flies (the Pi camera v2 has 8 MP); an
+// image file that declares more is refused before it is decoded: a 69-byte
+// PNG can declare 65535 x 65535 pixels, 4 GB once decoded.
+inline constexpr long long kMaxImagePixels = 40'000'000;
+
+// The width and height an image file's header declares, read without
+// decoding (PNG, JPEG, PGM/PPM, BMP); nullopt for another format or a header
+// that cannot be read.
+std::optional<cv::Size> ImageHeaderSize(const std::string& path);
+
+// An image file as 8-bit grey, or empty with `error` set: missing, not an
+// image, a header over `max_pixels` or other than `expected` (both checked
+// before decoding), a JPEG cut short (libjpeg would only warn and fill the
+// rest with grey).
+cv::Mat ReadGrayImage(const std::string& path, std::string& error, std::optional<cv::Size> expected = std::nullopt,
+                      long long max_pixels = kMaxImagePixels);
 
 class ImageSource {
  public:
