@@ -38,8 +38,9 @@ install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/fpr_plot_run.py DESTINATION ${CMA
 # live_display.cc is built as C++17 behind a plain header.
 find_package(VISP REQUIRED COMPONENTS visp_core visp_gui)
 find_package(X11 REQUIRED)
+find_package(glog REQUIRED)
 add_executable(fpr-calibrate fpr_calibrate.cc live_display.cc)
-target_link_libraries(fpr-calibrate PRIVATE fpr::calib fpr::synth fpr::io CLI11::CLI11 opencv_imgcodecs
+target_link_libraries(fpr-calibrate PRIVATE fpr::calib fpr::synth fpr::io CLI11::CLI11 opencv_imgcodecs glog::glog
   ${VISP_LIBRARIES} X11::X11)
 target_include_directories(fpr-calibrate SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 set_source_files_properties(live_display.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")

@@ -9,7 +9,9 @@
 // calibrations write nothing when they fail.
 #include <unistd.h>
 
+#include <glog/logging.h>
 #include <CLI/CLI.hpp>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdarg>
@@ -588,6 +590,40 @@ std::string HandEyeReport(const Result& r, const HandEyeArgs& a, const std::stri
   return report;
 }
 
+// A result is written only if it can be true: finite, each covariance
+// positive-definite (an all-zero one, as from a motion capture noise of
+// 1e308, claims a perfect calibration), and residuals that the stated corner
+// noise explains (mocap rows that do not match the images leave hundreds of
+// pixels). Throws InsufficientData saying which, and what to check.
+template <class Result>
+void CheckHandEyeResult(const Result& r, const HandEyeArgs& a) {
+  const std::string t = std::string("X_") + TargetName(r);
+  const auto finite = [](const Pose& X) { return X.matrix().allFinite(); };
+  if (!finite(r.refined.X_BC) || !finite(TargetPose(r.refined)) || !r.refined.covariance_BC.allFinite() ||
+      !TargetCovariance(r.refined).allFinite() || !std::isfinite(r.refined.reprojection_rms_px)) {
+    throw InsufficientData("the solution is not finite (NaN): nothing written; check mocap.csv and the images");
+  }
+  for (const auto& [name, cov] : {std::pair<std::string, const calib::Matrix6d*>{"X_BC", &r.refined.covariance_BC},
+                                  std::pair<std::string, const calib::Matrix6d*>{t, &TargetCovariance(r.refined)}}) {
+    const double min_eig = Eigen::SelfAdjointEigenSolver<calib::Matrix6d>(*cov).eigenvalues().minCoeff();
+    if (!(min_eig > 0)) {
+      throw InsufficientData(
+          Fmt("the covariance of %s is not positive-definite (smallest eigenvalue %.3g): the "
+              "stated noises (--corner-sigma %.3g px, --mocap-mm %.3g, --mocap-deg %.3g) cannot "
+              "support it; nothing written",
+              name.c_str(), min_eig, a.corner_sigma_px, a.mocap_mm, a.mocap_deg));
+    }
+  }
+  const double limit = std::max(1.0, 5 * a.corner_sigma_px);
+  if (r.refined.reprojection_rms_px > limit) {
+    throw InsufficientData(
+        Fmt("the reprojection RMS is %.3g px, more than the stated corner noise explains (%.3g px, limit %.3g "
+            "px): the mocap rows may not match the images (their stamps or order), or the camera or marker is "
+            "not the dataset's; if the corners really are that noisy, say so with --corner-sigma. Nothing written",
+            r.refined.reprojection_rms_px, a.corner_sigma_px, limit));
+  }
+}
+
 void WriteHandEyeReport(const HandEyeArgs& a, const std::string& report) {
   if (!a.report.empty()) WriteText(a.report, report);
   std::printf("%s\nwrote %s\n", report.c_str(), a.out.c_str());
@@ -609,6 +645,7 @@ int RunHandEye(HandEyeArgs a) {
     progress.Done(r.converged ? "converged" : "stopped before convergence");
     const std::string what = Fmt("board %s in %zu of %d images", board.text.c_str(), views.size(), images);
     const std::string report = HandEyeReport(r, a, what, "");
+    CheckHandEyeResult(r, a);
     io::SaveBoardExtrinsics(r.refined.X_BC, r.refined.X_PT, a.out, CalibrationYaml(r, a, images));
     WriteHandEyeReport(a, report);
     return 0;
@@ -624,6 +661,7 @@ int RunHandEye(HandEyeArgs a) {
   progress.Done(r.converged ? "converged" : "stopped before convergence");
   const std::string what = Fmt("marker in %zu of %d images", data.views.size(), data.images);
   const std::string report = HandEyeReport(r, a, what, WorstViews(camera, a.marker.size, data, r));
+  CheckHandEyeResult(r, a);
   io::SaveExtrinsics({r.refined.X_BC, r.refined.X_PM}, a.out, CalibrationYaml(r, a, data.images));
   WriteHandEyeReport(a, report);
   return 0;
@@ -763,6 +801,10 @@ void AddMarkerOptions(CLI::App* app, MarkerArgs& m) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Ceres reports through glog; its warnings (a rank-deficient Jacobian)
+  // reach the user as our own errors, named, not as glog lines.
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_minloglevel = google::GLOG_ERROR;
   CLI::App app{
       "The calibration wizard: camera intrinsics, and the camera-in-body X_BC and marker-in-platform X_PM "
       "transforms of each quadrotor (hand-eye).",
@@ -810,15 +852,16 @@ int main(int argc, char** argv) {
   AddMarkerOptions(he, ha.marker);
   he->add_option("--out", ha.out, "extrinsics YAML to write")->required();
   he->add_option("--report", ha.report, "also write the report (Markdown) to this file");
+  // Noises a calibration can mean: beyond these the data say nothing.
   he->add_option("--corner-sigma", ha.corner_sigma_px, "the corners' noise, px")
       ->capture_default_str()
-      ->check(fpr::apps::Number(fpr::Range::Positive()));
+      ->check(fpr::apps::Number(fpr::Range{0, 100, true, false}));
   he->add_option("--mocap-mm", ha.mocap_mm, "motion-capture position noise per pose, mm")
       ->capture_default_str()
-      ->check(fpr::apps::Number(fpr::Range::Positive()));
+      ->check(fpr::apps::Number(fpr::Range{0, 1000, true, false}));
   he->add_option("--mocap-deg", ha.mocap_deg, "motion-capture rotation noise per pose, deg")
       ->capture_default_str()
-      ->check(fpr::apps::Number(fpr::Range::Positive()));
+      ->check(fpr::apps::Number(fpr::Range{0, 90, true, false}));
   he->add_flag("--allow-degenerate", ha.allow_degenerate, "solve even when the motions are degenerate");
   he->add_flag("--time-offset", ha.time_offset,
                "also estimate the camera-to-mocap time offset (needs motion during the recording)");

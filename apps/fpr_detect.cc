@@ -268,16 +268,29 @@ int main(int argc, char** argv) {
   int failures = 0;
   Detection detection(a, in);
   fpr::io::StampedImage frame;
-  for (int taken = 0; (a.device.empty() || taken < a.device_frames) && in.source->Next(frame); ++taken) {
-    if (const std::string error = FrameProblem(frame, in.camera); !error.empty()) {
-      ++failures;
-      std::fprintf(stderr, "fpr-detect: %s: %s\n", frame.name.c_str(), error.c_str());
-      all.push_back({{"file", frame.name}, {"t_ns", frame.t_ns}, {"error", error}});
-      continue;
+  // Whatever stops the loop (a source that fails, a decoder's exception),
+  // the images already done are kept: their lines are out, their JSON is
+  // printed below, and the error ends the run with its own line.
+  std::optional<int> stopped;
+  try {
+    for (int taken = 0; (a.device.empty() || taken < a.device_frames) && in.source->Next(frame); ++taken) {
+      if (const std::string error = FrameProblem(frame, in.camera); !error.empty()) {
+        ++failures;
+        std::fprintf(stderr, "fpr-detect: %s: %s\n", frame.name.c_str(), error.c_str());
+        all.push_back({{"file", frame.name}, {"t_ns", frame.t_ns}, {"error", error}});
+        continue;
+      }
+      std::string line;
+      all.push_back(detection.Frame(frame, line));
+      if (!a.json) std::printf("%s\n", line.c_str());
     }
-    std::string line;
-    all.push_back(detection.Frame(frame, line));
-    if (!a.json) std::printf("%s\n", line.c_str());
+  } catch (const std::exception& e) {
+    all.push_back({{"file", in.source->Describe()}, {"error", e.what()}});
+    stopped = fpr::apps::Fail("fpr-detect", e);
+  }
+  if (stopped) {
+    if (a.json) std::cout << all.dump(2) << "\n";
+    return *stopped;
   }
   if (a.json) {
     std::cout << all.dump(2) << "\n";

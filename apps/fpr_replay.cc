@@ -413,8 +413,12 @@ int main(int argc, char** argv) {
       fc.form = filter_name == "paper" ? estimation::FilterForm::kPaper : estimation::FilterForm::kErrorState;
     std::optional<model::RobotDescription> robot;
     if (!data.robot_file().empty() && data.meta().leg >= 0) robot = model::LoadRobotDescription(data.robot_file());
-    const model::JointDescription* joint =
-        robot ? &robot->joints.at(static_cast<std::size_t>(data.meta().leg)) : nullptr;
+    if (robot && data.meta().leg >= static_cast<int>(robot->joints.size())) {
+      throw ConfigError(data.dir() + "/meta.yaml: drone.leg is " + std::to_string(data.meta().leg) + ", but " +
+                        data.robot_file() + " has " + std::to_string(robot->joints.size()) + " legs (0 to " +
+                        std::to_string(robot->joints.size() - 1) + ")");
+    }
+    const model::JointDescription* joint = robot ? &robot->joints[static_cast<std::size_t>(data.meta().leg)] : nullptr;
     // The leg's joint shapes the error-state form's motion model (B on a
     // circle about it); `use_leg_joint: false` in --config turns that off.
     if (joint && use_leg_joint) fc.leg_joint = *joint;

@@ -242,11 +242,22 @@ std::unique_ptr<ImageSource> OpenFolderSource(const std::string& dir, double rat
 
 std::unique_ptr<ImageSource> OpenVideoSource(const std::string& file) {
   if (!fs::is_regular_file(file)) throw ConfigError(file + ": no such video file");
+  // FFmpeg would open a still image as a one-frame video and decode
+  // whatever size its header declares.
+  if (ImageHeaderSize(file)) {
+    throw ConfigError(file + ": an image, not a video (give images as files or --folder)");
+  }
   // FFmpeg only: letting OpenCV try every backend on a file probes cameras
   // and GStreamer (warnings, and a libusb leak under LeakSanitizer) for
   // nothing a file needs.
   auto capture = std::make_unique<cv::VideoCapture>(file, cv::CAP_FFMPEG);
   if (!capture->isOpened()) throw ConfigError(file + ": OpenCV cannot open this video (format or codec)");
+  const double w = capture->get(cv::CAP_PROP_FRAME_WIDTH), h = capture->get(cv::CAP_PROP_FRAME_HEIGHT);
+  if (!(w * h <= static_cast<double>(kMaxImagePixels))) {
+    throw ConfigError(file + ": frames of " + std::to_string(static_cast<long long>(w)) + "x" +
+                      std::to_string(static_cast<long long>(h)) + " pixels, more than " +
+                      std::to_string(kMaxImagePixels));
+  }
   return std::make_unique<CaptureSource>(std::move(capture), "video " + file, false);
 }
 

@@ -1,6 +1,7 @@
 #include "fpr/io/sequence.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -76,6 +77,14 @@ class PoseColumns {
   }
   Pose Row(std::size_t r) const {
     const auto v = [&](int k) { return table_.Double(r, cols_[k]); };
+    // A truth or a motion capture is finite: a NaN in it would reach every
+    // result computed against it (a NaN hand-eye calibration called good).
+    for (int k = 0; k < 7; ++k) {
+      if (!std::isfinite(v(k))) {
+        throw ConfigError(table_.path() + ": row " + std::to_string(r + 1) + ": the pose is not finite (" +
+                          table_.Header(cols_[k]) + " = " + table_.Cell(r, cols_[k]) + ")");
+      }
+    }
     const Eigen::Quaterniond q(v(3), v(4), v(5), v(6));
     if (!(q.norm() > 1e-9)) throw ConfigError(table_.path() + ": row " + std::to_string(r + 1) + ": zero quaternion");
     return PoseFromPositionQuaternion(Eigen::Vector3d(v(0), v(1), v(2)), q);

@@ -1,9 +1,13 @@
 #include "fpr/model/robot_description.h"
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <numeric>
+
+#include "fpr/model/robot_model.h"
 
 namespace fpr::model {
 
@@ -44,6 +48,30 @@ double RobotDescription::TotalMass() const {
 Eigen::Vector3d LegZeroDirection(const JointDescription& joint) {
   return joint.axis_P.cross(Eigen::Vector3d::UnitZ()).normalized();
 }
+
+namespace {
+
+// A robot whose FKM (eq. 6) is singular where it starts flies nowhere: two
+// joints at one place, or axes that leave a motion of the platform no leg
+// can see. Refused when the file is read, not found in flight.
+void RefuseSingularAtNominal(const RobotDescription& d, const std::string& source) {
+  const RobotModel model(d);
+  ModelWorkspace ws(model);
+  model.ComputeKinematics(model.NominalConfiguration(), ws);
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(ws.J);
+  const double sigma_min = svd.singularValues().minCoeff();
+  const double margin = std::max(d.singularity_margin, 1e-9 * svd.singularValues().maxCoeff());
+  if (!(sigma_min > margin)) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%.3g (singularity_margin %.3g)", sigma_min, d.singularity_margin);
+    throw ConfigError(source +
+                      ": the robot is singular at its nominal configuration: the smallest singular value "
+                      "of the FKM Jacobian (eq. 4) is " +
+                      std::string(buf) + "; check the joints' positions and axes (do two coincide?)");
+  }
+}
+
+}  // namespace
 
 RobotDescription ParseRobotDescription(const ConfigNode& root) {
   root.ExpectOnlyKeys({"format", "name", "platform", "joints", "leg", "quadrotors", "leg_angle_limits_deg",
@@ -124,6 +152,7 @@ RobotDescription ParseRobotDescription(const ConfigNode& root) {
     d.marker.size = marker->GetDouble("size", Range::Positive());
     if (const auto X_PM = marker->OptionalChild("X_PM")) d.marker.X_PM = X_PM->AsPose();
   }
+  RefuseSingularAtNominal(d, root.source());
   return d;
 }
 

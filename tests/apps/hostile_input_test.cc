@@ -324,4 +324,115 @@ TEST(NothingLost, OneBadRunInAFolderOfRunsIsListedAndTheOthersReported) {
   EXPECT_NE(summary.find("## Not reported\n\n- c: "), std::string::npos) << summary;
 }
 
+// ------------------------------------------- no nonsense result called good
+
+// Rewrites a CSV keeping its header; `edit` maps the data rows.
+void EditRows(const std::string& path, const std::function<std::vector<std::string>(std::vector<std::string>)>& edit) {
+  std::ifstream in(path);
+  std::string header, line;
+  std::getline(in, header);
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) rows.push_back(line);
+  in.close();
+  std::ofstream out(path, std::ios::trunc);
+  out << header << "\n";
+  for (const std::string& r : edit(rows)) out << r << "\n";
+}
+
+TEST(NoNonsenseResult, HandEyeRefusesANanAZeroCovarianceOrResidualsItsNoiseCannotExplain) {
+  const std::string base = fpr::test::FreshPath("hostile_handeye");
+  fs::create_directories(base);
+  const std::string ds = base + "/ds";
+  ASSERT_TRUE(RunProgram("fpr-calibrate", {"synth", "handeye", "--views", "40", "--out", ds}, base + "/s").status.Ok());
+  const std::string mocap = ReadTextFile(ds + "/mocap.csv");
+  const auto refused = [&](const std::string& what, std::vector<std::string> more, const std::string& needle) {
+    std::vector<std::string> args = {"handeye", "--quiet", "--dataset", ds, "--out", base + "/" + what + ".yaml"};
+    args.insert(args.end(), more.begin(), more.end());
+    const Result r = RunProgram("fpr-calibrate", args, base + "/" + what);
+    EXPECT_EQ(r.status.code, 2) << what << ": " << r.out;
+    EXPECT_TRUE(OneLine(r.err)) << what << ": " << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << what << ": " << r.err;
+    EXPECT_FALSE(fs::exists(base + "/" + what + ".yaml")) << what;
+    std::ofstream(ds + "/mocap.csv", std::ios::trunc) << mocap;
+  };
+  // The unedited dataset calibrates (the checks refuse only nonsense).
+  ASSERT_TRUE(
+      RunProgram("fpr-calibrate", {"handeye", "--quiet", "--dataset", ds, "--out", base + "/good.yaml"}, base + "/good")
+          .status.Ok());
+  EditRows(ds + "/mocap.csv", [](std::vector<std::string> rows) {
+    rows[5].replace(rows[5].find(',') + 1, rows[5].find(',', rows[5].find(',') + 1) - rows[5].find(',') - 1, "nan");
+    return rows;
+  });
+  refused("nan", {}, "the pose is not finite");
+  {
+    const Result r = RunProgram(
+        "fpr-calibrate", {"handeye", "--quiet", "--dataset", ds, "--out", base + "/huge.yaml", "--mocap-mm", "1e308"},
+        base + "/huge");
+    EXPECT_EQ(r.status.code, 2);
+    EXPECT_NE(r.err.find("--mocap-mm: '1e308' is not in (0, 1000]"), std::string::npos) << r.err;
+  }
+  EditRows(ds + "/mocap.csv", [](std::vector<std::string> rows) {
+    // The poses moved one view on, stamps kept: a wrong association.
+    std::vector<std::string> out = rows;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const std::string& next = rows[(k + 1) % rows.size()];
+      out[k] = rows[k].substr(0, rows[k].find(',')) + next.substr(next.find(','));
+    }
+    return out;
+  });
+  refused("shuffled", {}, "more than the stated corner noise explains");
+}
+
+TEST(NoNonsenseResult, ARobotSingularWhereItStartsIsRefusedWhenRead) {
+  const std::string base = fpr::test::FreshPath("hostile_singular");
+  fs::create_directories(base);
+  std::string robot = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
+  // Leg 1's joint moved onto leg 0's.
+  const std::string leg1 = "  - {p_PA: [-0.0585, 0.10132497224277932, 0.0], axis_P: [-0.8660254037844386, -0.5, 0.0]}";
+  ASSERT_NE(robot.find(leg1), std::string::npos);
+  robot.replace(robot.find(leg1), leg1.size(), "  - {p_PA: [0.117, 0.0, 0.0], axis_P: [0.0, 1.0, 0.0]}");
+  std::ofstream(base + "/robot.yaml") << robot;
+  Result r = RunProgram("fpr-model", {"--robot", base + "/robot.yaml"}, base + "/m");
+  EXPECT_EQ(r.status.code, 2) << r.out;
+  EXPECT_NE(r.err.find("singular at its nominal configuration"), std::string::npos) << r.err;
+  std::string sc = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/scenarios/hover.yaml");
+  sc.replace(sc.find("robot: ../robots/ls2n-fpr.yaml"), 30, "robot: " + base + "/robot.yaml");
+  std::ofstream(base + "/s.yaml") << sc;
+  r = RunProgram("fpr-sim", {"--scenario", base + "/s.yaml", "--out", base + "/run"}, base + "/r");
+  EXPECT_EQ(r.status.code, 2);
+  EXPECT_NE(r.err.find("singular"), std::string::npos) << r.err;
+}
+
+// ------------------------------------------------------------- no crash
+
+TEST(NoCrash, AnImageThatDeclaresGigapixelsIsOneBadImageAndTheOthersAreKept) {
+  const std::string base = fpr::test::FreshPath("hostile_crash");
+  fs::create_directories(base);
+  const std::string seq = Flight(base);
+  std::string huge = "\x89PNG\r\n\x1a\n" + std::string("\0\0\0\x0d", 4) + "IHDR" +
+                     std::string("\0\0\xff\xff\0\0\xff\xff", 8) + std::string("\x08\0\0\0\0", 5);
+  huge += std::string(69 - huge.size(), '\0');
+  std::ofstream(base + "/huge.png", std::ios::binary) << huge;
+  const std::vector<std::string> common = {
+      "--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml",
+      "--marker", "aruco:ARUCO_MIP_36h12",
+      "--size",   "0.109"};
+  std::vector<std::string> args = common;
+  args.insert(args.end(), {"--json", seq + "/images/000000.png", base + "/huge.png", seq + "/images/000001.png"});
+  Result r = RunProgram("fpr-detect", args, base + "/d");
+  EXPECT_EQ(r.status.code, 1) << r.status.Describe() << ": " << r.err;  // done, one image bad
+  const nlohmann::json all = nlohmann::json::parse(r.out);
+  ASSERT_EQ(all.size(), 3u);
+  EXPECT_EQ(all[0]["detections"].size(), 1u);
+  EXPECT_NE(all[1]["error"].get<std::string>().find("declares 65535x65535"), std::string::npos);
+  EXPECT_EQ(all[2]["detections"].size(), 1u);
+  // As a video: refused in one line, no signal.
+  args = common;
+  args.insert(args.end(), {"--video", base + "/huge.png"});
+  r = RunProgram("fpr-detect", args, base + "/v");
+  EXPECT_EQ(r.status.code, 2) << r.status.Describe();
+  EXPECT_TRUE(OneLine(r.err)) << r.err;
+  EXPECT_NE(r.err.find("an image, not a video"), std::string::npos) << r.err;
+}
+
 }  // namespace

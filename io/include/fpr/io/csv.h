@@ -23,6 +23,7 @@ class CsvTable {
   // Throws ConfigError "file: no column 'x' (columns: ...)".
   std::size_t Column(const std::string& name) const;
   const std::string& Cell(std::size_t row, std::size_t column) const { return rows_[row][column]; }
+  const std::string& Header(std::size_t column) const { return header_[column]; }
   // Typed cells; throw ConfigError "file:line: column 'x': 'abc' is not ...".
   double Double(std::size_t row, std::size_t column) const;
   std::int64_t Int64(std::size_t row, std::size_t column) const;
