@@ -108,6 +108,14 @@ TEST(NothingLost, AnInterruptedRunLeavesNothingThatLooksComplete) {
   EXPECT_NE(r.err.find("no metrics.json"), std::string::npos) << r.err;
 }
 
+// A 69-byte PNG whose header declares 65535 x 65535 pixels (4 GB decoded).
+void HugePng(const std::string& path) {
+  std::string b = "\x89PNG\r\n\x1a\n" + std::string("\0\0\0\x0d", 4) + "IHDR" +
+                  std::string("\0\0\xff\xff\0\0\xff\xff", 8) + std::string("\x08\0\0\0\0", 5);
+  b += std::string(69 - b.size(), '\0');
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << b;
+}
+
 // A short synthetic flight to replay, made once per test.
 std::string Flight(const std::string& base) {
   const std::string seq = base + "/seq";
@@ -198,10 +206,7 @@ TEST(NothingSilentlyWrong, ReplaySkipsAndCountsFramesNotTheCamerasSize) {
                            base + "/py")
                     .status.Ok());
   }
-  std::string huge = "\x89PNG\r\n\x1a\n" + std::string("\0\0\0\x0d", 4) + "IHDR" +
-                     std::string("\0\0\xff\xff\0\0\xff\xff", 8) + std::string("\x08\0\0\0\0", 5);
-  huge += std::string(69 - huge.size(), '\0');
-  std::ofstream(seq + "/images/000011.png", std::ios::binary | std::ios::trunc) << huge;
+  HugePng(seq + "/images/000011.png");
   Result r = RunProgram("fpr-replay", {"--sequence", seq, "--out", base + "/run"}, base + "/r");
   EXPECT_EQ(r.status.code, 1) << r.err;  // done, with frames skipped
   for (const char* f : {"000003.png: the image is 320x240, the camera 640x480", "000007.png: cannot read",
@@ -409,10 +414,7 @@ TEST(NoCrash, AnImageThatDeclaresGigapixelsIsOneBadImageAndTheOthersAreKept) {
   const std::string base = fpr::test::FreshPath("hostile_crash");
   fs::create_directories(base);
   const std::string seq = Flight(base);
-  std::string huge = "\x89PNG\r\n\x1a\n" + std::string("\0\0\0\x0d", 4) + "IHDR" +
-                     std::string("\0\0\xff\xff\0\0\xff\xff", 8) + std::string("\x08\0\0\0\0", 5);
-  huge += std::string(69 - huge.size(), '\0');
-  std::ofstream(base + "/huge.png", std::ios::binary) << huge;
+  HugePng(base + "/huge.png");
   const std::vector<std::string> common = {
       "--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml",
       "--marker", "aruco:ARUCO_MIP_36h12",
