@@ -95,6 +95,9 @@ target_include_directories(control_no_allocation_test PRIVATE
 target_compile_definitions(control_no_allocation_test PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 target_compile_options(control_no_allocation_test PRIVATE -UNDEBUG)
 
+# ---- comms
+fpr_add_test(comms_mavlink_frame_test SOURCES comms/mavlink_frame_test.cc DEPS fpr::comms)
+
 # ---- onboard
 fpr_add_test(onboard_relative_pose_estimator_test SOURCES onboard/relative_pose_estimator_test.cc
   DEPS fpr::onboard fpr::synth fpr_test_vision_support)

@@ -1,0 +1,4 @@
+# The wire: MAVLink 2 to the autopilot (this far: framing); later Cyclone DDS.
+fpr_add_library(comms
+  SOURCES src/mavlink_frame.cc
+  PUBLIC_DEPS fpr::common)
