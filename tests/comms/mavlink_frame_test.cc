@@ -1,14 +1,20 @@
 // MAVLink 2 framing. Independent references here: CRC-16/MCRF4XX's
 // published check value, and CRC_EXTRA derived from the messages' XML
 // definitions the way mavgen does (name, then each base field's type and
-// name in wire order, array lengths as a byte). The cross-check against
-// node-mavlink's own encoder and parser comes with the PX4 client.
+// name in wire order, array lengths as a byte), and node-mavlink 2.3.0 (npm,
+// deps/npm) run as the other end: its frames parsed here, ours by it.
 #include "fpr/comms/mavlink_frame.h"
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <cstring>
+#include <fstream>
 #include <string>
 #include <vector>
+
+#include "fpr/io/process.h"
 
 namespace fpr::comms {
 namespace {
@@ -134,6 +140,106 @@ TEST(MavlinkFrame, ASignedFrameCarriesItsSignatureBlockAndOtherFlagsAreRefused) 
   EXPECT_EQ(c.parser.counters().incompatible, 1);
   EXPECT_THROW(Encode(12345, {1}), std::invalid_argument);
   EXPECT_THROW(Encode(0, std::vector<std::uint8_t>(10, 1)), std::invalid_argument);  // HEARTBEAT is 9
+}
+
+}  // namespace
+}  // namespace fpr::comms
+
+namespace fpr::comms {
+namespace {
+
+std::vector<std::uint8_t> FromHex(const std::string& hex) {
+  std::vector<std::uint8_t> out;
+  for (std::size_t k = 0; k + 1 < hex.size(); k += 2) {
+    out.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(k, 2), nullptr, 16)));
+  }
+  return out;
+}
+
+std::string ToHex(std::span<const std::uint8_t> bytes) {
+  static const char* digits = "0123456789abcdef";
+  std::string s;
+  for (std::uint8_t b : bytes) {
+    s += digits[b >> 4];
+    s += digits[b & 15];
+  }
+  return s;
+}
+
+template <typename T>
+void Put(std::vector<std::uint8_t>& p, std::size_t offset, T v) {
+  std::memcpy(p.data() + offset, &v, sizeof v);  // little-endian, as the wire (x86, ARM)
+}
+
+// node-mavlink, run with `args`; its stdout lines.
+std::vector<std::string> Peer(std::vector<std::string> args) {
+  args.insert(args.begin(),
+              {FPR_NODE_EXECUTABLE, std::string(FPR_SOURCE_DIR) + "/tests/comms/mavlink_peer.js", FPR_NPM_MODULES});
+  const std::string out = testing::TempDir() + "mavlink_peer_" + std::to_string(::getpid()) + ".out";
+  const io::ExitStatus s = io::RunProcess(args, {out, out}, 60.0);
+  std::ifstream in(out);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  EXPECT_TRUE(s.Ok()) << s.Describe() << ": " << (lines.empty() ? "" : lines.back());
+  return lines;
+}
+
+// The messages mavlink_peer.js sends, built here from the same field values.
+std::vector<std::pair<MavlinkFrame, std::vector<std::uint8_t>>> SameMessages() {
+  std::vector<std::pair<MavlinkFrame, std::vector<std::uint8_t>>> m;
+  MavlinkFrame f;
+  std::vector<std::uint8_t> hb(9, 0);
+  Put<std::uint32_t>(hb, 0, 6u << 16);
+  hb[4] = 2, hb[5] = 12, hb[6] = 0x81, hb[7] = 4, hb[8] = 3;
+  f.sysid = 1, f.compid = 1, f.seq = 5, f.msgid = 0;
+  m.emplace_back(f, hb);
+  std::vector<std::uint8_t> sat(51, 0);  // with the thrust_body extension, zero
+  Put<std::uint32_t>(sat, 0, 1234);
+  const float q[4] = {0.5f, 0.5f, -0.5f, 0.5f};
+  for (int k = 0; k < 4; ++k) Put<float>(sat, 4 + 4 * static_cast<std::size_t>(k), q[k]);
+  Put<float>(sat, 32, 0.6f);
+  sat[36] = 1, sat[37] = 1, sat[38] = 7;
+  f.sysid = 255, f.compid = 190, f.seq = 9, f.msgid = 82;
+  m.emplace_back(f, sat);
+  std::vector<std::uint8_t> ts(18, 0);
+  Put<std::int64_t>(ts, 8, 1234567890123);
+  f.seq = 10, f.msgid = 111;
+  m.emplace_back(f, ts);
+  return m;
+}
+
+TEST(MavlinkFrame, AgreesWithNodeMavlinkBothWays) {
+  const std::vector<std::string> theirs = Peer({"encode"});
+  const auto ours = SameMessages();
+  ASSERT_EQ(theirs.size(), ours.size());
+  std::vector<std::string> our_hex;
+  for (std::size_t k = 0; k < ours.size(); ++k) {
+    // Theirs parsed by us: the same header and payload, zero-filled.
+    Collected c;
+    c.parser.Feed(FromHex(theirs[k]));
+    ASSERT_EQ(c.frames.size(), 1u) << theirs[k];
+    const MavlinkFrame& got = c.frames[0];
+    EXPECT_EQ(got.msgid, ours[k].first.msgid);
+    EXPECT_EQ(got.seq, ours[k].first.seq);
+    EXPECT_EQ(got.sysid, ours[k].first.sysid);
+    EXPECT_EQ(got.compid, ours[k].first.compid);
+    for (std::size_t b = 0; b < ours[k].second.size(); ++b)
+      EXPECT_EQ(got.payload[b], ours[k].second[b]) << k << ":" << b;
+    // Ours encoded: the very bytes they send (the same truncation).
+    std::array<std::uint8_t, kMavlinkMaxFrame> out{};
+    const std::size_t n = EncodeFrame(ours[k].first, ours[k].second, out);
+    our_hex.push_back(ToHex(std::span<const std::uint8_t>(out.data(), n)));
+    EXPECT_EQ(our_hex.back(), theirs[k]);
+  }
+  // Ours parsed by them: every frame accepted (their CRC check) and read back.
+  std::vector<std::string> args = {"decode"};
+  args.insert(args.end(), our_hex.begin(), our_hex.end());
+  const std::vector<std::string> decoded = Peer(args);
+  ASSERT_EQ(decoded.size(), 3u);
+  EXPECT_NE(decoded[0].find("\"customMode\":393216"), std::string::npos) << decoded[0];
+  EXPECT_NE(decoded[1].find("\"q\":[0.5,0.5,-0.5,0.5]"), std::string::npos) << decoded[1];
+  EXPECT_NE(decoded[1].find("\"typeMask\":7"), std::string::npos) << decoded[1];
+  EXPECT_NE(decoded[2].find("\"ts1\":\"1234567890123\""), std::string::npos) << decoded[2];
 }
 
 }  // namespace
