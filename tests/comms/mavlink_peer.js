@@ -21,7 +21,29 @@ function messages() {
   return [[hb, 1, 1, 5], [sat, 255, 190, 9], [ts, 255, 190, 10]];
 }
 
-if (process.argv[3] === 'encode') {
+// Every field non-zero where it can be, extensions included.
+function moreMessages() {
+  const aq = new common.AttitudeQuaternion();
+  aq.timeBootMs = 4000000001; aq.q1 = 0.9; aq.q2 = -0.1; aq.q3 = 0.2; aq.q4 = -0.3;
+  aq.rollspeed = 0.01; aq.pitchspeed = -0.02; aq.yawspeed = 0.5; aq.reprOffsetQ = [1, 0, 0, 0.25];
+  const cl = new common.CommandLong();
+  cl._param1 = 1; cl._param2 = 21196; cl._param3 = -3; cl._param4 = 4.5; cl._param5 = 5; cl._param6 = 6;
+  cl._param7 = 7; cl.command = 400; cl.targetSystem = 1; cl.targetComponent = 1; cl.confirmation = 2;
+  const ack = new common.CommandAck();
+  ack.command = 176; ack.result = 4; ack.progress = 50; ack.resultParam2 = -123456; ack.targetSystem = 255;
+  ack.targetComponent = 190;
+  const imu = new common.HighresImu();
+  imu.timeUsec = 123456789012345n; imu.xacc = 0.1; imu.yacc = -0.2; imu.zacc = -9.81; imu.xgyro = 0.01;
+  imu.ygyro = -0.02; imu.zgyro = 0.03; imu.xmag = 0.2; imu.ymag = 0.1; imu.zmag = -0.4; imu.absPressure = 1013.25;
+  imu.diffPressure = 0.5; imu.pressureAlt = 120.5; imu.temperature = 31.5; imu.fieldsUpdated = 0x1FFF; imu.id = 2;
+  return [[aq, 1, 1, 11], [cl, 255, 190, 12], [ack, 1, 1, 13], [imu, 1, 1, 14]];
+}
+
+if (process.argv[3] === 'messages') {
+  for (const [msg, sysid, compid, seq] of moreMessages()) {
+    console.log(new MavLinkProtocolV2(sysid, compid).serialize(msg, seq).toString('hex'));
+  }
+} else if (process.argv[3] === 'encode') {
   for (const [msg, sysid, compid, seq] of messages()) {
     console.log(new MavLinkProtocolV2(sysid, compid).serialize(msg, seq).toString('hex'));
   }

@@ -1,0 +1,130 @@
+// The MAVLink 2 messages the flight program exchanges with PX4, as plain
+// structs with their wire layout (fields sorted by size, extensions last:
+// message_definitions v1.0; offsets in the comments). Pack writes a full
+// payload (extensions included, zero where unset: the framing truncates the
+// zeros); Unpack reads a received frame's zero-filled payload. Units and
+// frames are MAVLink's (NED/FRD, normalized thrust): the PX4 client converts
+// them to ours, once.
+#pragma once
+
+#include <array>
+#include <bit>
+#include <cstdint>
+#include <cstring>
+
+#include "fpr/comms/mavlink_frame.h"
+
+namespace fpr::comms {
+
+static_assert(std::endian::native == std::endian::little, "MAVLink payloads are little-endian; so must the host be");
+
+namespace wire {
+template <typename T>
+void Put(std::uint8_t* payload, std::size_t offset, T v) {
+  std::memcpy(payload + offset, &v, sizeof v);
+}
+template <typename T>
+T Get(const std::uint8_t* payload, std::size_t offset) {
+  T v;
+  std::memcpy(&v, payload + offset, sizeof v);
+  return v;
+}
+}  // namespace wire
+
+struct Heartbeat {  // #0
+  static constexpr std::uint32_t kId = 0;
+  static constexpr std::size_t kLength = 9;
+  std::uint32_t custom_mode = 0;     // @0; PX4: main mode in bits 16-23, sub mode in 24-31
+  std::uint8_t type = 0;             // @4 MAV_TYPE
+  std::uint8_t autopilot = 0;        // @5 MAV_AUTOPILOT
+  std::uint8_t base_mode = 0;        // @6 MAV_MODE_FLAG (0x80: armed)
+  std::uint8_t system_status = 0;    // @7 MAV_STATE
+  std::uint8_t mavlink_version = 3;  // @8
+  void Pack(std::uint8_t* p) const;
+  static Heartbeat Unpack(const MavlinkFrame& f);
+};
+
+struct AttitudeQuaternion {  // #31
+  static constexpr std::uint32_t kId = 31;
+  static constexpr std::size_t kLength = 48;
+  std::uint32_t time_boot_ms = 0;                     // @0
+  std::array<float, 4> q{1, 0, 0, 0};                 // @4 w, x, y, z: FRD body in NED
+  float rollspeed = 0, pitchspeed = 0, yawspeed = 0;  // @20 rad/s, FRD
+  std::array<float, 4> repr_offset_q{0, 0, 0, 0};     // @32 (extension)
+  void Pack(std::uint8_t* p) const;
+  static AttitudeQuaternion Unpack(const MavlinkFrame& f);
+};
+
+struct CommandLong {  // #76
+  static constexpr std::uint32_t kId = 76;
+  static constexpr std::size_t kLength = 33;
+  std::array<float, 7> param{};       // @0
+  std::uint16_t command = 0;          // @28 MAV_CMD
+  std::uint8_t target_system = 0;     // @30
+  std::uint8_t target_component = 0;  // @31
+  std::uint8_t confirmation = 0;      // @32
+  void Pack(std::uint8_t* p) const;
+  static CommandLong Unpack(const MavlinkFrame& f);
+};
+
+struct CommandAck {  // #77
+  static constexpr std::uint32_t kId = 77;
+  static constexpr std::size_t kLength = 10;
+  std::uint16_t command = 0;          // @0
+  std::uint8_t result = 0;            // @2 MAV_RESULT
+  std::uint8_t progress = 0;          // @3 (extensions from here)
+  std::int32_t result_param2 = 0;     // @4
+  std::uint8_t target_system = 0;     // @8
+  std::uint8_t target_component = 0;  // @9
+  void Pack(std::uint8_t* p) const;
+  static CommandAck Unpack(const MavlinkFrame& f);
+};
+
+struct SetAttitudeTarget {  // #82
+  static constexpr std::uint32_t kId = 82;
+  static constexpr std::size_t kLength = 51;
+  std::uint32_t time_boot_ms = 0;                                    // @0
+  std::array<float, 4> q{1, 0, 0, 0};                                // @4 w, x, y, z: FRD body in NED
+  float body_roll_rate = 0, body_pitch_rate = 0, body_yaw_rate = 0;  // @20
+  float thrust = 0;                                                  // @32 normalized [0, 1]
+  std::uint8_t target_system = 0;                                    // @36
+  std::uint8_t target_component = 0;                                 // @37
+  std::uint8_t type_mask = 0;                                        // @38 (7: ignore the body rates)
+  std::array<float, 3> thrust_body{};                                // @39 (extension)
+  void Pack(std::uint8_t* p) const;
+  static SetAttitudeTarget Unpack(const MavlinkFrame& f);
+};
+
+struct HighresImu {  // #105
+  static constexpr std::uint32_t kId = 105;
+  static constexpr std::size_t kLength = 63;
+  std::uint64_t time_usec = 0;                                                   // @0
+  std::array<float, 3> acc{}, gyro{}, mag{};                                     // @8, @20, @32 (FRD)
+  float abs_pressure = 0, diff_pressure = 0, pressure_alt = 0, temperature = 0;  // @44..@56
+  std::uint16_t fields_updated = 0;                                              // @60
+  std::uint8_t id = 0;                                                           // @62 (extension)
+  void Pack(std::uint8_t* p) const;
+  static HighresImu Unpack(const MavlinkFrame& f);
+};
+
+struct Timesync {  // #111
+  static constexpr std::uint32_t kId = 111;
+  static constexpr std::size_t kLength = 18;
+  std::int64_t tc1 = 0;               // @0 ns; 0 in a request
+  std::int64_t ts1 = 0;               // @8 ns
+  std::uint8_t target_system = 0;     // @16 (extension)
+  std::uint8_t target_component = 0;  // @17
+  void Pack(std::uint8_t* p) const;
+  static Timesync Unpack(const MavlinkFrame& f);
+};
+
+// A message's frame: `header` gives seq, sysid and compid (and flags).
+template <typename Message>
+std::size_t EncodeMessage(const Message& m, MavlinkFrame header, std::span<std::uint8_t, kMavlinkMaxFrame> out) {
+  std::array<std::uint8_t, Message::kLength> payload{};
+  m.Pack(payload.data());
+  header.msgid = Message::kId;
+  return EncodeFrame(header, payload, out);
+}
+
+}  // namespace fpr::comms
