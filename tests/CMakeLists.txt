@@ -102,6 +102,9 @@ target_compile_definitions(comms_mavlink_frame_test PRIVATE FPR_NODE_EXECUTABLE=
 fpr_add_test(comms_mavlink_messages_test SOURCES comms/mavlink_messages_test.cc DEPS fpr::comms fpr::io)
 target_compile_definitions(comms_mavlink_messages_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
   FPR_NPM_MODULES="${PROJECT_SOURCE_DIR}/deps/npm/node_modules")
+fpr_add_test(comms_mavlink_signing_test SOURCES comms/mavlink_signing_test.cc DEPS fpr::comms fpr::io)
+target_compile_definitions(comms_mavlink_signing_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
+  FPR_NPM_MODULES="${PROJECT_SOURCE_DIR}/deps/npm/node_modules")
 
 # ---- onboard
 fpr_add_test(onboard_relative_pose_estimator_test SOURCES onboard/relative_pose_estimator_test.cc

@@ -39,7 +39,22 @@ function moreMessages() {
   return [[aq, 1, 1, 11], [cl, 255, 190, 12], [ack, 1, 1, 13], [imu, 1, 1, 14]];
 }
 
-if (process.argv[3] === 'messages') {
+if (process.argv[3] === 'signed') {
+  // node-mavlink signing a HEARTBEAT with the key SHA-256("fpr test key"), link 3, at UNIX_MS.
+  const { MavLinkPacketSignature } = nm;
+  const key = MavLinkPacketSignature.key('fpr test key');
+  const [msg, sysid, compid, seq] = messages()[0];
+  const protocol = new MavLinkProtocolV2(sysid, compid, MavLinkProtocolV2.IFLAG_SIGNED);
+  console.log(key.toString('hex'));
+  console.log(protocol.sign(protocol.serialize(msg, seq), 3, key, Number(process.argv[4])).toString('hex'));
+} else if (process.argv[3] === 'verify') {
+  // Whether node-mavlink finds each frame's signature right for the key.
+  const { MavLinkPacketSignature } = nm;
+  const key = MavLinkPacketSignature.key('fpr test key');
+  for (const hex of process.argv.slice(4)) {
+    console.log(new MavLinkPacketSignature(Buffer.from(hex, 'hex')).matches(key) ? 'match' : 'mismatch');
+  }
+} else if (process.argv[3] === 'messages') {
   for (const [msg, sysid, compid, seq] of moreMessages()) {
     console.log(new MavLinkProtocolV2(sysid, compid).serialize(msg, seq).toString('hex'));
   }
