@@ -14,7 +14,7 @@ target_link_libraries(fpr-bench-vision PRIVATE fpr::vision fpr::synth opencv_aru
 target_include_directories(fpr-bench-vision SYSTEM PRIVATE ${VISP_INCLUDE_DIRS})
 target_compile_definitions(fpr-bench-vision PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   FPR_ARUCO_MIP_36H12_YAML="${FPR_ARUCO_MIP_36H12_YAML}")
-# ViSP 3.5's headers are not valid C++20 (vision/src/visp_camera_xml.h).
+# ViSP 3.5's headers are not valid C++20 (io/src/visp_camera_xml.h).
 set_source_files_properties(visp_baseline.cc PROPERTIES COMPILE_OPTIONS "-std=c++17")
 fpr_set_warnings(fpr-bench-vision)
 
@@ -31,3 +31,7 @@ add_executable(fpr-bench-sim sim_bench.cc)
 target_link_libraries(fpr-bench-sim PRIVATE fpr::sim benchmark::benchmark)
 target_compile_definitions(fpr-bench-sim PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fpr_set_warnings(fpr-bench-sim)
+
+add_executable(fpr-bench-comms comms_bench.cc)
+target_link_libraries(fpr-bench-comms PRIVATE fpr::comms benchmark::benchmark)
+fpr_set_warnings(fpr-bench-comms)

@@ -3,6 +3,7 @@
 #include <openssl/evp.h>
 
 #include <algorithm>
+#include <memory>
 #include <stdexcept>
 
 namespace fpr::comms {
@@ -16,8 +17,11 @@ std::array<std::uint8_t, 6> Signature(const SigningKey& key, std::span<const std
                                       std::uint64_t timestamp) {
   std::array<std::uint8_t, 7> tail{link_id};
   for (int k = 0; k < 6; ++k) tail[static_cast<std::size_t>(1 + k)] = static_cast<std::uint8_t>(timestamp >> (8 * k));
-  // One-shot EVP digest: libcrypto's SHA-256, no allocation of ours.
-  EVP_MD_CTX* ctx = EVP_MD_CTX_new();
+  // libcrypto's SHA-256 through one digest context per thread, made once and
+  // re-initialized per frame (not allocated per frame).
+  static thread_local const std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> context(EVP_MD_CTX_new(),
+                                                                                            EVP_MD_CTX_free);
+  EVP_MD_CTX* ctx = context.get();
   if (ctx == nullptr) throw std::runtime_error("MAVLink signing: OpenSSL cannot make a digest context");
   std::array<unsigned char, EVP_MAX_MD_SIZE> digest{};
   unsigned int n = 0;
@@ -25,7 +29,6 @@ std::array<std::uint8_t, 6> Signature(const SigningKey& key, std::span<const std
       EVP_DigestInit_ex(ctx, EVP_sha256(), nullptr) == 1 && EVP_DigestUpdate(ctx, key.data(), key.size()) == 1 &&
       EVP_DigestUpdate(ctx, wire.data(), wire.size()) == 1 && EVP_DigestUpdate(ctx, tail.data(), tail.size()) == 1 &&
       EVP_DigestFinal_ex(ctx, digest.data(), &n) == 1;
-  EVP_MD_CTX_free(ctx);
   if (!ok || n < 6) throw std::runtime_error("MAVLink signing: SHA-256 failed");
   std::array<std::uint8_t, 6> s{};
   std::copy_n(digest.begin(), 6, s.begin());
