@@ -142,13 +142,30 @@ TEST(NothingLost, AReplayIntoAFolderHoldingOneIsRefusedAndTheFirstKept) {
 
 // ------------------------------------------------- nothing silently wrong
 
-// Rewrites imu.csv keeping its header and the rows `keep` says.
-void EditImu(const std::string& seq, const std::function<std::string(int, const std::string&)>& edit) {
-  std::ifstream in(seq + "/imu.csv");
-  std::string line, out;
-  for (int k = 0; std::getline(in, line); ++k) out += k == 0 ? line + "\n" : edit(k, line);
+// Rewrites a CSV keeping its header; `edit` maps the data rows.
+void EditRows(const std::string& path, const std::function<std::vector<std::string>(std::vector<std::string>)>& edit) {
+  std::ifstream in(path);
+  std::string header, line;
+  std::getline(in, header);
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) rows.push_back(line);
   in.close();
-  std::ofstream(seq + "/imu.csv", std::ios::trunc) << out;
+  std::ofstream out(path, std::ios::trunc);
+  out << header << "\n";
+  for (const std::string& r : edit(rows)) out << r << "\n";
+}
+
+// imu.csv through EditRows, row by row: `edit(k, line)` (k from 1) returns
+// the new line ending in a newline, or nothing to drop it.
+void EditImu(const std::string& seq, const std::function<std::string(int, const std::string&)>& edit) {
+  EditRows(seq + "/imu.csv", [&](std::vector<std::string> rows) {
+    std::vector<std::string> out;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const std::string r = edit(static_cast<int>(k) + 1, rows[k]);
+      if (!r.empty()) out.push_back(r.substr(0, r.size() - 1));
+    }
+    return out;
+  });
 }
 
 TEST(NothingSilentlyWrong, ReplayRefusesAnImuItCannotUse) {
@@ -330,19 +347,6 @@ TEST(NothingLost, OneBadRunInAFolderOfRunsIsListedAndTheOthersReported) {
 }
 
 // ------------------------------------------- no nonsense result called good
-
-// Rewrites a CSV keeping its header; `edit` maps the data rows.
-void EditRows(const std::string& path, const std::function<std::vector<std::string>(std::vector<std::string>)>& edit) {
-  std::ifstream in(path);
-  std::string header, line;
-  std::getline(in, header);
-  std::vector<std::string> rows;
-  while (std::getline(in, line)) rows.push_back(line);
-  in.close();
-  std::ofstream out(path, std::ios::trunc);
-  out << header << "\n";
-  for (const std::string& r : edit(rows)) out << r << "\n";
-}
 
 TEST(NoNonsenseResult, HandEyeRefusesANanAZeroCovarianceOrResidualsItsNoiseCannotExplain) {
   const std::string base = fpr::test::FreshPath("hostile_handeye");
