@@ -92,7 +92,8 @@ TEST(NothingLost, AnInterruptedRunLeavesNothingThatLooksComplete) {
   fpr::io::ChildProcess sim = fpr::io::ChildProcess::Start(
       {Bin("fpr-sim"), "--scenario", "experiment1", "--quiet", "--out", run}, {base + "/out", base + "/err"});
   // Interrupted while it writes its logs.
-  for (int k = 0; k < 600 && !fs::exists(run + "/log.csv.partial"); ++k) ::usleep(10000);
+  for (int k = 0; k < 6000 && !fs::exists(run + "/log.csv.partial"); ++k)
+    ::usleep(10000);  // up to 60 s on a slow machine
   ::usleep(500000);
   sim.Signal(SIGINT);
   const std::optional<fpr::io::ExitStatus> s = sim.Wait(30.0);
