@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "fpr/io/process.h"
+#include "mavlink_peer.h"
 
 namespace fpr::comms {
 namespace {
@@ -148,40 +148,13 @@ TEST(MavlinkFrame, ASignedFrameCarriesItsSignatureBlockAndOtherFlagsAreRefused) 
 namespace fpr::comms {
 namespace {
 
-std::vector<std::uint8_t> FromHex(const std::string& hex) {
-  std::vector<std::uint8_t> out;
-  for (std::size_t k = 0; k + 1 < hex.size(); k += 2) {
-    out.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(k, 2), nullptr, 16)));
-  }
-  return out;
-}
-
-std::string ToHex(std::span<const std::uint8_t> bytes) {
-  static const char* digits = "0123456789abcdef";
-  std::string s;
-  for (std::uint8_t b : bytes) {
-    s += digits[b >> 4];
-    s += digits[b & 15];
-  }
-  return s;
-}
+using test::FromHex;
+using test::Peer;
+using test::ToHex;
 
 template <typename T>
 void Put(std::vector<std::uint8_t>& p, std::size_t offset, T v) {
   std::memcpy(p.data() + offset, &v, sizeof v);  // little-endian, as the wire (x86, ARM)
-}
-
-// node-mavlink, run with `args`; its stdout lines.
-std::vector<std::string> Peer(std::vector<std::string> args) {
-  args.insert(args.begin(),
-              {FPR_NODE_EXECUTABLE, std::string(FPR_SOURCE_DIR) + "/tests/comms/mavlink_peer.js", FPR_NPM_MODULES});
-  const std::string out = testing::TempDir() + "mavlink_peer_" + std::to_string(::getpid()) + ".out";
-  const io::ExitStatus s = io::RunProcess(args, {out, out}, 60.0);
-  std::ifstream in(out);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
-  EXPECT_TRUE(s.Ok()) << s.Describe() << ": " << (lines.empty() ? "" : lines.back());
-  return lines;
 }
 
 // The messages mavlink_peer.js sends, built here from the same field values.

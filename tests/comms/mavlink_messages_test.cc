@@ -10,34 +10,12 @@
 #include <string>
 #include <vector>
 
-#include "fpr/io/process.h"
+#include "mavlink_peer.h"
 
 namespace fpr::comms {
 namespace {
 
-std::vector<std::string> PeerMessages() {
-  const std::string out = testing::TempDir() + "mavlink_messages_" + std::to_string(::getpid()) + ".out";
-  const io::ExitStatus s = io::RunProcess(
-      {FPR_NODE_EXECUTABLE, std::string(FPR_SOURCE_DIR) + "/tests/comms/mavlink_peer.js", FPR_NPM_MODULES, "messages"},
-      {out, out}, 60.0);
-  std::ifstream in(out);
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
-  EXPECT_TRUE(s.Ok()) << s.Describe() << ": " << (lines.empty() ? "" : lines.back());
-  return lines;
-}
-
-MavlinkFrame ParseHex(const std::string& hex) {
-  std::vector<std::uint8_t> bytes;
-  for (std::size_t k = 0; k + 1 < hex.size(); k += 2) {
-    bytes.push_back(static_cast<std::uint8_t>(std::stoi(hex.substr(k, 2), nullptr, 16)));
-  }
-  std::vector<MavlinkFrame> frames;
-  MavlinkParser parser([&](const MavlinkFrame& f) { frames.push_back(f); });
-  parser.Feed(bytes);
-  EXPECT_EQ(frames.size(), 1u) << hex;
-  return frames.empty() ? MavlinkFrame{} : frames[0];
-}
+MavlinkFrame ParseHex(const std::string& hex) { return test::ParseOne(test::FromHex(hex)); }
 
 template <typename Message>
 std::string Hex(const Message& m, std::uint8_t sysid, std::uint8_t compid, std::uint8_t seq) {
@@ -45,17 +23,11 @@ std::string Hex(const Message& m, std::uint8_t sysid, std::uint8_t compid, std::
   h.sysid = sysid, h.compid = compid, h.seq = seq;
   std::array<std::uint8_t, kMavlinkMaxFrame> out{};
   const std::size_t n = EncodeMessage(m, h, out);
-  static const char* digits = "0123456789abcdef";
-  std::string s;
-  for (std::size_t k = 0; k < n; ++k) {
-    s += digits[out[k] >> 4];
-    s += digits[out[k] & 15];
-  }
-  return s;
+  return test::ToHex(std::span<const std::uint8_t>(out.data(), n));
 }
 
 TEST(MavlinkMessages, LayoutsAgreeWithNodeMavlink) {
-  const std::vector<std::string> theirs = PeerMessages();
+  const std::vector<std::string> theirs = test::Peer({"messages"});
   ASSERT_EQ(theirs.size(), 4u);
 
   AttitudeQuaternion aq;
