@@ -1,0 +1,71 @@
+// The byte links to an autopilot, opened from a MAVSDK-style connection URL:
+//   udp://[HOST]:PORT        listen on PORT (HOST: the address to bind, all
+//                            when empty) and answer whoever sent last; this
+//                            is how a companion computer meets PX4 SITL
+//                            (udp://:14540) or a telemetry bridge;
+//   udpout://HOST:PORT       send to HOST:PORT from an ephemeral port, and
+//                            take what comes back;
+//   serial://DEVICE:BAUD     a UART (serial:///dev/ttyAMA0:921600 on a
+//                            Raspberry Pi), raw 8N1, no flow control.
+// Every link is non-blocking: Read returns what is waiting (nothing when
+// nothing is), and Write never waits: what the kernel cannot take now is
+// dropped and counted, since a setpoint that waits is worse than one lost
+// (the next one follows in 20 ms). The control loop polls fd() for input.
+//
+// This is operating-system I/O; the protocol state machines above it take
+// bytes and time as arguments.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+
+namespace fpr::comms {
+
+struct LinkCounters {
+  long bytes_in = 0;
+  long bytes_out = 0;
+  long writes = 0;
+  long writes_dropped = 0;  // the kernel's buffer was full, or no peer known yet
+  long read_errors = 0;     // e.g. ICMP port unreachable on UDP, a UART framing error
+};
+
+class Link {
+ public:
+  virtual ~Link() = default;
+  // Copies what is waiting into `buffer` (one datagram on UDP); 0 when nothing is.
+  virtual std::size_t Read(std::span<std::uint8_t> buffer) = 0;
+  // Sends `bytes` whole or not at all (counted as dropped). Returns whether sent.
+  virtual bool Write(std::span<const std::uint8_t> bytes) = 0;
+  // For poll(2): readable when Read would return bytes.
+  virtual int fd() const = 0;
+  // Whether Write has somewhere to send (a udp:// link learns its peer from
+  // the first datagram it receives).
+  virtual bool has_peer() const = 0;
+  // The URL it was opened from, and what it is connected to now.
+  virtual std::string Describe() const = 0;
+  const LinkCounters& counters() const { return counters_; }
+
+ protected:
+  LinkCounters counters_;
+};
+
+// What a URL says, checked.
+struct LinkUrl {
+  enum class Kind { kUdpServer, kUdpClient, kSerial } kind = Kind::kUdpServer;
+  std::string host;  // udp: the address to bind (empty: any); udpout: the peer
+  int port = 0;
+  std::string device;  // serial
+  int baud = 0;
+};
+// Throws ConfigError naming the URL and what is wrong with it.
+LinkUrl ParseLinkUrl(std::string_view url);
+
+// Opens the link. Throws ConfigError naming the URL (a port in use, a device
+// that does not open, a baud rate the line does not support).
+std::unique_ptr<Link> OpenLink(std::string_view url);
+
+}  // namespace fpr::comms

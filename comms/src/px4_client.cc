@@ -1,0 +1,335 @@
+#include "fpr/comms/px4_client.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace fpr::comms {
+
+const char* mav::ResultName(std::uint8_t result) {
+  switch (result) {
+    case kResultAccepted:
+      return "accepted";
+    case kResultTemporarilyRejected:
+      return "temporarily rejected";
+    case kResultDenied:
+      return "denied";
+    case kResultUnsupported:
+      return "unsupported";
+    case kResultFailed:
+      return "failed";
+    case kResultInProgress:
+      return "in progress";
+    default:
+      return "unknown result";
+  }
+}
+
+const char* ToString(CommandStatus::State s) {
+  switch (s) {
+    case CommandStatus::State::kNone:
+      return "none";
+    case CommandStatus::State::kPending:
+      return "pending";
+    case CommandStatus::State::kAccepted:
+      return "accepted";
+    case CommandStatus::State::kRejected:
+      return "rejected";
+    case CommandStatus::State::kTimedOut:
+      return "timed out";
+  }
+  return "?";
+}
+
+// Half a turn about x: NED <-> NWU and FRD <-> FLU are the same map.
+Eigen::Vector3d FluFromFrd(const Eigen::Vector3d& v) { return {v.x(), -v.y(), -v.z()}; }
+Eigen::Vector3d FrdFromFlu(const Eigen::Vector3d& v) { return {v.x(), -v.y(), -v.z()}; }
+// q_OB = q_F q_NED_FRD q_F^-1 with q_F = (0, 1, 0, 0): (w, x, -y, -z).
+Eigen::Quaterniond OurAttitudeFromPx4(const Eigen::Quaterniond& q) { return {q.w(), q.x(), -q.y(), -q.z()}; }
+Eigen::Quaterniond Px4AttitudeFromOurs(const Eigen::Quaterniond& q) { return {q.w(), q.x(), -q.y(), -q.z()}; }
+
+Px4Client::Px4Client(const Px4ClientConfig& config, Sink sink)
+    : config_(config), sink_(std::move(sink)), parser_([this](const MavlinkFrame& f) { OnFrame(f); }) {
+  if (config_.signing_key) verifier_.emplace(*config_.signing_key);
+}
+
+void Px4Client::Event(TimeNs t, const std::string& what) {
+  if (on_event_) on_event_(t, what);
+}
+
+template <typename Message>
+void Px4Client::Send(const Message& m, TimeNs now_ns) {
+  std::array<std::uint8_t, Message::kLength> payload{};
+  m.Pack(payload.data());
+  MavlinkFrame header;
+  header.seq = seq_++;
+  header.sysid = config_.own_sysid;
+  header.compid = config_.own_compid;
+  header.msgid = Message::kId;
+  std::size_t n;
+  if (config_.signing_key) {
+    // Strictly increasing, as the receiver's replay rule requires, also for
+    // several frames within one 10 us tick.
+    const std::uint64_t ts =
+        std::max(SigningTimestamp(now_ns + config_.unix_minus_monotonic_ns), last_signing_timestamp_ + 1);
+    last_signing_timestamp_ = ts;
+    n = EncodeSignedFrame(header, payload, *config_.signing_key, config_.signing_link_id, ts, out_);
+  } else {
+    n = EncodeFrame(header, payload, out_);
+  }
+  ++counters_.frames_out;
+  sink_(std::span<const std::uint8_t>(out_.data(), n));
+}
+
+void Px4Client::HandleBytes(std::span<const std::uint8_t> bytes, TimeNs now_ns) {
+  now_ns_ = now_ns;
+  parser_.Feed(bytes);
+}
+
+void Px4Client::OnFrame(const MavlinkFrame& f) {
+  if (verifier_) {
+    const SignatureCheck check = verifier_->Check(f, SigningTimestamp(now_ns_ + config_.unix_minus_monotonic_ns));
+    if (check != SignatureCheck::kAccepted) return;  // counted by the verifier
+  }
+  ++counters_.frames_in;
+  if (f.sysid != config_.autopilot_sysid || f.compid != config_.autopilot_compid) {
+    // Another component of our system (a camera, a gimbal) or another
+    // vehicle on a shared radio: not the autopilot we fly with.
+    ++counters_.wrong_system;
+    return;
+  }
+  switch (f.msgid) {
+    case Heartbeat::kId:
+      OnHeartbeat(f);
+      break;
+    case AttitudeQuaternion::kId: {
+      const AttitudeQuaternion a = AttitudeQuaternion::Unpack(f);
+      AttitudeSample s;
+      s.t_ns = StampOf(static_cast<TimeNs>(a.time_boot_ms) * 1'000'000, &s.time_mapped);
+      s.q_OB = OurAttitudeFromPx4(Eigen::Quaterniond(a.q[0], a.q[1], a.q[2], a.q[3]).normalized());
+      s.w_B = FluFromFrd(Eigen::Vector3d(a.rollspeed, a.pitchspeed, a.yawspeed));
+      if (!s.q_OB.coeffs().allFinite() || !s.w_B.allFinite()) {
+        ++counters_.unused_messages;
+        return;
+      }
+      ++counters_.attitude_in;
+      attitude_ = s;
+      if (on_attitude_) on_attitude_(s);
+      break;
+    }
+    case HighresImu::kId: {
+      const HighresImu m = HighresImu::Unpack(f);
+      ImuSample s;
+      s.t_ns = StampOf(static_cast<TimeNs>(m.time_usec) * 1000, &s.time_mapped);
+      s.w_B = FluFromFrd(Eigen::Vector3d(m.gyro[0], m.gyro[1], m.gyro[2]));
+      s.a_B = FluFromFrd(Eigen::Vector3d(m.acc[0], m.acc[1], m.acc[2]));
+      if (!s.w_B.allFinite() || !s.a_B.allFinite()) {
+        ++counters_.unused_messages;
+        return;
+      }
+      ++counters_.imu_in;
+      imu_ = s;
+      if (on_imu_) on_imu_(s);
+      break;
+    }
+    case Timesync::kId:
+      OnTimesync(f);
+      break;
+    case CommandAck::kId:
+      OnAck(f);
+      break;
+    default:
+      ++counters_.unused_messages;
+  }
+}
+
+TimeNs Px4Client::StampOf(TimeNs remote_ns, bool* mapped) const {
+  *mapped = clock_.converged();
+  return *mapped ? clock_.ToLocal(remote_ns) : now_ns_;
+}
+
+void Px4Client::OnHeartbeat(const MavlinkFrame& f) {
+  const Heartbeat h = Heartbeat::Unpack(f);
+  if (h.type == mav::kTypeGcs) {
+    ++counters_.wrong_system;
+    return;
+  }
+  ++counters_.heartbeats_in;
+  const bool was_connected = status_.connected;
+  const bool was_armed = status_.armed;
+  const std::uint8_t was_mode = status_.main_mode();
+  status_.heard = true;
+  status_.connected = true;
+  status_.last_heartbeat_ns = now_ns_;
+  status_.armed = (h.base_mode & mav::kModeFlagArmed) != 0;
+  status_.custom_mode = h.custom_mode;
+  status_.system_status = h.system_status;
+  if (!was_connected) Event(now_ns_, "autopilot heard (sysid " + std::to_string(f.sysid) + ")");
+  if (was_armed != status_.armed) Event(now_ns_, status_.armed ? "autopilot armed" : "autopilot disarmed");
+  if (!was_connected || was_mode != status_.main_mode()) {
+    Event(now_ns_,
+          "autopilot main mode " + std::to_string(status_.main_mode()) + (status_.offboard() ? " (offboard)" : ""));
+  }
+  if (!intervals_requested_) RequestIntervals(now_ns_);
+}
+
+void Px4Client::OnTimesync(const MavlinkFrame& f) {
+  const Timesync t = Timesync::Unpack(f);
+  ++counters_.timesync_in;
+  if (t.tc1 == 0) {
+    // PX4's own request: answer with our clock, its stamp echoed.
+    Timesync reply;
+    reply.tc1 = now_ns_;
+    reply.ts1 = t.ts1;
+    reply.target_system = f.sysid;
+    reply.target_component = f.compid;
+    Send(reply, now_ns_);
+    return;
+  }
+  // An answer to one of ours (ts1 is the stamp we sent; an answer to
+  // someone else's request on a shared link would not be in our past).
+  if (t.ts1 > now_ns_ || t.ts1 < now_ns_ - kNsPerSecond) return;
+  clock_.AddRoundTrip(t.ts1, t.tc1, now_ns_);
+}
+
+void Px4Client::OnAck(const MavlinkFrame& f) {
+  const CommandAck a = CommandAck::Unpack(f);
+  for (Pending& p : pending_) {
+    if (!p.active || p.command.command != a.command) continue;
+    if (a.result == mav::kResultInProgress) {
+      p.sent_ns = now_ns_;  // it works on it: wait again before resending
+      return;
+    }
+    p.active = false;
+    p.status->result = a.result;
+    p.status->state =
+        a.result == mav::kResultAccepted ? CommandStatus::State::kAccepted : CommandStatus::State::kRejected;
+    Event(now_ns_, "command " + std::to_string(a.command) + " " + mav::ResultName(a.result));
+    return;
+  }
+}
+
+void Px4Client::SendCommand(TimeNs now_ns, const CommandLong& c, CommandStatus* status) {
+  Pending* slot = nullptr;
+  for (Pending& p : pending_) {
+    if (p.active && p.command.command == c.command) slot = &p;  // a newer one replaces it
+  }
+  for (Pending& p : pending_) {
+    if (slot == nullptr && !p.active) slot = &p;
+  }
+  if (slot == nullptr) slot = &pending_[0];  // never with four kinds of command
+  *slot = {c, status, now_ns, true};
+  slot->command.target_system = config_.autopilot_sysid;
+  slot->command.target_component = config_.autopilot_compid;
+  slot->command.confirmation = 0;
+  *status = {CommandStatus::State::kPending, 0, 1};
+  Send(slot->command, now_ns);
+}
+
+void Px4Client::RequestIntervals(TimeNs now_ns) {
+  intervals_requested_ = true;
+  CommandLong c;
+  c.command = mav::kCmdSetMessageInterval;
+  c.param[0] = static_cast<float>(AttitudeQuaternion::kId);
+  c.param[1] = static_cast<float>(std::round(1e6 / config_.attitude_rate_hz));
+  SendCommand(now_ns, c, &interval_attitude_);
+  // The ACK names only the command: the second request waits for the first's.
+}
+
+void Px4Client::Tick(TimeNs now_ns) {
+  now_ns_ = now_ns;
+  if (!heartbeat_sent_ || now_ns - last_heartbeat_sent_ns_ >= config_.heartbeat_period_ns) {
+    Heartbeat h;
+    h.type = mav::kTypeOnboardController;
+    h.autopilot = mav::kAutopilotInvalid;
+    h.system_status = mav::kStateActive;
+    Send(h, now_ns);
+    heartbeat_sent_ = true;
+    last_heartbeat_sent_ns_ = now_ns;
+  }
+  if (status_.connected && now_ns - status_.last_heartbeat_ns > config_.heartbeat_timeout_ns) {
+    status_.connected = false;
+    ++counters_.link_losses;
+    Event(now_ns, "autopilot lost: no heartbeat for " +
+                      std::to_string((now_ns - status_.last_heartbeat_ns) / 1'000'000) + " ms");
+  }
+  const TimeNs sync_period = clock_.converged() ? config_.timesync_period_ns : config_.timesync_fast_period_ns;
+  if (status_.heard && (!timesync_sent_ || now_ns - last_timesync_sent_ns_ >= sync_period)) {
+    Timesync t;
+    t.tc1 = 0;
+    t.ts1 = now_ns;
+    t.target_system = config_.autopilot_sysid;
+    t.target_component = config_.autopilot_compid;
+    Send(t, now_ns);
+    timesync_sent_ = true;
+    last_timesync_sent_ns_ = now_ns;
+  }
+  // The IMU's interval goes once the attitude's is answered (the ACK names
+  // only the command id, so two of one kind in flight would be ambiguous).
+  if (interval_attitude_.state != CommandStatus::State::kPending &&
+      interval_attitude_.state != CommandStatus::State::kNone && interval_imu_.state == CommandStatus::State::kNone) {
+    CommandLong c;
+    c.command = mav::kCmdSetMessageInterval;
+    c.param[0] = static_cast<float>(HighresImu::kId);
+    c.param[1] = static_cast<float>(std::round(1e6 / config_.imu_rate_hz));
+    SendCommand(now_ns, c, &interval_imu_);
+  }
+  for (Pending& p : pending_) {
+    if (!p.active || now_ns - p.sent_ns < config_.command_timeout_ns) continue;
+    if (p.status->tries > config_.command_retries) {
+      p.active = false;
+      p.status->state = CommandStatus::State::kTimedOut;
+      Event(now_ns, "command " + std::to_string(p.command.command) + " timed out after " +
+                        std::to_string(p.status->tries) + " tries");
+      continue;
+    }
+    ++p.status->tries;
+    ++p.command.confirmation;  // the command protocol: a resend says so
+    p.sent_ns = now_ns;
+    Send(p.command, now_ns);
+  }
+}
+
+void Px4Client::SendSetpoint(TimeNs now_ns, const Eigen::Quaterniond& q_OB, double thrust) {
+  const Eigen::Quaterniond q = Px4AttitudeFromOurs(q_OB.normalized());
+  SetAttitudeTarget s;
+  s.time_boot_ms = static_cast<std::uint32_t>(now_ns / 1'000'000);
+  s.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+  s.thrust = static_cast<float>(std::isfinite(thrust) ? std::clamp(thrust, 0.0, 1.0) : 0.0);
+  s.target_system = config_.autopilot_sysid;
+  s.target_component = config_.autopilot_compid;
+  s.type_mask = mav::kAttitudeTypeMaskIgnoreRates;
+  ++counters_.setpoints;
+  Send(s, now_ns);
+}
+
+void Px4Client::RequestArm(TimeNs now_ns) {
+  CommandLong c;
+  c.command = mav::kCmdArmDisarm;
+  c.param[0] = 1;
+  SendCommand(now_ns, c, &arm_);
+}
+
+void Px4Client::RequestDisarm(TimeNs now_ns) {
+  CommandLong c;
+  c.command = mav::kCmdArmDisarm;
+  c.param[0] = 0;
+  SendCommand(now_ns, c, &arm_);
+}
+
+void Px4Client::RequestKill(TimeNs now_ns) {
+  CommandLong c;
+  c.command = mav::kCmdArmDisarm;
+  c.param[0] = 0;
+  c.param[1] = mav::kForceDisarmMagic;  // disarm even in flight
+  SendCommand(now_ns, c, &arm_);
+}
+
+void Px4Client::RequestOffboard(TimeNs now_ns) {
+  CommandLong c;
+  c.command = mav::kCmdDoSetMode;
+  c.param[0] = mav::kModeFlagCustom;
+  c.param[1] = mav::kPx4MainModeOffboard;
+  SendCommand(now_ns, c, &mode_);
+}
+
+}  // namespace fpr::comms
