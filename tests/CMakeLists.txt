@@ -108,6 +108,10 @@ target_compile_definitions(comms_mavlink_signing_test PRIVATE FPR_NODE_EXECUTABL
 fpr_add_test(comms_link_test SOURCES comms/link_test.cc DEPS fpr::comms)
 fpr_add_test(comms_clock_mapping_test SOURCES comms/clock_mapping_test.cc DEPS fpr::comms)
 fpr_add_test(comms_px4_client_test SOURCES comms/px4_client_test.cc DEPS fpr::comms)
+fpr_add_test(comms_px4_offboard_test SOURCES comms/px4_offboard_test.cc DEPS fpr::comms fpr::io
+  nlohmann_json::nlohmann_json)
+target_compile_definitions(comms_px4_offboard_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
+  FPR_NPM_MODULES="${PROJECT_SOURCE_DIR}/deps/npm/node_modules")
 
 # ---- onboard
 fpr_add_test(onboard_relative_pose_estimator_test SOURCES onboard/relative_pose_estimator_test.cc

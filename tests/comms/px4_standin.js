@@ -1,0 +1,208 @@
+// A PX4 stand-in on node-mavlink, for the offboard client's tests (and later
+// SITL): what fpr-drone expects of PX4 on a MAVLink 2 UDP link, written from
+// PX4's documented rules (PROTOCOLS.md), not from our codec.
+//   node px4_standin.js NODE_MODULES PORT [options]
+// It sends to 127.0.0.1:PORT (as PX4 SITL sends to 14540 + i) and answers
+// whoever speaks to it. Options:
+//   --sysid N          its MAV_SYS_ID (1)
+//   --loss-timeout S   COM_OF_LOSS_T: leaves OFFBOARD when the last setpoint is older (1.0)
+//   --drift-ppm P      its boot clock runs fast by P ppm (0)
+//   --key PASSPHRASE   signs all it sends with SHA-256(PASSPHRASE) and drops every frame
+//                      received without a right, fresh signature
+//   --duration S       exits after S seconds (60)
+// On SIGTERM (or at the end) it prints one JSON line of what it saw.
+const path = require('path');
+const dgram = require('dgram');
+const { PassThrough } = require('stream');
+const nm = require(path.resolve(process.argv[2], 'node-mavlink'));
+const { MavLinkProtocolV2, MavLinkPacketSplitter, MavLinkPacketParser, MavLinkPacketSignature, minimal, common } = nm;
+const REGISTRY = { ...minimal.REGISTRY, ...common.REGISTRY };
+
+const port = Number(process.argv[3]);
+const opt = { sysid: 1, lossTimeout: 1.0, driftPpm: 0, key: null, duration: 60 };
+for (let k = 4; k < process.argv.length; k += 2) {
+  const v = process.argv[k + 1];
+  switch (process.argv[k]) {
+    case '--sysid': opt.sysid = Number(v); break;
+    case '--loss-timeout': opt.lossTimeout = Number(v); break;
+    case '--drift-ppm': opt.driftPpm = Number(v); break;
+    case '--key': opt.key = MavLinkPacketSignature.key(v); break;
+    case '--duration': opt.duration = Number(v); break;
+    default: console.error('unknown option ' + process.argv[k]); process.exit(2);
+  }
+}
+
+const start = process.hrtime.bigint();
+// PX4's boot clock (hrt_absolute_time), in ns, drifting.
+function bootNs() {
+  const t = Number(process.hrtime.bigint() - start);
+  return BigInt(Math.round(t * (1 + opt.driftPpm * 1e-6)));
+}
+const nowS = () => Number(process.hrtime.bigint() - start) * 1e-9;
+
+const seen = {
+  frames: 0, rejected_signature: 0, replayed: 0, setpoints: 0, bad_type_mask: 0, wrong_target: 0,
+  heartbeats: 0, companion_type: null, commands: {}, acks: {}, last_q: null, last_thrust: null,
+  offboard_entered: 0, offboard_lost: 0, armed_ever: false, timesync_answered: 0, intervals: {},
+};
+const state = { armed: false, mode: 0, sub: 0, peer: null, intervals: {}, setpointTimes: [] };
+const MAIN_OFFBOARD = 6, MAIN_AUTO = 4, SUB_AUTO_LAND = 6, MAIN_POSCTL = 3;
+
+const socket = dgram.createSocket('udp4');
+const protocol = new MavLinkProtocolV2(opt.sysid, 1, opt.key ? MavLinkProtocolV2.IFLAG_SIGNED : 0);
+let seq = 0;
+let lastSignTicks = 0;
+function send(msg) {
+  let buffer = protocol.serialize(msg, seq++ & 255);
+  if (opt.key) {
+    // The signing clock in 10 us ticks, strictly increasing (node-mavlink's
+    // own sign() takes milliseconds, too coarse for several frames a ms).
+    const ticks = Math.max(lastSignTicks + 1, Math.floor((Date.now() - MavLinkProtocolV2.SIGNATURE_START_TIME) * 100));
+    lastSignTicks = ticks;
+    buffer = Buffer.concat([buffer, Buffer.alloc(MavLinkPacketSignature.SIGNATURE_LENGTH)]);
+    const s = new MavLinkPacketSignature(buffer);
+    s.linkId = 0;
+    s.timestamp = ticks;
+    s.signature = s.calculate(opt.key);
+  }
+  const to = state.peer || { port, address: '127.0.0.1' };
+  socket.send(buffer, to.port, to.address);
+}
+
+function ack(command, result) {
+  const a = new common.CommandAck();
+  a.command = command; a.result = result; a.progress = 0; a.resultParam2 = 0;
+  a.targetSystem = 0; a.targetComponent = 0;
+  seen.acks[command] = (seen.acks[command] || []).concat([result]);
+  send(a);
+}
+
+function heartbeat() {
+  const hb = new minimal.Heartbeat();
+  hb.type = 2; hb.autopilot = 12;
+  hb.baseMode = 0x01 | (state.armed ? 0x80 : 0);  // custom mode enabled, armed bit
+  hb.customMode = (state.mode << 16) | (state.sub << 24);
+  hb.systemStatus = state.armed ? 4 : 3; hb.mavlinkVersion = 3;
+  send(hb);
+}
+
+// A fixed attitude the test can check through our frames: heading 30 degrees
+// (east of north), pitch 5 degrees nose up; body rates p, q, r = 0.1, 0.2, 0.3.
+const yaw = 30 * Math.PI / 180, pitch = 5 * Math.PI / 180;
+const Q = [Math.cos(yaw / 2) * Math.cos(pitch / 2), -Math.sin(yaw / 2) * Math.sin(pitch / 2),
+  Math.cos(yaw / 2) * Math.sin(pitch / 2), Math.sin(yaw / 2) * Math.cos(pitch / 2)];  // qz(yaw) qy(pitch)
+function attitude() {
+  const a = new common.AttitudeQuaternion();
+  a.timeBootMs = Number(bootNs() / 1000000n);
+  [a.q1, a.q2, a.q3, a.q4] = Q;
+  a.rollspeed = 0.1; a.pitchspeed = 0.2; a.yawspeed = 0.3; a.reprOffsetQ = [0, 0, 0, 0];
+  send(a);
+}
+function imu() {
+  const m = new common.HighresImu();
+  m.timeUsec = bootNs() / 1000n;
+  m.xacc = 0; m.yacc = 0; m.zacc = -9.81; m.xgyro = 0.1; m.ygyro = 0.2; m.zgyro = 0.3;
+  m.xmag = 0; m.ymag = 0; m.zmag = 0; m.absPressure = 0; m.diffPressure = 0; m.pressureAlt = 0;
+  m.temperature = 0; m.fieldsUpdated = 0; m.id = 0;
+  send(m);
+}
+const streams = { 31: attitude, 105: imu };
+const timers = {};
+function setInterval_(id, us) {
+  if (timers[id]) clearInterval(timers[id]);
+  delete timers[id];
+  if (us > 0 && streams[id]) timers[id] = setInterval(streams[id], Math.max(1, Math.round(us / 1000)));
+}
+
+// PX4's offboard rule: a setpoint stream above 2 Hz over the last second.
+function streaming() {
+  const t = nowS();
+  state.setpointTimes = state.setpointTimes.filter((s) => t - s <= 1.0);
+  return state.setpointTimes.length >= 3 && t - state.setpointTimes[state.setpointTimes.length - 1] < opt.lossTimeout;
+}
+
+const lastStamp = {};
+function accepted(packet) {
+  if (!opt.key) return true;
+  if (!packet.signature || !packet.signature.matches(opt.key)) { seen.rejected_signature++; return false; }
+  const stream = `${packet.header.sysid}/${packet.header.compid}/${packet.signature.linkId}`;
+  const ts = packet.signature.timestamp;
+  const nowTicks = (Date.now() - MavLinkProtocolV2.SIGNATURE_START_TIME) * 100;
+  if ((lastStamp[stream] !== undefined && ts <= lastStamp[stream]) || ts < nowTicks - 6000000) {
+    seen.replayed++;
+    return false;
+  }
+  lastStamp[stream] = ts;
+  return true;
+}
+
+function onPacket(packet) {
+  if (!accepted(packet)) return;
+  seen.frames++;
+  const clazz = REGISTRY[packet.header.msgid];
+  if (!clazz) return;
+  const m = packet.protocol.data(packet.payload, clazz);
+  switch (packet.header.msgid) {
+    case 0:
+      seen.heartbeats++; seen.companion_type = m.type; break;
+    case 111:  // TIMESYNC: answer requests with the boot clock, ts1 echoed
+      if (m.tc1 === 0n) {
+        const r = new common.TimeSync();
+        r.tc1 = bootNs(); r.ts1 = m.ts1; r.targetSystem = packet.header.sysid; r.targetComponent = packet.header.compid;
+        seen.timesync_answered++;
+        send(r);
+      }
+      break;
+    case 82:  // SET_ATTITUDE_TARGET
+      if (m.targetSystem !== opt.sysid && m.targetSystem !== 0) { seen.wrong_target++; break; }
+      if (m.typeMask !== 7) seen.bad_type_mask++;
+      seen.setpoints++;
+      seen.last_q = m.q; seen.last_thrust = m.thrust;
+      state.setpointTimes.push(nowS());
+      break;
+    case 76: {  // COMMAND_LONG
+      if (m.targetSystem !== opt.sysid && m.targetSystem !== 0) { seen.wrong_target++; break; }
+      seen.commands[m.command] = (seen.commands[m.command] || 0) + 1;
+      if (m.command === 400) {
+        if (m._param1 === 1) { state.armed = true; seen.armed_ever = true; ack(400, 0); }
+        else if (state.mode === MAIN_OFFBOARD && m._param2 !== 21196) ack(400, 2);  // no disarm in flight
+        else { state.armed = false; ack(400, 0); }
+      } else if (m.command === 176) {
+        if (m._param2 === MAIN_OFFBOARD) {
+          if (streaming()) { state.mode = MAIN_OFFBOARD; state.sub = 0; seen.offboard_entered++; ack(176, 0); }
+          else ack(176, 1);  // temporarily rejected: no setpoint stream yet
+        } else { state.mode = m._param2; ack(176, 0); }
+      } else if (m.command === 511) {
+        seen.intervals[m._param1] = m._param2;
+        setInterval_(m._param1, m._param2);
+        ack(511, 0);
+      } else ack(m.command, 3);
+      heartbeat();  // PX4 publishes its new state right away
+      break;
+    }
+  }
+}
+
+const input = new PassThrough();
+input.pipe(new MavLinkPacketSplitter()).pipe(new MavLinkPacketParser()).on('data', onPacket);
+socket.on('message', (msg, rinfo) => { state.peer = { port: rinfo.port, address: rinfo.address }; input.write(msg); });
+socket.bind(0, '127.0.0.1', () => {
+  heartbeat();
+  setInterval(heartbeat, 1000);
+  // The offboard-loss failsafe (COM_OF_LOSS_T, then COM_OBL_RC_ACT: land).
+  setInterval(() => {
+    if (state.mode !== MAIN_OFFBOARD) return;
+    const last = state.setpointTimes[state.setpointTimes.length - 1];
+    if (last === undefined || nowS() - last > opt.lossTimeout) {
+      state.mode = MAIN_AUTO; state.sub = SUB_AUTO_LAND; seen.offboard_lost++;
+      heartbeat();
+    }
+  }, 10);
+});
+
+function finish() {
+  console.log(JSON.stringify(seen, (k, v) => (typeof v === 'bigint' ? v.toString() : v)));
+  process.exit(0);
+}
+process.on('SIGTERM', finish);
+setTimeout(finish, opt.duration * 1000);
