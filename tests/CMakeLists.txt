@@ -108,6 +108,14 @@ target_compile_definitions(comms_mavlink_signing_test PRIVATE FPR_NODE_EXECUTABL
 fpr_add_test(comms_link_test SOURCES comms/link_test.cc DEPS fpr::comms)
 fpr_add_test(comms_clock_mapping_test SOURCES comms/clock_mapping_test.cc DEPS fpr::comms)
 fpr_add_test(comms_px4_client_test SOURCES comms/px4_client_test.cc DEPS fpr::comms)
+# The DDS tests' other process (drone 1), and the tests that start it.
+add_executable(fpr_test_dds_peer comms/dds_peer.cc)
+target_link_libraries(fpr_test_dds_peer PRIVATE fpr::comms)
+fpr_set_warnings(fpr_test_dds_peer)
+find_package(CycloneDDS 0.10 REQUIRED)
+fpr_add_test(comms_dds_test SOURCES comms/dds_test.cc DEPS fpr::comms fpr::io CycloneDDS::ddsc)
+target_compile_definitions(comms_dds_test PRIVATE FPR_DDS_PEER="$<TARGET_FILE:fpr_test_dds_peer>")
+add_dependencies(comms_dds_test fpr_test_dds_peer)
 fpr_add_test(comms_px4_offboard_test SOURCES comms/px4_offboard_test.cc DEPS fpr::comms fpr::io
   nlohmann_json::nlohmann_json)
 target_compile_definitions(comms_px4_offboard_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"

@@ -1,0 +1,149 @@
+// The robot's network on Cyclone DDS (its C API; Debian's 0.10 has no C++
+// binding): zeta between the drones, the operator's reference and commands,
+// each drone's status and X_PB, with ROS 2's topic names and types
+// (DESIGN.md section 8, PROTOCOLS.md), so that ROS 2 tools on the same
+// domain read them:
+//   rt/fpr/drone<i>/zeta          fpr_msgs/InformationVector  best effort, keep last 1
+//   rt/fpr/operator/reference     fpr_msgs/OperatorReference  reliable, keep last 10
+//   rt/fpr/operator/command       fpr_msgs/OperatorCommand    reliable, keep last 10
+//   rt/fpr/drone<i>/status        fpr_msgs/DroneStatus        reliable, keep last 10
+//   rt/fpr/drone<i>/pose          geometry_msgs/PoseStamped   reliable, keep last 10 (X_PB, frame P)
+// A stale zeta is worse than none: best effort, and only the newest kept.
+// Stamps on the wire are the realtime clock (the drones' monotonic clocks
+// are unrelated; chrony or PTP keeps their realtime clocks together); each
+// end converts with its own unix_minus_monotonic_ns.
+//
+// The domain is the drone configuration's; CYCLONEDDS_URI (interfaces,
+// peers, security) applies as Cyclone reads it.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fpr/common/pose.h"
+#include "fpr/common/time.h"
+#include "fpr/control/messages.h"
+#include "fpr/control/transport.h"
+
+namespace fpr::comms {
+
+// One DDS participant: what every topic, reader and writer of a process
+// hangs off. Throws ConfigError naming the domain (and CYCLONEDDS_URI when
+// set) when Cyclone refuses it.
+class DdsParticipant {
+ public:
+  explicit DdsParticipant(int domain);
+  ~DdsParticipant();
+  DdsParticipant(const DdsParticipant&) = delete;
+  DdsParticipant& operator=(const DdsParticipant&) = delete;
+  std::int32_t handle() const { return handle_; }
+  int domain() const { return domain_; }
+
+ private:
+  std::int32_t handle_;
+  int domain_;
+};
+
+// The operator's actions, as the command topic carries them.
+enum class OperatorAction : std::uint8_t {
+  kArm = 1,          // arm and take off to the hover reference (all n drones ready)
+  kLand = 2,         // descend and disarm
+  kKill = 3,         // motors off now, wherever the robot is
+  kHold = 4,         // keep the current configuration
+  kAllowRejoin = 5,  // let a restarted drone join a robot in flight
+};
+const char* ToString(OperatorAction a);
+
+struct OperatorActionMessage {
+  TimeNs t_ns = 0;  // local monotonic
+  std::uint32_t seq = 0;
+  int drone = -1;  // -1: every drone
+  OperatorAction action = OperatorAction::kHold;
+};
+
+// What a drone says of itself (the operator's live table).
+struct DroneStatusMessage {
+  TimeNs t_ns = 0;
+  int drone = -1;
+  std::uint8_t state = 0;
+  std::string state_name;
+  std::string agent_mode;
+  bool marker_seen = false;
+  bool filter_converged = false;
+  std::uint32_t peers_fresh = 0;  // bit j: drone j's zeta is fresh
+  bool autopilot_connected = false;
+  bool armed = false;
+  bool offboard = false;
+  bool ready = false;
+  std::string last_reason;
+};
+
+struct DdsCounters {
+  long zeta_out = 0, zeta_in = 0;
+  long reference_out = 0, reference_in = 0;
+  long actions_out = 0, actions_in = 0;
+  long status_out = 0, status_in = 0;
+  long pose_out = 0;
+  // Dropped on receipt, never used: a drone index that does not match its
+  // topic or is out of range, a reference of the wrong size, NaN or Inf.
+  long dropped = 0;
+};
+
+struct DdsTransportConfig {
+  int drones = 3;  // n
+  // This end: a drone's leg index, or kOperator.
+  int self = 0;
+  // Realtime minus monotonic at this end (stamps on the wire are realtime).
+  TimeNs unix_minus_monotonic_ns = 0;
+};
+
+class DdsTransport final : public control::Transport {
+ public:
+  static constexpr int kOperator = -1;
+  // A drone reads its peers' zeta and the operator's topics and writes its
+  // own zeta, status and pose; the operator writes the reference and
+  // commands and reads every drone's status and zeta.
+  DdsTransport(DdsParticipant& participant, const DdsTransportConfig& config);
+  ~DdsTransport() override;
+  DdsTransport(const DdsTransport&) = delete;
+  DdsTransport& operator=(const DdsTransport&) = delete;
+
+  // control::Transport. Publish takes this drone's own zeta only.
+  void Publish(TimeNs t_ns, const control::InformationVector& zeta) override;
+  void PublishOperator(TimeNs t_ns, const control::OperatorCommand& command) override;
+  // Everything received so far (stamps converted to this end's clock): zeta
+  // and references to this drone; on the operator's end, every drone's zeta
+  // with `to` its sender.
+  void DeliverUntil(TimeNs t_ns, const std::function<void(int to, const control::InformationVector&)>& zeta,
+                    const std::function<void(int to, const control::OperatorCommand&)>& command) override;
+
+  void PublishAction(const OperatorActionMessage& action);
+  // The actions addressed to this drone (or to all) received so far.
+  void TakeActions(const std::function<void(const OperatorActionMessage&)>& f);
+  void PublishStatus(const DroneStatusMessage& status);
+  void TakeStatuses(const std::function<void(const DroneStatusMessage&)>& f);
+  // X_PB at t_ns as geometry_msgs/PoseStamped, frame_id "P".
+  void PublishPose(TimeNs t_ns, const Pose& X_PB);
+
+  // How many remote endpoints each of this end's zeta readers is matched
+  // with, summed (for tests and the status: discovery done?).
+  int MatchedZetaPublishers() const;
+  const DdsCounters& counters() const { return counters_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  DdsCounters counters_;
+};
+
+// The topic names (ROS 2 name, DDS name = "rt" + ROS 2 name).
+std::string ZetaTopic(int drone);
+std::string StatusTopic(int drone);
+std::string PoseTopic(int drone);
+inline constexpr const char* kReferenceTopic = "/fpr/operator/reference";
+inline constexpr const char* kCommandTopic = "/fpr/operator/command";
+
+}  // namespace fpr::comms

@@ -1,0 +1,387 @@
+#include "fpr/comms/dds.h"
+
+#include <dds/dds.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "fpr/common/config.h"
+#include "fpr/common/error.h"
+#include "fpr_msgs.h"
+
+namespace fpr::comms {
+namespace {
+
+std::string Retcode(dds_return_t rc) { return dds_strretcode(rc); }
+
+builtin_interfaces_msg_dds__Time_ WireStamp(TimeNs t_ns, TimeNs unix_minus_monotonic_ns) {
+  const TimeNs u = t_ns + unix_minus_monotonic_ns;
+  TimeNs sec = u / kNsPerSecond, nsec = u % kNsPerSecond;
+  if (nsec < 0) {
+    nsec += kNsPerSecond;
+    --sec;
+  }
+  return {static_cast<std::int32_t>(sec), static_cast<std::uint32_t>(nsec)};
+}
+
+TimeNs LocalStamp(const builtin_interfaces_msg_dds__Time_& t, TimeNs unix_minus_monotonic_ns) {
+  return static_cast<TimeNs>(t.sec) * kNsPerSecond + static_cast<TimeNs>(t.nanosec) - unix_minus_monotonic_ns;
+}
+
+char* Text(const char* s) { return const_cast<char*>(s); }  // Cyclone's samples are not const-correct
+
+// Takes every sample waiting on `reader`, on loan (no copy), to `f`.
+template <typename Sample, typename F>
+void TakeAll(dds_entity_t reader, F&& f) {
+  constexpr int kBatch = 16;
+  for (;;) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const dds_return_t n = dds_take(reader, samples, infos, kBatch, kBatch);
+    if (n <= 0) return;
+    for (int k = 0; k < n; ++k) {
+      if (infos[k].valid_data) f(*static_cast<const Sample*>(samples[k]));
+    }
+    dds_return_loan(reader, samples, n);
+    if (n < kBatch) return;
+  }
+}
+
+struct Qos {
+  dds_qos_t* q = dds_create_qos();
+  Qos(bool reliable, int depth) {
+    dds_qset_reliability(q, reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT, DDS_MSECS(100));
+    dds_qset_history(q, DDS_HISTORY_KEEP_LAST, depth);
+    dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
+  }
+  ~Qos() { dds_delete_qos(q); }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+};
+
+bool Finite(const double* v, std::size_t n) {
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!std::isfinite(v[k])) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string ZetaTopic(int drone) { return "/fpr/drone" + std::to_string(drone) + "/zeta"; }
+std::string StatusTopic(int drone) { return "/fpr/drone" + std::to_string(drone) + "/status"; }
+std::string PoseTopic(int drone) { return "/fpr/drone" + std::to_string(drone) + "/pose"; }
+
+const char* ToString(OperatorAction a) {
+  switch (a) {
+    case OperatorAction::kArm:
+      return "arm";
+    case OperatorAction::kLand:
+      return "land";
+    case OperatorAction::kKill:
+      return "kill";
+    case OperatorAction::kHold:
+      return "hold";
+    case OperatorAction::kAllowRejoin:
+      return "allow-rejoin";
+  }
+  return "unknown";
+}
+
+DdsParticipant::DdsParticipant(int domain) : domain_(domain) {
+  if (domain < 0 || domain > 232) {
+    throw ConfigError("DDS domain " + std::to_string(domain) + " is outside [0, 232]");
+  }
+  handle_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
+  if (handle_ < 0) {
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    throw ConfigError("cannot join DDS domain " + std::to_string(domain) + ": " + Retcode(handle_) +
+                      (uri != nullptr ? std::string(" (CYCLONEDDS_URI='") + uri + "': check it)" : std::string()));
+  }
+}
+
+DdsParticipant::~DdsParticipant() { dds_delete(handle_); }
+
+struct DdsTransport::Impl {
+  DdsTransportConfig config;
+  dds_entity_t participant;
+  // Per drone j: its zeta (writer at j = self, readers at the others), status, pose.
+  std::vector<dds_entity_t> zeta_readers;  // index = sender drone, 0 where none
+  std::vector<dds_entity_t> status_readers;
+  dds_entity_t zeta_writer = 0, status_writer = 0, pose_writer = 0;
+  dds_entity_t reference_writer = 0, reference_reader = 0;
+  dds_entity_t command_writer = 0, command_reader = 0;
+
+  dds_entity_t Topic(const dds_topic_descriptor_t* desc, const std::string& ros_name) {
+    const std::string name = "rt" + ros_name;
+    const dds_entity_t t = dds_create_topic(participant, desc, name.c_str(), nullptr, nullptr);
+    if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
+    return t;
+  }
+  dds_entity_t Writer(dds_entity_t topic, bool reliable, int depth) {
+    Qos qos(reliable, depth);
+    const dds_entity_t w = dds_create_writer(participant, topic, qos.q, nullptr);
+    if (w < 0) throw ConfigError("cannot create a DDS writer: " + Retcode(w));
+    return w;
+  }
+  dds_entity_t Reader(dds_entity_t topic, bool reliable, int depth) {
+    Qos qos(reliable, depth);
+    const dds_entity_t r = dds_create_reader(participant, topic, qos.q, nullptr);
+    if (r < 0) throw ConfigError("cannot create a DDS reader: " + Retcode(r));
+    return r;
+  }
+};
+
+DdsTransport::DdsTransport(DdsParticipant& participant, const DdsTransportConfig& config)
+    : impl_(std::make_unique<Impl>()) {
+  if (config.drones < 1 || config.drones > 32) {
+    throw ConfigError("DDS transport: " + std::to_string(config.drones) + " drones (expected 1 to 32)");
+  }
+  if (config.self != kOperator && (config.self < 0 || config.self >= config.drones)) {
+    throw ConfigError("DDS transport: drone " + std::to_string(config.self) + " is not in [0, " +
+                      std::to_string(config.drones) + ")");
+  }
+  Impl& m = *impl_;
+  m.config = config;
+  m.participant = participant.handle();
+  m.zeta_readers.assign(static_cast<std::size_t>(config.drones), 0);
+  m.status_readers.assign(static_cast<std::size_t>(config.drones), 0);
+  const bool is_operator = config.self == kOperator;
+  for (int j = 0; j < config.drones; ++j) {
+    const dds_entity_t zeta = m.Topic(&fpr_msgs_msg_dds__InformationVector__desc, ZetaTopic(j));
+    if (j == config.self) {
+      m.zeta_writer = m.Writer(zeta, false, 1);
+      m.status_writer = m.Writer(m.Topic(&fpr_msgs_msg_dds__DroneStatus__desc, StatusTopic(j)), true, 10);
+      m.pose_writer = m.Writer(m.Topic(&geometry_msgs_msg_dds__PoseStamped__desc, PoseTopic(j)), true, 10);
+    } else {
+      m.zeta_readers[static_cast<std::size_t>(j)] = m.Reader(zeta, false, 1);
+      if (is_operator) {
+        m.status_readers[static_cast<std::size_t>(j)] =
+            m.Reader(m.Topic(&fpr_msgs_msg_dds__DroneStatus__desc, StatusTopic(j)), true, 10);
+      }
+    }
+  }
+  const dds_entity_t reference = m.Topic(&fpr_msgs_msg_dds__OperatorReference__desc, kReferenceTopic);
+  const dds_entity_t command = m.Topic(&fpr_msgs_msg_dds__OperatorCommand__desc, kCommandTopic);
+  if (is_operator) {
+    m.reference_writer = m.Writer(reference, true, 10);
+    m.command_writer = m.Writer(command, true, 10);
+  } else {
+    m.reference_reader = m.Reader(reference, true, 10);
+    m.command_reader = m.Reader(command, true, 10);
+  }
+}
+
+// The entities go with the participant; ours are deleted with this end.
+DdsTransport::~DdsTransport() {
+  const Impl& m = *impl_;
+  for (dds_entity_t e : {m.zeta_writer, m.status_writer, m.pose_writer, m.reference_writer, m.reference_reader,
+                         m.command_writer, m.command_reader}) {
+    if (e > 0) dds_delete(e);
+  }
+  for (const auto* list : {&m.zeta_readers, &m.status_readers}) {
+    for (dds_entity_t e : *list) {
+      if (e > 0) dds_delete(e);
+    }
+  }
+}
+
+void DdsTransport::Publish(TimeNs t_ns, const control::InformationVector& zeta) {
+  const Impl& m = *impl_;
+  FPR_INVARIANT(zeta.drone == m.config.self, "drone " + std::to_string(m.config.self) +
+                                                 " publishes only its own zeta, not drone " +
+                                                 std::to_string(zeta.drone) + "'s");
+  fpr_msgs_msg_dds__InformationVector_ s{};
+  s.header.stamp = WireStamp(t_ns, m.config.unix_minus_monotonic_ns);
+  s.header.frame_id = Text("H");
+  s.drone = zeta.drone;
+  s.theta = zeta.theta;
+  for (int k = 0; k < 3; ++k) s.v_wb_h[k] = zeta.v_WB_H[k];
+  const Eigen::Vector4d q = zeta.q_HB.coeffs();  // x, y, z, w
+  for (int k = 0; k < 4; ++k) s.q_hb[k] = q[k];
+  s.thrust_n = zeta.thrust_n;
+  s.failsafe = zeta.failsafe;
+  if (dds_write(m.zeta_writer, &s) == DDS_RETCODE_OK) ++counters_.zeta_out;
+}
+
+void DdsTransport::PublishOperator(TimeNs t_ns, const control::OperatorCommand& command) {
+  const Impl& m = *impl_;
+  FPR_INVARIANT(m.reference_writer > 0, "only the operator publishes the reference");
+  const control::ControlReference& r = command.reference;
+  fpr_msgs_msg_dds__OperatorReference_ s{};
+  s.header.stamp = WireStamp(t_ns, m.config.unix_minus_monotonic_ns);
+  s.header.frame_id = Text("H");
+  auto seq = [](const Eigen::VectorXd& v) {
+    dds_sequence_double d{};
+    d._maximum = d._length = static_cast<std::uint32_t>(v.size());
+    d._buffer = const_cast<double*>(v.data());  // serialized from here, not kept
+    d._release = false;
+    return d;
+  };
+  s.q_d = seq(r.q_d);
+  s.nu_d = seq(r.nu_d);
+  s.nudot_d = seq(r.nudot_d);
+  s.tau_e_d = seq(r.tau_e_d);
+  if (dds_write(m.reference_writer, &s) == DDS_RETCODE_OK) ++counters_.reference_out;
+}
+
+void DdsTransport::DeliverUntil(TimeNs /*t_ns*/,
+                                const std::function<void(int to, const control::InformationVector&)>& zeta,
+                                const std::function<void(int to, const control::OperatorCommand&)>& command) {
+  // Whatever has arrived is due: the network's delay has already happened.
+  const Impl& m = *impl_;
+  const int n = m.config.drones;
+  for (int j = 0; j < n; ++j) {
+    const dds_entity_t reader = m.zeta_readers[static_cast<std::size_t>(j)];
+    if (reader <= 0) continue;
+    TakeAll<fpr_msgs_msg_dds__InformationVector_>(reader, [&](const fpr_msgs_msg_dds__InformationVector_& s) {
+      if (s.drone != j || !std::isfinite(s.theta) || !Finite(s.v_wb_h, 3) || !Finite(s.q_hb, 4) ||
+          !std::isfinite(s.thrust_n)) {
+        ++counters_.dropped;
+        return;
+      }
+      const Eigen::Quaterniond q(s.q_hb[3], s.q_hb[0], s.q_hb[1], s.q_hb[2]);
+      if (std::abs(q.norm() - 1.0) > 1e-3) {
+        ++counters_.dropped;
+        return;
+      }
+      control::InformationVector z;
+      z.drone = s.drone;
+      z.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+      z.theta = s.theta;
+      z.v_WB_H = Eigen::Vector3d(s.v_wb_h[0], s.v_wb_h[1], s.v_wb_h[2]);
+      z.q_HB = q.normalized();
+      z.thrust_n = s.thrust_n;
+      z.failsafe = s.failsafe;
+      ++counters_.zeta_in;
+      zeta(m.config.self == kOperator ? j : m.config.self, z);
+    });
+  }
+  if (m.reference_reader <= 0) return;
+  TakeAll<fpr_msgs_msg_dds__OperatorReference_>(m.reference_reader, [&](const fpr_msgs_msg_dds__OperatorReference_& s) {
+    const std::uint32_t q_n = static_cast<std::uint32_t>(7 + n), v_n = static_cast<std::uint32_t>(6 + n);
+    if (s.q_d._length != q_n || s.nu_d._length != v_n || s.nudot_d._length != v_n || s.tau_e_d._length != v_n ||
+        !Finite(s.q_d._buffer, q_n) || !Finite(s.nu_d._buffer, v_n) || !Finite(s.nudot_d._buffer, v_n) ||
+        !Finite(s.tau_e_d._buffer, v_n)) {
+      ++counters_.dropped;
+      return;
+    }
+    control::OperatorCommand c;
+    c.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+    c.reference.q_d = Eigen::Map<const Eigen::VectorXd>(s.q_d._buffer, q_n);
+    c.reference.nu_d = Eigen::Map<const Eigen::VectorXd>(s.nu_d._buffer, v_n);
+    c.reference.nudot_d = Eigen::Map<const Eigen::VectorXd>(s.nudot_d._buffer, v_n);
+    c.reference.tau_e_d = Eigen::Map<const Eigen::VectorXd>(s.tau_e_d._buffer, v_n);
+    ++counters_.reference_in;
+    command(m.config.self, c);
+  });
+}
+
+void DdsTransport::PublishAction(const OperatorActionMessage& a) {
+  const Impl& m = *impl_;
+  FPR_INVARIANT(m.command_writer > 0, "only the operator publishes commands");
+  fpr_msgs_msg_dds__OperatorCommand_ s{};
+  s.header.stamp = WireStamp(a.t_ns, m.config.unix_minus_monotonic_ns);
+  s.header.frame_id = Text("");
+  s.seq = a.seq;
+  s.drone = a.drone;
+  s.command = static_cast<std::uint8_t>(a.action);
+  if (dds_write(m.command_writer, &s) == DDS_RETCODE_OK) ++counters_.actions_out;
+}
+
+void DdsTransport::TakeActions(const std::function<void(const OperatorActionMessage&)>& f) {
+  const Impl& m = *impl_;
+  if (m.command_reader <= 0) return;
+  TakeAll<fpr_msgs_msg_dds__OperatorCommand_>(m.command_reader, [&](const fpr_msgs_msg_dds__OperatorCommand_& s) {
+    const bool known = s.command >= static_cast<std::uint8_t>(OperatorAction::kArm) &&
+                       s.command <= static_cast<std::uint8_t>(OperatorAction::kAllowRejoin);
+    if (!known || s.drone < -1 || s.drone >= m.config.drones) {
+      ++counters_.dropped;
+      return;
+    }
+    if (s.drone != -1 && s.drone != m.config.self) return;  // another drone's
+    OperatorActionMessage a;
+    a.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+    a.seq = s.seq;
+    a.drone = s.drone;
+    a.action = static_cast<OperatorAction>(s.command);
+    ++counters_.actions_in;
+    f(a);
+  });
+}
+
+void DdsTransport::PublishStatus(const DroneStatusMessage& st) {
+  const Impl& m = *impl_;
+  FPR_INVARIANT(m.status_writer > 0 && st.drone == m.config.self, "a drone publishes only its own status");
+  fpr_msgs_msg_dds__DroneStatus_ s{};
+  s.header.stamp = WireStamp(st.t_ns, m.config.unix_minus_monotonic_ns);
+  s.header.frame_id = Text("");
+  s.drone = st.drone;
+  s.state = st.state;
+  s.state_name = Text(st.state_name.c_str());
+  s.agent_mode = Text(st.agent_mode.c_str());
+  s.marker_seen = st.marker_seen;
+  s.filter_converged = st.filter_converged;
+  s.peers_fresh = st.peers_fresh;
+  s.autopilot_connected = st.autopilot_connected;
+  s.armed = st.armed;
+  s.offboard = st.offboard;
+  s.ready = st.ready;
+  s.last_reason = Text(st.last_reason.c_str());
+  if (dds_write(m.status_writer, &s) == DDS_RETCODE_OK) ++counters_.status_out;
+}
+
+void DdsTransport::TakeStatuses(const std::function<void(const DroneStatusMessage&)>& f) {
+  const Impl& m = *impl_;
+  for (int j = 0; j < m.config.drones; ++j) {
+    const dds_entity_t reader = m.status_readers[static_cast<std::size_t>(j)];
+    if (reader <= 0) continue;
+    TakeAll<fpr_msgs_msg_dds__DroneStatus_>(reader, [&](const fpr_msgs_msg_dds__DroneStatus_& s) {
+      if (s.drone != j) {
+        ++counters_.dropped;
+        return;
+      }
+      DroneStatusMessage st;
+      st.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+      st.drone = s.drone;
+      st.state = s.state;
+      st.state_name = s.state_name != nullptr ? s.state_name : "";
+      st.agent_mode = s.agent_mode != nullptr ? s.agent_mode : "";
+      st.marker_seen = s.marker_seen;
+      st.filter_converged = s.filter_converged;
+      st.peers_fresh = s.peers_fresh;
+      st.autopilot_connected = s.autopilot_connected;
+      st.armed = s.armed;
+      st.offboard = s.offboard;
+      st.ready = s.ready;
+      st.last_reason = s.last_reason != nullptr ? s.last_reason : "";
+      ++counters_.status_in;
+      f(st);
+    });
+  }
+}
+
+void DdsTransport::PublishPose(TimeNs t_ns, const Pose& X_PB) {
+  const Impl& m = *impl_;
+  FPR_INVARIANT(m.pose_writer > 0, "only a drone publishes its pose");
+  geometry_msgs_msg_dds__PoseStamped_ s{};
+  s.header.stamp = WireStamp(t_ns, m.config.unix_minus_monotonic_ns);
+  s.header.frame_id = Text("P");
+  const Eigen::Vector3d p = X_PB.translation();
+  const Eigen::Quaterniond q(X_PB.rotation());
+  s.pose.position = {p.x(), p.y(), p.z()};
+  s.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+  if (dds_write(m.pose_writer, &s) == DDS_RETCODE_OK) ++counters_.pose_out;
+}
+
+int DdsTransport::MatchedZetaPublishers() const {
+  int total = 0;
+  for (dds_entity_t r : impl_->zeta_readers) {
+    if (r <= 0) continue;
+    dds_subscription_matched_status_t st{};
+    if (dds_get_subscription_matched_status(r, &st) == DDS_RETCODE_OK) total += static_cast<int>(st.current_count);
+  }
+  return total;
+}
+
+}  // namespace fpr::comms

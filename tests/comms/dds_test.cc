@@ -1,0 +1,209 @@
+// The DDS transport between two processes on loopback (CYCLONEDDS_URI pins
+// Cyclone to lo and a domain of this test's own): zeta both ways with its
+// stamps on each end's clock, the operator's reference and commands
+// reliably to a drone, malformed samples dropped and counted, the topic
+// names ROS 2 tools look for.
+#include "fpr/comms/dds.h"
+
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <dds/dds.h>
+#include <chrono>
+#include <cstdlib>
+#include <thread>
+
+#include "fpr/common/config.h"
+#include "fpr/common/error.h"
+#include "fpr/io/process.h"
+
+namespace fpr::comms {
+namespace {
+
+TimeNs Now() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+TimeNs UnixMinusMonotonic() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+             .count() -
+         Now();
+}
+
+// Loopback only, no multicast, and a domain of this process's own.
+int PinnedDomain() {
+  ::setenv("CYCLONEDDS_URI",
+           "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false</AllowMulticast>"
+           "</General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30"
+           "</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers></Discovery>",
+           1);
+  return 10 + ::getpid() % 200;
+}
+
+bool Spin(const std::function<bool()>& done, double timeout_s, const std::function<void()>& each = {}) {
+  const TimeNs end = Now() + NsFromSeconds(timeout_s);
+  while (Now() < end) {
+    if (each) each();
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return false;
+}
+
+control::ControlReference Reference(int n, double q0) {
+  control::ControlReference r;
+  r.q_d = Eigen::VectorXd::Zero(7 + n);
+  r.q_d[0] = q0;
+  r.q_d[6] = 1;
+  r.nu_d = r.nudot_d = r.tau_e_d = Eigen::VectorXd::Zero(6 + n);
+  return r;
+}
+
+TEST(DdsTransport, BetweenTwoProcessesOnLoopback) {
+  const int domain = PinnedDomain();
+  const int n = 3;
+  io::ChildProcess peer = io::ChildProcess::Start({FPR_DDS_PEER, std::to_string(domain), std::to_string(n), "30"});
+  DdsParticipant p(domain);
+  DdsTransportConfig me;
+  me.drones = n;
+  me.self = 0;
+  me.unix_minus_monotonic_ns = UnixMinusMonotonic();
+  DdsTransport drone0(p, me);
+  DdsTransportConfig op = me;
+  op.self = DdsTransport::kOperator;
+  DdsParticipant p_op(domain);  // the operator as another participant, as on its own laptop
+  DdsTransport operator_end(p_op, op);
+
+  // Discovery: drone 1's zeta writer is seen by drone 0 and by the operator.
+  ASSERT_TRUE(Spin([&] { return drone0.MatchedZetaPublishers() >= 1; }, 20.0)) << "no discovery in 20 s";
+
+  // zeta: 50 out at 50 Hz, each answered by drone 1 with theta + 1000.
+  std::vector<control::InformationVector> answers;
+  auto take = [&] {
+    drone0.DeliverUntil(
+        Now(),
+        [&](int to, const control::InformationVector& z) {
+          EXPECT_EQ(to, 0);
+          answers.push_back(z);
+          // Drone 1 stamped it on its own clock; here it is on ours, just past.
+          const TimeNs age = Now() - z.t_ns;
+          EXPECT_GT(age, -1'000'000);
+          EXPECT_LT(age, 100'000'000);
+        },
+        [](int, const control::OperatorCommand&) {});
+  };
+  for (int k = 0; k < 50; ++k) {
+    control::InformationVector z;
+    z.drone = 0;
+    z.t_ns = Now();
+    z.theta = k;
+    z.v_WB_H = Eigen::Vector3d(0.1, -0.2, 0.3);
+    z.q_HB = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
+    z.thrust_n = 11.5;
+    drone0.Publish(z.t_ns, z);
+    const TimeNs until = Now() + 20'000'000;
+    Spin([&] { return Now() >= until; }, 1.0, take);
+  }
+  Spin([&] { return answers.size() >= 50; }, 2.0, take);
+  // Best effort on loopback: a few may be lost, most not.
+  EXPECT_GE(answers.size(), 45u);
+  for (const control::InformationVector& z : answers) {
+    EXPECT_EQ(z.drone, 1);
+    EXPECT_GE(z.theta, 1000);
+    EXPECT_TRUE(z.v_WB_H.isApprox(Eigen::Vector3d(0.1, -0.2, 0.3)));
+    EXPECT_NEAR(z.q_HB.angularDistance(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()))), 0, 1e-12);
+    EXPECT_EQ(z.thrust_n, 11.5);
+  }
+
+  // The operator's reference and commands reach drone 1 (reliable: all of
+  // them, in order), and a reference of the wrong size is dropped there.
+  operator_end.PublishOperator(Now(), {Now(), Reference(n, 0.25)});
+  control::OperatorCommand bad{Now(), Reference(n + 1, 9.0)};
+  operator_end.PublishOperator(Now(), bad);
+  for (std::uint32_t seq = 1; seq <= 3; ++seq) {
+    operator_end.PublishAction(
+        {Now(), seq, seq == 2 ? 0 : -1, seq == 3 ? OperatorAction::kLand : OperatorAction::kArm});
+  }
+  std::string report;
+  for (int k = 0; k < 5; ++k) {
+    control::InformationVector z;
+    z.drone = 0;
+    z.t_ns = Now();
+    drone0.Publish(z.t_ns, z);
+  }
+  const bool reached = Spin(
+      [&] {
+        return report.find("refs=1 q0=0.25") != std::string::npos &&
+               report.find("actions=1:arm,3:land dropped=1") != std::string::npos;
+      },
+      10.0,
+      [&] {
+        operator_end.TakeStatuses([&](const DroneStatusMessage& s) { report = s.last_reason; });
+        operator_end.DeliverUntil(
+            Now(), [&](int to, const control::InformationVector& z) { EXPECT_EQ(to, z.drone); },
+            [](int, const control::OperatorCommand&) { ADD_FAILURE() << "the operator gets no reference"; });
+      });
+  EXPECT_TRUE(reached) << "drone 1 reports: " << report;
+  EXPECT_GT(operator_end.counters().zeta_in, 0) << "the operator reads every drone's zeta";
+
+  peer.Signal(SIGTERM);
+  const auto status = peer.Wait(10.0);
+  EXPECT_TRUE(status && status->Ok()) << (status ? status->Describe() : "still running");
+}
+
+TEST(DdsTransport, TopicNamesAreRos2s) {
+  EXPECT_EQ(ZetaTopic(2), "/fpr/drone2/zeta");
+  EXPECT_EQ(StatusTopic(0), "/fpr/drone0/status");
+  EXPECT_EQ(PoseTopic(1), "/fpr/drone1/pose");
+  // On the wire: "rt" + the ROS 2 name, the type in ROS 2's dds_ module. A
+  // reader made here with Cyclone's own calls, as a ROS 2 node would,
+  // finds the transport's pose writer.
+  const int domain = PinnedDomain();
+  DdsParticipant p(domain);
+  DdsTransportConfig c;
+  c.self = 2;
+  DdsTransport drone2(p, c);
+  const dds_entity_t other = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
+  ASSERT_GT(other, 0);
+  // What discovery tells any participant of the domain (ros2 topic list reads the same).
+  const dds_entity_t pubs = dds_create_reader(other, DDS_BUILTIN_TOPIC_DCPSPUBLICATION, nullptr, nullptr);
+  ASSERT_GT(pubs, 0);
+  std::string type_of_pose;
+  Spin([&] { return !type_of_pose.empty(); }, 10.0,
+       [&] {
+         void* samples[32] = {};
+         dds_sample_info_t infos[32];
+         const dds_return_t got = dds_take(pubs, samples, infos, 32, 32);
+         for (int k = 0; k < got; ++k) {
+           const auto* e = static_cast<const dds_builtintopic_endpoint_t*>(samples[k]);
+           if (infos[k].valid_data && std::string(e->topic_name) == "rt/fpr/drone2/pose") type_of_pose = e->type_name;
+         }
+         if (got > 0) dds_return_loan(pubs, samples, got);
+       });
+  EXPECT_EQ(type_of_pose, "geometry_msgs::msg::dds_::PoseStamped_");
+  dds_delete(other);
+}
+
+TEST(DdsTransport, BadConfigurationsAreNamed) {
+  EXPECT_THROW(DdsParticipant(233), ConfigError);
+  const int domain = PinnedDomain();
+  DdsParticipant p(domain);
+  DdsTransportConfig c;
+  c.drones = 3;
+  c.self = 3;
+  try {
+    DdsTransport t(p, c);
+    ADD_FAILURE() << "drone 3 of 3 accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("drone 3 is not in [0, 3)"), std::string::npos) << e.what();
+  }
+  c.self = 0;
+  DdsTransport t(p, c);
+  control::InformationVector z;
+  z.drone = 1;
+  EXPECT_THROW(t.Publish(0, z), InvariantError) << "a drone publishes only its own zeta";
+}
+
+}  // namespace
+}  // namespace fpr::comms
