@@ -117,4 +117,28 @@ Timesync Timesync::Unpack(const MavlinkFrame& f) {
   return {Get<std::int64_t>(p, 0), Get<std::int64_t>(p, 8), p[16], p[17]};
 }
 
+void Odometry::Pack(std::uint8_t* p) const {
+  Put(p, 0, time_usec);
+  Put(p, 8, x), Put(p, 12, y), Put(p, 16, z);
+  PutArray(p, 20, q);
+  Put(p, 36, vx), Put(p, 40, vy), Put(p, 44, vz);
+  Put(p, 48, rollspeed), Put(p, 52, pitchspeed), Put(p, 56, yawspeed);
+  PutArray(p, 60, pose_covariance), PutArray(p, 144, velocity_covariance);
+  p[228] = frame_id, p[229] = child_frame_id, p[230] = reset_counter, p[231] = estimator_type;
+  Put(p, 232, quality);
+}
+Odometry Odometry::Unpack(const MavlinkFrame& f) {
+  const std::uint8_t* p = f.payload.data();
+  Odometry m;
+  m.time_usec = Get<std::uint64_t>(p, 0);
+  m.x = Get<float>(p, 8), m.y = Get<float>(p, 12), m.z = Get<float>(p, 16);
+  m.q = GetArray<4>(p, 20);
+  m.vx = Get<float>(p, 36), m.vy = Get<float>(p, 40), m.vz = Get<float>(p, 44);
+  m.rollspeed = Get<float>(p, 48), m.pitchspeed = Get<float>(p, 52), m.yawspeed = Get<float>(p, 56);
+  m.pose_covariance = GetArray<21>(p, 60), m.velocity_covariance = GetArray<21>(p, 144);
+  m.frame_id = p[228], m.child_frame_id = p[229], m.reset_counter = p[230], m.estimator_type = p[231];
+  m.quality = Get<std::int8_t>(p, 232);
+  return m;
+}
+
 }  // namespace fpr::comms

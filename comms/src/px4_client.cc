@@ -50,6 +50,19 @@ Eigen::Quaterniond Px4AttitudeFromOurs(const Eigen::Quaterniond& q) { return {q.
 Px4Client::Px4Client(const Px4ClientConfig& config, Sink sink)
     : config_(config), sink_(std::move(sink)), parser_([this](const MavlinkFrame& f) { OnFrame(f); }) {
   if (config_.signing_key) verifier_.emplace(*config_.signing_key);
+  intervals_[0].message = AttitudeQuaternion::kId;
+  intervals_[0].rate_hz = config_.attitude_rate_hz;
+  intervals_[1].message = HighresImu::kId;
+  intervals_[1].rate_hz = config_.imu_rate_hz;
+  intervals_[2].message = Odometry::kId;
+  intervals_[2].rate_hz = config_.odometry_rate_hz;
+}
+
+bool Px4Client::streams_configured() const {
+  for (const IntervalRequest& r : intervals_) {
+    if (r.status.state != CommandStatus::State::kAccepted) return false;
+  }
+  return true;
 }
 
 void Px4Client::Event(TimeNs t, const std::string& what) {
@@ -134,6 +147,9 @@ void Px4Client::OnFrame(const MavlinkFrame& f) {
     case Timesync::kId:
       OnTimesync(f);
       break;
+    case Odometry::kId:
+      OnOdometry(f);
+      break;
     case CommandAck::kId:
       OnAck(f);
       break;
@@ -169,7 +185,33 @@ void Px4Client::OnHeartbeat(const MavlinkFrame& f) {
     Event(now_ns_,
           "autopilot main mode " + std::to_string(status_.main_mode()) + (status_.offboard() ? " (offboard)" : ""));
   }
-  if (!intervals_requested_) RequestIntervals(now_ns_);
+  RequestNextInterval(now_ns_);
+}
+
+void Px4Client::OnOdometry(const MavlinkFrame& f) {
+  const Odometry o = Odometry::Unpack(f);
+  ++counters_.odometry_in;
+  const Eigen::Vector3d v(o.vx, o.vy, o.vz);
+  if (!v.allFinite()) {
+    ++counters_.no_velocity;  // PX4 sends NaN while it has no velocity estimate
+    return;
+  }
+  VelocitySample s;
+  s.t_ns = StampOf(static_cast<TimeNs>(o.time_usec) * 1000, &s.time_mapped);
+  if (o.child_frame_id == Odometry::kFrameBodyFrd) {
+    s.v_WB_B = FluFromFrd(v);
+  } else {
+    // Older firmware: the velocity in the local frame; into the body with
+    // the message's own attitude.
+    const Eigen::Quaterniond q_OB = OurAttitudeFromPx4(Eigen::Quaterniond(o.q[0], o.q[1], o.q[2], o.q[3]).normalized());
+    if (!q_OB.coeffs().allFinite()) {
+      ++counters_.no_velocity;
+      return;
+    }
+    s.v_WB_B = q_OB.conjugate() * FluFromFrd(v);
+  }
+  velocity_ = s;
+  if (on_velocity_) on_velocity_(s);
 }
 
 void Px4Client::OnTimesync(const MavlinkFrame& f) {
@@ -225,14 +267,18 @@ void Px4Client::SendCommand(TimeNs now_ns, const CommandLong& c, CommandStatus* 
   Send(slot->command, now_ns);
 }
 
-void Px4Client::RequestIntervals(TimeNs now_ns) {
-  intervals_requested_ = true;
-  CommandLong c;
-  c.command = mav::kCmdSetMessageInterval;
-  c.param[0] = static_cast<float>(AttitudeQuaternion::kId);
-  c.param[1] = static_cast<float>(std::round(1e6 / config_.attitude_rate_hz));
-  SendCommand(now_ns, c, &interval_attitude_);
-  // The ACK names only the command: the second request waits for the first's.
+void Px4Client::RequestNextInterval(TimeNs now_ns) {
+  if (!status_.heard) return;
+  for (IntervalRequest& r : intervals_) {
+    if (r.status.state == CommandStatus::State::kPending) return;  // one at a time
+    if (r.status.state != CommandStatus::State::kNone) continue;
+    CommandLong c;
+    c.command = mav::kCmdSetMessageInterval;
+    c.param[0] = static_cast<float>(r.message);
+    c.param[1] = r.rate_hz > 0 ? static_cast<float>(std::round(1e6 / r.rate_hz)) : -1.0f;  // -1: stop it
+    SendCommand(now_ns, c, &r.status);
+    return;
+  }
 }
 
 void Px4Client::Tick(TimeNs now_ns) {
@@ -263,16 +309,7 @@ void Px4Client::Tick(TimeNs now_ns) {
     timesync_sent_ = true;
     last_timesync_sent_ns_ = now_ns;
   }
-  // The IMU's interval goes once the attitude's is answered (the ACK names
-  // only the command id, so two of one kind in flight would be ambiguous).
-  if (interval_attitude_.state != CommandStatus::State::kPending &&
-      interval_attitude_.state != CommandStatus::State::kNone && interval_imu_.state == CommandStatus::State::kNone) {
-    CommandLong c;
-    c.command = mav::kCmdSetMessageInterval;
-    c.param[0] = static_cast<float>(HighresImu::kId);
-    c.param[1] = static_cast<float>(std::round(1e6 / config_.imu_rate_hz));
-    SendCommand(now_ns, c, &interval_imu_);
-  }
+  RequestNextInterval(now_ns);
   for (Pending& p : pending_) {
     if (!p.active || now_ns - p.sent_ns < config_.command_timeout_ns) continue;
     if (p.status->tries > config_.command_retries) {

@@ -28,7 +28,7 @@ std::string Hex(const Message& m, std::uint8_t sysid, std::uint8_t compid, std::
 
 TEST(MavlinkMessages, LayoutsAgreeWithNodeMavlink) {
   const std::vector<std::string> theirs = test::Peer({"messages"});
-  ASSERT_EQ(theirs.size(), 4u);
+  ASSERT_EQ(theirs.size(), 5u);
 
   AttitudeQuaternion aq;
   aq.time_boot_ms = 4000000001u;
@@ -73,6 +73,26 @@ TEST(MavlinkMessages, LayoutsAgreeWithNodeMavlink) {
   EXPECT_EQ(imu2.fields_updated, 0x1FFF);
   EXPECT_EQ(imu2.id, 2);
   EXPECT_EQ(Hex(imu, 1, 1, 14), theirs[3]);
+
+  Odometry od;
+  od.time_usec = 987654321098ull;
+  od.frame_id = Odometry::kFrameLocalNed, od.child_frame_id = Odometry::kFrameBodyFrd;
+  od.x = 1.5f, od.y = -2.5f, od.z = -0.75f;
+  od.q = {0.8f, 0.1f, -0.2f, 0.3f};
+  od.vx = 0.25f, od.vy = -0.5f, od.vz = 0.125f;
+  od.rollspeed = 0.01f, od.pitchspeed = -0.02f, od.yawspeed = 0.03f;
+  for (int k = 0; k < 21; ++k) {
+    od.pose_covariance[static_cast<std::size_t>(k)] = static_cast<float>(k + 1);
+    od.velocity_covariance[static_cast<std::size_t>(k)] = -static_cast<float>(k + 1);
+  }
+  od.reset_counter = 7, od.estimator_type = 3, od.quality = -1;
+  const Odometry od2 = Odometry::Unpack(ParseHex(theirs[4]));
+  EXPECT_EQ(od2.time_usec, od.time_usec);
+  EXPECT_EQ(od2.vy, od.vy);
+  EXPECT_EQ(od2.velocity_covariance, od.velocity_covariance);
+  EXPECT_EQ(od2.child_frame_id, Odometry::kFrameBodyFrd);
+  EXPECT_EQ(od2.quality, -1);
+  EXPECT_EQ(Hex(od, 1, 1, 15), theirs[4]);
 }
 
 // The other messages round-trip through the framing (their layouts are in

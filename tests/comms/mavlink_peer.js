@@ -36,7 +36,13 @@ function moreMessages() {
   imu.timeUsec = 123456789012345n; imu.xacc = 0.1; imu.yacc = -0.2; imu.zacc = -9.81; imu.xgyro = 0.01;
   imu.ygyro = -0.02; imu.zgyro = 0.03; imu.xmag = 0.2; imu.ymag = 0.1; imu.zmag = -0.4; imu.absPressure = 1013.25;
   imu.diffPressure = 0.5; imu.pressureAlt = 120.5; imu.temperature = 31.5; imu.fieldsUpdated = 0x1FFF; imu.id = 2;
-  return [[aq, 1, 1, 11], [cl, 255, 190, 12], [ack, 1, 1, 13], [imu, 1, 1, 14]];
+  const od = new common.Odometry();
+  od.timeUsec = 987654321098n; od.frameId = 1; od.childFrameId = 12; od.x = 1.5; od.y = -2.5; od.z = -0.75;
+  od.q = [0.8, 0.1, -0.2, 0.3]; od.vx = 0.25; od.vy = -0.5; od.vz = 0.125; od.rollspeed = 0.01;
+  od.pitchspeed = -0.02; od.yawspeed = 0.03; od.poseCovariance = Array.from({ length: 21 }, (_, k) => k + 1);
+  od.velocityCovariance = Array.from({ length: 21 }, (_, k) => -(k + 1)); od.resetCounter = 7;
+  od.estimatorType = 3; od.quality = -1;
+  return [[aq, 1, 1, 11], [cl, 255, 190, 12], [ack, 1, 1, 13], [imu, 1, 1, 14], [od, 1, 1, 15]];
 }
 
 if (process.argv[3] === 'signed') {

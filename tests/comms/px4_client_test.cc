@@ -162,14 +162,19 @@ TEST(Px4Client, AsksForTheStreamsOnceHeard) {
   h.Heartbeat(kMs, false, 0);
   CommandAck ack;
   ack.command = mav::kCmdSetMessageInterval;
-  h.FromPx4(ack, 2 * kMs);
-  h.client.Tick(3 * kMs);
+  EXPECT_EQ(h.Commands(mav::kCmdSetMessageInterval).size(), 1u) << "one at a time";
+  for (int k = 0; k < 3; ++k) {
+    h.FromPx4(ack, (2 + k) * kMs);
+    h.client.Tick((2 + k) * kMs);
+  }
   const std::vector<CommandLong> asks = h.Commands(mav::kCmdSetMessageInterval);
-  ASSERT_EQ(asks.size(), 2u);
+  ASSERT_EQ(asks.size(), 3u);
   EXPECT_EQ(asks[0].param[0], 31.0f);
   EXPECT_EQ(asks[0].param[1], 4000.0f);  // us
   EXPECT_EQ(asks[1].param[0], 105.0f);
   EXPECT_EQ(asks[1].param[1], 20000.0f);
+  EXPECT_EQ(asks[2].param[0], 331.0f);
+  EXPECT_TRUE(h.client.streams_configured());
 }
 
 TEST(Px4Client, SetpointsCarryTypeMaskSevenAndTheFrdAttitude) {
@@ -221,6 +226,29 @@ TEST(Px4Client, AttitudeAndImuSamplesInOurFramesOnOurClock) {
   h.FromPx4(a, 7002 * kMs);
   EXPECT_EQ(got.size(), 1u);
   EXPECT_EQ(h.client.counters().unused_messages, 1);
+}
+
+TEST(Px4Client, TheBodyVelocityFromOdometryInEitherFrame) {
+  Harness h;
+  h.Heartbeat(0, false, 0);
+  Odometry o;
+  o.child_frame_id = Odometry::kFrameBodyFrd;
+  o.vx = 1.0f, o.vy = 0.5f, o.vz = -0.25f;  // forward, right, up (FRD)
+  h.FromPx4(o, kMs);
+  ASSERT_TRUE(h.client.last_velocity());
+  EXPECT_TRUE(h.client.last_velocity()->v_WB_B.isApprox(Eigen::Vector3d(1.0, -0.5, 0.25)));
+  // In NED, nose east: moving east at 2 m/s is moving forward.
+  o.child_frame_id = Odometry::kFrameLocalNed;
+  const Eigen::Quaterniond east(Eigen::AngleAxisd(kPi / 2, Eigen::Vector3d::UnitZ()));
+  o.q = {static_cast<float>(east.w()), 0, 0, static_cast<float>(east.z())};
+  o.vx = 0, o.vy = 2, o.vz = 0;
+  h.FromPx4(o, 2 * kMs);
+  EXPECT_TRUE(h.client.last_velocity()->v_WB_B.isApprox(Eigen::Vector3d(2, 0, 0), 1e-6))
+      << h.client.last_velocity()->v_WB_B.transpose();
+  // No estimate (NaN): nothing passed on.
+  o.vx = std::nanf("");
+  h.FromPx4(o, 3 * kMs);
+  EXPECT_EQ(h.client.counters().no_velocity, 1);
 }
 
 TEST(Px4Client, SignsWhatItSendsAndDropsWhatIsNotSigned) {

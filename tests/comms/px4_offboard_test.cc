@@ -122,8 +122,11 @@ TEST(Px4Offboard, TheOffboardSequenceAgainstThePx4StandIn) {
 
   // Heard, streams asked for and coming, the clock mapped.
   long attitude_at_start = 0;
-  ASSERT_TRUE(
-      f.RunUntil([&] { return c.status().connected && c.clock().converged() && c.counters().imu_in > 0; }, 10.0))
+  ASSERT_TRUE(f.RunUntil(
+      [&] {
+        return c.status().connected && c.clock().converged() && c.counters().imu_in > 0 && c.counters().odometry_in > 0;
+      },
+      10.0))
       << "heard " << c.status().heard << ", time sync " << c.clock().used();
   attitude_at_start = c.counters().attitude_in;
   f.RunUntil([] { return false; }, 1.0);
@@ -140,6 +143,9 @@ TEST(Px4Offboard, TheOffboardSequenceAgainstThePx4StandIn) {
       Eigen::Vector3d(std::cos(30 * d) * std::cos(5 * d), -std::sin(30 * d) * std::cos(5 * d), std::sin(5 * d)), 1e-6))
       << nose.transpose();
   EXPECT_TRUE(a.w_B.isApprox(Eigen::Vector3d(0.1, -0.2, -0.3), 1e-6));
+  ASSERT_TRUE(c.last_velocity()) << "ODOMETRY asked for and received";
+  EXPECT_TRUE(c.last_velocity()->v_WB_B.isApprox(Eigen::Vector3d(0.5, -0.2, 0.1), 1e-6));
+  EXPECT_TRUE(c.streams_configured());
   // Its stamp, from PX4's drifting boot clock, on ours: just before its
   // arrival (loopback and node's event loop take well under 5 ms).
   EXPECT_TRUE(a.time_mapped);
@@ -188,6 +194,7 @@ TEST(Px4Offboard, TheOffboardSequenceAgainstThePx4StandIn) {
   EXPECT_EQ(seen["companion_type"], mav::kTypeOnboardController);
   EXPECT_EQ(seen["intervals"]["31"], 4000);
   EXPECT_EQ(seen["intervals"]["105"], 20000);
+  EXPECT_EQ(seen["intervals"]["331"], 20000);
   EXPECT_GE(seen["setpoints"].get<long>(), 55) << "1.2 s at 50 Hz before arming, and more after";
   EXPECT_EQ(seen["setpoints"].get<long>(), c.counters().setpoints) << "none lost on loopback";
   EXPECT_NEAR(seen["last_thrust"].get<double>(), 0.42, 1e-6);

@@ -106,7 +106,16 @@ function imu() {
   m.temperature = 0; m.fieldsUpdated = 0; m.id = 0;
   send(m);
 }
-const streams = { 31: attitude, 105: imu };
+// PX4's velocity estimate in the body (FRD): 0.5 forward, 0.2 right, 0.1 up.
+function odometry() {
+  const o = new common.Odometry();
+  o.timeUsec = bootNs() / 1000n; o.frameId = 1; o.childFrameId = 12; o.x = 0; o.y = 0; o.z = 0; o.q = Q;
+  o.vx = 0.5; o.vy = 0.2; o.vz = -0.1; o.rollspeed = 0.1; o.pitchspeed = 0.2; o.yawspeed = 0.3;
+  o.poseCovariance = new Array(21).fill(0); o.velocityCovariance = new Array(21).fill(0);
+  o.resetCounter = 0; o.estimatorType = 0; o.quality = 100;
+  send(o);
+}
+const streams = { 31: attitude, 105: imu, 331: odometry };
 const timers = {};
 function setInterval_(id, us) {
   if (timers[id]) clearInterval(timers[id]);

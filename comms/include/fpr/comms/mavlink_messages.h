@@ -118,6 +118,25 @@ struct Timesync {  // #111
   static Timesync Unpack(const MavlinkFrame& f);
 };
 
+struct Odometry {  // #331
+  static constexpr std::uint32_t kId = 331;
+  static constexpr std::size_t kLength = 233;
+  static constexpr std::uint8_t kFrameLocalNed = 1, kFrameBodyFrd = 12;
+  std::uint64_t time_usec = 0;                                     // @0
+  float x = 0, y = 0, z = 0;                                       // @8 m, in frame_id
+  std::array<float, 4> q{1, 0, 0, 0};                              // @20 w, x, y, z
+  float vx = 0, vy = 0, vz = 0;                                    // @36 m/s, in child_frame_id
+  float rollspeed = 0, pitchspeed = 0, yawspeed = 0;               // @48 rad/s
+  std::array<float, 21> pose_covariance{}, velocity_covariance{};  // @60, @144
+  std::uint8_t frame_id = 0;                                       // @228 MAV_FRAME
+  std::uint8_t child_frame_id = 0;                                 // @229
+  std::uint8_t reset_counter = 0;                                  // @230 (extensions from here)
+  std::uint8_t estimator_type = 0;                                 // @231
+  std::int8_t quality = 0;                                         // @232 %
+  void Pack(std::uint8_t* p) const;
+  static Odometry Unpack(const MavlinkFrame& f);
+};
+
 // A message's frame: `header` gives seq, sysid and compid (and flags).
 template <typename Message>
 std::size_t EncodeMessage(const Message& m, MavlinkFrame header, std::span<std::uint8_t, kMavlinkMaxFrame> out) {

@@ -4,8 +4,10 @@
 // - PX4's HEARTBEAT watched: connected, the armed bit, the custom main mode
 //   (OFFBOARD is main mode 6), lost after heartbeat_timeout;
 // - SET_MESSAGE_INTERVAL for the attitude (ATTITUDE_QUATERNION, which
-//   carries the body rates: the estimator's gyro) and HIGHRES_IMU at the
-//   rates the estimator needs, once PX4 is heard;
+//   carries the body rates: the estimator's gyro), HIGHRES_IMU and ODOMETRY
+//   (PX4's velocity estimate, which the agent takes as v_WB_B) at the rates
+//   the estimator needs, once PX4 is heard, one after the other (an ACK
+//   names only the command, so two requests in flight would be ambiguous);
 // - TIMESYNC round trips mapping PX4's boot clock onto ours (ClockMapping),
 //   and answers to PX4's own TIMESYNC requests;
 // - SET_ATTITUDE_TARGET with type_mask 7 (attitude + thrust, no body rates);
@@ -77,6 +79,7 @@ struct Px4ClientConfig {
   std::uint8_t own_compid = mav::kCompOnboardComputer;
   double attitude_rate_hz = 250;  // ATTITUDE_QUATERNION: attitude and the gyro
   double imu_rate_hz = 50;        // HIGHRES_IMU (accelerometer)
+  double odometry_rate_hz = 50;   // ODOMETRY (the body velocity of PX4's estimator)
   TimeNs heartbeat_period_ns = kNsPerSecond;
   TimeNs heartbeat_timeout_ns = 1'500'000'000;   // PX4 sends at 1 Hz: 1.5 periods
   TimeNs command_timeout_ns = 500'000'000;       // per try
@@ -105,6 +108,13 @@ struct ImuSample {
   Eigen::Vector3d a_B = Eigen::Vector3d::Zero();  // specific force, m/s^2
 };
 
+// PX4's velocity estimate (ODOMETRY) as our body velocity v_WB_B (FLU).
+struct VelocitySample {
+  TimeNs t_ns = 0;
+  bool time_mapped = false;
+  Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();
+};
+
 struct AutopilotStatus {
   bool heard = false;      // a heartbeat ever
   bool connected = false;  // a heartbeat within heartbeat_timeout
@@ -131,7 +141,8 @@ struct Px4ClientCounters {
   long unused_messages = 0;  // ours to ignore (e.g. STATUSTEXT we do not decode)
   long setpoints = 0;
   long heartbeats_in = 0;
-  long attitude_in = 0, imu_in = 0;
+  long attitude_in = 0, imu_in = 0, odometry_in = 0;
+  long no_velocity = 0;  // ODOMETRY without a velocity (NaN: PX4 has no estimate)
   long timesync_in = 0;
   long link_losses = 0;
 };
@@ -146,6 +157,7 @@ class Px4Client {
 
   void on_attitude(std::function<void(const AttitudeSample&)> f) { on_attitude_ = std::move(f); }
   void on_imu(std::function<void(const ImuSample&)> f) { on_imu_ = std::move(f); }
+  void on_velocity(std::function<void(const VelocitySample&)> f) { on_velocity_ = std::move(f); }
   void on_event(EventFn f) { on_event_ = std::move(f); }
 
   // Bytes from the link, received at now_ns.
@@ -169,6 +181,9 @@ class Px4Client {
   const ClockMapping& clock() const { return clock_; }
   const std::optional<AttitudeSample>& last_attitude() const { return attitude_; }
   const std::optional<ImuSample>& last_imu() const { return imu_; }
+  const std::optional<VelocitySample>& last_velocity() const { return velocity_; }
+  // Whether PX4 answered the SET_MESSAGE_INTERVAL requests (all three done).
+  bool streams_configured() const;
   const Px4ClientCounters& counters() const { return counters_; }
   const ParserCounters& parser_counters() const { return parser_.counters(); }
   const SigningCounters* signing_counters() const { return verifier_ ? &verifier_->counters() : nullptr; }
@@ -185,7 +200,8 @@ class Px4Client {
   void OnTimesync(const MavlinkFrame& f);
   void OnAck(const MavlinkFrame& f);
   void SendCommand(TimeNs now_ns, const CommandLong& c, CommandStatus* status);
-  void RequestIntervals(TimeNs now_ns);
+  void RequestNextInterval(TimeNs now_ns);
+  void OnOdometry(const MavlinkFrame& f);
   template <typename Message>
   void Send(const Message& m, TimeNs now_ns);
   void Event(TimeNs t, const std::string& what);
@@ -195,15 +211,23 @@ class Px4Client {
   Sink sink_;
   std::function<void(const AttitudeSample&)> on_attitude_;
   std::function<void(const ImuSample&)> on_imu_;
+  std::function<void(const VelocitySample&)> on_velocity_;
   EventFn on_event_;
   MavlinkParser parser_;
   std::optional<SignatureVerifier> verifier_;
   ClockMapping clock_;
   AutopilotStatus status_;
-  CommandStatus arm_, mode_, interval_attitude_, interval_imu_;
+  CommandStatus arm_, mode_;
+  struct IntervalRequest {
+    std::uint32_t message = 0;
+    double rate_hz = 0;
+    CommandStatus status;
+  };
+  std::array<IntervalRequest, 3> intervals_{};
   std::array<Pending, 4> pending_{};
   std::optional<AttitudeSample> attitude_;
   std::optional<ImuSample> imu_;
+  std::optional<VelocitySample> velocity_;
   Px4ClientCounters counters_;
   std::uint8_t seq_ = 0;
   TimeNs now_ns_ = 0;  // the time of the bytes being handled
@@ -211,7 +235,6 @@ class Px4Client {
   bool heartbeat_sent_ = false;
   TimeNs last_timesync_sent_ns_ = 0;
   bool timesync_sent_ = false;
-  bool intervals_requested_ = false;
   std::uint64_t last_signing_timestamp_ = 0;
   std::array<std::uint8_t, kMavlinkMaxFrame> out_{};
 };
