@@ -6,6 +6,14 @@
 
 namespace fpr::control {
 
+CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot) {
+  CentralizedControllerConfig c;
+  c.limits.min_thrust_n = robot.thrust_min;
+  c.limits.max_thrust_n = robot.thrust_max;
+  c.thrust_curve_factor = robot.thrust_model_factor;
+  return c;
+}
+
 CentralizedController::CentralizedController(const model::RobotModel& model, const CentralizedControllerConfig& config)
     : model_(model),
       config_(config),

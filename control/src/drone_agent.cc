@@ -13,6 +13,10 @@ ImpedanceGains VelocityLevel(ImpedanceGains g) {
   return g;
 }
 
+DroneAgentConfig AgentConfigFor(const model::RobotDescription& robot) {
+  return DroneAgentConfig::FromController(ControllerConfigFor(robot));
+}
+
 DroneAgentConfig DroneAgentConfig::FromController(const CentralizedControllerConfig& c) {
   DroneAgentConfig a;
   a.impedance = VelocityLevel(c.impedance);
@@ -147,6 +151,7 @@ void DroneAgent::UpdateModes(TimeNs t_ns, const DroneMeasurement& m) {
   }
   failsafe_ = failsafe_ || own_failsafe_;
   mode_.failsafe = failsafe_;
+  mode_.landing = landing_;
   if (failsafe_) ++failsafe_steps_;
 }
 
@@ -154,7 +159,7 @@ const ControlReference& DroneAgent::LimitedReference(const ControlReference& ref
   // The failsafe, latched until the flight ends (a landing, as an
   // autopilot's failsafe is): level, legs back to nominal (where the marker
   // is in view), straight down, no force.
-  if (failsafe_) {
+  if (descending()) {
     failsafe_ref_.q_d.head<3>() = ref_in.q_d.head<3>();
     failsafe_ref_.q_d.segment<4>(3) << 1, 0, 0, 0;
     failsafe_ref_.q_d.tail(n_) = nominal_legs_;
@@ -163,7 +168,7 @@ const ControlReference& DroneAgent::LimitedReference(const ControlReference& ref
     failsafe_ref_.nudot_d.setZero();
     failsafe_ref_.tau_e_d.setZero();
   }
-  const ControlReference* ref = failsafe_ ? &failsafe_ref_ : &ref_in;
+  const ControlReference* ref = descending() ? &failsafe_ref_ : &ref_in;
   // The robot file's leg-angle limits hold whatever the reference asks.
   const model::RobotDescription& robot = model_.description();
   for (int j = 0; j < n_; ++j) {
@@ -250,7 +255,7 @@ void DroneAgent::CommandAndShare(TimeNs t_ns, const DroneMeasurement& m) {
   // ground pushes the robot up while it is told to descend, for land_time_s
   // of flight time (not a count of steps: the same at any control rate).
   // Then level at minimum thrust: the robot rests on its quadrotors.
-  if (failsafe_ && !landed_) {
+  if (descending() && !landed_) {
     if (observer_.estimate()(2) > config_.land_force_n) {
       if (!touching_) touching_since_ns_ = t_ns;
       touching_ = true;

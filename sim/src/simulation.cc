@@ -17,18 +17,6 @@ synth::RenderOptions CameraSimConfig::InLoopRenderOptions() {
   return r;
 }
 
-control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot) {
-  control::CentralizedControllerConfig c;
-  c.limits.min_thrust_n = robot.thrust_min;
-  c.limits.max_thrust_n = robot.thrust_max;
-  c.thrust_curve_factor = robot.thrust_model_factor;
-  return c;
-}
-
-control::DroneAgentConfig AgentConfigFor(const model::RobotDescription& robot) {
-  return control::DroneAgentConfig::FromController(ControllerConfigFor(robot));
-}
-
 Simulation::Simulation(const model::RobotDescription& robot, const SimulationConfig& config)
     : model_(robot),
       config_(config),

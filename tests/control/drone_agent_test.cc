@@ -164,6 +164,37 @@ TEST(DroneAgent, TouchdownIsHeldForceOverTimeAtAnyControlRate) {
   EXPECT_NEAR(at_50, at_200, 0.03);  // within a 50 Hz step and the observer's discretization
 }
 
+// The operator's landing is the failsafe's descent and touchdown without the
+// failsafe: every drone is told to land, none asks its peers to. With peers
+// at 1 N (the ground carries the robot) it lands as the failsafe would.
+TEST(DroneAgent, TheOperatorsLandingDescendsAndTouchesDownWithoutTheFailsafeFlag) {
+  Fixture f;
+  DroneAgent landing(f.model, 0, DroneAgentConfig{});
+  DroneAgent flying(f.model, 0, DroneAgentConfig{});
+  landing.Land();
+  bool landed = false;
+  for (TimeNs t = 0; t < 3'000'000'000 && !landed; t += kStep) {
+    for (DroneAgent* a : {&landing, &flying}) {
+      for (int j : {1, 2}) {
+        InformationVector z;
+        z.drone = j;
+        z.t_ns = t;
+        z.theta = f.model.description().nominal_leg_angles[static_cast<std::size_t>(j)];
+        z.thrust_n = 1;
+        a->Receive(z);
+      }
+      a->Step(t, f.m, f.flat);
+    }
+    EXPECT_TRUE(landing.mode().landing);
+    EXPECT_FALSE(landing.mode().failsafe);
+    EXPECT_FALSE(landing.zeta().failsafe);
+    EXPECT_FALSE(flying.mode().landed) << "without Land, the same inputs do not land it";
+    landed = landing.mode().landed;
+  }
+  EXPECT_TRUE(landed);
+  EXPECT_NEAR(landing.zeta().thrust_n, DroneAgentConfig{}.limits.min_thrust_n, 1e-9) << "landed: minimum thrust";
+}
+
 // The decentralized law is the centralized one computed on board (paper
 // section 4): with fresh peers and exact inputs, each agent's f_i and its
 // autopilot command equal the centralized controller's on the same state, at

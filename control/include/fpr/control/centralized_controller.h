@@ -28,6 +28,9 @@ struct CentralizedControllerConfig {
   bool use_wrench_estimate = true;   // feed tau_e_hat back (eq. 11-12)
 };
 
+// The configuration with the robot file's thrust limits and thrust model.
+CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot);
+
 // What the controller knows of quadrotor i at a step.
 struct QuadrotorMeasurement {
   Eigen::Quaterniond q_WB = Eigen::Quaterniond::Identity();  // attitude in W (F)

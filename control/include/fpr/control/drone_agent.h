@@ -36,7 +36,8 @@ struct CentralizedControllerConfig;  // centralized_controller.h
 struct AgentMode {
   bool holding = false;         // own relative pose lost: on the filter's prediction
   bool failsafe = false;        // descending: own loss beyond camera_hold_s, or a fresh peer's failsafe flag
-  bool landed = false;          // the failsafe's touchdown: minimum thrust
+  bool landing = false;         // the operator's landing (Land): the failsafe's descent, not flagged in zeta
+  bool landed = false;          // the descent's touchdown: minimum thrust
   bool operator_stale = false;  // no operator command within operator_timeout_s: hold, velocities zero
   bool singular = false;        // the FKM (eq. 6) below the robot's singularity margin: nu from the truncated SVD
   bool legs_limited = false;    // a desired leg angle outside the robot file's limits, clamped to them
@@ -75,6 +76,8 @@ struct DroneAgentConfig {
   // observer, limits and thrust curve, its gains made velocity-level.
   static DroneAgentConfig FromController(const CentralizedControllerConfig& c);
 };
+// FromController(ControllerConfigFor(robot)): what fpr-sim and fpr-drone fly.
+DroneAgentConfig AgentConfigFor(const model::RobotDescription& robot);
 
 // What the drone measures at a control step.
 struct DroneMeasurement {
@@ -111,6 +114,12 @@ class DroneAgent {
   // velocity once older than operator_timeout_s; the nominal configuration
   // before any).
   ControlStatus Step(TimeNs t_ns, const DroneMeasurement& m);
+
+  // The operator's landing: from the next step, the failsafe's descent
+  // (level, legs nominal, down at failsafe_descent_m_s) and its touchdown
+  // detection, without the failsafe flag in zeta (every drone is told to
+  // land, none is in trouble). Latched, as the failsafe is.
+  void Land() { landing_ = true; }
 
   const AutopilotCommand& command() const { return command_; }
   const InformationVector& zeta() const { return zeta_; }
@@ -157,7 +166,8 @@ class DroneAgent {
   AgentMode mode_;
   Eigen::VectorXd nominal_legs_;
   TimeNs lost_since_ns_ = 0;
-  bool lost_ = false, own_failsafe_ = false, failsafe_ = false, landed_ = false;
+  bool lost_ = false, own_failsafe_ = false, failsafe_ = false, landed_ = false, landing_ = false;
+  bool descending() const { return failsafe_ || landing_; }
   bool touching_ = false;
   TimeNs touching_since_ns_ = 0;
   // This drone's own reconstruction at the step (eq. 22-26).

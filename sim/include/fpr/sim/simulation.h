@@ -235,8 +235,9 @@ class Simulation {
   SimulationSample sample_;
 };
 
-// The controller's configuration with the robot file's thrust limits.
-control::CentralizedControllerConfig ControllerConfigFor(const model::RobotDescription& robot);
-control::DroneAgentConfig AgentConfigFor(const model::RobotDescription& robot);
+// The controllers' configurations with the robot file's thrust limits (in
+// control/, where fpr-drone takes them too).
+using control::AgentConfigFor;
+using control::ControllerConfigFor;
 
 }  // namespace fpr::sim
