@@ -126,6 +126,7 @@ fpr_add_test(onboard_relative_pose_estimator_test SOURCES onboard/relative_pose_
   DEPS fpr::onboard fpr::synth fpr_test_vision_support)
 fpr_add_test(onboard_drone_node_test SOURCES onboard/drone_node_test.cc
   DEPS fpr::onboard fpr::synth fpr_test_vision_support)
+fpr_add_test(onboard_flight_supervisor_test SOURCES onboard/flight_supervisor_test.cc DEPS fpr::onboard)
 
 # ---- calib
 # Label prebuilt-ceres: the binary links Debian's static libceres.a, whose

@@ -72,22 +72,6 @@ std::string ZetaTopic(int drone) { return "/fpr/drone" + std::to_string(drone) +
 std::string StatusTopic(int drone) { return "/fpr/drone" + std::to_string(drone) + "/status"; }
 std::string PoseTopic(int drone) { return "/fpr/drone" + std::to_string(drone) + "/pose"; }
 
-const char* ToString(OperatorAction a) {
-  switch (a) {
-    case OperatorAction::kArm:
-      return "arm";
-    case OperatorAction::kLand:
-      return "land";
-    case OperatorAction::kKill:
-      return "kill";
-    case OperatorAction::kHold:
-      return "hold";
-    case OperatorAction::kAllowRejoin:
-      return "allow-rejoin";
-  }
-  return "unknown";
-}
-
 DdsParticipant::DdsParticipant(int domain) : domain_(domain) {
   if (domain < 0 || domain > 232) {
     throw ConfigError("DDS domain " + std::to_string(domain) + " is outside [0, 232]");

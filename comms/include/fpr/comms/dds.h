@@ -47,22 +47,8 @@ class DdsParticipant {
   int domain_;
 };
 
-// The operator's actions, as the command topic carries them.
-enum class OperatorAction : std::uint8_t {
-  kArm = 1,          // arm and take off to the hover reference (all n drones ready)
-  kLand = 2,         // descend and disarm
-  kKill = 3,         // motors off now, wherever the robot is
-  kHold = 4,         // keep the current configuration
-  kAllowRejoin = 5,  // let a restarted drone join a robot in flight
-};
-const char* ToString(OperatorAction a);
-
-struct OperatorActionMessage {
-  TimeNs t_ns = 0;  // local monotonic
-  std::uint32_t seq = 0;
-  int drone = -1;  // -1: every drone
-  OperatorAction action = OperatorAction::kHold;
-};
+using control::OperatorAction;
+using control::OperatorActionMessage;
 
 // What a drone says of itself (the operator's live table).
 struct DroneStatusMessage {

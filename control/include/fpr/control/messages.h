@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 
 #include "fpr/common/time.h"
 #include "fpr/control/reference.h"
@@ -29,6 +30,23 @@ struct InformationVector {
 struct OperatorCommand {
   TimeNs t_ns = 0;
   ControlReference reference;
+};
+
+// What the operator tells the drones besides the reference.
+enum class OperatorAction : std::uint8_t {
+  kArm = 1,          // arm and fly (all n drones ready)
+  kLand = 2,         // descend, touch down, disarm
+  kKill = 3,         // motors off now, wherever the robot is
+  kHold = 4,         // keep the configuration (the reference's velocities dropped)
+  kAllowRejoin = 5,  // let a restarted drone arm beside a robot in flight
+};
+const char* ToString(OperatorAction a);
+
+struct OperatorActionMessage {
+  TimeNs t_ns = 0;
+  std::uint32_t seq = 0;
+  int drone = -1;  // -1: every drone
+  OperatorAction action = OperatorAction::kHold;
 };
 
 }  // namespace fpr::control

@@ -1,0 +1,130 @@
+// The flight of one quadrotor as a state machine the operator drives and the
+// drone can always leave towards safety (DESIGN.md section 8):
+//
+//   connecting -> connected -> ready -> arming -> starting -> flying -> landing -> disarmed
+//        autopilot heard,   filter     operator's  armed;      OFFBOARD   operator, a loss,
+//        frames coming,     converged, arm, all n  OFFBOARD    engaged    the failsafe
+//        marker tracked     peers      ready       asked
+//                           fresh
+//
+// Each loss has its named reaction:
+// - autopilot link (no heartbeat) or PX4 leaving OFFBOARD in flight (RC
+//   takeover, its own failsafe): `autopilot-failsafe`; PX4 flies its own
+//   failsafe, we stop commanding (never fight a pilot's takeover);
+// - vision beyond the agent's hold time, or a peer's failsafe: the agent's
+//   failsafe descent (control::DroneAgent), then landing;
+// - peers silent for peer_land_after_s: landing;
+// - operator silent for operator_land_after_s: the agent holds first
+//   (operator_timeout_s), then landing;
+// - the operator's kill: motors off.
+// It never arms by itself: only on the operator's arm, only when every drone
+// reports ready, never in a dry run, and never beside a robot in flight (a
+// restarted drone) unless the operator allowed the rejoin.
+//
+// Pure logic: the flight program gives it what the links say at each control
+// step and does what it asks. Every transition is reported with its reason.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "fpr/common/time.h"
+#include "fpr/control/messages.h"
+
+namespace fpr::onboard {
+
+enum class FlightState : std::uint8_t {
+  kConnecting = 0,
+  kConnected = 1,
+  kReady = 2,
+  kArming = 3,
+  kStarting = 4,
+  kFlying = 5,
+  kLanding = 6,
+  kDisarmed = 7,
+  kAutopilotFailsafe = 8,
+};
+const char* ToString(FlightState s);
+// Whether a drone in state s counts as ready for the robot's arming.
+bool CountsAsReady(FlightState s);
+// Whether a drone in state s is in the air (or might be).
+bool IsAirborne(FlightState s);
+
+struct SupervisorConfig {
+  double frame_timeout_s = 0.5;        // no frame for this long: the camera has stalled
+  double arm_stream_s = 1.0;           // setpoints streamed before arming (PX4 wants > 2 Hz for about 1 s)
+  double start_timeout_s = 5.0;        // arming and OFFBOARD within this, or disarm and back to ready
+  double peer_land_after_s = 2.0;      // peers silent for this long in flight: land
+  double operator_land_after_s = 5.0;  // the operator silent for this long in flight: land
+  double disarm_timeout_s = 3.0;       // landed: disarm asked again until this, then reported
+  bool dry_run = false;                // everything but arming (props off on the bench)
+};
+
+// What the links say at a control step.
+struct SupervisorInputs {
+  TimeNs t_ns = 0;
+  bool autopilot_connected = false;
+  bool armed = false;
+  bool offboard = false;
+  bool has_frame = false;  // a frame ever
+  TimeNs last_frame_ns = 0;
+  bool marker_tracking = false;   // the filter tracks the relative pose
+  bool filter_converged = false;  // and its covariance is small enough to fly on
+  bool peers_fresh = false;       // every peer's zeta within the agent's peer timeout
+  TimeNs peers_heard_ns = 0;      // the last instant every peer was fresh
+  int drones_ready = 0;           // drones whose status counts as ready, this one included
+  int drones = 0;                 // n
+  bool peer_airborne = false;     // a peer reports itself airborne (we are a restart)
+  bool has_operator = false;
+  TimeNs last_operator_ns = 0;  // the last reference or action received
+  bool agent_failsafe = false;  // the agent's failsafe descent
+  bool agent_landed = false;    // its touchdown
+};
+
+// What the flight program does at this step.
+struct SupervisorOutputs {
+  bool stream = false;     // send a setpoint
+  bool use_agent = false;  // the agent's command; else level at idle thrust
+  bool request_arm = false;
+  bool request_offboard = false;
+  bool request_disarm = false;
+  bool request_kill = false;
+  bool agent_land = false;  // call DroneAgent::Land
+};
+
+class FlightSupervisor {
+ public:
+  using TransitionFn = std::function<void(TimeNs, FlightState from, FlightState to, const std::string& reason)>;
+  FlightSupervisor(const SupervisorConfig& config, TransitionFn on_transition = {});
+
+  // An operator action addressed to this drone (or to all).
+  void OnAction(TimeNs t_ns, control::OperatorAction action);
+  // Ctrl-C: land when flying, disarm when landed, then done().
+  void RequestShutdown(TimeNs t_ns);
+
+  SupervisorOutputs Step(const SupervisorInputs& in);
+
+  FlightState state() const { return state_; }
+  // Why it is in its state, or what it waits for.
+  const std::string& reason() const { return reason_; }
+  // The program may exit: shut down and not armed.
+  bool done() const { return done_; }
+
+ private:
+  void Go(TimeNs t, FlightState to, const std::string& reason);
+  void Wait(const std::string& what) { reason_ = what; }
+  std::string Missing(const SupervisorInputs& in) const;
+
+  SupervisorConfig config_;
+  TransitionFn on_transition_;
+  FlightState state_ = FlightState::kConnecting;
+  std::string reason_ = "starting";
+  TimeNs since_ns_ = 0;  // entered the current state
+  bool arm_requested_ = false, land_requested_ = false, kill_requested_ = false, rejoin_allowed_ = false;
+  bool shutdown_ = false, done_ = false;
+  TimeNs offboard_asked_ns_ = -1;
+  TimeNs disarm_asked_ns_ = -1;
+};
+
+}  // namespace fpr::onboard

@@ -1,0 +1,254 @@
+#include "fpr/onboard/flight_supervisor.h"
+
+#include <cstdio>
+
+namespace fpr::onboard {
+
+const char* ToString(FlightState s) {
+  switch (s) {
+    case FlightState::kConnecting:
+      return "connecting";
+    case FlightState::kConnected:
+      return "connected";
+    case FlightState::kReady:
+      return "ready";
+    case FlightState::kArming:
+      return "arming";
+    case FlightState::kStarting:
+      return "starting";
+    case FlightState::kFlying:
+      return "flying";
+    case FlightState::kLanding:
+      return "landing";
+    case FlightState::kDisarmed:
+      return "disarmed";
+    case FlightState::kAutopilotFailsafe:
+      return "autopilot-failsafe";
+  }
+  return "unknown";
+}
+
+bool CountsAsReady(FlightState s) {
+  return s == FlightState::kReady || s == FlightState::kArming || s == FlightState::kStarting;
+}
+
+bool IsAirborne(FlightState s) {
+  return s == FlightState::kFlying || s == FlightState::kLanding || s == FlightState::kAutopilotFailsafe;
+}
+
+FlightSupervisor::FlightSupervisor(const SupervisorConfig& config, TransitionFn on_transition)
+    : config_(config), on_transition_(std::move(on_transition)) {}
+
+void FlightSupervisor::Go(TimeNs t, FlightState to, const std::string& reason) {
+  const FlightState from = state_;
+  state_ = to;
+  reason_ = reason;
+  since_ns_ = t;
+  if (on_transition_) on_transition_(t, from, to, reason);
+}
+
+void FlightSupervisor::OnAction(TimeNs t_ns, control::OperatorAction action) {
+  switch (action) {
+    case control::OperatorAction::kArm:
+      arm_requested_ = true;
+      break;
+    case control::OperatorAction::kLand:
+      land_requested_ = true;
+      break;
+    case control::OperatorAction::kKill:
+      kill_requested_ = true;
+      break;
+    case control::OperatorAction::kAllowRejoin:
+      rejoin_allowed_ = true;
+      if (on_transition_) on_transition_(t_ns, state_, state_, "the operator allows this drone to rejoin");
+      break;
+    case control::OperatorAction::kHold:
+      break;  // the reference's business (fpr-teleop holds its reference)
+  }
+}
+
+void FlightSupervisor::RequestShutdown(TimeNs t_ns) {
+  if (shutdown_) return;
+  shutdown_ = true;
+  if (on_transition_) on_transition_(t_ns, state_, state_, "shutdown asked (signal)");
+}
+
+std::string FlightSupervisor::Missing(const SupervisorInputs& in) const {
+  std::string m;
+  const auto add = [&](const std::string& what) { m += (m.empty() ? "waiting for " : ", ") + what; };
+  if (!in.autopilot_connected) add("the autopilot's heartbeat");
+  if (!in.has_frame) {
+    add("camera frames (none yet)");
+  } else if (SecondsFromNs(in.t_ns - in.last_frame_ns) > config_.frame_timeout_s) {
+    char text[64];
+    std::snprintf(text, sizeof text, "camera frames (stalled: none for %.1f s)",
+                  SecondsFromNs(in.t_ns - in.last_frame_ns));
+    add(text);
+  }
+  if (!in.marker_tracking) add("the marker");
+  if (m.empty()) {
+    if (!in.filter_converged) add("the filter to converge");
+    if (!in.peers_fresh) add("every peer's zeta");
+  }
+  return m;
+}
+
+SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
+  SupervisorOutputs out;
+  const TimeNs t = in.t_ns;
+  const double in_state_s = SecondsFromNs(t - since_ns_);
+  const bool camera_ok = in.has_frame && SecondsFromNs(t - in.last_frame_ns) <= config_.frame_timeout_s;
+  const bool connected = in.autopilot_connected && camera_ok && in.marker_tracking;
+  const bool ready = connected && in.filter_converged && in.peers_fresh;
+
+  // The operator's kill, whatever the state: motors off.
+  if (kill_requested_) {
+    kill_requested_ = false;
+    if (in.armed || state_ == FlightState::kArming || state_ == FlightState::kStarting || IsAirborne(state_)) {
+      out.request_kill = true;
+      Go(t, FlightState::kDisarmed, "killed by the operator");
+      return out;
+    }
+  }
+
+  switch (state_) {
+    case FlightState::kConnecting:
+      if (connected) {
+        Go(t, FlightState::kConnected, "autopilot heard, frames coming, marker tracked");
+      } else {
+        Wait(Missing(in));
+      }
+      break;
+    case FlightState::kConnected:
+      if (!connected) {
+        Go(t, FlightState::kConnecting, Missing(in));
+      } else if (ready) {
+        Go(t, FlightState::kReady, "filter converged, every peer fresh");
+      } else {
+        Wait(Missing(in));
+      }
+      break;
+    case FlightState::kReady:
+      if (!ready) {
+        Go(t, connected ? FlightState::kConnected : FlightState::kConnecting, Missing(in));
+      } else if (arm_requested_) {
+        arm_requested_ = false;
+        std::string refused;
+        if (config_.dry_run) {
+          refused = "dry run: the operator's arm is not obeyed";
+        } else if (in.drones_ready < in.drones) {
+          refused =
+              "arm refused: " + std::to_string(in.drones_ready) + " of " + std::to_string(in.drones) + " drones ready";
+        } else if (in.peer_airborne && !rejoin_allowed_) {
+          refused = "arm refused: the robot is in the air; a restarted drone rejoins only when the operator allows it";
+        }
+        if (refused.empty()) {
+          Go(t, FlightState::kArming, "the operator armed");
+        } else {
+          reason_ = refused;
+          if (on_transition_) on_transition_(t, state_, state_, refused);
+        }
+      }
+      break;
+    case FlightState::kArming:
+      out.stream = true;  // idle setpoints: PX4 engages OFFBOARD only on a running stream
+      if (!in.autopilot_connected || land_requested_ || shutdown_) {
+        out.request_disarm = in.armed;
+        Go(t, FlightState::kReady,
+           !in.autopilot_connected ? "autopilot lost while arming" : "arming cancelled by the operator");
+        land_requested_ = false;
+      } else if (in.armed) {
+        offboard_asked_ns_ = -1;
+        Go(t, FlightState::kStarting, "armed");
+      } else if (in_state_s > config_.start_timeout_s) {
+        Go(t, FlightState::kReady, "the autopilot did not arm within the start timeout");
+      } else if (in_state_s >= config_.arm_stream_s && !arm_requested_) {
+        out.request_arm = true;  // once: the client resends until its ACK
+        arm_requested_ = true;
+      }
+      break;
+    case FlightState::kStarting:
+      out.stream = true;
+      if (!in.autopilot_connected || !in.armed || land_requested_ || shutdown_) {
+        out.request_disarm = in.armed && in.autopilot_connected;
+        Go(t, FlightState::kReady,
+           !in.autopilot_connected ? "autopilot lost while starting"
+           : !in.armed             ? "disarmed before OFFBOARD"
+                                   : "start cancelled by the operator");
+        land_requested_ = false;
+        arm_requested_ = false;
+      } else if (in.offboard) {
+        arm_requested_ = false;
+        Go(t, FlightState::kFlying, "OFFBOARD engaged");
+      } else if (in_state_s > config_.start_timeout_s) {
+        out.request_disarm = true;
+        arm_requested_ = false;
+        Go(t, FlightState::kReady, "OFFBOARD not engaged within the start timeout: disarmed");
+      } else if (offboard_asked_ns_ < 0 || SecondsFromNs(t - offboard_asked_ns_) >= 1.0) {
+        // Asked at once, then again each second (PX4 refuses it until it
+        // has seen the stream for about a second).
+        out.request_offboard = true;
+        offboard_asked_ns_ = t;
+      }
+      break;
+    case FlightState::kFlying: {
+      out.stream = true;
+      out.use_agent = true;
+      const double peers_silent_s = SecondsFromNs(t - in.peers_heard_ns);
+      const double operator_silent_s = in.has_operator ? SecondsFromNs(t - in.last_operator_ns) : in_state_s;
+      char text[128];
+      if (!in.autopilot_connected) {
+        Go(t, FlightState::kAutopilotFailsafe, "autopilot link lost in flight: PX4's own failsafe flies");
+      } else if (!in.armed) {
+        Go(t, FlightState::kDisarmed, "disarmed by the autopilot in flight");
+      } else if (!in.offboard) {
+        Go(t, FlightState::kAutopilotFailsafe, "PX4 left OFFBOARD (RC takeover or its failsafe): not commanding");
+      } else if (land_requested_ || shutdown_) {
+        out.agent_land = true;
+        Go(t, FlightState::kLanding, shutdown_ ? "shutdown asked: landing first" : "the operator's land");
+      } else if (in.agent_failsafe) {
+        Go(t, FlightState::kLanding, "the agent's failsafe (vision lost beyond its hold, or a peer's failsafe)");
+      } else if (peers_silent_s > config_.peer_land_after_s) {
+        out.agent_land = true;
+        std::snprintf(text, sizeof text, "peers silent for %.1f s: landing", peers_silent_s);
+        Go(t, FlightState::kLanding, text);
+      } else if (operator_silent_s > config_.operator_land_after_s) {
+        out.agent_land = true;
+        std::snprintf(text, sizeof text, "the operator silent for %.1f s: landing", operator_silent_s);
+        Go(t, FlightState::kLanding, text);
+      }
+      break;
+    }
+    case FlightState::kLanding:
+      out.stream = true;
+      out.use_agent = true;
+      if (!in.autopilot_connected) {
+        Go(t, FlightState::kAutopilotFailsafe, "autopilot link lost while landing: PX4's own failsafe flies");
+      } else if (!in.armed) {
+        Go(t, FlightState::kDisarmed, in.agent_landed ? "touched down and disarmed" : "disarmed by the autopilot");
+      } else if (!in.offboard && !in.agent_landed) {
+        Go(t, FlightState::kAutopilotFailsafe, "PX4 left OFFBOARD while landing: not commanding");
+      } else if (in.agent_landed) {
+        // Asked once a second: the client resends within each request.
+        if (disarm_asked_ns_ < 0 || SecondsFromNs(t - disarm_asked_ns_) >= 1.0) {
+          out.request_disarm = true;
+          disarm_asked_ns_ = t;
+        }
+      }
+      break;
+    case FlightState::kAutopilotFailsafe:
+      if (in.autopilot_connected && !in.armed) Go(t, FlightState::kDisarmed, "disarmed after PX4's failsafe");
+      break;
+    case FlightState::kDisarmed:
+      break;
+  }
+  if (shutdown_) {
+    const bool idle = state_ == FlightState::kConnecting || state_ == FlightState::kConnected ||
+                      state_ == FlightState::kReady || state_ == FlightState::kDisarmed;
+    // In PX4's failsafe we cannot help and it does not need us.
+    done_ = (idle && !in.armed) || state_ == FlightState::kAutopilotFailsafe || !in.autopilot_connected;
+  }
+  return out;
+}
+
+}  // namespace fpr::onboard
