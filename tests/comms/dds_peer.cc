@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
           q0 = c.reference.q_d[0];
         });
     transport.TakeActions([&](const fpr::comms::OperatorActionMessage& a) {
-      actions += (actions.empty() ? "" : ",") + std::to_string(a.seq) + ":" + fpr::comms::ToString(a.action);
+      actions += (actions.empty() ? "" : ",") + std::to_string(a.seq) + ":" + fpr::control::ToString(a.action);
     });
     if (Now() - last_status > 50'000'000) {
       fpr::comms::DroneStatusMessage s;
