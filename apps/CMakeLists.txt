@@ -47,3 +47,9 @@ set_source_files_properties(live_display.cc PROPERTIES COMPILE_OPTIONS "-std=c++
 target_compile_definitions(fpr-calibrate PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fpr_set_warnings(fpr-calibrate)
 install(TARGETS fpr-calibrate RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(fpr-drone fpr_drone.cc)
+target_link_libraries(fpr-drone PRIVATE fpr::onboard fpr::comms fpr::io fpr::model CLI11::CLI11
+  nlohmann_json::nlohmann_json opencv_imgproc)
+fpr_set_warnings(fpr-drone)
+install(TARGETS fpr-drone RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

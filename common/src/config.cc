@@ -147,6 +147,7 @@ void ConfigNode::Fail(const std::string& message) const { throw ConfigError(Wher
 bool ConfigNode::IsMap() const { return impl_->node.IsMap(); }
 bool ConfigNode::IsSequence() const { return impl_->node.IsSequence(); }
 bool ConfigNode::IsScalar() const { return impl_->node.IsScalar(); }
+bool ConfigNode::IsNull() const { return impl_->node.IsNull(); }
 
 bool ConfigNode::Has(std::string_view key) const {
   return impl_->node.IsMap() && static_cast<bool>(impl_->node[std::string(key)]);

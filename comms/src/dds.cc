@@ -139,10 +139,10 @@ DdsTransport::DdsTransport(DdsParticipant& participant, const DdsTransportConfig
       m.pose_writer = m.Writer(m.Topic(&geometry_msgs_msg_dds__PoseStamped__desc, PoseTopic(j)), true, 10);
     } else {
       m.zeta_readers[static_cast<std::size_t>(j)] = m.Reader(zeta, false, 1);
-      if (is_operator) {
-        m.status_readers[static_cast<std::size_t>(j)] =
-            m.Reader(m.Topic(&fpr_msgs_msg_dds__DroneStatus__desc, StatusTopic(j)), true, 10);
-      }
+      // The operator's table, and each drone's view of the others (all
+      // ready before arming; a robot in the air for a restarted drone).
+      m.status_readers[static_cast<std::size_t>(j)] =
+          m.Reader(m.Topic(&fpr_msgs_msg_dds__DroneStatus__desc, StatusTopic(j)), true, 10);
     }
   }
   const dds_entity_t reference = m.Topic(&fpr_msgs_msg_dds__OperatorReference__desc, kReferenceTopic);
@@ -366,6 +366,77 @@ int DdsTransport::MatchedZetaPublishers() const {
     if (dds_get_subscription_matched_status(r, &st) == DDS_RETCODE_OK) total += static_cast<int>(st.current_count);
   }
   return total;
+}
+
+namespace {
+dds_entity_t ImageTopic(dds_entity_t participant, const std::string& prefix) {
+  const std::string name = "rt" + prefix + "/image_raw";
+  const dds_entity_t t = dds_create_topic(participant, &sensor_msgs_msg_dds__Image__desc, name.c_str(), nullptr, nullptr);
+  if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
+  return t;
+}
+}  // namespace
+
+DdsImageSubscriber::DdsImageSubscriber(DdsParticipant& participant, const std::string& prefix,
+                                       TimeNs unix_minus_monotonic_ns)
+    : topic_(prefix + "/image_raw"), unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
+  Qos qos(false, 2);  // ROS 2's sensor QoS is best effort; the newest two are enough
+  reader_ = dds_create_reader(participant.handle(), ImageTopic(participant.handle(), prefix), qos.q, nullptr);
+  if (reader_ < 0) throw ConfigError("cannot read the DDS topic '" + topic_ + "': " + Retcode(reader_));
+}
+
+DdsImageSubscriber::~DdsImageSubscriber() { dds_delete(reader_); }
+
+bool DdsImageSubscriber::TakeNewest(ImageFrame& frame) {
+  bool got = false;
+  TakeAll<sensor_msgs_msg_dds__Image_>(reader_, [&](const sensor_msgs_msg_dds__Image_& s) {
+    ++received_;
+    const std::uint64_t need = static_cast<std::uint64_t>(s.step) * s.height;
+    if (s.width == 0 || s.height == 0 || s.step < s.width || s.data._length < need || s.encoding == nullptr) {
+      ++malformed_;
+      return;
+    }
+    if (got) ++skipped_;
+    got = true;
+    frame.t_ns = LocalStamp(s.header.stamp, unix_minus_monotonic_ns_);
+    frame.width = s.width;
+    frame.height = s.height;
+    frame.step = s.step;
+    frame.encoding = s.encoding;
+    frame.data.assign(s.data._buffer, s.data._buffer + need);
+  });
+  return got;
+}
+
+DdsImagePublisher::DdsImagePublisher(DdsParticipant& participant, const std::string& prefix,
+                                     TimeNs unix_minus_monotonic_ns)
+    : unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
+  Qos qos(false, 5);  // ROS 2's sensor QoS
+  writer_ = dds_create_writer(participant.handle(), ImageTopic(participant.handle(), prefix), qos.q, nullptr);
+  if (writer_ < 0) throw ConfigError("cannot write the DDS topic '" + prefix + "/image_raw': " + Retcode(writer_));
+}
+
+DdsImagePublisher::~DdsImagePublisher() { dds_delete(writer_); }
+
+void DdsImagePublisher::PublishMono8(TimeNs t_exposure_ns, std::uint32_t width, std::uint32_t height,
+                                     const std::uint8_t* pixels) {
+  sensor_msgs_msg_dds__Image_ s{};
+  s.header.stamp = WireStamp(t_exposure_ns, unix_minus_monotonic_ns_);
+  s.header.frame_id = Text("camera");
+  s.width = width;
+  s.height = height;
+  s.encoding = Text("mono8");
+  s.is_bigendian = 0;
+  s.step = width;
+  s.data._maximum = s.data._length = width * height;
+  s.data._buffer = const_cast<std::uint8_t*>(pixels);
+  s.data._release = false;
+  dds_write(writer_, &s);
+}
+
+int DdsImagePublisher::matched() const {
+  dds_publication_matched_status_t st{};
+  return dds_get_publication_matched_status(writer_, &st) == DDS_RETCODE_OK ? static_cast<int>(st.current_count) : 0;
 }
 
 }  // namespace fpr::comms

@@ -1,5 +1,7 @@
 #include "fpr/io/image_source.h"
 
+#include <chrono>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -85,13 +87,18 @@ class FileListSource final : public ImageSource {
 
 class CaptureSource final : public ImageSource {
  public:
-  CaptureSource(std::unique_ptr<cv::VideoCapture> capture, std::string what, bool live)
-      : capture_(std::move(capture)), what_(std::move(what)), live_(live) {}
+  CaptureSource(std::unique_ptr<cv::VideoCapture> capture, std::string what, bool live,
+                bool stamp_on_arrival = false)
+      : capture_(std::move(capture)), what_(std::move(what)), live_(live), stamp_on_arrival_(stamp_on_arrival) {}
   bool Next(StampedImage& frame) override {
     cv::Mat image;
     if (!capture_->read(image) || image.empty()) return false;
-    // Video: the frame's presentation time; V4L2: the driver's buffer time.
-    const double ms = capture_->get(cv::CAP_PROP_POS_MSEC);
+    // Video: the frame's presentation time; V4L2: the driver's buffer time
+    // (CLOCK_MONOTONIC); GStreamer: the arrival on the monotonic clock.
+    const double ms = stamp_on_arrival_ ? std::chrono::duration<double, std::milli>(
+                                              std::chrono::steady_clock::now().time_since_epoch())
+                                              .count()
+                                        : capture_->get(cv::CAP_PROP_POS_MSEC);
     frame.t_ns = std::isfinite(ms) && (ms > 0 || index_ == 0) ? NsFromSeconds(ms * 1e-3) : last_ + 1;
     if (index_ > 0 && frame.t_ns <= last_) frame.t_ns = last_ + 1;  // keep stamps increasing
     last_ = frame.t_ns;
@@ -110,6 +117,7 @@ class CaptureSource final : public ImageSource {
   std::unique_ptr<cv::VideoCapture> capture_;
   std::string what_;
   bool live_;
+  bool stamp_on_arrival_;
   int index_ = 0;
   TimeNs last_ = 0;
 };
@@ -276,6 +284,15 @@ std::unique_ptr<ImageSource> OpenV4l2Source(const std::string& device, int width
                       std::to_string(width) + "x" + std::to_string(height));
   }
   return std::make_unique<CaptureSource>(std::move(capture), "camera " + device, true);
+}
+
+std::unique_ptr<ImageSource> OpenGStreamerSource(const std::string& pipeline) {
+  auto capture = std::make_unique<cv::VideoCapture>(pipeline, cv::CAP_GSTREAMER);
+  if (!capture->isOpened()) {
+    throw ConfigError("the GStreamer pipeline '" + pipeline +
+                      "' does not start (check it with gst-launch-1.0; it must end in an appsink)");
+  }
+  return std::make_unique<CaptureSource>(std::move(capture), "gstreamer " + pipeline, true, true);
 }
 
 }  // namespace fpr::io

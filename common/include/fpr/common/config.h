@@ -69,6 +69,7 @@ class ConfigNode {
   bool IsMap() const;
   bool IsSequence() const;
   bool IsScalar() const;
+  bool IsNull() const;  // `key: null`, `key: ~` or `key:`
 
   // Map access.
   bool Has(std::string_view key) const;

@@ -89,9 +89,9 @@ struct DdsTransportConfig {
 class DdsTransport final : public control::Transport {
  public:
   static constexpr int kOperator = -1;
-  // A drone reads its peers' zeta and the operator's topics and writes its
-  // own zeta, status and pose; the operator writes the reference and
-  // commands and reads every drone's status and zeta.
+  // A drone reads its peers' zeta and status and the operator's topics, and
+  // writes its own zeta, status and pose; the operator writes the reference
+  // and commands and reads every drone's status and zeta.
   DdsTransport(DdsParticipant& participant, const DdsTransportConfig& config);
   ~DdsTransport() override;
   DdsTransport(const DdsTransport&) = delete;
@@ -110,6 +110,7 @@ class DdsTransport final : public control::Transport {
   // The actions addressed to this drone (or to all) received so far.
   void TakeActions(const std::function<void(const OperatorActionMessage&)>& f);
   void PublishStatus(const DroneStatusMessage& status);
+  // The statuses of the other drones received so far.
   void TakeStatuses(const std::function<void(const DroneStatusMessage&)>& f);
   // X_PB at t_ns as geometry_msgs/PoseStamped, frame_id "P".
   void PublishPose(TimeNs t_ns, const Pose& X_PB);
@@ -123,6 +124,52 @@ class DdsTransport final : public control::Transport {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   DdsCounters counters_;
+};
+
+// A camera's frames as sensor_msgs/Image on `<prefix>/image_raw` (sensor
+// QoS: best effort), stamped at mid-exposure on the realtime clock: a ROS 2
+// camera driver's, or the simulator's in SITL.
+struct ImageFrame {
+  TimeNs t_ns = 0;  // mid-exposure, on this end's monotonic clock
+  std::uint32_t width = 0, height = 0, step = 0;
+  std::string encoding;  // mono8, rgb8, bgr8 (what the flight program converts)
+  std::vector<std::uint8_t> data;
+};
+
+class DdsImageSubscriber {
+ public:
+  DdsImageSubscriber(DdsParticipant& participant, const std::string& prefix, TimeNs unix_minus_monotonic_ns);
+  ~DdsImageSubscriber();
+  DdsImageSubscriber(const DdsImageSubscriber&) = delete;
+  DdsImageSubscriber& operator=(const DdsImageSubscriber&) = delete;
+  // The newest frame waiting into `frame` (its buffer reused); older ones
+  // waiting are dropped and counted: a frame late for its step is useless.
+  bool TakeNewest(ImageFrame& frame);
+  long received() const { return received_; }
+  long skipped() const { return skipped_; }
+  long malformed() const { return malformed_; }  // sizes that do not add up
+  const std::string& topic() const { return topic_; }
+
+ private:
+  std::int32_t reader_ = 0;
+  std::string topic_;
+  TimeNs unix_minus_monotonic_ns_;
+  long received_ = 0, skipped_ = 0, malformed_ = 0;
+};
+
+class DdsImagePublisher {
+ public:
+  DdsImagePublisher(DdsParticipant& participant, const std::string& prefix, TimeNs unix_minus_monotonic_ns);
+  ~DdsImagePublisher();
+  DdsImagePublisher(const DdsImagePublisher&) = delete;
+  DdsImagePublisher& operator=(const DdsImagePublisher&) = delete;
+  // An 8-bit grey frame (rows of `width` bytes) exposed at t_exposure_ns.
+  void PublishMono8(TimeNs t_exposure_ns, std::uint32_t width, std::uint32_t height, const std::uint8_t* pixels);
+  int matched() const;  // readers found
+
+ private:
+  std::int32_t writer_ = 0;
+  TimeNs unix_minus_monotonic_ns_;
 };
 
 // The topic names (ROS 2 name, DDS name = "rt" + ROS 2 name).

@@ -63,4 +63,13 @@ std::unique_ptr<ImageSource> OpenVideoSource(const std::string& file);
 // the driver's buffer time. Throws ConfigError if the device cannot be opened.
 std::unique_ptr<ImageSource> OpenV4l2Source(const std::string& device, int width, int height, double fps);
 
+// A GStreamer pipeline ending in an appsink (the Pi camera: `libcamerasrc !
+// video/x-raw,width=640,height=480,framerate=30/1 ! videoconvert !
+// video/x-raw,format=GRAY8 ! appsink drop=true max-buffers=1`), through
+// OpenCV's GStreamer backend. Its buffer times are the pipeline's running
+// time, not a clock the program shares, so frames are stamped on arrival
+// (the monotonic clock); the caller subtracts the camera's latency. Throws
+// ConfigError when the pipeline does not start.
+std::unique_ptr<ImageSource> OpenGStreamerSource(const std::string& pipeline);
+
 }  // namespace fpr::io

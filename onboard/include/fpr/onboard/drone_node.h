@@ -60,6 +60,9 @@ class DroneNode {
   // The same with the relative pose given (X_PB and its tracking flag in m).
   const control::DroneMeasurement& Step(TimeNs t_ns, const control::DroneMeasurement& m);
 
+  // The operator's landing (control::DroneAgent::Land).
+  void Land() { agent_.Land(); }
+
   const control::DroneAgent& agent() const { return agent_; }
   bool has_estimator() const { return estimator_ != nullptr; }
   // Requires has_estimator().

@@ -1,0 +1,689 @@
+// fpr-drone: the program that flies on each quadrotor's companion computer.
+// One onboard::DroneNode (the estimator and the agent that fpr-sim runs)
+// against the three boundaries of the real drone, on the monotonic clock:
+//   the camera   V4L2, GStreamer (the Pi camera), sensor_msgs/Image on DDS,
+//                or a recorded sequence replayed in real time (20 Hz);
+//   the autopilot PX4 over MAVLink 2 (comms::Px4Client on a comms::Link):
+//                attitude and gyro in (250 Hz), setpoints out (50 Hz);
+//   the network  the peers' zeta and the operator over DDS (comms::DdsTransport).
+// The flight is onboard::FlightSupervisor's state machine: it arms only on
+// the operator's command with every drone ready, and never in --dry-run.
+// Ctrl-C lands first when flying, then disarms and exits. Every flight
+// writes a log (docs/flight.md): a sequence dataset (fpr-replay reads it),
+// the setpoints sent, the transitions with their reasons, and the inputs in
+// the order they were used.
+#include <poll.h>
+#include <sys/resource.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/imgproc.hpp>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cli.h"
+#include "exit_code.h"
+#include "filter_config.h"
+#include "fpr/common/config.h"
+#include "fpr/comms/dds.h"
+#include "fpr/comms/link.h"
+#include "fpr/comms/px4_client.h"
+#include "fpr/control/drone_agent.h"
+#include "fpr/io/camera_io.h"
+#include "fpr/io/csv.h"
+#include "fpr/io/drone_config.h"
+#include "fpr/io/extrinsics.h"
+#include "fpr/io/image_source.h"
+#include "fpr/io/output.h"
+#include "fpr/io/sequence.h"
+#include "fpr/model/robot_description.h"
+#include "fpr/onboard/drone_node.h"
+#include "fpr/onboard/flight_supervisor.h"
+
+namespace {
+
+using namespace fpr;
+namespace fs = std::filesystem;
+
+std::atomic<int> g_signals{0};
+
+TimeNs MonotonicNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+TimeNs UnixMinusMonotonicNs() {
+  const TimeNs unix_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count();
+  return unix_ns - MonotonicNs();
+}
+
+// A camera frame, stamped at mid-exposure on the monotonic clock.
+struct Frame {
+  TimeNs t_exposure_ns = 0;
+  TimeNs t_arrival_ns = 0;
+  cv::Mat gray;
+  long index = 0;
+};
+
+class Camera {
+ public:
+  virtual ~Camera() = default;
+  // The newest frame since the last call (older ones are counted as skipped).
+  virtual bool Take(Frame& frame) = 0;
+  virtual std::string Describe() const = 0;
+  virtual bool ended() const { return false; }  // a recorded sequence ran out
+  long skipped() const { return skipped_; }
+
+ protected:
+  std::atomic<long> skipped_{0};
+};
+
+// A blocking source read on its own thread: its newest frame waits in a
+// mailbox for the control loop, which never waits for the camera.
+class ThreadedCamera final : public Camera {
+ public:
+  // `stamp` turns the source's stamp into mid-exposure on the monotonic
+  // clock; `pace` (optional) sleeps until the frame is due (a replay).
+  ThreadedCamera(std::unique_ptr<io::ImageSource> source, std::function<TimeNs(TimeNs)> stamp,
+                 std::function<void(TimeNs)> pace, cv::Size size)
+      : source_(std::move(source)), stamp_(std::move(stamp)), pace_(std::move(pace)), size_(size) {
+    what_ = source_->Describe();
+    thread_ = std::thread([this] { Loop(); });
+  }
+  ~ThreadedCamera() override {
+    stop_ = true;
+    thread_.join();
+  }
+  bool Take(Frame& frame) override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!latest_) return false;
+    frame = std::move(*latest_);
+    latest_.reset();
+    return true;
+  }
+  std::string Describe() const override { return what_; }
+  bool ended() const override { return ended_; }
+  long bad_frames() const { return bad_; }
+
+ private:
+  void Loop() {
+    io::StampedImage image;
+    long index = 0;
+    while (!stop_) {
+      if (!source_->Next(image)) {
+        ended_ = true;
+        return;
+      }
+      if (!image.error.empty() || image.gray.size() != size_) {
+        ++bad_;  // a frame of the wrong size is the wrong camera file: never used
+        continue;
+      }
+      const TimeNs t = stamp_(image.t_ns);
+      if (pace_) pace_(t);
+      if (stop_) return;
+      Frame f{t, MonotonicNs(), image.gray.clone(), index++};
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (latest_) ++skipped_;
+      latest_ = std::move(f);
+    }
+  }
+  std::unique_ptr<io::ImageSource> source_;
+  std::function<TimeNs(TimeNs)> stamp_;
+  std::function<void(TimeNs)> pace_;
+  cv::Size size_;
+  std::string what_;
+  std::thread thread_;
+  std::mutex mutex_;
+  std::optional<Frame> latest_;
+  std::atomic<bool> stop_{false}, ended_{false};
+  std::atomic<long> bad_{0};
+};
+
+// sensor_msgs/Image on DDS, polled (the reader never blocks).
+class DdsCamera final : public Camera {
+ public:
+  DdsCamera(comms::DdsParticipant& p, const std::string& prefix, TimeNs unix_minus_monotonic_ns, cv::Size size)
+      : sub_(p, prefix, unix_minus_monotonic_ns), size_(size) {}
+  bool Take(Frame& frame) override {
+    if (!sub_.TakeNewest(buffer_)) return false;
+    const cv::Size got(static_cast<int>(buffer_.width), static_cast<int>(buffer_.height));
+    if (got != size_) {
+      ++wrong_size_;
+      return false;
+    }
+    const int type = buffer_.encoding == "mono8" ? CV_8UC1 : CV_8UC3;
+    const cv::Mat wrapped(got, type, buffer_.data.data(), buffer_.step);
+    if (buffer_.encoding == "mono8") {
+      wrapped.copyTo(frame.gray);
+    } else if (buffer_.encoding == "rgb8" || buffer_.encoding == "bgr8") {
+      cv::cvtColor(wrapped, frame.gray, buffer_.encoding == "rgb8" ? cv::COLOR_RGB2GRAY : cv::COLOR_BGR2GRAY);
+    } else {
+      ++wrong_size_;
+      return false;
+    }
+    frame.t_exposure_ns = buffer_.t_ns;
+    frame.t_arrival_ns = MonotonicNs();
+    frame.index = index_++;
+    skipped_ = sub_.skipped();
+    return true;
+  }
+  std::string Describe() const override { return "DDS " + sub_.topic(); }
+
+ private:
+  comms::DdsImageSubscriber sub_;
+  comms::ImageFrame buffer_;
+  cv::Size size_;
+  long index_ = 0;
+  long wrong_size_ = 0;
+};
+
+std::unique_ptr<Camera> OpenCamera(const io::DroneConfig& c, const vision::CameraModel& model,
+                                   comms::DdsParticipant& participant, TimeNs unix_minus_monotonic_ns,
+                                   TimeNs start_ns) {
+  const cv::Size size(model.width, model.height);
+  const TimeNs latency = NsFromSeconds(c.camera_latency_s);
+  using Kind = io::DroneConfig::CameraKind;
+  switch (c.camera_kind) {
+    case Kind::kDds:
+      return std::make_unique<DdsCamera>(participant, c.camera_location, unix_minus_monotonic_ns, size);
+    case Kind::kV4l2:
+      // The driver's buffer stamps are CLOCK_MONOTONIC, the program's clock.
+      return std::make_unique<ThreadedCamera>(
+          io::OpenV4l2Source(c.camera_location, model.width, model.height, c.camera_rate_hz),
+          [latency](TimeNs t) { return t - latency; }, nullptr, size);
+    case Kind::kGstreamer:
+      return std::make_unique<ThreadedCamera>(
+          io::OpenGStreamerSource(c.camera_location), [latency](TimeNs t) { return t - latency; }, nullptr, size);
+    case Kind::kSequence: {
+      // A recording replayed in real time from the program's start: each
+      // frame delivered its recorded latency after its (re-based) exposure.
+      auto dataset = std::make_shared<io::SequenceDataset>(io::SequenceDataset::Open(c.camera_location));
+      if (dataset->camera().width != model.width || dataset->camera().height != model.height) {
+        throw ConfigError(c.source + ": camera.source '" + c.camera_location + "' has " +
+                          std::to_string(dataset->camera().width) + "x" + std::to_string(dataset->camera().height) +
+                          " frames, camera.calibration is " + std::to_string(model.width) + "x" +
+                          std::to_string(model.height));
+      }
+      if (dataset->frames().empty()) throw ConfigError(c.camera_location + ": the sequence has no frames");
+      const TimeNs first = dataset->frames().front().t_ns;
+      const TimeNs delivery = NsFromSeconds(std::max(dataset->meta().camera_latency_s, c.camera_latency_s));
+      return std::make_unique<ThreadedCamera>(
+          io::OpenSequenceSource(*dataset), [start_ns, first](TimeNs t) { return start_ns + (t - first); },
+          [delivery](TimeNs t_exposure) {
+            const TimeNs due = t_exposure + delivery;
+            const TimeNs now = MonotonicNs();
+            if (due > now) std::this_thread::sleep_for(std::chrono::nanoseconds(due - now));
+          },
+          size);
+    }
+  }
+  throw InvariantError("unknown camera kind");
+}
+
+// The DDS transport seen through: when the operator last spoke, and the
+// zeta received (for the flight log).
+class WatchedTransport final : public control::Transport {
+ public:
+  explicit WatchedTransport(comms::DdsTransport& inner) : inner_(inner) {}
+  void Publish(TimeNs t, const control::InformationVector& zeta) override { inner_.Publish(t, zeta); }
+  void PublishOperator(TimeNs t, const control::OperatorCommand& c) override { inner_.PublishOperator(t, c); }
+  void DeliverUntil(TimeNs t, const std::function<void(int, const control::InformationVector&)>& zeta,
+                    const std::function<void(int, const control::OperatorCommand&)>& command) override {
+    inner_.DeliverUntil(
+        t,
+        [&](int to, const control::InformationVector& z) {
+          if (on_zeta) on_zeta(z);
+          zeta(to, z);
+        },
+        [&](int to, const control::OperatorCommand& c) {
+          last_operator_ns = MonotonicNs();
+          has_operator = true;
+          command(to, c);
+        });
+  }
+  std::function<void(const control::InformationVector&)> on_zeta;
+  bool has_operator = false;
+  TimeNs last_operator_ns = 0;
+
+ private:
+  comms::DdsTransport& inner_;
+};
+
+// The flight log: the sequence layout (images every k-th frame), and
+// setpoints.csv, transitions.csv, events.csv (every input in the order
+// used: gyro, frame, zeta, step), summary.json last.
+class FlightLog {
+ public:
+  FlightLog(const std::string& dir, const io::DroneConfig& c, const vision::CameraModel& camera,
+            const io::Extrinsics& extrinsics, const model::RobotDescription& robot, const vision::MarkerSpec& marker)
+      : dir_(dir),
+        sequence_(dir, Meta(c, marker), camera, extrinsics),
+        setpoints_(dir + "/setpoints.csv", {"t_ns", "state", "agent", "qw", "qx", "qy", "qz", "thrust"}),
+        transitions_(dir + "/transitions.csv", {"t_ns", "from", "to", "reason"}),
+        events_(dir + "/events.csv", {"kind", "t_ns", "a", "b", "c", "d", "e", "f", "g", "h"}),
+        every_(c.log_images_every) {
+    sequence_.CopyRobotFile(robot.source);
+  }
+  void Gyro(TimeNs t, const Eigen::Vector3d& w) { Event("gyro", t, {w.x(), w.y(), w.z()}); }
+  void Imu(const io::ImuSample& s) {
+    if (s.t_ns > last_imu_) sequence_.AddImu(s);
+    last_imu_ = std::max(last_imu_, s.t_ns);
+  }
+  // Returns the image file logged, or "".
+  void FrameUsed(const Frame& f, bool marker) {
+    std::string file;
+    if (every_ > 0 && f.index % every_ == 0 && f.t_exposure_ns > last_frame_) {
+      sequence_.AddFrame(f.t_exposure_ns, f.gray);
+      last_frame_ = f.t_exposure_ns;
+      file = "logged";
+    }
+    Event("frame", f.t_exposure_ns,
+          {static_cast<double>(f.index), static_cast<double>(f.t_arrival_ns - f.t_exposure_ns) * 1e-9,
+           marker ? 1.0 : 0.0, file.empty() ? 0.0 : 1.0});
+  }
+  void Zeta(const control::InformationVector& z) {
+    Event("zeta", z.t_ns,
+          {static_cast<double>(z.drone), z.theta, z.v_WB_H.x(), z.v_WB_H.y(), z.v_WB_H.z(), z.thrust_n,
+           z.failsafe ? 1.0 : 0.0});
+  }
+  void Step(TimeNs t, const onboard::AutopilotState& a) {
+    Event("step", t, {a.rpy_O.x(), a.rpy_O.y(), a.rpy_O.z(), a.v_WB_B.x(), a.v_WB_B.y(), a.v_WB_B.z()});
+  }
+  void Setpoint(TimeNs t, onboard::FlightState s, bool agent, const Eigen::Quaterniond& q, double thrust) {
+    setpoints_.Row({std::to_string(t), onboard::ToString(s), agent ? "1" : "0", io::CsvWriter::Num(q.w()),
+                    io::CsvWriter::Num(q.x()), io::CsvWriter::Num(q.y()), io::CsvWriter::Num(q.z()),
+                    io::CsvWriter::Num(thrust)});
+  }
+  void Transition(TimeNs t, onboard::FlightState from, onboard::FlightState to, std::string reason) {
+    for (char& ch : reason) {
+      if (ch == ',' || ch == '\n') ch = ';';
+    }
+    transitions_.Row({std::to_string(t), onboard::ToString(from), onboard::ToString(to), reason});
+  }
+  void Finish(const nlohmann::json& summary) {
+    sequence_.Finish();
+    setpoints_.Close();
+    transitions_.Close();
+    events_.Close();
+    io::WriteFileAtomically(dir_ + "/summary.json", summary.dump(2) + "\n");
+  }
+
+ private:
+  static io::SequenceMeta Meta(const io::DroneConfig& c, const vision::MarkerSpec& marker) {
+    io::SequenceMeta m;
+    m.marker = marker;
+    m.camera_rate_hz = c.log_images_every > 0 ? c.camera_rate_hz / c.log_images_every : c.camera_rate_hz;
+    m.imu_rate_hz = c.attitude_rate_hz;
+    m.camera_latency_s = c.camera_latency_s;
+    m.leg = c.drone;
+    m.description = "fpr-drone flight log of drone " + std::to_string(c.drone) + " (" + c.source + ")";
+    return m;
+  }
+  void Event(const char* kind, TimeNs t, std::initializer_list<double> values) {
+    std::vector<std::string> row = {kind, std::to_string(t)};
+    for (double v : values) row.push_back(io::CsvWriter::Num(v));
+    row.resize(10);
+    events_.Row(row);
+  }
+  std::string dir_;
+  io::SequenceWriter sequence_;
+  io::CsvWriter setpoints_, transitions_, events_;
+  int every_;
+  TimeNs last_imu_ = 0, last_frame_ = 0;
+};
+
+std::string DefaultLogDir(int drone) {
+  const std::time_t now = std::time(nullptr);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+  return "fpr-flight-drone" + std::to_string(drone) + "-" + stamp;
+}
+
+vision::MarkerSpec MarkerOf(const model::RobotDescription& robot) {
+  vision::MarkerSpec m;
+  m.family = robot.marker.family;
+  m.id = robot.marker.id;
+  m.size = robot.marker.size;
+  return m;
+}
+
+struct PeerStatus {
+  onboard::FlightState state = onboard::FlightState::kConnecting;
+  TimeNs received_ns = 0;
+  bool heard = false;
+};
+
+struct Options {
+  std::string config;
+  std::string log_dir;
+  bool dry_run = false;
+  bool force = false;
+  double duration_s = 0;  // 0: until Ctrl-C
+  bool quiet = false;
+};
+
+int Run(const Options& o) {
+  const io::DroneConfig c = io::LoadDroneConfig(o.config);
+  const model::RobotDescription robot = model::LoadRobotDescription(c.robot);
+  const int n = robot.num_legs();
+  if (c.drone >= n) {
+    throw ConfigError(c.source + ": drone " + std::to_string(c.drone) + " is not a leg of '" + c.robot + "' (it has " +
+                      std::to_string(n) + ")");
+  }
+  const model::RobotModel model(robot);
+  const vision::CameraModel camera = io::LoadCamera(c.camera_calibration);
+  const io::Extrinsics extrinsics = io::LoadExtrinsics(c.extrinsics);
+  estimation::RelativePoseFilterConfig fc;
+  bool use_leg_joint = true;
+  if (!c.filter.empty()) fc = apps::LoadFilterConfig(c.filter, fc, use_leg_joint);
+  if (use_leg_joint) fc.leg_joint = robot.joints[static_cast<std::size_t>(c.drone)];
+  control::DroneAgentConfig agent = control::AgentConfigFor(robot);
+  agent.limits.max_tilt_rad = c.max_tilt_deg * kDeg;
+  agent.peer_timeout_s = c.peer_timeout_s;
+  agent.operator_timeout_s = c.operator_timeout_s;
+  agent.camera_hold_s = c.camera_hold_s;
+  const vision::MarkerSpec marker = MarkerOf(robot);
+
+  const std::string log_dir = o.log_dir.empty() ? DefaultLogDir(c.drone) : o.log_dir;
+  io::PrepareRunFolder(log_dir, {"summary.json", "meta.yaml", "setpoints.csv", "transitions.csv", "events.csv"},
+                       o.force, "--log");
+  FlightLog log(log_dir, c, camera, extrinsics, robot, marker);
+
+  const TimeNs unix_minus_monotonic = UnixMinusMonotonicNs();
+  const TimeNs start = MonotonicNs();
+  comms::DdsParticipant participant(c.domain);
+  comms::DdsTransportConfig tc;
+  tc.drones = n;
+  tc.self = c.drone;
+  tc.unix_minus_monotonic_ns = unix_minus_monotonic;
+  comms::DdsTransport dds(participant, tc);
+  WatchedTransport transport(dds);
+  transport.on_zeta = [&](const control::InformationVector& z) { log.Zeta(z); };
+  onboard::DroneNode node(model, c.drone, agent, transport,
+                          std::make_unique<onboard::RelativePoseEstimator>(camera, marker, extrinsics.X_BC,
+                                                                           extrinsics.X_PM, fc));
+
+  std::unique_ptr<comms::Link> link = comms::OpenLink(c.autopilot_url);
+  comms::Px4ClientConfig pc;
+  pc.autopilot_sysid = static_cast<std::uint8_t>(c.autopilot_sysid);
+  pc.own_sysid = pc.autopilot_sysid;
+  pc.attitude_rate_hz = c.attitude_rate_hz;
+  pc.heartbeat_timeout_ns = NsFromSeconds(c.autopilot_timeout_s);
+  pc.unix_minus_monotonic_ns = unix_minus_monotonic;
+  if (!c.signing_key.empty()) pc.signing_key = io::LoadSigningKey(c.signing_key);
+  comms::Px4Client px4(pc, [&](std::span<const std::uint8_t> bytes) { link->Write(bytes); });
+
+  onboard::SupervisorConfig sc;
+  sc.frame_timeout_s = c.frame_timeout_s;
+  sc.peer_land_after_s = c.peer_land_after_s;
+  sc.operator_land_after_s = c.operator_land_after_s;
+  sc.start_timeout_s = c.start_timeout_s;
+  sc.dry_run = o.dry_run;
+  const auto say = [&](TimeNs t, const std::string& what) {
+    if (!o.quiet) std::fprintf(stderr, "[%8.3f] drone %d: %s\n", SecondsFromNs(t - start), c.drone, what.c_str());
+  };
+  onboard::FlightSupervisor supervisor(
+      sc, [&](TimeNs t, onboard::FlightState from, onboard::FlightState to, const std::string& why) {
+        log.Transition(t, from, to, why);
+        say(t, from == to ? std::string(onboard::ToString(to)) + ": " + why
+                          : std::string(onboard::ToString(from)) + " -> " + onboard::ToString(to) + ": " + why);
+      });
+  px4.on_event([&](TimeNs t, const std::string& e) { say(t, "autopilot: " + e); });
+
+  // The autopilot's attitude: the gyro to the estimator (on the mapped
+  // clock only: an arrival-stamped sample would come after later mapped
+  // ones), the attitude and velocity kept for the step.
+  std::optional<comms::AttitudeSample> attitude;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();
+  px4.on_velocity([&](const comms::VelocitySample& v) { velocity = v.v_WB_B; });
+  px4.on_attitude([&](const comms::AttitudeSample& s) {
+    attitude = s;
+    if (!s.time_mapped) return;
+    node.AddGyro(s.t_ns, s.w_B);
+    log.Gyro(s.t_ns, s.w_B);
+    io::ImuSample imu;
+    imu.t_ns = s.t_ns;
+    imu.w_WB_B = s.w_B;
+    imu.rpy_O = RollPitchYawFromRotation(s.q_OB.toRotationMatrix());
+    imu.has_velocity = true;
+    imu.v_WB_B = velocity;
+    log.Imu(imu);
+  });
+
+  std::unique_ptr<Camera> cam = OpenCamera(c, camera, participant, unix_minus_monotonic, start);
+  say(MonotonicNs(), "flying drone " + std::to_string(c.drone) + " of " + robot.name + " (" + std::to_string(n) +
+                         " legs): camera " + cam->Describe() + ", autopilot " + link->Describe() + ", DDS domain " +
+                         std::to_string(c.domain) + (pc.signing_key ? ", signed" : ", unsigned") +
+                         (o.dry_run ? ", DRY RUN (never arms)" : "") + "; log " + log_dir);
+
+  std::vector<PeerStatus> peers(static_cast<std::size_t>(n));
+  const control::ThrustCurve curve{robot.thrust_max, robot.thrust_model_factor};
+  const double idle_thrust = curve.Normalized(robot.thrust_min);
+  const TimeNs period = NsFromSeconds(1.0 / c.control_rate_hz);
+  TimeNs next_step = start + period, next_status = start, peers_heard = start;
+  bool has_frame = false;
+  TimeNs last_frame = 0;
+  long frames = 0, steps = 0, overruns = 0, setpoints = 0;
+  Frame frame;
+  std::array<std::uint8_t, 2048> buffer{};
+  const TimeNs end = o.duration_s > 0 ? start + NsFromSeconds(o.duration_s) : 0;
+  rusage usage_start{};
+  ::getrusage(RUSAGE_SELF, &usage_start);
+
+  while (!supervisor.done()) {
+    TimeNs now = MonotonicNs();
+    if (g_signals.load() > 0 || (end > 0 && now >= end)) supervisor.RequestShutdown(now);
+    if (g_signals.load() > 1) {
+      say(now, "second signal: disarming and leaving at once");
+      px4.RequestDisarm(now);
+      break;
+    }
+    for (std::size_t got; (got = link->Read(buffer)) > 0;) {
+      px4.HandleBytes(std::span<const std::uint8_t>(buffer.data(), got), MonotonicNs());
+    }
+    if (cam->Take(frame)) {
+      const onboard::FrameResult r = node.AddFrame(frame.t_exposure_ns, frame.gray);
+      log.FrameUsed(frame, r.marker);
+      has_frame = true;
+      last_frame = frame.t_arrival_ns;
+      ++frames;
+    }
+    now = MonotonicNs();
+    if (now >= next_step) {
+      ++steps;
+      next_step += period;
+      if (now >= next_step) {  // a whole period late: skip, do not burst
+        ++overruns;
+        next_step = now + period;
+      }
+      dds.TakeActions([&](const control::OperatorActionMessage& a) {
+        say(now, std::string("operator: ") + control::ToString(a.action));
+        supervisor.OnAction(now, a.action);
+        transport.last_operator_ns = now;
+        transport.has_operator = true;
+      });
+      dds.TakeStatuses([&](const comms::DroneStatusMessage& s) {
+        PeerStatus& p = peers[static_cast<std::size_t>(s.drone)];
+        p.state = static_cast<onboard::FlightState>(s.state);
+        p.received_ns = now;
+        p.heard = true;
+      });
+      onboard::AutopilotState ap;
+      if (attitude) ap.rpy_O = RollPitchYawFromRotation(attitude->q_OB.toRotationMatrix());
+      ap.v_WB_B = velocity;
+      log.Step(now, ap);
+      const control::DroneMeasurement& m = node.Step(now, ap);
+      const control::DroneAgent& a = node.agent();
+      bool all_fresh = true;
+      int ready = onboard::CountsAsReady(supervisor.state()) ? 1 : 0;
+      bool peer_airborne = false;
+      for (int j = 0; j < n; ++j) {
+        if (j == c.drone) continue;
+        all_fresh = all_fresh && a.peer_fresh(j);
+        const PeerStatus& p = peers[static_cast<std::size_t>(j)];
+        const bool fresh = p.heard && SecondsFromNs(now - p.received_ns) < 1.0;
+        ready += fresh && onboard::CountsAsReady(p.state) ? 1 : 0;
+        peer_airborne = peer_airborne || (fresh && onboard::IsAirborne(p.state));
+      }
+      if (all_fresh) peers_heard = now;
+      const estimation::FilterEstimate e = node.estimator().Estimate(now);
+      const double sigma_p = std::sqrt(e.covariance.topLeftCorner<3, 3>().trace());
+      const double sigma_r = std::sqrt(e.covariance.bottomRightCorner<3, 3>().trace());
+
+      onboard::SupervisorInputs in;
+      in.t_ns = now;
+      in.autopilot_connected = px4.status().connected && px4.clock().converged();
+      in.armed = px4.status().armed;
+      in.offboard = px4.status().offboard();
+      in.has_frame = has_frame;
+      in.last_frame_ns = last_frame;
+      in.marker_tracking = m.relative_pose_tracking && e.status == estimation::FilterStatus::kTracking;
+      in.filter_converged = in.marker_tracking && sigma_p < 0.02 && sigma_r < 2 * kDeg;
+      in.peers_fresh = all_fresh;
+      in.peers_heard_ns = peers_heard;
+      in.drones = n;
+      in.drones_ready = ready;
+      in.peer_airborne = peer_airborne;
+      in.has_operator = transport.has_operator;
+      in.last_operator_ns = transport.last_operator_ns;
+      in.agent_failsafe = a.mode().failsafe;
+      in.agent_landed = a.mode().landed;
+      const onboard::SupervisorOutputs out = supervisor.Step(in);
+      if (out.agent_land) node.Land();
+      if (out.stream) {
+        Eigen::Quaterniond q;
+        double thrust;
+        if (out.use_agent) {
+          q = a.command().q_OB;
+          thrust = a.command().thrust;
+        } else {
+          // Level at idle thrust, the present yaw: harmless until OFFBOARD.
+          q = Eigen::AngleAxisd(ap.rpy_O.z(), Eigen::Vector3d::UnitZ());
+          thrust = idle_thrust;
+        }
+        px4.SendSetpoint(now, q, thrust);
+        log.Setpoint(now, supervisor.state(), out.use_agent, q, thrust);
+        ++setpoints;
+      }
+      if (out.request_kill) px4.RequestKill(now);
+      if (out.request_disarm) px4.RequestDisarm(now);
+      if (out.request_arm) px4.RequestArm(now);
+      if (out.request_offboard) px4.RequestOffboard(now);
+      if (m.relative_pose_tracking) dds.PublishPose(now, m.X_PB);
+      if (now >= next_status) {
+        next_status = now + 200'000'000;  // 5 Hz
+        comms::DroneStatusMessage st;
+        st.t_ns = now;
+        st.drone = c.drone;
+        st.state = static_cast<std::uint8_t>(supervisor.state());
+        st.state_name = onboard::ToString(supervisor.state());
+        const control::AgentMode& mode = a.mode();
+        st.agent_mode = mode.landed      ? "landed"
+                        : mode.landing   ? "landing"
+                        : mode.failsafe  ? "failsafe"
+                        : mode.holding   ? "holding"
+                        : mode.stale_peers > 0 ? "stale-peers"
+                        : mode.operator_stale ? "operator-stale"
+                                              : "nominal";
+        st.marker_seen = in.marker_tracking;
+        st.filter_converged = in.filter_converged;
+        for (int j = 0; j < n; ++j) st.peers_fresh |= a.peer_fresh(j) ? (1u << j) : 0u;
+        st.autopilot_connected = in.autopilot_connected;
+        st.armed = in.armed;
+        st.offboard = in.offboard;
+        st.ready = onboard::CountsAsReady(supervisor.state());
+        st.last_reason = supervisor.reason();
+        dds.PublishStatus(st);
+      }
+    }
+    px4.Tick(MonotonicNs());
+    // Sleep until the autopilot speaks or 1 ms passes (the camera thread
+    // and DDS are polled at that rate).
+    pollfd p{link->fd(), POLLIN, 0};
+    ::poll(&p, 1, 1);
+  }
+
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  const double wall_s = SecondsFromNs(MonotonicNs() - start);
+  const auto cpu = [](const rusage& u) {
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
+  const double cpu_s = cpu(usage) - cpu(usage_start);
+  nlohmann::json summary = {
+      {"drone", c.drone},
+      {"config", c.source},
+      {"dry_run", o.dry_run},
+      {"final_state", onboard::ToString(supervisor.state())},
+      {"final_reason", supervisor.reason()},
+      {"wall_s", wall_s},
+      {"cpu_s", cpu_s},
+      {"cpu_fraction_of_one_core", wall_s > 0 ? cpu_s / wall_s : 0},
+      {"frames", frames},
+      {"frames_skipped", cam->skipped()},
+      {"steps", steps},
+      {"step_overruns", overruns},
+      {"setpoints", setpoints},
+      {"autopilot",
+       {{"frames_in", px4.counters().frames_in},
+        {"frames_out", px4.counters().frames_out},
+        {"wrong_system", px4.counters().wrong_system},
+        {"attitude_in", px4.counters().attitude_in},
+        {"link_losses", px4.counters().link_losses},
+        {"bad_crc", px4.parser_counters().bad_crc},
+        {"garbage_bytes", px4.parser_counters().garbage_bytes},
+        {"writes_dropped", link->counters().writes_dropped}}},
+      {"dds",
+       {{"zeta_out", dds.counters().zeta_out},
+        {"zeta_in", dds.counters().zeta_in},
+        {"reference_in", dds.counters().reference_in},
+        {"actions_in", dds.counters().actions_in},
+        {"dropped", dds.counters().dropped}}},
+  };
+  if (const comms::SigningCounters* s = px4.signing_counters()) {
+    summary["autopilot"]["signature_rejected"] = s->bad_signature + s->unsigned_frames + s->replayed + s->stale;
+  }
+  log.Finish(summary);
+  say(MonotonicNs(), std::string("stopped in ") + onboard::ToString(supervisor.state()) + "; CPU " +
+                         std::to_string(static_cast<int>(100 * cpu_s / std::max(wall_s, 1e-9))) + " % of one core");
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "fpr-drone: the flight program of one quadrotor (camera -> relative pose -> agent -> PX4, peers over DDS). "
+      "It arms only on the operator's command (fpr-teleop) with every drone ready. docs/flight.md."};
+  Options o;
+  app.add_option("--config", o.config, "the drone's configuration, data/drones/NAME.yaml (format fpr-drone/1)")
+      ->required();
+  app.add_flag("--dry-run", o.dry_run, "run everything but never arm (bench tests, props off)");
+  app.add_option("--log", o.log_dir, "the flight log folder (default: fpr-flight-droneI-DATE-TIME)");
+  app.add_flag("--force", o.force, "replace a previous log in --log");
+  app.add_option("--duration", o.duration_s, "stop (landing first) after this many seconds; 0: at Ctrl-C")
+      ->check(apps::Number(Range::NonNegative()));
+  app.add_flag("--quiet", o.quiet, "print nothing but errors");
+  FPR_PARSE(app, argc, argv);
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+  std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });
+  std::signal(SIGTERM, [](int) { g_signals.fetch_add(1); });
+  try {
+    return Run(o);
+  } catch (const std::exception& e) {
+    return apps::Fail("fpr-drone", e);
+  }
+}
