@@ -12,9 +12,9 @@
 
 namespace fpr::apps {
 
-
-inline estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path, estimation::RelativePoseFilterConfig c,
-                                                      bool& use_leg_joint) {
+inline estimation::RelativePoseFilterConfig LoadFilterConfig(const std::string& path,
+                                                             estimation::RelativePoseFilterConfig c,
+                                                             bool& use_leg_joint) {
   const ConfigNode root = ConfigNode::LoadFile(path);
   root.ExpectOnlyKeys({"form", "estimate_gyro_bias", "position_random_walk", "rotation_random_walk",
                        "gyro_bias_random_walk", "initial_gyro_bias_sigma", "estimate_velocity", "use_leg_joint",

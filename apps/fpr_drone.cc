@@ -64,8 +64,7 @@ TimeNs MonotonicNs() {
 }
 TimeNs UnixMinusMonotonicNs() {
   const TimeNs unix_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-          .count();
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   return unix_ns - MonotonicNs();
 }
 
@@ -189,9 +188,12 @@ class DdsCamera final : public Camera {
   long wrong_size_ = 0;
 };
 
+// `replay_start` (for a sequence): the instant the replay starts, 0 until
+// the main loop sets it (when the autopilot is first heard, so that a
+// stand-in autopilot replaying the same recording's IMU runs in step).
 std::unique_ptr<Camera> OpenCamera(const io::DroneConfig& c, const vision::CameraModel& model,
                                    comms::DdsParticipant& participant, TimeNs unix_minus_monotonic_ns,
-                                   TimeNs start_ns) {
+                                   std::shared_ptr<std::atomic<TimeNs>> replay_start) {
   const cv::Size size(model.width, model.height);
   const TimeNs latency = NsFromSeconds(c.camera_latency_s);
   using Kind = io::DroneConfig::CameraKind;
@@ -220,7 +222,12 @@ std::unique_ptr<Camera> OpenCamera(const io::DroneConfig& c, const vision::Camer
       const TimeNs first = dataset->frames().front().t_ns;
       const TimeNs delivery = NsFromSeconds(std::max(dataset->meta().camera_latency_s, c.camera_latency_s));
       return std::make_unique<ThreadedCamera>(
-          io::OpenSequenceSource(*dataset), [start_ns, first](TimeNs t) { return start_ns + (t - first); },
+          io::OpenSequenceSource(*dataset),
+          [replay_start, first](TimeNs t) {
+            // (-1: the program stops before the autopilot was heard.)
+            while (replay_start->load() == 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+            return replay_start->load() + (t - first);
+          },
           [delivery](TimeNs t_exposure) {
             const TimeNs due = t_exposure + delivery;
             const TimeNs now = MonotonicNs();
@@ -281,8 +288,9 @@ class FlightLog {
     if (s.t_ns > last_imu_) sequence_.AddImu(s);
     last_imu_ = std::max(last_imu_, s.t_ns);
   }
-  // Returns the image file logged, or "".
-  void FrameUsed(const Frame& f, bool marker) {
+  // The frame's index, delivery delay, marker found, image logged, and the
+  // filter's outcome (estimation::MeasurementOutcome; -1: no measurement).
+  void FrameUsed(const Frame& f, const onboard::FrameResult& r) {
     std::string file;
     if (every_ > 0 && f.index % every_ == 0 && f.t_exposure_ns > last_frame_) {
       sequence_.AddFrame(f.t_exposure_ns, f.gray);
@@ -291,7 +299,7 @@ class FlightLog {
     }
     Event("frame", f.t_exposure_ns,
           {static_cast<double>(f.index), static_cast<double>(f.t_arrival_ns - f.t_exposure_ns) * 1e-9,
-           marker ? 1.0 : 0.0, file.empty() ? 0.0 : 1.0});
+           r.marker ? 1.0 : 0.0, file.empty() ? 0.0 : 1.0, r.measured ? static_cast<double>(r.outcome) : -1.0});
   }
   void Zeta(const control::InformationVector& z) {
     Event("zeta", z.t_ns,
@@ -411,9 +419,9 @@ int Run(const Options& o) {
   comms::DdsTransport dds(participant, tc);
   WatchedTransport transport(dds);
   transport.on_zeta = [&](const control::InformationVector& z) { log.Zeta(z); };
-  onboard::DroneNode node(model, c.drone, agent, transport,
-                          std::make_unique<onboard::RelativePoseEstimator>(camera, marker, extrinsics.X_BC,
-                                                                           extrinsics.X_PM, fc));
+  onboard::DroneNode node(
+      model, c.drone, agent, transport,
+      std::make_unique<onboard::RelativePoseEstimator>(camera, marker, extrinsics.X_BC, extrinsics.X_PM, fc));
 
   std::unique_ptr<comms::Link> link = comms::OpenLink(c.autopilot_url);
   comms::Px4ClientConfig pc;
@@ -462,7 +470,16 @@ int Run(const Options& o) {
     log.Imu(imu);
   });
 
-  std::unique_ptr<Camera> cam = OpenCamera(c, camera, participant, unix_minus_monotonic, start);
+  auto replay_start = std::make_shared<std::atomic<TimeNs>>(0);
+  std::unique_ptr<Camera> cam = OpenCamera(c, camera, participant, unix_minus_monotonic, replay_start);
+  // Destroyed before `cam`: releases a replay still waiting for its start.
+  struct ReleaseReplay {
+    std::shared_ptr<std::atomic<TimeNs>> start;
+    ~ReleaseReplay() {
+      TimeNs zero = 0;
+      start->compare_exchange_strong(zero, -1);
+    }
+  } release_replay{replay_start};
   say(MonotonicNs(), "flying drone " + std::to_string(c.drone) + " of " + robot.name + " (" + std::to_string(n) +
                          " legs): camera " + cam->Describe() + ", autopilot " + link->Describe() + ", DDS domain " +
                          std::to_string(c.domain) + (pc.signing_key ? ", signed" : ", unsigned") +
@@ -474,7 +491,7 @@ int Run(const Options& o) {
   const TimeNs period = NsFromSeconds(1.0 / c.control_rate_hz);
   TimeNs next_step = start + period, next_status = start, peers_heard = start;
   bool has_frame = false;
-  TimeNs last_frame = 0;
+  TimeNs last_frame = 0, tracking_since = -1;
   long frames = 0, steps = 0, overruns = 0, setpoints = 0;
   Frame frame;
   std::array<std::uint8_t, 2048> buffer{};
@@ -493,9 +510,10 @@ int Run(const Options& o) {
     for (std::size_t got; (got = link->Read(buffer)) > 0;) {
       px4.HandleBytes(std::span<const std::uint8_t>(buffer.data(), got), MonotonicNs());
     }
+    if (px4.status().heard && replay_start->load() == 0) replay_start->store(MonotonicNs());
     if (cam->Take(frame)) {
       const onboard::FrameResult r = node.AddFrame(frame.t_exposure_ns, frame.gray);
-      log.FrameUsed(frame, r.marker);
+      log.FrameUsed(frame, r);
       has_frame = true;
       last_frame = frame.t_arrival_ns;
       ++frames;
@@ -528,6 +546,7 @@ int Run(const Options& o) {
       const control::DroneAgent& a = node.agent();
       bool all_fresh = true;
       int ready = onboard::CountsAsReady(supervisor.state()) ? 1 : 0;
+      int starting = onboard::IsStarting(supervisor.state()) ? 1 : 0;
       bool peer_airborne = false;
       for (int j = 0; j < n; ++j) {
         if (j == c.drone) continue;
@@ -535,6 +554,7 @@ int Run(const Options& o) {
         const PeerStatus& p = peers[static_cast<std::size_t>(j)];
         const bool fresh = p.heard && SecondsFromNs(now - p.received_ns) < 1.0;
         ready += fresh && onboard::CountsAsReady(p.state) ? 1 : 0;
+        starting += fresh && onboard::IsStarting(p.state) ? 1 : 0;
         peer_airborne = peer_airborne || (fresh && onboard::IsAirborne(p.state));
       }
       if (all_fresh) peers_heard = now;
@@ -550,11 +570,17 @@ int Run(const Options& o) {
       in.has_frame = has_frame;
       in.last_frame_ns = last_frame;
       in.marker_tracking = m.relative_pose_tracking && e.status == estimation::FilterStatus::kTracking;
-      in.filter_converged = in.marker_tracking && sigma_p < 0.02 && sigma_r < 2 * kDeg;
+      // Converged: tracked for a second without a break, its uncertainty
+      // small enough to fly on.
+      if (!in.marker_tracking) tracking_since = -1;
+      if (in.marker_tracking && tracking_since < 0) tracking_since = now;
+      in.filter_converged =
+          in.marker_tracking && SecondsFromNs(now - tracking_since) >= 1.0 && sigma_p < 0.05 && sigma_r < 5 * kDeg;
       in.peers_fresh = all_fresh;
       in.peers_heard_ns = peers_heard;
       in.drones = n;
       in.drones_ready = ready;
+      in.drones_starting = starting;
       in.peer_airborne = peer_airborne;
       in.has_operator = transport.has_operator;
       in.last_operator_ns = transport.last_operator_ns;
@@ -590,13 +616,13 @@ int Run(const Options& o) {
         st.state = static_cast<std::uint8_t>(supervisor.state());
         st.state_name = onboard::ToString(supervisor.state());
         const control::AgentMode& mode = a.mode();
-        st.agent_mode = mode.landed      ? "landed"
-                        : mode.landing   ? "landing"
-                        : mode.failsafe  ? "failsafe"
-                        : mode.holding   ? "holding"
+        st.agent_mode = mode.landed            ? "landed"
+                        : mode.landing         ? "landing"
+                        : mode.failsafe        ? "failsafe"
+                        : mode.holding         ? "holding"
                         : mode.stale_peers > 0 ? "stale-peers"
-                        : mode.operator_stale ? "operator-stale"
-                                              : "nominal";
+                        : mode.operator_stale  ? "operator-stale"
+                                               : "nominal";
         st.marker_seen = in.marker_tracking;
         st.filter_converged = in.filter_converged;
         for (int j = 0; j < n; ++j) st.peers_fresh |= a.peer_fresh(j) ? (1u << j) : 0u;

@@ -25,8 +25,8 @@ std::string ExistingPath(const ConfigNode& node, const fs::path& base) {
 
 DroneConfig LoadDroneConfig(const std::string& path) {
   const ConfigNode root = ConfigNode::LoadFile(path);
-  root.ExpectOnlyKeys({"format", "drone", "robot", "camera", "extrinsics", "filter", "autopilot", "network",
-                       "rates", "limits", "log"});
+  root.ExpectOnlyKeys(
+      {"format", "drone", "robot", "camera", "extrinsics", "filter", "autopilot", "network", "rates", "limits", "log"});
   if (root.GetString("format") != "fpr-drone/1") {
     root.Child("format").Fail("expected 'fpr-drone/1', got '" + root.GetString("format") + "'");
   }
@@ -54,7 +54,8 @@ DroneConfig LoadDroneConfig(const std::string& path) {
     c.camera_kind = DroneConfig::CameraKind::kGstreamer;
   } else if (kind == "sequence") {
     c.camera_kind = DroneConfig::CameraKind::kSequence;
-    const fs::path p = fs::path(c.camera_location).is_absolute() ? fs::path(c.camera_location) : base / c.camera_location;
+    const fs::path p =
+        fs::path(c.camera_location).is_absolute() ? fs::path(c.camera_location) : base / c.camera_location;
     if (!fs::is_directory(p)) source.Fail("the sequence folder '" + c.camera_location + "' does not exist");
     c.camera_location = p.lexically_normal().string();
   } else {
@@ -109,7 +110,7 @@ DroneConfig LoadDroneConfig(const std::string& path) {
 }
 
 std::array<std::uint8_t, 32> LoadSigningKey(const std::string& path) {
-  struct stat st{};
+  struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw ConfigError(path + ": the signing key file does not exist");
   if ((st.st_mode & 077) != 0) {
     char mode[8];

@@ -87,18 +87,17 @@ class FileListSource final : public ImageSource {
 
 class CaptureSource final : public ImageSource {
  public:
-  CaptureSource(std::unique_ptr<cv::VideoCapture> capture, std::string what, bool live,
-                bool stamp_on_arrival = false)
+  CaptureSource(std::unique_ptr<cv::VideoCapture> capture, std::string what, bool live, bool stamp_on_arrival = false)
       : capture_(std::move(capture)), what_(std::move(what)), live_(live), stamp_on_arrival_(stamp_on_arrival) {}
   bool Next(StampedImage& frame) override {
     cv::Mat image;
     if (!capture_->read(image) || image.empty()) return false;
     // Video: the frame's presentation time; V4L2: the driver's buffer time
     // (CLOCK_MONOTONIC); GStreamer: the arrival on the monotonic clock.
-    const double ms = stamp_on_arrival_ ? std::chrono::duration<double, std::milli>(
-                                              std::chrono::steady_clock::now().time_since_epoch())
-                                              .count()
-                                        : capture_->get(cv::CAP_PROP_POS_MSEC);
+    const double ms =
+        stamp_on_arrival_
+            ? std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now().time_since_epoch()).count()
+            : capture_->get(cv::CAP_PROP_POS_MSEC);
     frame.t_ns = std::isfinite(ms) && (ms > 0 || index_ == 0) ? NsFromSeconds(ms * 1e-3) : last_ + 1;
     if (index_ > 0 && frame.t_ns <= last_) frame.t_ns = last_ + 1;  // keep stamps increasing
     last_ = frame.t_ns;

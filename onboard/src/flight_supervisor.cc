@@ -32,6 +32,10 @@ bool CountsAsReady(FlightState s) {
   return s == FlightState::kReady || s == FlightState::kArming || s == FlightState::kStarting;
 }
 
+bool IsStarting(FlightState s) {
+  return s == FlightState::kArming || s == FlightState::kStarting || s == FlightState::kFlying;
+}
+
 bool IsAirborne(FlightState s) {
   return s == FlightState::kFlying || s == FlightState::kLanding || s == FlightState::kAutopilotFailsafe;
 }
@@ -129,24 +133,36 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
       }
       break;
     case FlightState::kReady:
-      if (!ready) {
+      if (ready) unready_since_ns_ = -1;
+      if (!ready && unready_since_ns_ < 0) unready_since_ns_ = t;
+      if (!ready && SecondsFromNs(t - unready_since_ns_) >= config_.ready_grace_s) {
+        unready_since_ns_ = -1;
         Go(t, connected ? FlightState::kConnected : FlightState::kConnecting, Missing(in));
-      } else if (arm_requested_) {
+      } else if (!ready) {
+        Wait(Missing(in));
+      } else if (arm_requested_ || arm_asked_ns_ >= 0) {
+        if (arm_requested_) arm_asked_ns_ = t;
         arm_requested_ = false;
         std::string refused;
         if (config_.dry_run) {
           refused = "dry run: the operator's arm is not obeyed";
-        } else if (in.drones_ready < in.drones) {
-          refused =
-              "arm refused: " + std::to_string(in.drones_ready) + " of " + std::to_string(in.drones) + " drones ready";
         } else if (in.peer_airborne && !rejoin_allowed_) {
           refused = "arm refused: the robot is in the air; a restarted drone rejoins only when the operator allows it";
+        } else if (in.drones_ready < in.drones && SecondsFromNs(t - arm_asked_ns_) >= config_.arm_window_s) {
+          refused =
+              "arm refused: " + std::to_string(in.drones_ready) + " of " + std::to_string(in.drones) + " drones ready";
         }
-        if (refused.empty()) {
-          Go(t, FlightState::kArming, "the operator armed");
-        } else {
+        if (!refused.empty()) {
+          arm_asked_ns_ = -1;
           reason_ = refused;
           if (on_transition_) on_transition_(t, state_, state_, refused);
+        } else if (in.drones_ready >= in.drones) {
+          arm_asked_ns_ = -1;
+          motors_asked_ = false;
+          Go(t, FlightState::kArming, "the operator armed");
+        } else {
+          Wait("arm pending: " + std::to_string(in.drones_ready) + " of " + std::to_string(in.drones) +
+               " drones ready");
         }
       }
       break;
@@ -161,20 +177,27 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
         offboard_asked_ns_ = -1;
         Go(t, FlightState::kStarting, "armed");
       } else if (in_state_s > config_.start_timeout_s) {
-        Go(t, FlightState::kReady, "the autopilot did not arm within the start timeout");
-      } else if (in_state_s >= config_.arm_stream_s && !arm_requested_) {
+        Go(t, FlightState::kReady,
+           in.drones_starting < in.drones ? "not every drone began the start (" + std::to_string(in.drones_starting) +
+                                                " of " + std::to_string(in.drones) + "): not armed"
+                                          : std::string("the autopilot did not arm within the start timeout"));
+      } else if (in_state_s >= config_.arm_stream_s && in.drones_starting >= in.drones && !motors_asked_) {
         out.request_arm = true;  // once: the client resends until its ACK
-        arm_requested_ = true;
+        motors_asked_ = true;
+      } else if (in.drones_starting < in.drones) {
+        Wait("armed by the operator: waiting for every drone to begin (" + std::to_string(in.drones_starting) + " of " +
+             std::to_string(in.drones) + ")");
       }
       break;
     case FlightState::kStarting:
       out.stream = true;
-      if (!in.autopilot_connected || !in.armed || land_requested_ || shutdown_) {
+      if (!in.autopilot_connected || !in.armed || land_requested_ || shutdown_ || in.drones_starting < in.drones) {
         out.request_disarm = in.armed && in.autopilot_connected;
         Go(t, FlightState::kReady,
-           !in.autopilot_connected ? "autopilot lost while starting"
-           : !in.armed             ? "disarmed before OFFBOARD"
-                                   : "start cancelled by the operator");
+           !in.autopilot_connected          ? "autopilot lost while starting"
+           : !in.armed                      ? "disarmed before OFFBOARD"
+           : in.drones_starting < in.drones ? "a drone left the start: disarmed"
+                                            : "start cancelled by the operator");
         land_requested_ = false;
         arm_requested_ = false;
       } else if (in.offboard) {

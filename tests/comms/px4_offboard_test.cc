@@ -172,7 +172,7 @@ TEST(Px4Offboard, TheOffboardSequenceAgainstThePx4StandIn) {
       f.RunUntil([&] { return c.mode_status().state != State::kPending && c.status().offboard(); }, 5.0, stream));
   EXPECT_EQ(c.mode_status().state, State::kAccepted);
 
-  // A disarm in OFFBOARD is denied (not landed); the stream stops: PX4
+  // A disarm in OFFBOARD at 0.42 thrust is denied (not landed); the stream stops: PX4
   // leaves OFFBOARD after its loss timeout (0.5 s) and says so in its next
   // heartbeat.
   c.RequestDisarm(Now());

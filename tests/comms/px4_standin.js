@@ -10,6 +10,12 @@
 //   --key PASSPHRASE   signs all it sends with SHA-256(PASSPHRASE) and drops every frame
 //                      received without a right, fresh signature
 //   --duration S       exits after S seconds (60)
+//   --still            level and at rest (no body rates, no velocity) instead of the fixed attitude
+//   --imu DIR          the attitude, body rates and velocity of a sequence dataset's imu.csv
+//                      (our frames, converted to PX4's here), replayed in real time from the first
+//                      frame the companion sends, with the dataset's first frame at that instant
+//                      (fpr-drone starts a sequence camera when it first hears the autopilot, and
+//                      answers at once)
 // On SIGTERM (or at the end) it prints one JSON line of what it saw.
 const path = require('path');
 const dgram = require('dgram');
@@ -19,7 +25,7 @@ const { MavLinkProtocolV2, MavLinkPacketSplitter, MavLinkPacketParser, MavLinkPa
 const REGISTRY = { ...minimal.REGISTRY, ...common.REGISTRY };
 
 const port = Number(process.argv[3]);
-const opt = { sysid: 1, lossTimeout: 1.0, driftPpm: 0, key: null, duration: 60 };
+const opt = { sysid: 1, lossTimeout: 1.0, driftPpm: 0, key: null, duration: 60, still: false, imu: null };
 for (let k = 4; k < process.argv.length; k += 2) {
   const v = process.argv[k + 1];
   switch (process.argv[k]) {
@@ -28,6 +34,8 @@ for (let k = 4; k < process.argv.length; k += 2) {
     case '--drift-ppm': opt.driftPpm = Number(v); break;
     case '--key': opt.key = MavLinkPacketSignature.key(v); break;
     case '--duration': opt.duration = Number(v); break;
+    case '--still': opt.still = true; k -= 1; break;  // a flag: level, no rotation
+    case '--imu': opt.imu = v; break;
     default: console.error('unknown option ' + process.argv[k]); process.exit(2);
   }
 }
@@ -88,20 +96,22 @@ function heartbeat() {
 
 // A fixed attitude the test can check through our frames: heading 30 degrees
 // (east of north), pitch 5 degrees nose up; body rates p, q, r = 0.1, 0.2, 0.3.
-const yaw = 30 * Math.PI / 180, pitch = 5 * Math.PI / 180;
+const yaw = opt.still ? 0 : 30 * Math.PI / 180, pitch = opt.still ? 0 : 5 * Math.PI / 180;
+const RATES = opt.still ? [0, 0, 0] : [0.1, 0.2, 0.3];
+const VEL = opt.still ? [0, 0, 0] : [0.5, 0.2, -0.1];
 const Q = [Math.cos(yaw / 2) * Math.cos(pitch / 2), -Math.sin(yaw / 2) * Math.sin(pitch / 2),
   Math.cos(yaw / 2) * Math.sin(pitch / 2), Math.sin(yaw / 2) * Math.cos(pitch / 2)];  // qz(yaw) qy(pitch)
 function attitude() {
   const a = new common.AttitudeQuaternion();
   a.timeBootMs = Number(bootNs() / 1000000n);
   [a.q1, a.q2, a.q3, a.q4] = Q;
-  a.rollspeed = 0.1; a.pitchspeed = 0.2; a.yawspeed = 0.3; a.reprOffsetQ = [0, 0, 0, 0];
+  [a.rollspeed, a.pitchspeed, a.yawspeed] = RATES; a.reprOffsetQ = [0, 0, 0, 0];
   send(a);
 }
 function imu() {
   const m = new common.HighresImu();
   m.timeUsec = bootNs() / 1000n;
-  m.xacc = 0; m.yacc = 0; m.zacc = -9.81; m.xgyro = 0.1; m.ygyro = 0.2; m.zgyro = 0.3;
+  m.xacc = 0; m.yacc = 0; m.zacc = -9.81; [m.xgyro, m.ygyro, m.zgyro] = RATES;
   m.xmag = 0; m.ymag = 0; m.zmag = 0; m.absPressure = 0; m.diffPressure = 0; m.pressureAlt = 0;
   m.temperature = 0; m.fieldsUpdated = 0; m.id = 0;
   send(m);
@@ -110,12 +120,50 @@ function imu() {
 function odometry() {
   const o = new common.Odometry();
   o.timeUsec = bootNs() / 1000n; o.frameId = 1; o.childFrameId = 12; o.x = 0; o.y = 0; o.z = 0; o.q = Q;
-  o.vx = 0.5; o.vy = 0.2; o.vz = -0.1; o.rollspeed = 0.1; o.pitchspeed = 0.2; o.yawspeed = 0.3;
+  [o.vx, o.vy, o.vz] = VEL; [o.rollspeed, o.pitchspeed, o.yawspeed] = RATES;
   o.poseCovariance = new Array(21).fill(0); o.velocityCovariance = new Array(21).fill(0);
   o.resetCounter = 0; o.estimatorType = 0; o.quality = 100;
   send(o);
 }
-const streams = { 31: attitude, 105: imu, 331: odometry };
+// --imu: the recording, and where the replay is.
+const fs = require('fs');
+let replay = null;
+if (opt.imu) {
+  const rows = (f) => fs.readFileSync(path.join(opt.imu, f), 'utf8').trim().split('\n').slice(1).map((l) => l.split(','));
+  const first = BigInt(rows('images.csv')[0][0]);
+  replay = { t0: null, boot0: 0n, next: 0, samples: rows('imu.csv').map((r) => ({
+    t: BigInt(r[0]) - first, w: r.slice(1, 4).map(Number), rpy: r.slice(4, 7).map(Number), v: r.slice(7, 10).map(Number),
+  })).filter((x) => x.t >= 0n) };
+}
+// Our q_OB (roll, pitch, yaw in the north-west-up level frame, FLU body) as PX4's q (NED, FRD): (w, x, -y, -z).
+function px4Quaternion([r, p, y]) {
+  const cr = Math.cos(r / 2), sr = Math.sin(r / 2), cp = Math.cos(p / 2), sp = Math.sin(p / 2);
+  const cy = Math.cos(y / 2), sy = Math.sin(y / 2);
+  const q = [cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr, cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr];
+  return [q[0], q[1], -q[2], -q[3]];
+}
+function replayTick() {
+  if (!replay || replay.t0 === null) return;
+  const elapsed = process.hrtime.bigint() - replay.t0;
+  while (replay.next < replay.samples.length && replay.samples[replay.next].t <= elapsed) {
+    const x = replay.samples[replay.next++];
+    const boot = replay.boot0 + x.t;
+    const a = new common.AttitudeQuaternion();
+    a.timeBootMs = Number(boot / 1000000n);
+    [a.q1, a.q2, a.q3, a.q4] = px4Quaternion(x.rpy);
+    [a.rollspeed, a.pitchspeed, a.yawspeed] = [x.w[0], -x.w[1], -x.w[2]];
+    a.reprOffsetQ = [0, 0, 0, 0];
+    send(a);
+    const o = new common.Odometry();
+    o.timeUsec = boot / 1000n; o.frameId = 1; o.childFrameId = 12; o.x = 0; o.y = 0; o.z = 0;
+    o.q = px4Quaternion(x.rpy); [o.vx, o.vy, o.vz] = [x.v[0], -x.v[1], -x.v[2]];
+    [o.rollspeed, o.pitchspeed, o.yawspeed] = [x.w[0], -x.w[1], -x.w[2]];
+    o.poseCovariance = new Array(21).fill(0); o.velocityCovariance = new Array(21).fill(0);
+    o.resetCounter = 0; o.estimatorType = 0; o.quality = 100;
+    send(o);
+  }
+}
+const streams = replay ? {} : { 31: attitude, 105: imu, 331: odometry };
 const timers = {};
 function setInterval_(id, us) {
   if (timers[id]) clearInterval(timers[id]);
@@ -148,12 +196,19 @@ function accepted(packet) {
 function onPacket(packet) {
   if (!accepted(packet)) return;
   seen.frames++;
+  // The companion's first frame (its answer to our heartbeat, which started
+  // its camera replay): the IMU replay starts now.
+  if (replay && replay.t0 === null) {
+    replay.t0 = process.hrtime.bigint(); replay.boot0 = bootNs();
+    setInterval(replayTick, 1);
+  }
   const clazz = REGISTRY[packet.header.msgid];
   if (!clazz) return;
   const m = packet.protocol.data(packet.payload, clazz);
   switch (packet.header.msgid) {
     case 0:
-      seen.heartbeats++; seen.companion_type = m.type; break;
+      seen.heartbeats++; seen.companion_type = m.type;
+      break;
     case 111:  // TIMESYNC: answer requests with the boot clock, ts1 echoed
       if (m.tc1 === 0n) {
         const r = new common.TimeSync();
@@ -174,7 +229,9 @@ function onPacket(packet) {
       seen.commands[m.command] = (seen.commands[m.command] || 0) + 1;
       if (m.command === 400) {
         if (m._param1 === 1) { state.armed = true; seen.armed_ever = true; ack(400, 0); }
-        else if (state.mode === MAIN_OFFBOARD && m._param2 !== 21196) ack(400, 2);  // no disarm in flight
+        // PX4 refuses a disarm in flight unless forced; its land detector
+        // sees a landing as idle thrust: so does the stand-in.
+        else if (state.mode === MAIN_OFFBOARD && m._param2 !== 21196 && !(seen.last_thrust <= 0.15)) ack(400, 2);
         else { state.armed = false; ack(400, 0); }
       } else if (m.command === 176) {
         if (m._param2 === MAIN_OFFBOARD) {

@@ -26,6 +26,7 @@ SupervisorInputs Good(TimeNs t) {
   in.peers_heard_ns = t;
   in.drones = 3;
   in.drones_ready = 3;
+  in.drones_starting = 3;
   in.has_operator = true;
   in.last_operator_ns = t;
   return in;
@@ -79,10 +80,25 @@ TEST(FlightSupervisor, ReadyOnlyOnWhatItNeedsAndSaysWhatItWaitsFor) {
   in.filter_converged = true;
   r.s.Step(in);
   EXPECT_EQ(r.s.state(), FlightState::kReady);
-  // A stalled camera takes it back.
-  in.t_ns += NsFromSeconds(0.6);
+  // The marker missed for a few frames: still ready (the grace, 0.5 s).
+  in.t_ns += kStep;
+  in.last_frame_ns = in.t_ns;
+  in.marker_tracking = false;
   r.s.Step(in);
+  EXPECT_EQ(r.s.state(), FlightState::kReady);
+  EXPECT_EQ(r.s.reason(), "waiting for the marker");
+  in.marker_tracking = true;
+  in.t_ns += kStep;
+  in.last_frame_ns = in.t_ns;
+  r.s.Step(in);
+  // A stalled camera takes it back once the grace has passed.
+  const TimeNs stalled = in.t_ns;
+  for (in.t_ns = stalled; in.t_ns < stalled + NsFromSeconds(1.2) && r.s.state() == FlightState::kReady;
+       in.t_ns += kStep) {
+    r.s.Step(in);
+  }
   EXPECT_EQ(r.s.state(), FlightState::kConnecting);
+  EXPECT_GE(SecondsFromNs(in.t_ns - stalled), 0.5 + 0.5) << "the frame timeout, then the grace";
 }
 
 TEST(FlightSupervisor, NeverArmsByItself) {
@@ -100,6 +116,10 @@ TEST(FlightSupervisor, ArmIsRefusedUnlessAllAreReadyInADryRunAndBesideARobotInFl
   r.Until(FlightState::kReady);
   r.s.OnAction(r.t, OperatorAction::kArm);
   SupervisorInputs in = Good(r.t);
+  in.drones_ready = 2;
+  r.s.Step(in);
+  EXPECT_EQ(r.s.reason(), "arm pending: 2 of 3 drones ready") << "the others' statuses may be late";
+  in = Good(r.t + NsFromSeconds(1.0));
   in.drones_ready = 2;
   r.s.Step(in);
   EXPECT_EQ(r.s.state(), FlightState::kReady);
@@ -224,6 +244,42 @@ TEST(FlightSupervisor, EachLossHasItsReaction) {
   EXPECT_NE(why5.find("the agent's failsafe"), std::string::npos);
   auto [s6, why6] = AfterLoss([](SupervisorInputs& in, TimeNs) { in.armed = false; });
   EXPECT_EQ(s6, FlightState::kDisarmed);
+}
+
+// None flies alone: a drone that began the start arms its motors only once
+// every drone has, and drops the start (disarming) when one leaves it.
+TEST(FlightSupervisor, NoDroneArmsAlone) {
+  Flight r;
+  r.Until(FlightState::kReady);
+  r.s.OnAction(r.t, OperatorAction::kArm);
+  int starting = 1;
+  bool armed = false;
+  int arms = 0;
+  auto px4 = [&](SupervisorInputs& in) {
+    in.drones_starting = starting;
+    in.armed = armed;
+  };
+  auto react = [&](const SupervisorOutputs& o) {
+    arms += o.request_arm ? 1 : 0;
+    armed = armed || o.request_arm;
+  };
+  r.Until(FlightState::kArming, px4, react);
+  for (int k = 0; k < 100; ++k, r.t += kStep) {  // 2 s with the others not starting
+    SupervisorInputs in = Good(r.t);
+    px4(in);
+    react(r.s.Step(in));
+  }
+  EXPECT_EQ(arms, 0);
+  EXPECT_EQ(r.s.reason(), "armed by the operator: waiting for every drone to begin (1 of 3)");
+  starting = 3;
+  r.Until(FlightState::kStarting, px4, react);
+  EXPECT_EQ(arms, 1);
+  starting = 2;  // one drone drops out before OFFBOARD
+  SupervisorInputs in = Good(r.t);
+  px4(in);
+  EXPECT_TRUE(r.s.Step(in).request_disarm);
+  EXPECT_EQ(r.s.state(), FlightState::kReady);
+  EXPECT_EQ(r.s.reason(), "a drone left the start: disarmed");
 }
 
 TEST(FlightSupervisor, TheKillStopsTheMotorsInAnyArmedState) {

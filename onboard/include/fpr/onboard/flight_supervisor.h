@@ -48,12 +48,21 @@ enum class FlightState : std::uint8_t {
 const char* ToString(FlightState s);
 // Whether a drone in state s counts as ready for the robot's arming.
 bool CountsAsReady(FlightState s);
+// Whether a drone in state s has begun the robot's start (arming or later).
+bool IsStarting(FlightState s);
 // Whether a drone in state s is in the air (or might be).
 bool IsAirborne(FlightState s);
 
 struct SupervisorConfig {
-  double frame_timeout_s = 0.5;        // no frame for this long: the camera has stalled
-  double arm_stream_s = 1.0;           // setpoints streamed before arming (PX4 wants > 2 Hz for about 1 s)
+  double frame_timeout_s = 0.5;  // no frame for this long: the camera has stalled
+  // Ready is left only after this long without its conditions (a marker
+  // missed for a few frames on the ground is no reason).
+  double ready_grace_s = 0.5;
+  double arm_stream_s = 1.0;  // setpoints streamed before arming (PX4 wants > 2 Hz for about 1 s)
+  // The operator's arm waits this long for every drone to be ready (their
+  // statuses come at 5 Hz), and each drone arms its motors only once every
+  // drone has begun the start: none flies alone.
+  double arm_window_s = 1.0;
   double start_timeout_s = 5.0;        // arming and OFFBOARD within this, or disarm and back to ready
   double peer_land_after_s = 2.0;      // peers silent for this long in flight: land
   double operator_land_after_s = 5.0;  // the operator silent for this long in flight: land
@@ -74,6 +83,7 @@ struct SupervisorInputs {
   bool peers_fresh = false;       // every peer's zeta within the agent's peer timeout
   TimeNs peers_heard_ns = 0;      // the last instant every peer was fresh
   int drones_ready = 0;           // drones whose status counts as ready, this one included
+  int drones_starting = 0;        // drones arming or later (IsStarting), this one included
   int drones = 0;                 // n
   bool peer_airborne = false;     // a peer reports itself airborne (we are a restart)
   bool has_operator = false;
@@ -125,6 +135,9 @@ class FlightSupervisor {
   bool shutdown_ = false, done_ = false;
   TimeNs offboard_asked_ns_ = -1;
   TimeNs disarm_asked_ns_ = -1;
+  TimeNs unready_since_ns_ = -1;  // in ready, its conditions missing since
+  TimeNs arm_asked_ns_ = -1;      // the operator's arm, pending in ready
+  bool motors_asked_ = false;     // the arm sent to the autopilot
 };
 
 }  // namespace fpr::onboard

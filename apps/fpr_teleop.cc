@@ -1,0 +1,393 @@
+// fpr-teleop: the operator's program. It turns the operator's input into the
+// reference every drone tracks (the paper's reference filter, eq. 27,
+// control::TeleopReference, with the robot file's leg limits and a tilt
+// limit), publishes it on DDS at 50 Hz with the operator's actions (arm,
+// land, kill, hold, allow a rejoin), and shows each drone's state.
+// The input comes from one of:
+//   --script FILE   a timed track (fpr-teleop-script/1), for tests and SITL;
+//   --joystick DEV  a Linux joystick (/dev/input/js0);
+//   the keyboard    in a terminal (the default when stdin is one).
+#include <fcntl.h>
+#include <linux/joystick.h>
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <map>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "cli.h"
+#include "exit_code.h"
+#include "fpr/common/config.h"
+#include "fpr/common/pose.h"
+#include "fpr/comms/dds.h"
+#include "fpr/control/drone_agent.h"
+#include "fpr/control/teleop_reference.h"
+#include "fpr/model/robot_description.h"
+#include "fpr/model/robot_model.h"
+
+namespace {
+
+using namespace fpr;
+using control::OperatorAction;
+
+std::atomic<int> g_signals{0};
+
+TimeNs MonotonicNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// The operator's intent at an instant: the input held, and actions to send.
+struct Intent {
+  double vx = 0, vy = 0, vz = 0, yaw_rate = 0, roll_deg = 0, pitch_deg = 0;
+  std::vector<double> legs_deg;  // empty: nominal
+};
+
+// One step of a script: from t on, the input holds these values; the action
+// (if any) is sent once at t.
+struct ScriptStep {
+  double t = 0;
+  std::optional<OperatorAction> action;
+  int drone = -1;
+  bool end = false;
+  std::optional<Intent> intent;  // the keys given, over the previous step's
+};
+
+std::vector<ScriptStep> LoadScript(const std::string& path, int n) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  root.ExpectOnlyKeys({"format", "steps"});
+  if (root.GetString("format") != "fpr-teleop-script/1") {
+    root.Child("format").Fail("expected 'fpr-teleop-script/1', got '" + root.GetString("format") + "'");
+  }
+  const ConfigNode steps = root.Child("steps");
+  std::vector<ScriptStep> out;
+  Intent held;
+  for (std::size_t k = 0; k < steps.Size(); ++k) {
+    const ConfigNode s = steps.At(k);
+    s.ExpectOnlyKeys({"t", "action", "drone", "v_H", "yaw_rate", "roll_deg", "pitch_deg", "legs_deg"});
+    ScriptStep step;
+    step.t = s.GetDouble("t", Range::NonNegative());
+    if (!out.empty() && step.t < out.back().t) s.Child("t").Fail("times must not decrease");
+    if (s.Has("action")) {
+      const std::string a = s.Child("action").AsEnum({"arm", "land", "kill", "hold", "allow-rejoin", "end"});
+      if (a == "end") step.end = true;
+      if (a == "arm") step.action = OperatorAction::kArm;
+      if (a == "land") step.action = OperatorAction::kLand;
+      if (a == "kill") step.action = OperatorAction::kKill;
+      if (a == "hold") step.action = OperatorAction::kHold;
+      if (a == "allow-rejoin") step.action = OperatorAction::kAllowRejoin;
+    }
+    if (s.Has("drone")) step.drone = static_cast<int>(s.GetInt("drone", -1, n - 1));
+    bool changed = false;
+    if (s.Has("v_H")) {
+      const Eigen::Vector3d v = s.GetVector3("v_H", Range::Closed(-2, 2));
+      held.vx = v.x(), held.vy = v.y(), held.vz = v.z();
+      changed = true;
+    }
+    if (s.Has("yaw_rate")) held.yaw_rate = s.GetDouble("yaw_rate", Range::Closed(-1, 1)), changed = true;
+    if (s.Has("roll_deg")) held.roll_deg = s.GetDouble("roll_deg", Range::Closed(-30, 30)), changed = true;
+    if (s.Has("pitch_deg")) held.pitch_deg = s.GetDouble("pitch_deg", Range::Closed(-30, 30)), changed = true;
+    if (s.Has("legs_deg")) {
+      held.legs_deg = s.Child("legs_deg").AsDoubleList(Range::Closed(0, 90), static_cast<std::size_t>(n));
+      changed = true;
+    }
+    if (changed) step.intent = held;
+    out.push_back(step);
+  }
+  return out;
+}
+
+// The terminal in raw mode while the program runs (restored on exit).
+class RawTerminal {
+ public:
+  RawTerminal() {
+    if (::tcgetattr(STDIN_FILENO, &saved_) != 0) return;
+    termios raw = saved_;
+    raw.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO);
+    raw.c_cc[VMIN] = 0;
+    raw.c_cc[VTIME] = 0;
+    active_ = ::tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
+  }
+  ~RawTerminal() {
+    if (active_) ::tcsetattr(STDIN_FILENO, TCSANOW, &saved_);
+  }
+  RawTerminal(const RawTerminal&) = delete;
+  RawTerminal& operator=(const RawTerminal&) = delete;
+  // The keys typed since the last call.
+  std::string Keys() const {
+    char buf[64];
+    const ssize_t n = ::read(STDIN_FILENO, buf, sizeof buf);
+    return n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : std::string();
+  }
+
+ private:
+  termios saved_{};
+  bool active_ = false;
+};
+
+const char* kKeys =
+    "keys: A arm  L land  K kill  R allow rejoin  H hold | i/k forward/back  j/l left/right  u/o up/down  "
+    "q/e yaw  [ ] legs -/+ 1 deg  space stop | x quit";
+
+// A key's effect on the intent; an action to send, if any.
+std::optional<OperatorAction> ApplyKey(char key, Intent& in, int n, double nominal_deg) {
+  constexpr double dv = 0.05, dw = 0.1;
+  if (in.legs_deg.empty()) in.legs_deg.assign(static_cast<std::size_t>(n), nominal_deg);
+  switch (key) {
+    case 'A':
+      return OperatorAction::kArm;
+    case 'L':
+      return OperatorAction::kLand;
+    case 'K':
+      return OperatorAction::kKill;
+    case 'R':
+      return OperatorAction::kAllowRejoin;
+    case 'H':
+    case ' ':
+      in.vx = in.vy = in.vz = in.yaw_rate = 0;
+      return key == 'H' ? std::optional(OperatorAction::kHold) : std::nullopt;
+    case 'i':
+      in.vx += dv;
+      break;
+    case 'k':
+      in.vx -= dv;
+      break;
+    case 'j':
+      in.vy += dv;
+      break;
+    case 'l':
+      in.vy -= dv;
+      break;
+    case 'u':
+      in.vz += dv;
+      break;
+    case 'o':
+      in.vz -= dv;
+      break;
+    case 'q':
+      in.yaw_rate += dw;
+      break;
+    case 'e':
+      in.yaw_rate -= dw;
+      break;
+    case '[':
+    case ']':
+      for (double& l : in.legs_deg) l += key == ']' ? 1 : -1;
+      break;
+    default:
+      break;
+  }
+  return std::nullopt;
+}
+
+// A Linux joystick (joydev), read without blocking: axes 0/1 the horizontal
+// velocity, axis 2 the yaw rate, axis 3 the vertical velocity; button 0
+// arms, 1 lands, 4 and 5 together kill.
+class Joystick {
+ public:
+  explicit Joystick(const std::string& device) : device_(device) {
+    fd_ = ::open(device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd_ < 0) throw ConfigError("--joystick '" + device + "': cannot open it (" + std::strerror(errno) + ")");
+  }
+  ~Joystick() { ::close(fd_); }
+  Joystick(const Joystick&) = delete;
+  Joystick& operator=(const Joystick&) = delete;
+  std::optional<OperatorAction> Read(Intent& in, double max_speed) {
+    std::optional<OperatorAction> action;
+    js_event e{};
+    while (::read(fd_, &e, sizeof e) == static_cast<ssize_t>(sizeof e)) {
+      const unsigned type = e.type & ~static_cast<unsigned>(JS_EVENT_INIT);
+      if (type == JS_EVENT_AXIS && e.number < axes_.size()) axes_[e.number] = e.value / 32767.0;
+      if (type == JS_EVENT_BUTTON && e.number < buttons_.size()) {
+        buttons_[e.number] = e.value != 0;
+        if (e.value != 0 && (e.type & JS_EVENT_INIT) == 0) {
+          if (e.number == 0) action = OperatorAction::kArm;
+          if (e.number == 1) action = OperatorAction::kLand;
+          if ((e.number == 4 || e.number == 5) && buttons_[4] && buttons_[5]) action = OperatorAction::kKill;
+        }
+      }
+    }
+    in.vx = -axes_[1] * max_speed;  // stick forward is negative
+    in.vy = -axes_[0] * max_speed;
+    in.yaw_rate = -axes_[2] * 0.5;
+    in.vz = -axes_[3] * max_speed;
+    return action;
+  }
+
+ private:
+  std::string device_;
+  int fd_ = -1;
+  std::array<double, 8> axes_{};
+  std::array<bool, 16> buttons_{};
+};
+
+struct Options {
+  std::string robot;
+  int domain = 0;
+  std::string script;
+  std::string joystick;
+  double rate_hz = 50;
+  double duration_s = 0;
+  double max_tilt_deg = 10;
+  double max_speed = 0.3;
+  bool quiet = false;
+};
+
+void PrintTable(const std::map<int, comms::DroneStatusMessage>& statuses, int n, TimeNs now, bool tty) {
+  if (tty) std::fprintf(stderr, "\x1b[H\x1b[J%s\n", kKeys);
+  std::fprintf(stderr, "%-5s %-18s %-14s %-6s %-6s %-8s %-5s %-5s %-8s %s\n", "drone", "state", "agent", "marker",
+               "filter", "peers", "link", "armed", "offboard", "last reason");
+  for (int j = 0; j < n; ++j) {
+    const auto it = statuses.find(j);
+    if (it == statuses.end()) {
+      std::fprintf(stderr, "%-5d (not heard)\n", j);
+      continue;
+    }
+    const comms::DroneStatusMessage& s = it->second;
+    std::string peers;
+    for (int k = 0; k < n; ++k) peers += (s.peers_fresh >> k & 1u) ? '+' : '-';
+    const double age = SecondsFromNs(now - s.t_ns);
+    std::fprintf(stderr, "%-5d %-18s %-14s %-6s %-6s %-8s %-5s %-5s %-8s %s%s\n", j, s.state_name.c_str(),
+                 s.agent_mode.c_str(), s.marker_seen ? "yes" : "NO", s.filter_converged ? "ok" : "-", peers.c_str(),
+                 s.autopilot_connected ? "ok" : "LOST", s.armed ? "ARMED" : "-", s.offboard ? "yes" : "-",
+                 s.last_reason.c_str(), age > 1.0 ? "  (status stale)" : "");
+  }
+}
+
+int Run(const Options& o) {
+  const model::RobotDescription robot = model::LoadRobotDescription(o.robot);
+  const int n = robot.num_legs();
+  const model::RobotModel model(robot);
+  std::vector<ScriptStep> script;
+  if (!o.script.empty()) script = LoadScript(o.script, n);
+  std::optional<Joystick> joystick;
+  if (!o.joystick.empty()) joystick.emplace(o.joystick);
+  const bool tty = ::isatty(STDIN_FILENO) != 0 && script.empty() && !joystick;
+  std::optional<RawTerminal> terminal;
+  if (tty) terminal.emplace();
+
+  const TimeNs unix_now =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  comms::DdsParticipant participant(o.domain);
+  comms::DdsTransportConfig tc;
+  tc.drones = n;
+  tc.self = comms::DdsTransport::kOperator;
+  tc.unix_minus_monotonic_ns = unix_now - MonotonicNs();
+  comms::DdsTransport dds(participant, tc);
+
+  control::TeleopReference teleop(model);
+  const Eigen::VectorXd q0 = model.NominalConfiguration();
+  teleop.Reset(q0);
+  control::ControlReference world;  // sized once: Fill writes into it
+  world.q_d = q0;
+  world.nu_d = world.nudot_d = world.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+  control::ControlReference flat = world;
+  double nominal_deg = robot.nominal_leg_angles.empty() ? 50 : robot.nominal_leg_angles[0] / kDeg;
+  Intent intent;
+  std::uint32_t seq = 0;
+  std::map<int, comms::DroneStatusMessage> statuses;
+  std::map<int, std::string> last_state;
+  const TimeNs start = MonotonicNs();
+  const TimeNs period = NsFromSeconds(1.0 / o.rate_hz);
+  TimeNs next = start, next_table = start;
+  std::size_t script_next = 0;
+  bool ended = false;
+  const auto send = [&](TimeNs t, OperatorAction a, int drone) {
+    dds.PublishAction({t, ++seq, drone, a});
+    if (!o.quiet) {
+      std::fprintf(stderr, "[%8.3f] operator: %s%s\n", SecondsFromNs(t - start), control::ToString(a),
+                   drone < 0 ? "" : (" (drone " + std::to_string(drone) + ")").c_str());
+    }
+  };
+  while (!ended && g_signals.load() == 0) {
+    const TimeNs now = MonotonicNs();
+    if (o.duration_s > 0 && now - start >= NsFromSeconds(o.duration_s)) break;
+    // The operator's input.
+    while (script_next < script.size() && SecondsFromNs(now - start) >= script[script_next].t) {
+      const ScriptStep& s = script[script_next++];
+      if (s.intent) intent = *s.intent;
+      if (s.action) send(now, *s.action, s.drone);
+      ended = ended || s.end;
+    }
+    if (terminal) {
+      for (char key : terminal->Keys()) {
+        if (key == 'x') ended = true;
+        if (const auto a = ApplyKey(key, intent, n, nominal_deg)) send(now, *a, -1);
+      }
+    }
+    if (joystick) {
+      if (const auto a = joystick->Read(intent, o.max_speed)) send(now, *a, -1);
+    }
+    if (now >= next) {
+      next += period;
+      if (now >= next) next = now + period;
+      control::TeleopInput in;
+      in.v_H = Eigen::Vector3d(intent.vx, intent.vy, intent.vz).cwiseMax(-o.max_speed).cwiseMin(o.max_speed);
+      in.yaw_rate = intent.yaw_rate;
+      in.roll = std::clamp(intent.roll_deg, -o.max_tilt_deg, o.max_tilt_deg) * kDeg;
+      in.pitch = std::clamp(intent.pitch_deg, -o.max_tilt_deg, o.max_tilt_deg) * kDeg;
+      if (!intent.legs_deg.empty()) {
+        in.legs = Eigen::Map<const Eigen::VectorXd>(intent.legs_deg.data(), n) * kDeg;
+      }
+      teleop.Step(SecondsFromNs(period), in);
+      teleop.Fill(world);
+      control::FlatReferenceFromWorld(world, flat);
+      dds.PublishOperator(now, {now, flat});
+    }
+    dds.DeliverUntil(
+        now, [](int, const control::InformationVector&) {}, [](int, const control::OperatorCommand&) {});
+    dds.TakeStatuses([&](const comms::DroneStatusMessage& s) {
+      if (!tty && !o.quiet && last_state[s.drone] != s.state_name) {
+        std::fprintf(stderr, "[%8.3f] drone %d: %s (%s)\n", SecondsFromNs(now - start), s.drone, s.state_name.c_str(),
+                     s.last_reason.c_str());
+      }
+      last_state[s.drone] = s.state_name;
+      statuses[s.drone] = s;
+    });
+    if (tty && now >= next_table) {
+      next_table = now + 500'000'000;
+      PrintTable(statuses, n, now, true);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  if (!o.quiet) PrintTable(statuses, n, MonotonicNs(), false);
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "fpr-teleop: the operator's program. Publishes the reference (eq. 27's filter) and the actions (arm, land, "
+      "kill) to every drone over DDS and shows their state. docs/flight.md."};
+  Options o;
+  app.add_option("--robot", o.robot, "the robot file the drones fly (data/robots/NAME.yaml)")->required();
+  app.add_option("--domain", o.domain, "DDS domain (CYCLONEDDS_URI still applies)")->check(CLI::Range(0, 232));
+  app.add_option("--script", o.script, "a timed track (fpr-teleop-script/1) instead of the keyboard");
+  app.add_option("--joystick", o.joystick, "a Linux joystick, e.g. /dev/input/js0");
+  app.add_option("--rate", o.rate_hz, "reference rate, Hz")->check(apps::Number(Range::Closed(5, 200)));
+  app.add_option("--duration", o.duration_s, "stop after this many seconds (0: at the script's end or x)")
+      ->check(apps::Number(Range::NonNegative()));
+  app.add_option("--max-tilt", o.max_tilt_deg, "largest platform roll and pitch asked, degrees")
+      ->check(apps::Number(Range::Closed(0, 30)));
+  app.add_option("--max-speed", o.max_speed, "largest platform speed asked, m/s")
+      ->check(apps::Number(Range::Closed(0, 2)));
+  app.add_flag("--quiet", o.quiet, "print nothing but errors");
+  FPR_PARSE(app, argc, argv);
+  std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });
+  std::signal(SIGTERM, [](int) { g_signals.fetch_add(1); });
+  try {
+    return Run(o);
+  } catch (const std::exception& e) {
+    return apps::Fail("fpr-teleop", e);
+  }
+}
