@@ -33,8 +33,8 @@
 #include <vector>
 
 #include "cli.h"
+#include "drone_setup.h"
 #include "exit_code.h"
-#include "filter_config.h"
 #include "fpr/common/config.h"
 #include "fpr/comms/dds.h"
 #include "fpr/comms/link.h"
@@ -257,10 +257,12 @@ class WatchedTransport final : public control::Transport {
         [&](int to, const control::OperatorCommand& c) {
           last_operator_ns = MonotonicNs();
           has_operator = true;
+          if (on_reference) on_reference(c);
           command(to, c);
         });
   }
   std::function<void(const control::InformationVector&)> on_zeta;
+  std::function<void(const control::OperatorCommand&)> on_reference;
   bool has_operator = false;
   TimeNs last_operator_ns = 0;
 
@@ -269,8 +271,11 @@ class WatchedTransport final : public control::Transport {
 };
 
 // The flight log: the sequence layout (images every k-th frame), and
-// setpoints.csv, transitions.csv, events.csv (every input in the order
-// used: gyro, frame, zeta, step), summary.json last.
+// setpoints.csv, transitions.csv, events.csv (every input to the node in
+// the order used: gyro, frame, zeta, reference, step, land; docs/flight.md),
+// references.csv (the operator's references the events point to),
+// summary.json last. With every frame's image logged, the flight can be
+// run again through an in-process DroneNode, step for step.
 class FlightLog {
  public:
   FlightLog(const std::string& dir, const io::DroneConfig& c, const vision::CameraModel& camera,
@@ -279,7 +284,8 @@ class FlightLog {
         sequence_(dir, Meta(c, marker), camera, extrinsics),
         setpoints_(dir + "/setpoints.csv", {"t_ns", "state", "agent", "qw", "qx", "qy", "qz", "thrust"}),
         transitions_(dir + "/transitions.csv", {"t_ns", "from", "to", "reason"}),
-        events_(dir + "/events.csv", {"kind", "t_ns", "a", "b", "c", "d", "e", "f", "g", "h"}),
+        events_(dir + "/events.csv", {"kind", "t_ns", "a", "b", "c", "d", "e", "f", "g", "h", "i", "j", "k"}),
+        references_(dir + "/references.csv", ReferenceHeader(robot.num_legs())),
         every_(c.log_images_every) {
     sequence_.CopyRobotFile(robot.source);
   }
@@ -303,9 +309,18 @@ class FlightLog {
   }
   void Zeta(const control::InformationVector& z) {
     Event("zeta", z.t_ns,
-          {static_cast<double>(z.drone), z.theta, z.v_WB_H.x(), z.v_WB_H.y(), z.v_WB_H.z(), z.thrust_n,
-           z.failsafe ? 1.0 : 0.0});
+          {static_cast<double>(z.drone), z.theta, z.v_WB_H.x(), z.v_WB_H.y(), z.v_WB_H.z(), z.q_HB.x(), z.q_HB.y(),
+           z.q_HB.z(), z.q_HB.w(), z.thrust_n, z.failsafe ? 1.0 : 0.0});
   }
+  void Reference(const control::OperatorCommand& c) {
+    std::vector<std::string> row = {std::to_string(c.t_ns)};
+    for (const Eigen::VectorXd* v : {&c.reference.q_d, &c.reference.nu_d, &c.reference.nudot_d, &c.reference.tau_e_d}) {
+      for (Eigen::Index k = 0; k < v->size(); ++k) row.push_back(io::CsvWriter::Num((*v)(k)));
+    }
+    references_.Row(row);
+    Event("reference", c.t_ns, {static_cast<double>(references_rows_++)});
+  }
+  void Land(TimeNs t) { Event("land", t, {}); }
   void Step(TimeNs t, const onboard::AutopilotState& a) {
     Event("step", t, {a.rpy_O.x(), a.rpy_O.y(), a.rpy_O.z(), a.v_WB_B.x(), a.v_WB_B.y(), a.v_WB_B.z()});
   }
@@ -325,10 +340,19 @@ class FlightLog {
     setpoints_.Close();
     transitions_.Close();
     events_.Close();
+    references_.Close();
     io::WriteFileAtomically(dir_ + "/summary.json", summary.dump(2) + "\n");
   }
 
  private:
+  static std::vector<std::string> ReferenceHeader(int n) {
+    std::vector<std::string> h = {"t_ns"};
+    const auto add = [&](const char* name, int size) {
+      for (int k = 0; k < size; ++k) h.push_back(std::string(name) + std::to_string(k));
+    };
+    add("q_d", 7 + n), add("nu_d", 6 + n), add("nudot_d", 6 + n), add("tau_e_d", 6 + n);
+    return h;
+  }
   static io::SequenceMeta Meta(const io::DroneConfig& c, const vision::MarkerSpec& marker) {
     io::SequenceMeta m;
     m.marker = marker;
@@ -342,12 +366,13 @@ class FlightLog {
   void Event(const char* kind, TimeNs t, std::initializer_list<double> values) {
     std::vector<std::string> row = {kind, std::to_string(t)};
     for (double v : values) row.push_back(io::CsvWriter::Num(v));
-    row.resize(10);
+    row.resize(13);
     events_.Row(row);
   }
   std::string dir_;
   io::SequenceWriter sequence_;
-  io::CsvWriter setpoints_, transitions_, events_;
+  io::CsvWriter setpoints_, transitions_, events_, references_;
+  long references_rows_ = 0;
   int every_;
   TimeNs last_imu_ = 0, last_frame_ = 0;
 };
@@ -357,14 +382,6 @@ std::string DefaultLogDir(int drone) {
   char stamp[32];
   std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
   return "fpr-flight-drone" + std::to_string(drone) + "-" + stamp;
-}
-
-vision::MarkerSpec MarkerOf(const model::RobotDescription& robot) {
-  vision::MarkerSpec m;
-  m.family = robot.marker.family;
-  m.id = robot.marker.id;
-  m.size = robot.marker.size;
-  return m;
 }
 
 struct PeerStatus {
@@ -393,20 +410,14 @@ int Run(const Options& o) {
   const model::RobotModel model(robot);
   const vision::CameraModel camera = io::LoadCamera(c.camera_calibration);
   const io::Extrinsics extrinsics = io::LoadExtrinsics(c.extrinsics);
-  estimation::RelativePoseFilterConfig fc;
-  bool use_leg_joint = true;
-  if (!c.filter.empty()) fc = apps::LoadFilterConfig(c.filter, fc, use_leg_joint);
-  if (use_leg_joint) fc.leg_joint = robot.joints[static_cast<std::size_t>(c.drone)];
-  control::DroneAgentConfig agent = control::AgentConfigFor(robot);
-  agent.limits.max_tilt_rad = c.max_tilt_deg * kDeg;
-  agent.peer_timeout_s = c.peer_timeout_s;
-  agent.operator_timeout_s = c.operator_timeout_s;
-  agent.camera_hold_s = c.camera_hold_s;
-  const vision::MarkerSpec marker = MarkerOf(robot);
+  const estimation::RelativePoseFilterConfig fc = apps::DroneFilterConfig(c, robot);
+  const control::DroneAgentConfig agent = apps::DroneAgentConfigOf(c, robot);
+  const vision::MarkerSpec marker = apps::MarkerOf(robot);
 
   const std::string log_dir = o.log_dir.empty() ? DefaultLogDir(c.drone) : o.log_dir;
-  io::PrepareRunFolder(log_dir, {"summary.json", "meta.yaml", "setpoints.csv", "transitions.csv", "events.csv"},
-                       o.force, "--log");
+  io::PrepareRunFolder(
+      log_dir, {"summary.json", "meta.yaml", "setpoints.csv", "transitions.csv", "events.csv", "references.csv"},
+      o.force, "--log");
   FlightLog log(log_dir, c, camera, extrinsics, robot, marker);
 
   const TimeNs unix_minus_monotonic = UnixMinusMonotonicNs();
@@ -419,6 +430,7 @@ int Run(const Options& o) {
   comms::DdsTransport dds(participant, tc);
   WatchedTransport transport(dds);
   transport.on_zeta = [&](const control::InformationVector& z) { log.Zeta(z); };
+  transport.on_reference = [&](const control::OperatorCommand& r) { log.Reference(r); };
   onboard::DroneNode node(
       model, c.drone, agent, transport,
       std::make_unique<onboard::RelativePoseEstimator>(camera, marker, extrinsics.X_BC, extrinsics.X_PM, fc));
@@ -541,6 +553,7 @@ int Run(const Options& o) {
       onboard::AutopilotState ap;
       if (attitude) ap.rpy_O = RollPitchYawFromRotation(attitude->q_OB.toRotationMatrix());
       ap.v_WB_B = velocity;
+      node.Receive(now);  // the peers' zeta and the reference, logged before the step that uses them
       log.Step(now, ap);
       const control::DroneMeasurement& m = node.Step(now, ap);
       const control::DroneAgent& a = node.agent();
@@ -587,7 +600,10 @@ int Run(const Options& o) {
       in.agent_failsafe = a.mode().failsafe;
       in.agent_landed = a.mode().landed;
       const onboard::SupervisorOutputs out = supervisor.Step(in);
-      if (out.agent_land) node.Land();
+      if (out.agent_land) {
+        node.Land();
+        log.Land(now);
+      }
       if (out.stream) {
         Eigen::Quaterniond q;
         double thrust;

@@ -181,6 +181,12 @@ add_dependencies(apps_fpr_sim_experiments_test fpr-sim)
 fpr_add_test(apps_fpr_report_cli_test SOURCES apps/fpr_report_cli_test.cc DEPS fpr_test_support nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_report_cli_test fpr-sim fpr-report)
 # Hostile input, one suite per class of defect (the programs by argument vector).
+fpr_add_test(apps_fpr_drone_test SOURCES apps/fpr_drone_test.cc
+  DEPS fpr::onboard fpr::io fpr_test_support nlohmann_json::nlohmann_json TIMEOUT 400)
+target_include_directories(apps_fpr_drone_test PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+target_compile_definitions(apps_fpr_drone_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
+  FPR_NPM_MODULES="${PROJECT_SOURCE_DIR}/deps/npm/node_modules")
+add_dependencies(apps_fpr_drone_test fpr-drone fpr-teleop fpr-synth-sequence)
 fpr_add_test(apps_hostile_input_test SOURCES apps/hostile_input_test.cc
   DEPS fpr_test_support fpr::io nlohmann_json::nlohmann_json)
 add_dependencies(apps_hostile_input_test fpr-sim fpr-report fpr-replay fpr-synth-sequence fpr-calibrate fpr-model fpr-detect)

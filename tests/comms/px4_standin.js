@@ -10,6 +10,7 @@
 //   --key PASSPHRASE   signs all it sends with SHA-256(PASSPHRASE) and drops every frame
 //                      received without a right, fresh signature
 //   --duration S       exits after S seconds (60)
+//   --record FILE      writes every SET_ATTITUDE_TARGET received (q w x y z in NED/FRD, thrust) at the end
 //   --still            level and at rest (no body rates, no velocity) instead of the fixed attitude
 //   --imu DIR          the attitude, body rates and velocity of a sequence dataset's imu.csv
 //                      (our frames, converted to PX4's here), replayed in real time from the first
@@ -19,13 +20,14 @@
 // On SIGTERM (or at the end) it prints one JSON line of what it saw.
 const path = require('path');
 const dgram = require('dgram');
+const fs = require('fs');
 const { PassThrough } = require('stream');
 const nm = require(path.resolve(process.argv[2], 'node-mavlink'));
 const { MavLinkProtocolV2, MavLinkPacketSplitter, MavLinkPacketParser, MavLinkPacketSignature, minimal, common } = nm;
 const REGISTRY = { ...minimal.REGISTRY, ...common.REGISTRY };
 
 const port = Number(process.argv[3]);
-const opt = { sysid: 1, lossTimeout: 1.0, driftPpm: 0, key: null, duration: 60, still: false, imu: null };
+const opt = { sysid: 1, lossTimeout: 1.0, driftPpm: 0, key: null, duration: 60, still: false, imu: null, record: null };
 for (let k = 4; k < process.argv.length; k += 2) {
   const v = process.argv[k + 1];
   switch (process.argv[k]) {
@@ -36,6 +38,7 @@ for (let k = 4; k < process.argv.length; k += 2) {
     case '--duration': opt.duration = Number(v); break;
     case '--still': opt.still = true; k -= 1; break;  // a flag: level, no rotation
     case '--imu': opt.imu = v; break;
+    case '--record': opt.record = v; break;
     default: console.error('unknown option ' + process.argv[k]); process.exit(2);
   }
 }
@@ -48,6 +51,7 @@ function bootNs() {
 }
 const nowS = () => Number(process.hrtime.bigint() - start) * 1e-9;
 
+const recorded = [];
 const seen = {
   frames: 0, rejected_signature: 0, replayed: 0, setpoints: 0, bad_type_mask: 0, wrong_target: 0,
   heartbeats: 0, companion_type: null, commands: {}, acks: {}, last_q: null, last_thrust: null,
@@ -126,7 +130,6 @@ function odometry() {
   send(o);
 }
 // --imu: the recording, and where the replay is.
-const fs = require('fs');
 let replay = null;
 if (opt.imu) {
   const rows = (f) => fs.readFileSync(path.join(opt.imu, f), 'utf8').trim().split('\n').slice(1).map((l) => l.split(','));
@@ -222,6 +225,7 @@ function onPacket(packet) {
       if (m.typeMask !== 7) seen.bad_type_mask++;
       seen.setpoints++;
       seen.last_q = m.q; seen.last_thrust = m.thrust;
+      if (opt.record) recorded.push(`${m.q.join(',')},${m.thrust}`);
       state.setpointTimes.push(nowS());
       break;
     case 76: {  // COMMAND_LONG
@@ -267,6 +271,7 @@ socket.bind(0, '127.0.0.1', () => {
 });
 
 function finish() {
+  if (opt.record) fs.writeFileSync(opt.record, 'qw,qx,qy,qz,thrust\n' + recorded.map((l) => l + '\n').join(''));
   console.log(JSON.stringify(seen, (k, v) => (typeof v === 'bigint' ? v.toString() : v)));
   process.exit(0);
 }
