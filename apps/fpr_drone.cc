@@ -12,7 +12,9 @@
 // writes a log (docs/flight.md): a sequence dataset (fpr-replay reads it),
 // the setpoints sent, the transitions with their reasons, and the inputs in
 // the order they were used.
+#include <fcntl.h>
 #include <poll.h>
+#include <unistd.h>
 #include <sys/resource.h>
 
 #include <CLI/CLI.hpp>
@@ -83,6 +85,8 @@ class Camera {
   virtual bool Take(Frame& frame) = 0;
   virtual std::string Describe() const = 0;
   virtual bool ended() const { return false; }  // a recorded sequence ran out
+  // Readable when a frame waits (for poll(2)); -1: poll the camera instead.
+  virtual int wake_fd() const { return -1; }
   long skipped() const { return skipped_; }
 
  protected:
@@ -99,13 +103,20 @@ class ThreadedCamera final : public Camera {
                  std::function<void(TimeNs)> pace, cv::Size size)
       : source_(std::move(source)), stamp_(std::move(stamp)), pace_(std::move(pace)), size_(size) {
     what_ = source_->Describe();
+    if (::pipe2(wake_, O_NONBLOCK | O_CLOEXEC) != 0) throw ConfigError("pipe2 for the camera thread failed");
     thread_ = std::thread([this] { Loop(); });
   }
   ~ThreadedCamera() override {
     stop_ = true;
     thread_.join();
+    ::close(wake_[0]);
+    ::close(wake_[1]);
   }
+  int wake_fd() const override { return wake_[0]; }
   bool Take(Frame& frame) override {
+    char drain[64];
+    while (::read(wake_[0], drain, sizeof drain) > 0) {
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     if (!latest_) return false;
     frame = std::move(*latest_);
@@ -133,9 +144,13 @@ class ThreadedCamera final : public Camera {
       if (pace_) pace_(t);
       if (stop_) return;
       Frame f{t, MonotonicNs(), image.gray.clone(), index++};
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (latest_) ++skipped_;
-      latest_ = std::move(f);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (latest_) ++skipped_;
+        latest_ = std::move(f);
+      }
+      const char one = 1;
+      [[maybe_unused]] const ssize_t w = ::write(wake_[1], &one, 1);  // the control loop wakes
     }
   }
   std::unique_ptr<io::ImageSource> source_;
@@ -148,6 +163,7 @@ class ThreadedCamera final : public Camera {
   std::optional<Frame> latest_;
   std::atomic<bool> stop_{false}, ended_{false};
   std::atomic<long> bad_{0};
+  int wake_[2] = {-1, -1};
 };
 
 // sensor_msgs/Image on DDS, polled (the reader never blocks).
@@ -651,10 +667,13 @@ int Run(const Options& o) {
       }
     }
     px4.Tick(MonotonicNs());
-    // Sleep until the autopilot speaks or 1 ms passes (the camera thread
-    // and DDS are polled at that rate).
-    pollfd p{link->fd(), POLLIN, 0};
-    ::poll(&p, 1, 1);
+    // Sleep until the autopilot speaks, a frame waits or the next step is
+    // due (a DDS camera is polled every 2 ms).
+    pollfd fds[2] = {{link->fd(), POLLIN, 0}, {cam->wake_fd(), POLLIN, 0}};
+    const TimeNs until_step = next_step - MonotonicNs();
+    int timeout_ms = static_cast<int>(std::clamp<TimeNs>((until_step + 999'999) / 1'000'000, 0, 20));
+    if (cam->wake_fd() < 0) timeout_ms = std::min(timeout_ms, 2);
+    ::poll(fds, cam->wake_fd() < 0 ? 1 : 2, timeout_ms);
   }
 
   rusage usage{};

@@ -35,3 +35,12 @@ fpr_set_warnings(fpr-bench-sim)
 add_executable(fpr-bench-comms comms_bench.cc)
 target_link_libraries(fpr-bench-comms PRIVATE fpr::comms benchmark::benchmark)
 fpr_set_warnings(fpr-bench-comms)
+
+add_executable(fpr-bench-flight flight_bench.cc)
+target_link_libraries(fpr-bench-flight PRIVATE fpr::onboard fpr::comms fpr::synth fpr::io benchmark::benchmark)
+target_compile_definitions(fpr-bench-flight PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-bench-flight)
+
+add_executable(fpr-bench-dds dds_bench.cc)
+target_link_libraries(fpr-bench-dds PRIVATE fpr::comms fpr::io benchmark::benchmark)
+fpr_set_warnings(fpr-bench-dds)

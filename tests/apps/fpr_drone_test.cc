@@ -69,9 +69,11 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path)
   return rows;
 }
 
-// One run of the three drones and the operator, shared by the tests.
-class ThreeDrones : public testing::Test {
- protected:
+// One run of the three drones and the operator (about 30 s), checked three
+// ways in one test: ctest runs each test in its own process, so three tests
+// would fly it three times.
+class ThreeDrones {
+ public:
   static inline std::string dir_;
   static inline bool ran_ = false;
   static inline std::string failure_;
@@ -79,7 +81,7 @@ class ThreeDrones : public testing::Test {
 
   static std::string Log(int i) { return dir_ + "/log" + std::to_string(i); }
 
-  static void SetUpTestSuite() {
+  static void Fly() {
     dir_ = test::FreshPath("three_drones");
     fs::create_directories(dir_);
     // Loopback only, and a domain of this process's own.
@@ -150,11 +152,12 @@ class ThreeDrones : public testing::Test {
     }
     ran_ = true;
   }
-
-  void SetUp() override { ASSERT_TRUE(ran_ && failure_.empty()) << failure_; }
 };
 
-TEST_F(ThreeDrones, FlyTheOperatorsScriptAndEachStopsAsToldWithItsReasons) {
+void CheckTheStatesAndTheirReasons() {
+  const std::string& dir_ = ThreeDrones::dir_;
+  const auto& drone_status_ = ThreeDrones::drone_status_;
+  const auto Log = ThreeDrones::Log;
   for (int i = 0; i < 3; ++i) {
     ASSERT_TRUE(drone_status_[static_cast<std::size_t>(i)].Ok())
         << "drone " << i << ": " << drone_status_[static_cast<std::size_t>(i)].Describe() << "\n"
@@ -189,7 +192,9 @@ TEST_F(ThreeDrones, FlyTheOperatorsScriptAndEachStopsAsToldWithItsReasons) {
 
 // The setpoints on the wire (as node-mavlink decoded them) are the log's,
 // converted once to PX4's frames: q (w, x, -y, -z), thrust as is.
-TEST_F(ThreeDrones, TheWireCarriesTheLoggedSetpoints) {
+void CheckTheWireCarriesTheLoggedSetpoints() {
+  const std::string& dir_ = ThreeDrones::dir_;
+  const auto Log = ThreeDrones::Log;
   for (int i = 0; i < 3; ++i) {
     const auto logged = ReadCsv(Log(i) + "/setpoints.csv");
     const auto wire = ReadCsv(dir_ + "/wire" + std::to_string(i) + ".csv");
@@ -223,7 +228,9 @@ class LoggedTransport final : public control::Transport {
   std::vector<control::OperatorCommand> commands;
 };
 
-TEST_F(ThreeDrones, DroneZeroSentWhatTheInProcessNodeComputesOnTheSameInputs) {
+void CheckDroneZeroAgainstTheInProcessNode() {
+  const std::string& dir_ = ThreeDrones::dir_;
+  const auto Log = ThreeDrones::Log;
   const io::DroneConfig c = io::LoadDroneConfig(dir_ + "/drone0.yaml");
   const model::RobotDescription robot = model::LoadRobotDescription(c.robot);
   const model::RobotModel model(robot);
@@ -301,6 +308,23 @@ TEST_F(ThreeDrones, DroneZeroSentWhatTheInProcessNodeComputesOnTheSameInputs) {
     ++compared;
   }
   EXPECT_GT(compared, 200) << "the agent's setpoints from OFFBOARD to the kill";
+}
+
+TEST(FprDrone, ThreeDronesAndTheOperatorOverRealSockets) {
+  ThreeDrones::Fly();
+  ASSERT_TRUE(ThreeDrones::ran_ && ThreeDrones::failure_.empty()) << ThreeDrones::failure_;
+  {
+    SCOPED_TRACE("the states and their reasons");
+    CheckTheStatesAndTheirReasons();
+  }
+  {
+    SCOPED_TRACE("the setpoints on the wire");
+    CheckTheWireCarriesTheLoggedSetpoints();
+  }
+  {
+    SCOPED_TRACE("drone 0 against the in-process node");
+    CheckDroneZeroAgainstTheInProcessNode();
+  }
 }
 
 }  // namespace
