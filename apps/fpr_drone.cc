@@ -14,8 +14,8 @@
 // the order they were used.
 #include <fcntl.h>
 #include <poll.h>
-#include <unistd.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
@@ -87,6 +87,7 @@ class Camera {
   virtual bool ended() const { return false; }  // a recorded sequence ran out
   // Readable when a frame waits (for poll(2)); -1: poll the camera instead.
   virtual int wake_fd() const { return -1; }
+  virtual double cpu_s() const { return 0; }  // of its own thread, if it has one
   long skipped() const { return skipped_; }
 
  protected:
@@ -126,12 +127,18 @@ class ThreadedCamera final : public Camera {
   std::string Describe() const override { return what_; }
   bool ended() const override { return ended_; }
   long bad_frames() const { return bad_; }
+  // CPU seconds of the camera thread so far (reading, decoding, converting).
+  double cpu_s() const override { return cpu_s_.load(); }
 
  private:
   void Loop() {
     io::StampedImage image;
     long index = 0;
     while (!stop_) {
+      rusage u{};
+      ::getrusage(RUSAGE_THREAD, &u);
+      cpu_s_ = static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+               1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
       if (!source_->Next(image)) {
         ended_ = true;
         return;
@@ -164,6 +171,7 @@ class ThreadedCamera final : public Camera {
   std::atomic<bool> stop_{false}, ended_{false};
   std::atomic<long> bad_{0};
   int wake_[2] = {-1, -1};
+  std::atomic<double> cpu_s_{0};
 };
 
 // sensor_msgs/Image on DDS, polled (the reader never blocks).
@@ -693,6 +701,10 @@ int Run(const Options& o) {
       {"wall_s", wall_s},
       {"cpu_s", cpu_s},
       {"cpu_fraction_of_one_core", wall_s > 0 ? cpu_s / wall_s : 0},
+      // The camera source's own thread (a sequence's PNG decoding, a
+      // driver's frame copies), inside cpu_s.
+      {"camera_thread_cpu_s", cam->cpu_s()},
+      {"cpu_fraction_without_camera_thread", wall_s > 0 ? (cpu_s - cam->cpu_s()) / wall_s : 0},
       {"frames", frames},
       {"frames_skipped", cam->skipped()},
       {"steps", steps},

@@ -49,7 +49,7 @@ int Pong(int domain) {
           t.Publish(z.t_ns, mine);
         },
         [](int, const control::OperatorCommand&) {});
-    std::this_thread::sleep_for(std::chrono::microseconds(20));
+    t.WaitForZeta(100'000'000);
   }
   return 0;
 }
@@ -60,8 +60,8 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-// Round trips at 50 Hz, the answer taken as soon as it is there (a reader
-// polled every 20 us, as the pong polls).
+// Round trips at 50 Hz, the answer taken as soon as it is there (both ends
+// wait on a DDS waitset, as ddsperf does).
 void BM_ZetaRoundTripBetweenProcesses(benchmark::State& state) {
   const int domain = Domain();
   io::ChildProcess pong = io::ChildProcess::Start({"/proc/self/exe", "--pong", std::to_string(domain)});
@@ -88,7 +88,7 @@ void BM_ZetaRoundTripBetweenProcesses(benchmark::State& state) {
       t.DeliverUntil(
           Now(), [&](int, const control::InformationVector& r) { back = back || r.theta == theta; },
           [](int, const control::OperatorCommand&) {});
-      if (!back) std::this_thread::sleep_for(std::chrono::microseconds(20));
+      if (!back) t.WaitForZeta(100'000'000 - (Now() - sent));
     }
     const TimeNs received = Now();
     if (back) {

@@ -60,7 +60,8 @@ struct Scene {
       // A wobble of a few centimetres and degrees, as in a hover.
       Pose X = X_PB;
       X.translation() += 0.02 * Eigen::Vector3d(std::sin(0.3 * k), std::cos(0.2 * k), 0.5 * std::sin(0.1 * k));
-      X.linear() = X.linear() * Eigen::AngleAxisd(0.03 * std::sin(0.25 * k), Eigen::Vector3d::UnitX()).toRotationMatrix();
+      X.linear() =
+          X.linear() * Eigen::AngleAxisd(0.03 * std::sin(0.25 * k), Eigen::Vector3d::UnitX()).toRotationMatrix();
       const Pose X_CM = Compose(Compose(Inverse(mount.X_BC), Inverse(X)), mount.X_PM);
       synth::RenderOptions r;
       r.seed = static_cast<std::uint64_t>(k) + 1;

@@ -10,11 +10,11 @@
 // realtime_factor is simulated seconds per wall-clock second.
 #include <benchmark/benchmark.h>
 
+#include "fpr/io/camera_io.h"
 #include "fpr/model/statics.h"
 #include "fpr/sim/simulation.h"
 #include "fpr/synth/flight_sequence.h"
 #include "fpr/synth/marker_renderer.h"
-#include "fpr/io/camera_io.h"
 
 namespace {
 

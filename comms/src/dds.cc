@@ -95,6 +95,7 @@ struct DdsTransport::Impl {
   dds_entity_t zeta_writer = 0, status_writer = 0, pose_writer = 0;
   dds_entity_t reference_writer = 0, reference_reader = 0;
   dds_entity_t command_writer = 0, command_reader = 0;
+  dds_entity_t waitset = 0;  // the zeta readers' read conditions
 
   dds_entity_t Topic(const dds_topic_descriptor_t* desc, const std::string& ros_name) {
     const std::string name = "rt" + ros_name;
@@ -145,6 +146,13 @@ DdsTransport::DdsTransport(DdsParticipant& participant, const DdsTransportConfig
           m.Reader(m.Topic(&fpr_msgs_msg_dds__DroneStatus__desc, StatusTopic(j)), true, 10);
     }
   }
+  m.waitset = dds_create_waitset(m.participant);
+  if (m.waitset < 0) throw ConfigError("cannot create a DDS waitset: " + Retcode(m.waitset));
+  for (dds_entity_t r : m.zeta_readers) {
+    if (r <= 0) continue;
+    const dds_entity_t cond = dds_create_readcondition(r, DDS_ANY_STATE);
+    if (cond < 0 || dds_waitset_attach(m.waitset, cond, r) < 0) throw ConfigError("cannot watch a zeta reader");
+  }
   const dds_entity_t reference = m.Topic(&fpr_msgs_msg_dds__OperatorReference__desc, kReferenceTopic);
   const dds_entity_t command = m.Topic(&fpr_msgs_msg_dds__OperatorCommand__desc, kCommandTopic);
   if (is_operator) {
@@ -159,6 +167,7 @@ DdsTransport::DdsTransport(DdsParticipant& participant, const DdsTransportConfig
 // The entities go with the participant; ours are deleted with this end.
 DdsTransport::~DdsTransport() {
   const Impl& m = *impl_;
+  if (m.waitset > 0) dds_delete(m.waitset);
   for (dds_entity_t e : {m.zeta_writer, m.status_writer, m.pose_writer, m.reference_writer, m.reference_reader,
                          m.command_writer, m.command_reader}) {
     if (e > 0) dds_delete(e);
@@ -358,6 +367,10 @@ void DdsTransport::PublishPose(TimeNs t_ns, const Pose& X_PB) {
   if (dds_write(m.pose_writer, &s) == DDS_RETCODE_OK) ++counters_.pose_out;
 }
 
+bool DdsTransport::WaitForZeta(TimeNs timeout_ns) {
+  return dds_waitset_wait(impl_->waitset, nullptr, 0, static_cast<dds_duration_t>(timeout_ns)) > 0;
+}
+
 int DdsTransport::MatchedZetaPublishers() const {
   int total = 0;
   for (dds_entity_t r : impl_->zeta_readers) {
@@ -371,7 +384,8 @@ int DdsTransport::MatchedZetaPublishers() const {
 namespace {
 dds_entity_t ImageTopic(dds_entity_t participant, const std::string& prefix) {
   const std::string name = "rt" + prefix + "/image_raw";
-  const dds_entity_t t = dds_create_topic(participant, &sensor_msgs_msg_dds__Image__desc, name.c_str(), nullptr, nullptr);
+  const dds_entity_t t =
+      dds_create_topic(participant, &sensor_msgs_msg_dds__Image__desc, name.c_str(), nullptr, nullptr);
   if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
   return t;
 }

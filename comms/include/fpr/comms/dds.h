@@ -118,6 +118,10 @@ class DdsTransport final : public control::Transport {
   // How many remote endpoints each of this end's zeta readers is matched
   // with, summed (for tests and the status: discovery done?).
   int MatchedZetaPublishers() const;
+  // Blocks until a peer's zeta waits to be delivered or `timeout_ns` passes
+  // (a DDS waitset: no polling); returns whether one waits. For programs
+  // that sleep until the network speaks, and the latency benchmark.
+  bool WaitForZeta(TimeNs timeout_ns);
   const DdsCounters& counters() const { return counters_; }
 
  private:
