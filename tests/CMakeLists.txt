@@ -60,6 +60,7 @@ fpr_add_test(vision_marker_tracker_test SOURCES vision/marker_tracker_test.cc DE
 
 # ---- io
 fpr_add_test(io_process_test SOURCES io/process_test.cc DEPS fpr::io fpr_test_support)
+fpr_add_test(io_drone_config_test SOURCES io/drone_config_test.cc DEPS fpr::io fpr::synth fpr_test_support)
 fpr_add_test(io_camera_io_test SOURCES io/camera_io_test.cc DEPS fpr::io fpr_test_vision_support)
 fpr_add_test(io_csv_test SOURCES io/csv_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
 fpr_add_test(io_extrinsics_test SOURCES io/extrinsics_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 namespace fpr::comms {
@@ -249,6 +250,54 @@ TEST(Px4Client, TheBodyVelocityFromOdometryInEitherFrame) {
   o.vx = std::nanf("");
   h.FromPx4(o, 3 * kMs);
   EXPECT_EQ(h.client.counters().no_velocity, 1);
+}
+
+// Hostile input on the link: a second of 10,000 frames a second, mixing
+// random bytes, frames cut short, frames with a bad CRC, oversize lengths
+// and another system's heartbeats claiming to be armed. None crashes the
+// client, none is taken for PX4, each is counted; PX4's own heartbeat in
+// the middle of it still gets through.
+TEST(Px4Client, AFloodOfBogusFramesIsCountedAndChangesNothing) {
+  Harness h;
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> byte(0, 255);
+  comms::Heartbeat armed;
+  armed.type = 2;
+  armed.base_mode = mav::kModeFlagArmed;
+  std::array<std::uint8_t, kMavlinkMaxFrame> buf{};
+  MavlinkFrame other;
+  other.sysid = 7;
+  other.compid = 1;
+  const std::size_t n = EncodeMessage(armed, other, buf);
+  for (int k = 0; k < 10'000; ++k) {
+    std::vector<std::uint8_t> junk;
+    switch (k % 4) {
+      case 0:  // random bytes, with magic bytes among them
+        for (int j = 0; j < 40; ++j) junk.push_back(static_cast<std::uint8_t>(j % 9 == 0 ? 0xFD : byte(rng)));
+        break;
+      case 1:  // another system's frame, whole
+        junk.assign(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
+        break;
+      case 2:  // the same with a flipped payload byte (bad CRC)
+        junk.assign(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n));
+        junk[12] ^= 0x40;
+        break;
+      case 3:  // cut short
+        junk.assign(buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(n / 2));
+        break;
+    }
+    h.client.HandleBytes(junk, k * 100'000);
+    if (k == 5000) h.Heartbeat(k * 100'000, false, 0);
+  }
+  EXPECT_TRUE(h.client.status().heard) << "PX4's heartbeat found in the flood";
+  EXPECT_FALSE(h.client.status().armed) << "no other system's frame taken for PX4";
+  // Most of the 2500 foreign frames are seen and refused; not all: a random
+  // 0xFD whose header names an unknown message is skipped over its declared
+  // length (its CRC cannot be checked), as MAVLink parsers do, and may take
+  // the next real frame with it.
+  EXPECT_GT(h.client.counters().wrong_system, 2000);
+  EXPECT_GT(h.client.parser_counters().bad_crc, 2000);
+  EXPECT_GT(h.client.parser_counters().garbage_bytes, 10'000);
 }
 
 TEST(Px4Client, SignsWhatItSendsAndDropsWhatIsNotSigned) {
