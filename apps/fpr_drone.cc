@@ -516,7 +516,7 @@ int Run(const Options& o) {
       start->compare_exchange_strong(zero, -1);
     }
   } release_replay{replay_start};
-  say(MonotonicNs(), "flying drone " + std::to_string(c.drone) + " of " + robot.name + " (" + std::to_string(n) +
+  say(MonotonicNs(), "drone " + std::to_string(c.drone) + " of " + robot.name + " (" + std::to_string(n) +
                          " legs): camera " + cam->Describe() + ", autopilot " + link->Describe() + ", DDS domain " +
                          std::to_string(c.domain) + (pc.signing_key ? ", signed" : ", unsigned") +
                          (o.dry_run ? ", DRY RUN (never arms)" : "") + "; log " + log_dir);
