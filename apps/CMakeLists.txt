@@ -55,6 +55,6 @@ fpr_set_warnings(fpr-drone)
 install(TARGETS fpr-drone RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(fpr-teleop fpr_teleop.cc)
-target_link_libraries(fpr-teleop PRIVATE fpr::comms fpr::control fpr::model CLI11::CLI11)
+target_link_libraries(fpr-teleop PRIVATE fpr::comms fpr::control fpr::model fpr::io CLI11::CLI11)
 fpr_set_warnings(fpr-teleop)
 install(TARGETS fpr-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

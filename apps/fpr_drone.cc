@@ -43,6 +43,7 @@
 #include "fpr/comms/px4_client.h"
 #include "fpr/control/drone_agent.h"
 #include "fpr/io/camera_io.h"
+#include "fpr/io/clock.h"
 #include "fpr/io/csv.h"
 #include "fpr/io/drone_config.h"
 #include "fpr/io/extrinsics.h"
@@ -60,15 +61,8 @@ namespace fs = std::filesystem;
 
 std::atomic<int> g_signals{0};
 
-TimeNs MonotonicNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-TimeNs UnixMinusMonotonicNs() {
-  const TimeNs unix_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-  return unix_ns - MonotonicNs();
-}
+using io::MonotonicNs;
+using io::UnixMinusMonotonicNs;
 
 // A camera frame, stamped at mid-exposure on the monotonic clock.
 struct Frame {

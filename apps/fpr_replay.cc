@@ -18,8 +18,8 @@
 #include <vector>
 
 #include "cli.h"
-#include "filter_config.h"
 #include "exit_code.h"
+#include "filter_config.h"
 #include "fpr/common/config.h"
 #include "fpr/estimation/consistency.h"
 #include "fpr/estimation/reconstruction.h"

@@ -31,6 +31,7 @@
 #include "fpr/comms/dds.h"
 #include "fpr/control/drone_agent.h"
 #include "fpr/control/teleop_reference.h"
+#include "fpr/io/clock.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/model/robot_model.h"
 
@@ -41,10 +42,7 @@ using control::OperatorAction;
 
 std::atomic<int> g_signals{0};
 
-TimeNs MonotonicNs() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+using io::MonotonicNs;
 
 // The operator's intent at an instant: the input held, and actions to send.
 struct Intent {
@@ -275,13 +273,11 @@ int Run(const Options& o) {
   std::optional<RawTerminal> terminal;
   if (tty) terminal.emplace();
 
-  const TimeNs unix_now =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   comms::DdsParticipant participant(o.domain);
   comms::DdsTransportConfig tc;
   tc.drones = n;
   tc.self = comms::DdsTransport::kOperator;
-  tc.unix_minus_monotonic_ns = unix_now - MonotonicNs();
+  tc.unix_minus_monotonic_ns = io::UnixMinusMonotonicNs();
   comms::DdsTransport dds(participant, tc);
 
   control::TeleopReference teleop(model);

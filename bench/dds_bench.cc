@@ -19,16 +19,14 @@
 #include <vector>
 
 #include "fpr/comms/dds.h"
+#include "fpr/io/clock.h"
 #include "fpr/io/process.h"
 
 namespace {
 
 using namespace fpr;
 
-TimeNs Now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+fpr::TimeNs Now() { return fpr::io::MonotonicNs(); }
 
 int Domain() { return 150 + ::getpid() % 50; }
 
@@ -137,11 +135,7 @@ BENCHMARK(BM_DdsperfPingPongBaseline)->Iterations(1)->Unit(benchmark::kSecond);
 
 int main(int argc, char** argv) {
   if (argc == 3 && std::string(argv[1]) == "--pong") return Pong(std::stoi(argv[2]));
-  ::setenv("CYCLONEDDS_URI",
-           "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false</AllowMulticast>"
-           "</General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30"
-           "</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers></Discovery>",
-           0);
+  ::setenv("CYCLONEDDS_URI", fpr::comms::kLoopbackOnlyConfig, 0);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -111,7 +111,7 @@ fpr_add_test(comms_clock_mapping_test SOURCES comms/clock_mapping_test.cc DEPS f
 fpr_add_test(comms_px4_client_test SOURCES comms/px4_client_test.cc DEPS fpr::comms)
 # The DDS tests' other process (drone 1), and the tests that start it.
 add_executable(fpr_test_dds_peer comms/dds_peer.cc)
-target_link_libraries(fpr_test_dds_peer PRIVATE fpr::comms)
+target_link_libraries(fpr_test_dds_peer PRIVATE fpr::comms fpr::io)
 fpr_set_warnings(fpr_test_dds_peer)
 find_package(CycloneDDS 0.10 REQUIRED)
 fpr_add_test(comms_dds_test SOURCES comms/dds_test.cc DEPS fpr::comms fpr::io CycloneDDS::ddsc)
@@ -183,7 +183,7 @@ fpr_add_test(apps_fpr_report_cli_test SOURCES apps/fpr_report_cli_test.cc DEPS f
 add_dependencies(apps_fpr_report_cli_test fpr-sim fpr-report)
 # Hostile input, one suite per class of defect (the programs by argument vector).
 fpr_add_test(apps_fpr_drone_test SOURCES apps/fpr_drone_test.cc
-  DEPS fpr::onboard fpr::io fpr_test_support nlohmann_json::nlohmann_json TIMEOUT 400)
+  DEPS fpr::onboard fpr::comms fpr::io fpr_test_support nlohmann_json::nlohmann_json TIMEOUT 400)
 target_include_directories(apps_fpr_drone_test PRIVATE ${PROJECT_SOURCE_DIR}/apps)
 target_compile_definitions(apps_fpr_drone_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
   FPR_NPM_MODULES="${PROJECT_SOURCE_DIR}/deps/npm/node_modules")

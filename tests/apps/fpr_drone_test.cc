@@ -21,6 +21,7 @@
 
 #include "../support/command.h"
 #include "drone_setup.h"
+#include "fpr/comms/dds.h"
 #include "fpr/control/transport.h"
 #include "fpr/io/camera_io.h"
 #include "fpr/io/csv.h"
@@ -85,12 +86,7 @@ class ThreeDrones {
     dir_ = test::FreshPath("three_drones");
     fs::create_directories(dir_);
     // Loopback only, and a domain of this process's own.
-    ::setenv("CYCLONEDDS_URI",
-             "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false"
-             "</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
-             "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers>"
-             "</Discovery>",
-             1);
+    ::setenv("CYCLONEDDS_URI", fpr::comms::kLoopbackOnlyConfig, 1);
     const int domain = 10 + ::getpid() % 200;
     const int port0 = 30000 + (::getpid() % 1000) * 10;
     // The recordings, rendered side by side.

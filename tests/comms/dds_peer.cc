@@ -10,13 +10,11 @@
 #include <thread>
 
 #include "fpr/comms/dds.h"
+#include "fpr/io/clock.h"
 
 namespace {
 volatile std::sig_atomic_t stop = 0;
-fpr::TimeNs Now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+fpr::TimeNs Now() { return fpr::io::MonotonicNs(); }
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -25,13 +23,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::signal(SIGTERM, [](int) { stop = 1; });
-  const fpr::TimeNs unix_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   fpr::comms::DdsParticipant participant(std::stoi(argv[1]));
   fpr::comms::DdsTransportConfig config;
   config.drones = std::stoi(argv[2]);
   config.self = 1;
-  config.unix_minus_monotonic_ns = unix_ns - Now();
+  config.unix_minus_monotonic_ns = fpr::io::UnixMinusMonotonicNs();
   fpr::comms::DdsTransport transport(participant, config);
   const fpr::TimeNs end = Now() + static_cast<fpr::TimeNs>(std::stod(argv[3]) * 1e9);
   long refs = 0;

@@ -4,6 +4,7 @@
 // reliably to a drone, malformed samples dropped and counted, the topic
 // names ROS 2 tools look for.
 #include "fpr/comms/dds.h"
+#include "fpr/io/clock.h"
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -21,23 +22,12 @@
 namespace fpr::comms {
 namespace {
 
-TimeNs Now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
-TimeNs UnixMinusMonotonic() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-             .count() -
-         Now();
-}
+fpr::TimeNs Now() { return fpr::io::MonotonicNs(); }
+TimeNs UnixMinusMonotonic() { return io::UnixMinusMonotonicNs(); }
 
 // Loopback only, no multicast, and a domain of this process's own.
 int PinnedDomain() {
-  ::setenv("CYCLONEDDS_URI",
-           "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false</AllowMulticast>"
-           "</General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30"
-           "</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers></Discovery>",
-           1);
+  ::setenv("CYCLONEDDS_URI", fpr::comms::kLoopbackOnlyConfig, 1);
   return 10 + ::getpid() % 200;
 }
 

@@ -17,22 +17,16 @@
 #include "fpr/common/config.h"
 #include "fpr/comms/link.h"
 #include "fpr/comms/px4_client.h"
+#include "fpr/io/clock.h"
 #include "fpr/io/process.h"
 #include "mavlink_peer.h"
 
 namespace fpr::comms {
 namespace {
 
-TimeNs Now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
-      .count();
-}
+fpr::TimeNs Now() { return fpr::io::MonotonicNs(); }
 
-TimeNs UnixMinusMonotonic() {
-  const TimeNs unix_ns =
-      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-  return unix_ns - Now();
-}
+TimeNs UnixMinusMonotonic() { return io::UnixMinusMonotonicNs(); }
 
 int FreeUdpPort() {
   // Bind udp://127.0.0.1:0 is not a URL we accept; find a port by probing.

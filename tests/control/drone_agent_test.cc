@@ -35,13 +35,13 @@ struct Fixture {
     m.X_PB.translation() = ws.p_WB.segment<3>(0);
   }
   // Peers 1 and 2 fresh at t.
-  void Peers(DroneAgent& a, TimeNs t, bool failsafe = false) {
+  void Peers(DroneAgent& a, TimeNs t, bool failsafe = false, double thrust_n = 5) {
     for (int j : {1, 2}) {
       InformationVector z;
       z.drone = j;
       z.t_ns = t;
       z.theta = model.description().nominal_leg_angles[static_cast<std::size_t>(j)];
-      z.thrust_n = 5;
+      z.thrust_n = thrust_n;
       z.failsafe = failsafe;
       a.Receive(z);
     }
@@ -175,14 +175,7 @@ TEST(DroneAgent, TheOperatorsLandingDescendsAndTouchesDownWithoutTheFailsafeFlag
   bool landed = false;
   for (TimeNs t = 0; t < 3'000'000'000 && !landed; t += kStep) {
     for (DroneAgent* a : {&landing, &flying}) {
-      for (int j : {1, 2}) {
-        InformationVector z;
-        z.drone = j;
-        z.t_ns = t;
-        z.theta = f.model.description().nominal_leg_angles[static_cast<std::size_t>(j)];
-        z.thrust_n = 1;
-        a->Receive(z);
-      }
+      f.Peers(*a, t, false, /*thrust_n=*/1);
       a->Step(t, f.m, f.flat);
     }
     EXPECT_TRUE(landing.mode().landing);

@@ -30,6 +30,15 @@
 
 namespace fpr::comms {
 
+// A Cyclone DDS configuration (for CYCLONEDDS_URI) that keeps a domain on
+// this machine: the loopback interface, no multicast, peers found at
+// 127.0.0.1. For tests, benchmarks and a SITL on one machine: without a
+// configuration Cyclone takes the first network interface, not loopback.
+inline constexpr const char* kLoopbackOnlyConfig =
+    "<General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces><AllowMulticast>false</AllowMulticast>"
+    "</General><Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>30"
+    "</MaxAutoParticipantIndex><Peers><Peer Address=\"127.0.0.1\"/></Peers></Discovery>";
+
 // One DDS participant: what every topic, reader and writer of a process
 // hangs off. Throws ConfigError naming the domain (and CYCLONEDDS_URI when
 // set) when Cyclone refuses it.
