@@ -63,6 +63,13 @@ ChildProcess ChildProcess::Start(const std::vector<std::string>& argv, const Pro
     opened.push_back(out);
     posix_spawn_file_actions_adddup2(&actions.a, out, fd);
   };
+  if (!options.stdin_path.empty()) {
+    const int in = ::open(options.stdin_path.c_str(), O_RDWR | O_NOCTTY | O_CLOEXEC);
+    if (in < 0)
+      throw ConfigError(options.stdin_path + ": cannot open as the child's input (" + std::strerror(errno) + ")");
+    opened.push_back(in);
+    posix_spawn_file_actions_adddup2(&actions.a, in, STDIN_FILENO);
+  }
   open_to(options.stdout_path, STDOUT_FILENO);
   if (!options.stderr_path.empty() && options.stderr_path == options.stdout_path) {
     posix_spawn_file_actions_adddup2(&actions.a, STDOUT_FILENO, STDERR_FILENO);

@@ -95,7 +95,7 @@ class ThreeDrones {
       const std::string out = dir_ + "/synth" + std::to_string(i) + ".out";
       synth.push_back(io::ChildProcess::Start(
           {kBin + "fpr-synth-sequence", "--out", dir_ + "/seq" + std::to_string(i), "--camera", kCamera, "--flight",
-           "paper-like", "--robot", kRobot, "--leg", std::to_string(i), "--duration", "14", "--seed", "3"},
+           "paper-like", "--robot", kRobot, "--leg", std::to_string(i), "--duration", "17", "--seed", "3"},
           {out, out}));
     }
     for (io::ChildProcess& p : synth) {
@@ -113,12 +113,14 @@ class ThreeDrones {
           << "\nlog:\n  images_every: " << (i == 0 ? 1 : 10) << "\n";
     }
     std::ofstream(dir_ + "/script.yaml") << "format: fpr-teleop-script/1\nsteps:\n"
-                                         << "  - {t: 5.0, action: arm}\n"
-                                         << "  - {t: 7.5, v_H: [0, 0, 0.2]}\n"
-                                         << "  - {t: 9.0, v_H: [0, 0, 0]}\n"
-                                         << "  - {t: 10.5, action: land}\n"
-                                         << "  - {t: 12.0, action: kill}\n"
-                                         << "  - {t: 12.5, action: end}\n";
+                                         // 8 s to be ready: they take 2-3 s here, more
+                                         // on a loaded machine (ctest runs two tests at once)
+                                         << "  - {t: 8.0, action: arm}\n"
+                                         << "  - {t: 10.5, v_H: [0, 0, 0.2]}\n"
+                                         << "  - {t: 12.0, v_H: [0, 0, 0]}\n"
+                                         << "  - {t: 13.5, action: land}\n"
+                                         << "  - {t: 15.0, action: kill}\n"
+                                         << "  - {t: 15.5, action: end}\n";
     std::vector<io::ChildProcess> standins, drones;
     for (int i = 0; i < 3; ++i) {
       const std::string s = std::to_string(i);
@@ -131,7 +133,7 @@ class ThreeDrones {
     for (int i = 0; i < 3; ++i) {
       const std::string s = std::to_string(i);
       drones.push_back(io::ChildProcess::Start(
-          {kBin + "fpr-drone", "--config", dir_ + "/drone" + s + ".yaml", "--log", Log(i), "--duration", "15"},
+          {kBin + "fpr-drone", "--config", dir_ + "/drone" + s + ".yaml", "--log", Log(i), "--duration", "18"},
           {dir_ + "/drone" + s + ".out", dir_ + "/drone" + s + ".out"}));
     }
     const io::ExitStatus teleop = io::RunProcess(

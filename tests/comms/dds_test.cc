@@ -175,6 +175,41 @@ TEST(DdsTransport, TopicNamesAreRos2s) {
   dds_delete(other);
 }
 
+// A camera on DDS (sensor_msgs/Image on <prefix>/image_raw): the newest
+// frame taken, the older ones counted as skipped, the exposure stamp back on
+// the reader's clock, the pixels intact.
+TEST(DdsImages, TheNewestFrameWithItsExposureStamp) {
+  const int domain = PinnedDomain();
+  DdsParticipant camera_side(domain), drone_side(domain);
+  const TimeNs offset = UnixMinusMonotonic();
+  DdsImagePublisher pub(camera_side, "/fpr/drone0/camera", offset);
+  DdsImageSubscriber sub(drone_side, "/fpr/drone0/camera", offset);
+  ASSERT_TRUE(Spin([&] { return pub.matched() > 0; }, 10.0));
+  std::vector<std::uint8_t> pixels(64 * 48);
+  for (std::size_t k = 0; k < pixels.size(); ++k) pixels[k] = static_cast<std::uint8_t>(k % 251);
+  const TimeNs t0 = Now();
+  for (int k = 0; k < 3; ++k) {
+    pixels[0] = static_cast<std::uint8_t>(k);
+    pub.PublishMono8(t0 + k * 50'000'000, 64, 48, pixels.data());
+  }
+  // All three have arrived well within 0.3 s on loopback; then one take.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ImageFrame frame;
+  ASSERT_TRUE(sub.TakeNewest(frame));
+  EXPECT_EQ(frame.data[0], 2) << "the newest";
+  EXPECT_FALSE(sub.TakeNewest(frame)) << "nothing left";
+  EXPECT_EQ(frame.width, 64u);
+  EXPECT_EQ(frame.height, 48u);
+  EXPECT_EQ(frame.encoding, "mono8");
+  EXPECT_EQ(frame.data[100], 100);
+  EXPECT_EQ(frame.t_ns, t0 + 100'000'000) << "the exposure stamp, through the realtime clock and back";
+  // The reader keeps the newest two (keep last 2: the third-newest is gone
+  // before the take); of those, the older is skipped.
+  EXPECT_EQ(sub.received(), 2);
+  EXPECT_EQ(sub.skipped(), 1) << "older frames are not used";
+  EXPECT_EQ(sub.topic(), "/fpr/drone0/camera/image_raw");
+}
+
 TEST(DdsTransport, BadConfigurationsAreNamed) {
   EXPECT_THROW(DdsParticipant(233), ConfigError);
   const int domain = PinnedDomain();

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -120,6 +121,41 @@ TEST(ImageSources, FolderFilesAndVideoAreStampedAndBadFramesDoNotStopThem) {
   // No camera on a CI machine: the error path only.
   test::ExpectConfigError([] { (void)OpenV4l2Source("/dev/video99", 640, 480, 20); },
                           "/dev/video99: no such camera device");
+}
+
+}  // namespace
+}  // namespace fpr::io
+
+namespace fpr::io {
+namespace {
+
+// A GStreamer pipeline as the Pi camera's (libcamerasrc replaced by a test
+// source): grey frames of the asked size, stamped on arrival on the
+// monotonic clock, increasing. A pipeline that cannot start is named.
+TEST(GStreamerSource, FramesFromAPipelineStampedOnArrival) {
+  const auto now_ns = [] {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  };
+  const TimeNs before = now_ns();
+  auto source = OpenGStreamerSource(
+      "videotestsrc num-buffers=10 pattern=ball ! video/x-raw,width=64,height=48,framerate=50/1 ! videoconvert ! "
+      "video/x-raw,format=GRAY8 ! appsink");
+  StampedImage frame;
+  int frames = 0;
+  TimeNs last = 0;
+  while (source->Next(frame)) {
+    ASSERT_TRUE(frame.error.empty()) << frame.error;
+    EXPECT_EQ(frame.gray.type(), CV_8UC1);
+    EXPECT_EQ(frame.gray.size(), cv::Size(64, 48));
+    EXPECT_GT(frame.t_ns, last);
+    EXPECT_GE(frame.t_ns, before);
+    EXPECT_LE(frame.t_ns, now_ns());
+    last = frame.t_ns;
+    ++frames;
+  }
+  EXPECT_EQ(frames, 10);
+  test::ExpectConfigError([] { OpenGStreamerSource("nosuchelement ! appsink"); }, "does not start");
 }
 
 }  // namespace

@@ -17,8 +17,13 @@
 namespace fpr::io {
 
 struct ProcessOptions {
+  // (A constructor rather than an aggregate, so that {out, err} keeps
+  // meaning what it always has.)
+  ProcessOptions(std::string stdout_file = {}, std::string stderr_file = {}, std::string stdin_file = {})
+      : stdout_path(std::move(stdout_file)), stderr_path(std::move(stderr_file)), stdin_path(std::move(stdin_file)) {}
   std::string stdout_path;  // empty: the parent's; else the file, created or truncated
   std::string stderr_path;  // empty: the parent's; the same path as stdout_path: both into it
+  std::string stdin_path;   // empty: the parent's; else the file or terminal (a pty for keyboard tests)
 };
 
 // How a child ended: its exit code, or the signal that killed it.
