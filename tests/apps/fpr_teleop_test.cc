@@ -4,7 +4,10 @@
 // reads it.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <linux/joystick.h>
 #include <pty.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -108,6 +111,48 @@ TEST(FprTeleop, AScriptAddressesOneDroneOrAll) {
   EXPECT_EQ(drone.actions[0].action, control::OperatorAction::kArm);
   EXPECT_EQ(drone.actions[1].action, control::OperatorAction::kLand);
   EXPECT_EQ(drone.actions[1].drone, 0);
+}
+
+// A Linux joystick (joydev's js_event records; a FIFO plays the device):
+// the stick's axis 1 forward asks for the platform to move forward, button 0
+// arms, buttons 4 and 5 together kill.
+TEST(FprTeleop, AJoystick) {
+  const int domain = PinnedDomain();
+  Drone drone(domain);
+  const std::string fifo = test::TempPath("js0");
+  ::unlink(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string out = test::TempPath("teleop_joystick.out");
+  io::ChildProcess teleop = io::ChildProcess::Start(
+      {kTeleop, "--robot", kRobot, "--domain", std::to_string(domain), "--joystick", fifo, "--duration", "20"},
+      {out, out});
+  const int js = ::open(fifo.c_str(), O_WRONLY);  // blocks until fpr-teleop opens it
+  ASSERT_GE(js, 0);
+  const auto event = [&](std::uint8_t type, std::uint8_t number, std::int16_t value) {
+    js_event e{};
+    e.time = 0;
+    e.value = value;
+    e.type = type;
+    e.number = number;
+    ASSERT_EQ(::write(js, &e, sizeof e), static_cast<ssize_t>(sizeof e));
+  };
+  event(JS_EVENT_AXIS | JS_EVENT_INIT, 1, 0);  // the initial state: no action
+  event(JS_EVENT_AXIS, 1, -32767);             // stick forward
+  EXPECT_TRUE(drone.Until([&] { return drone.reference && drone.reference->reference.nu_d(0) > 0.05; }, 10.0))
+      << test::ReadTextFile(out);
+  EXPECT_TRUE(drone.actions.empty()) << "moving the stick is no action";
+  event(JS_EVENT_BUTTON, 0, 1);
+  ASSERT_TRUE(drone.Until([&] { return !drone.actions.empty(); }, 5.0));
+  EXPECT_EQ(drone.actions.back().action, control::OperatorAction::kArm);
+  event(JS_EVENT_BUTTON, 4, 1);
+  event(JS_EVENT_BUTTON, 5, 1);
+  ASSERT_TRUE(drone.Until([&] { return drone.actions.size() >= 2; }, 5.0));
+  EXPECT_EQ(drone.actions.back().action, control::OperatorAction::kKill);
+  ::close(js);
+  teleop.Signal(SIGINT);
+  const std::optional<io::ExitStatus> s = teleop.Wait(10.0);
+  ASSERT_TRUE(s.has_value());
+  EXPECT_TRUE(s->Ok()) << s->Describe();
 }
 
 TEST(FprTeleop, ABadScriptIsNamed) {
