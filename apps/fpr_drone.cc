@@ -709,6 +709,8 @@ int Run(const Options& o) {
         {"frames_out", px4.counters().frames_out},
         {"wrong_system", px4.counters().wrong_system},
         {"attitude_in", px4.counters().attitude_in},
+        {"odometry_in", px4.counters().odometry_in},
+        {"no_velocity", px4.counters().no_velocity},
         {"link_losses", px4.counters().link_losses},
         {"bad_crc", px4.parser_counters().bad_crc},
         {"garbage_bytes", px4.parser_counters().garbage_bytes},
