@@ -408,6 +408,33 @@ struct PeerStatus {
   bool heard = false;
 };
 
+// This drone's status for the operator's table and its peers' start.
+comms::DroneStatusMessage StatusOf(TimeNs now, int drone, int n, const onboard::FlightSupervisor& supervisor,
+                                   const control::DroneAgent& a, const onboard::SupervisorInputs& in) {
+  comms::DroneStatusMessage st;
+  st.t_ns = now;
+  st.drone = drone;
+  st.state = static_cast<std::uint8_t>(supervisor.state());
+  st.state_name = onboard::ToString(supervisor.state());
+  const control::AgentMode& mode = a.mode();
+  st.agent_mode = mode.landed            ? "landed"
+                  : mode.landing         ? "landing"
+                  : mode.failsafe        ? "failsafe"
+                  : mode.holding         ? "holding"
+                  : mode.stale_peers > 0 ? "stale-peers"
+                  : mode.operator_stale  ? "operator-stale"
+                                         : "nominal";
+  st.marker_seen = in.marker_tracking;
+  st.filter_converged = in.filter_converged;
+  for (int j = 0; j < n; ++j) st.peers_fresh |= a.peer_fresh(j) ? (1u << j) : 0u;
+  st.autopilot_connected = in.autopilot_connected;
+  st.armed = in.armed;
+  st.offboard = in.offboard;
+  st.ready = onboard::CountsAsReady(supervisor.state());
+  st.last_reason = supervisor.reason();
+  return st;
+}
+
 struct Options {
   std::string config;
   std::string log_dir;
@@ -416,6 +443,61 @@ struct Options {
   double duration_s = 0;  // 0: until Ctrl-C
   bool quiet = false;
 };
+
+double CpuSeconds(const rusage& u) {
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+struct LoopCounts {
+  long frames = 0, steps = 0, overruns = 0, setpoints = 0;
+};
+
+// summary.json: how the flight ended, what it cost, what each link counted.
+nlohmann::json SummaryOf(const io::DroneConfig& c, const Options& o, const onboard::FlightSupervisor& supervisor,
+                         const LoopCounts& loop, const comms::Px4Client& px4, const comms::Link& link,
+                         const comms::DdsTransport& dds, const Camera& cam, double wall_s, double cpu_s) {
+  nlohmann::json summary = {
+      {"drone", c.drone},
+      {"config", c.source},
+      {"dry_run", o.dry_run},
+      {"final_state", onboard::ToString(supervisor.state())},
+      {"final_reason", supervisor.reason()},
+      {"wall_s", wall_s},
+      {"cpu_s", cpu_s},
+      {"cpu_fraction_of_one_core", wall_s > 0 ? cpu_s / wall_s : 0},
+      // The camera source's own thread (a sequence's PNG decoding, a
+      // driver's frame copies), inside cpu_s.
+      {"camera_thread_cpu_s", cam.cpu_s()},
+      {"cpu_fraction_without_camera_thread", wall_s > 0 ? (cpu_s - cam.cpu_s()) / wall_s : 0},
+      {"frames", loop.frames},
+      {"frames_skipped", cam.skipped()},
+      {"steps", loop.steps},
+      {"step_overruns", loop.overruns},
+      {"setpoints", loop.setpoints},
+      {"autopilot",
+       {{"frames_in", px4.counters().frames_in},
+        {"frames_out", px4.counters().frames_out},
+        {"wrong_system", px4.counters().wrong_system},
+        {"attitude_in", px4.counters().attitude_in},
+        {"odometry_in", px4.counters().odometry_in},
+        {"no_velocity", px4.counters().no_velocity},
+        {"link_losses", px4.counters().link_losses},
+        {"bad_crc", px4.parser_counters().bad_crc},
+        {"garbage_bytes", px4.parser_counters().garbage_bytes},
+        {"writes_dropped", link.counters().writes_dropped}}},
+      {"dds",
+       {{"zeta_out", dds.counters().zeta_out},
+        {"zeta_in", dds.counters().zeta_in},
+        {"reference_in", dds.counters().reference_in},
+        {"actions_in", dds.counters().actions_in},
+        {"dropped", dds.counters().dropped}}},
+  };
+  if (const comms::SigningCounters* s = px4.signing_counters()) {
+    summary["autopilot"]["signature_rejected"] = s->bad_signature + s->unsigned_frames + s->replayed + s->stale;
+  }
+  return summary;
+}
 
 int Run(const Options& o) {
   const io::DroneConfig c = io::LoadDroneConfig(o.config);
@@ -644,27 +726,7 @@ int Run(const Options& o) {
       if (m.relative_pose_tracking) dds.PublishPose(now, m.X_PB);
       if (now >= next_status) {
         next_status = now + 200'000'000;  // 5 Hz
-        comms::DroneStatusMessage st;
-        st.t_ns = now;
-        st.drone = c.drone;
-        st.state = static_cast<std::uint8_t>(supervisor.state());
-        st.state_name = onboard::ToString(supervisor.state());
-        const control::AgentMode& mode = a.mode();
-        st.agent_mode = mode.landed            ? "landed"
-                        : mode.landing         ? "landing"
-                        : mode.failsafe        ? "failsafe"
-                        : mode.holding         ? "holding"
-                        : mode.stale_peers > 0 ? "stale-peers"
-                        : mode.operator_stale  ? "operator-stale"
-                                               : "nominal";
-        st.marker_seen = in.marker_tracking;
-        st.filter_converged = in.filter_converged;
-        for (int j = 0; j < n; ++j) st.peers_fresh |= a.peer_fresh(j) ? (1u << j) : 0u;
-        st.autopilot_connected = in.autopilot_connected;
-        st.armed = in.armed;
-        st.offboard = in.offboard;
-        st.ready = onboard::CountsAsReady(supervisor.state());
-        st.last_reason = supervisor.reason();
+        const comms::DroneStatusMessage st = StatusOf(now, c.drone, n, supervisor, a, in);
         dds.PublishStatus(st);
       }
     }
@@ -681,50 +743,9 @@ int Run(const Options& o) {
   rusage usage{};
   ::getrusage(RUSAGE_SELF, &usage);
   const double wall_s = SecondsFromNs(MonotonicNs() - start);
-  const auto cpu = [](const rusage& u) {
-    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
-           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
-  };
-  const double cpu_s = cpu(usage) - cpu(usage_start);
-  nlohmann::json summary = {
-      {"drone", c.drone},
-      {"config", c.source},
-      {"dry_run", o.dry_run},
-      {"final_state", onboard::ToString(supervisor.state())},
-      {"final_reason", supervisor.reason()},
-      {"wall_s", wall_s},
-      {"cpu_s", cpu_s},
-      {"cpu_fraction_of_one_core", wall_s > 0 ? cpu_s / wall_s : 0},
-      // The camera source's own thread (a sequence's PNG decoding, a
-      // driver's frame copies), inside cpu_s.
-      {"camera_thread_cpu_s", cam->cpu_s()},
-      {"cpu_fraction_without_camera_thread", wall_s > 0 ? (cpu_s - cam->cpu_s()) / wall_s : 0},
-      {"frames", frames},
-      {"frames_skipped", cam->skipped()},
-      {"steps", steps},
-      {"step_overruns", overruns},
-      {"setpoints", setpoints},
-      {"autopilot",
-       {{"frames_in", px4.counters().frames_in},
-        {"frames_out", px4.counters().frames_out},
-        {"wrong_system", px4.counters().wrong_system},
-        {"attitude_in", px4.counters().attitude_in},
-        {"odometry_in", px4.counters().odometry_in},
-        {"no_velocity", px4.counters().no_velocity},
-        {"link_losses", px4.counters().link_losses},
-        {"bad_crc", px4.parser_counters().bad_crc},
-        {"garbage_bytes", px4.parser_counters().garbage_bytes},
-        {"writes_dropped", link->counters().writes_dropped}}},
-      {"dds",
-       {{"zeta_out", dds.counters().zeta_out},
-        {"zeta_in", dds.counters().zeta_in},
-        {"reference_in", dds.counters().reference_in},
-        {"actions_in", dds.counters().actions_in},
-        {"dropped", dds.counters().dropped}}},
-  };
-  if (const comms::SigningCounters* s = px4.signing_counters()) {
-    summary["autopilot"]["signature_rejected"] = s->bad_signature + s->unsigned_frames + s->replayed + s->stale;
-  }
+  const double cpu_s = CpuSeconds(usage) - CpuSeconds(usage_start);
+  const nlohmann::json summary =
+      SummaryOf(c, o, supervisor, {frames, steps, overruns, setpoints}, px4, *link, dds, *cam, wall_s, cpu_s);
   log.Finish(summary);
   say(MonotonicNs(), std::string("stopped in ") + onboard::ToString(supervisor.state()) + "; CPU " +
                          std::to_string(static_cast<int>(100 * cpu_s / std::max(wall_s, 1e-9))) + " % of one core");
