@@ -118,9 +118,11 @@ class ThreeDrones {
                                          << "  - {t: 8.0, action: arm}\n"
                                          << "  - {t: 10.5, v_H: [0, 0, 0.2]}\n"
                                          << "  - {t: 12.0, v_H: [0, 0, 0]}\n"
-                                         << "  - {t: 13.5, action: land}\n"
-                                         << "  - {t: 15.0, action: kill}\n"
-                                         << "  - {t: 15.5, action: end}\n";
+                                         // Drone 0 lands, drone 1 is killed in the air,
+                                         // drone 2 flies on until its Ctrl-C.
+                                         << "  - {t: 13.5, action: land, drone: 0}\n"
+                                         << "  - {t: 13.5, action: kill, drone: 1}\n"
+                                         << "  - {t: 14.0, action: end}\n";
     std::vector<io::ChildProcess> standins, drones;
     for (int i = 0; i < 3; ++i) {
       const std::string s = std::to_string(i);
@@ -133,13 +135,16 @@ class ThreeDrones {
     for (int i = 0; i < 3; ++i) {
       const std::string s = std::to_string(i);
       drones.push_back(io::ChildProcess::Start(
-          {kBin + "fpr-drone", "--config", dir_ + "/drone" + s + ".yaml", "--log", Log(i), "--duration", "18"},
+          {kBin + "fpr-drone", "--config", dir_ + "/drone" + s + ".yaml", "--log", Log(i), "--duration", "40"},
           {dir_ + "/drone" + s + ".out", dir_ + "/drone" + s + ".out"}));
     }
     const io::ExitStatus teleop = io::RunProcess(
         {kBin + "fpr-teleop", "--robot", kRobot, "--domain", std::to_string(domain), "--script", dir_ + "/script.yaml"},
         {dir_ + "/teleop.out", dir_ + "/teleop.out"}, 60.0);
     if (!teleop.Ok()) failure_ += "fpr-teleop: " + teleop.Describe() + "; ";
+    // Ctrl-C to each: the two on the ground stop at once, the one in the
+    // air lands first.
+    for (io::ChildProcess& d : drones) d.Signal(SIGINT);
     for (io::ChildProcess& d : drones) {
       const std::optional<io::ExitStatus> s = d.Wait(30.0);
       drone_status_.push_back(s ? *s : io::ExitStatus{});
@@ -166,19 +171,24 @@ void CheckTheStatesAndTheirReasons() {
     }
     // The flight from the arm on (the ground phase before it may go back
     // and forth between connected and ready): each drone armed on the
-    // operator's command, took OFFBOARD, landed on the operator's land and
-    // disarmed at touchdown, before the operator's kill. (The recording
-    // does not descend when told to: the agent's observer takes the force
-    // that holds the robot up as the ground's, as a land detector would.)
-    const std::vector<std::string> tail = {"arming: the operator armed", "starting: armed", "flying: OFFBOARD engaged",
-                                           "landing: the operator's land", "disarmed: touched down and disarmed"};
+    // operator's command and took OFFBOARD; then drone 0 landed on the
+    // operator's land and disarmed at touchdown, drone 1 was killed in the
+    // air, and drone 2, flying on, landed at its Ctrl-C before it exited.
+    // (The recording does not descend when told to: the agent's observer
+    // takes the force that holds the robot up as the ground's, as a land
+    // detector would.)
+    std::vector<std::string> tail = {"arming: the operator armed", "starting: armed", "flying: OFFBOARD engaged"};
+    if (i == 0) tail.insert(tail.end(), {"landing: the operator's land", "disarmed: touched down and disarmed"});
+    if (i == 1) tail.insert(tail.end(), {"disarmed: killed by the operator"});
+    if (i == 2)
+      tail.insert(tail.end(), {"landing: shutdown asked: landing first", "disarmed: touched down and disarmed"});
     ASSERT_GE(path.size(), tail.size()) << test::ReadTextFile(dir_ + "/drone" + std::to_string(i) + ".out");
     EXPECT_EQ(std::vector<std::string>(path.end() - static_cast<std::ptrdiff_t>(tail.size()), path.end()), tail)
         << "drone " << i << ":\n"
         << test::ReadTextFile(dir_ + "/drone" + std::to_string(i) + ".out");
     std::ifstream in(Log(i) + "/summary.json");
     const nlohmann::json summary = nlohmann::json::parse(in);
-    EXPECT_EQ(summary["final_state"], "disarmed");
+    EXPECT_EQ(summary["final_state"], "disarmed") << "each stopped on the ground";
     EXPECT_GT(summary["dds"]["zeta_in"].get<long>(), 500) << "two peers at 50 Hz";
     EXPECT_GT(summary["dds"]["reference_in"].get<long>(), 300) << "the operator at 50 Hz";
     EXPECT_EQ(summary["dds"]["dropped"], 0);
