@@ -78,7 +78,9 @@ class Camera {
   // The newest frame since the last call (older ones are counted as skipped).
   virtual bool Take(Frame& frame) = 0;
   virtual std::string Describe() const = 0;
-  virtual bool ended() const { return false; }  // a recorded sequence ran out
+  // Frames refused: not the camera file's size (the wrong camera file), an
+  // encoding other than mono8/rgb8/bgr8, or unreadable. Never used.
+  virtual long bad_frames() const = 0;
   // Readable when a frame waits (for poll(2)); -1: poll the camera instead.
   virtual int wake_fd() const { return -1; }
   virtual double cpu_s() const { return 0; }  // of its own thread, if it has one
@@ -119,8 +121,7 @@ class ThreadedCamera final : public Camera {
     return true;
   }
   std::string Describe() const override { return what_; }
-  bool ended() const override { return ended_; }
-  long bad_frames() const { return bad_; }
+  long bad_frames() const override { return bad_; }
   // CPU seconds of the camera thread so far (reading, decoding, converting).
   double cpu_s() const override { return cpu_s_.load(); }
 
@@ -134,7 +135,6 @@ class ThreadedCamera final : public Camera {
       cpu_s_ = static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
                1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
       if (!source_->Next(image)) {
-        ended_ = true;
         return;
       }
       if (!image.error.empty() || image.gray.size() != size_) {
@@ -162,7 +162,7 @@ class ThreadedCamera final : public Camera {
   std::thread thread_;
   std::mutex mutex_;
   std::optional<Frame> latest_;
-  std::atomic<bool> stop_{false}, ended_{false};
+  std::atomic<bool> stop_{false};
   std::atomic<long> bad_{0};
   int wake_[2] = {-1, -1};
   std::atomic<double> cpu_s_{0};
@@ -177,7 +177,7 @@ class DdsCamera final : public Camera {
     if (!sub_.TakeNewest(buffer_)) return false;
     const cv::Size got(static_cast<int>(buffer_.width), static_cast<int>(buffer_.height));
     if (got != size_) {
-      ++wrong_size_;
+      ++bad_;
       return false;
     }
     const int type = buffer_.encoding == "mono8" ? CV_8UC1 : CV_8UC3;
@@ -187,7 +187,7 @@ class DdsCamera final : public Camera {
     } else if (buffer_.encoding == "rgb8" || buffer_.encoding == "bgr8") {
       cv::cvtColor(wrapped, frame.gray, buffer_.encoding == "rgb8" ? cv::COLOR_RGB2GRAY : cv::COLOR_BGR2GRAY);
     } else {
-      ++wrong_size_;
+      ++bad_;
       return false;
     }
     frame.t_exposure_ns = buffer_.t_ns;
@@ -197,13 +197,14 @@ class DdsCamera final : public Camera {
     return true;
   }
   std::string Describe() const override { return "DDS " + sub_.topic(); }
+  long bad_frames() const override { return bad_ + sub_.malformed(); }
 
  private:
   comms::DdsImageSubscriber sub_;
   comms::ImageFrame buffer_;
   cv::Size size_;
   long index_ = 0;
-  long wrong_size_ = 0;
+  long bad_ = 0;
 };
 
 // `replay_start` (for a sequence): the instant the replay starts, 0 until
@@ -315,15 +316,15 @@ class FlightLog {
   // The frame's index, delivery delay, marker found, image logged, and the
   // filter's outcome (estimation::MeasurementOutcome; -1: no measurement).
   void FrameUsed(const Frame& f, const onboard::FrameResult& r) {
-    std::string file;
+    bool logged = false;
     if (every_ > 0 && f.index % every_ == 0 && f.t_exposure_ns > last_frame_) {
       sequence_.AddFrame(f.t_exposure_ns, f.gray);
       last_frame_ = f.t_exposure_ns;
-      file = "logged";
+      logged = true;
     }
     Event("frame", f.t_exposure_ns,
           {static_cast<double>(f.index), static_cast<double>(f.t_arrival_ns - f.t_exposure_ns) * 1e-9,
-           r.marker ? 1.0 : 0.0, file.empty() ? 0.0 : 1.0, r.measured ? static_cast<double>(r.outcome) : -1.0});
+           r.marker ? 1.0 : 0.0, logged ? 1.0 : 0.0, r.measured ? static_cast<double>(r.outcome) : -1.0});
   }
   void Zeta(const control::InformationVector& z) {
     Event("zeta", z.t_ns,
@@ -472,6 +473,7 @@ nlohmann::json SummaryOf(const io::DroneConfig& c, const Options& o, const onboa
       {"cpu_fraction_without_camera_thread", wall_s > 0 ? (cpu_s - cam.cpu_s()) / wall_s : 0},
       {"frames", loop.frames},
       {"frames_skipped", cam.skipped()},
+      {"frames_refused", cam.bad_frames()},
       {"steps", loop.steps},
       {"step_overruns", loop.overruns},
       {"setpoints", loop.setpoints},

@@ -192,6 +192,7 @@ void CheckTheStatesAndTheirReasons() {
     EXPECT_GT(summary["dds"]["zeta_in"].get<long>(), 500) << "two peers at 50 Hz";
     EXPECT_GT(summary["dds"]["reference_in"].get<long>(), 300) << "the operator at 50 Hz";
     EXPECT_EQ(summary["dds"]["dropped"], 0);
+    EXPECT_EQ(summary["frames_refused"], 0) << "the recordings are the camera file's size";
     EXPECT_EQ(summary["autopilot"]["wrong_system"], 0);
     // The log is a sequence fpr-replay reads.
     EXPECT_NO_THROW(io::SequenceDataset::Open(Log(i)));
