@@ -52,6 +52,7 @@ add_subdirectory(comms)
 add_subdirectory(calib)
 add_subdirectory(synth)
 add_subdirectory(sim)
+add_subdirectory(sitl)
 add_subdirectory(apps)
 
 if(FPR_BUILD_TESTS)

@@ -58,3 +58,11 @@ add_executable(fpr-teleop fpr_teleop.cc)
 target_link_libraries(fpr-teleop PRIVATE fpr::comms fpr::control fpr::model fpr::io CLI11::CLI11)
 fpr_set_warnings(fpr-teleop)
 install(TARGETS fpr-teleop RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(fpr-sitl fpr_sitl.cc)
+target_link_libraries(fpr-sitl PRIVATE fpr::sitl fpr::comms fpr::io CLI11::CLI11 nlohmann_json::nlohmann_json yaml-cpp)
+target_compile_definitions(fpr-sitl PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+fpr_set_warnings(fpr-sitl)
+# It starts its siblings: built with it.
+add_dependencies(fpr-sitl fpr-drone fpr-teleop)
+install(TARGETS fpr-sitl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

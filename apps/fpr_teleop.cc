@@ -19,6 +19,7 @@
 #include <csignal>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -48,6 +49,9 @@ using io::MonotonicNs;
 struct Intent {
   double vx = 0, vy = 0, vz = 0, yaw_rate = 0, roll_deg = 0, pitch_deg = 0;
   std::vector<double> legs_deg;  // empty: nominal
+  // The wrench the robot should apply (force in W, moment in P): a contact
+  // task's, from a script (a joystick has no axis for it).
+  Eigen::Matrix<double, 6, 1> wrench_d = Eigen::Matrix<double, 6, 1>::Zero();
 };
 
 // One step of a script: from t on, the input holds these values; the action
@@ -60,9 +64,37 @@ struct ScriptStep {
   std::optional<Intent> intent;  // the keys given, over the previous step's
 };
 
+// A script's simulated operator (SITL): from `from_t` on, the operator
+// watches the platform (its pose on `topic`) and corrects the scripted
+// velocity towards where the script alone leads from `start`, as
+// control::SimulatedOperator does in fpr-sim (a PI in H, limited in speed).
+struct Watch {
+  std::string topic = comms::kWatchedPlatformTopic;
+  double from_t = 0;
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  double start_yaw = 0;
+  control::OperatorModel model;
+};
+
+std::optional<Watch> LoadWatch(const ConfigNode& root) {
+  if (!root.Has("watch")) return std::nullopt;
+  const ConfigNode w = root.Child("watch");
+  w.ExpectOnlyKeys({"topic", "from_t", "start", "start_yaw", "gain", "integral_gain", "max_speed", "correct_z"});
+  Watch watch;
+  if (w.Has("topic")) watch.topic = w.GetString("topic");
+  watch.from_t = w.GetDouble("from_t", Range::NonNegative());
+  watch.start = w.GetVector3("start");
+  if (w.Has("start_yaw")) watch.start_yaw = w.GetDouble("start_yaw", Range::Closed(-4, 4));
+  if (w.Has("gain")) watch.model.gain = w.GetDouble("gain", Range::NonNegative());
+  if (w.Has("integral_gain")) watch.model.integral_gain = w.GetDouble("integral_gain", Range::NonNegative());
+  if (w.Has("max_speed")) watch.model.max_speed = w.GetDouble("max_speed", Range::Closed(0, 2));
+  if (w.Has("correct_z")) watch.model.correct_z = w.Child("correct_z").AsBool();
+  return watch;
+}
+
 std::vector<ScriptStep> LoadScript(const std::string& path, int n) {
   const ConfigNode root = ConfigNode::LoadFile(path);
-  root.ExpectOnlyKeys({"format", "steps"});
+  root.ExpectOnlyKeys({"format", "steps", "watch"});
   if (root.GetString("format") != "fpr-teleop-script/1") {
     root.Child("format").Fail("expected 'fpr-teleop-script/1', got '" + root.GetString("format") + "'");
   }
@@ -71,7 +103,8 @@ std::vector<ScriptStep> LoadScript(const std::string& path, int n) {
   Intent held;
   for (std::size_t k = 0; k < steps.Size(); ++k) {
     const ConfigNode s = steps.At(k);
-    s.ExpectOnlyKeys({"t", "action", "drone", "v_H", "yaw_rate", "roll_deg", "pitch_deg", "legs_deg"});
+    s.ExpectOnlyKeys(
+        {"t", "action", "drone", "v_H", "yaw_rate", "roll_deg", "pitch_deg", "legs_deg", "force_d", "moment_d"});
     ScriptStep step;
     step.t = s.GetDouble("t", Range::NonNegative());
     if (!out.empty() && step.t < out.back().t) s.Child("t").Fail("times must not decrease");
@@ -98,6 +131,8 @@ std::vector<ScriptStep> LoadScript(const std::string& path, int n) {
       held.legs_deg = s.Child("legs_deg").AsDoubleList(Range::Closed(0, 90), static_cast<std::size_t>(n));
       changed = true;
     }
+    if (s.Has("force_d")) held.wrench_d.head<3>() = s.GetVector3("force_d", Range::Closed(-50, 50)), changed = true;
+    if (s.Has("moment_d")) held.wrench_d.tail<3>() = s.GetVector3("moment_d", Range::Closed(-10, 10)), changed = true;
     if (changed) step.intent = held;
     out.push_back(step);
   }
@@ -266,7 +301,11 @@ int Run(const Options& o) {
   const int n = robot.num_legs();
   const model::RobotModel model(robot);
   std::vector<ScriptStep> script;
-  if (!o.script.empty()) script = LoadScript(o.script, n);
+  std::optional<Watch> watch;
+  if (!o.script.empty()) {
+    script = LoadScript(o.script, n);
+    watch = LoadWatch(ConfigNode::LoadFile(o.script));
+  }
   std::optional<Joystick> joystick;
   if (!o.joystick.empty()) joystick.emplace(o.joystick);
   const bool tty = ::isatty(STDIN_FILENO) != 0 && script.empty() && !joystick;
@@ -283,6 +322,25 @@ int Run(const Options& o) {
   control::TeleopReference teleop(model);
   const Eigen::VectorXd q0 = model.NominalConfiguration();
   teleop.Reset(q0);
+  // The watch: the script alone from the start (where the operator means
+  // the platform to be), and what the operator sees.
+  std::unique_ptr<comms::DdsPoseSubscriber> watched;
+  control::TeleopReference script_alone(model);
+  control::ControlReference scripted;
+  std::optional<control::SimulatedOperator> eye;
+  std::optional<Pose> seen;
+  TimeNs seen_at = 0;
+  bool watching = false;
+  if (watch) {
+    watched = std::make_unique<comms::DdsPoseSubscriber>(participant, std::vector<std::string>{watch->topic},
+                                                         tc.unix_minus_monotonic_ns);
+    script_alone.Reset(model.NominalConfiguration(PoseFromPositionQuaternion(
+        watch->start, Eigen::Quaterniond(Eigen::AngleAxisd(watch->start_yaw, Eigen::Vector3d::UnitZ())))));
+    scripted = control::ControlReference{};
+    scripted.q_d = q0;
+    scripted.nu_d = scripted.nudot_d = scripted.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+    eye.emplace(watch->model);
+  }
   control::ControlReference world;  // sized once: Fill writes into it
   world.q_d = q0;
   world.nu_d = world.nudot_d = world.tau_e_d = Eigen::VectorXd::Zero(model.nv());
@@ -333,6 +391,23 @@ int Run(const Options& o) {
       in.pitch = std::clamp(intent.pitch_deg, -o.max_tilt_deg, o.max_tilt_deg) * kDeg;
       if (!intent.legs_deg.empty()) {
         in.legs = Eigen::Map<const Eigen::VectorXd>(intent.legs_deg.data(), n) * kDeg;
+      }
+      in.wrench_d = intent.wrench_d;
+      if (watched) {
+        watched->Take([&](int, TimeNs t, const Pose& X) {
+          seen = X;
+          seen_at = t;
+        });
+        watching = SecondsFromNs(now - start) >= watch->from_t;
+        if (watching) {
+          script_alone.Step(SecondsFromNs(period), in);
+          script_alone.Fill(scripted);
+          // Seen lately: the correction; the platform out of sight: none.
+          if (seen && SecondsFromNs(now - seen_at) < 0.5) {
+            const double yaw = RollPitchYawFromRotation(seen->rotation()).z();
+            in.v_H += eye->Correction(SecondsFromNs(period), scripted.q_d.head<3>(), seen->translation(), yaw);
+          }
+        }
       }
       teleop.Step(SecondsFromNs(period), in);
       teleop.Fill(world);

@@ -206,3 +206,6 @@ set_tests_properties(package_find_package_consumer PROPERTIES TIMEOUT 300 LABELS
 # ---- scripts
 # The plotting script's angle unwrapping (Debian's python3, which has matplotlib).
 add_test(NAME scripts_fpr_plot_run_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/fpr_plot_run_test.py)
+
+# ---- sitl
+fpr_add_test(sitl_simulated_px4_test SOURCES sitl/simulated_px4_test.cc DEPS fpr::sitl)

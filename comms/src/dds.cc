@@ -428,9 +428,120 @@ DdsImagePublisher::DdsImagePublisher(DdsParticipant& participant, const std::str
   Qos qos(false, 5);  // ROS 2's sensor QoS
   writer_ = dds_create_writer(participant.handle(), ImageTopic(participant.handle(), prefix), qos.q, nullptr);
   if (writer_ < 0) throw ConfigError("cannot write the DDS topic '" + prefix + "/image_raw': " + Retcode(writer_));
+  const std::string info = "rt" + prefix + "/camera_info";
+  const dds_entity_t t =
+      dds_create_topic(participant.handle(), &sensor_msgs_msg_dds__CameraInfo__desc, info.c_str(), nullptr, nullptr);
+  if (t < 0) throw ConfigError("cannot create the DDS topic '" + info + "': " + Retcode(t));
+  info_writer_ = dds_create_writer(participant.handle(), t, qos.q, nullptr);
+  if (info_writer_ < 0) throw ConfigError("cannot write the DDS topic '" + info + "': " + Retcode(info_writer_));
 }
 
-DdsImagePublisher::~DdsImagePublisher() { dds_delete(writer_); }
+DdsImagePublisher::~DdsImagePublisher() {
+  dds_delete(writer_);
+  dds_delete(info_writer_);
+}
+
+void DdsImagePublisher::PublishCameraInfo(TimeNs t_exposure_ns, std::uint32_t width, std::uint32_t height, double fx,
+                                          double fy, double cx, double cy, const std::array<double, 5>& plumb_bob) {
+  sensor_msgs_msg_dds__CameraInfo_ s{};
+  s.header.stamp = WireStamp(t_exposure_ns, unix_minus_monotonic_ns_);
+  s.header.frame_id = Text("camera");
+  s.width = width;
+  s.height = height;
+  s.distortion_model = Text("plumb_bob");
+  double d[5];
+  std::copy(plumb_bob.begin(), plumb_bob.end(), d);
+  s.d._maximum = s.d._length = 5;
+  s.d._buffer = d;
+  s.d._release = false;
+  const double k[9] = {fx, 0, cx, 0, fy, cy, 0, 0, 1};
+  std::copy(k, k + 9, s.k);
+  const double r[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::copy(r, r + 9, s.r);
+  const double pm[12] = {fx, 0, cx, 0, 0, fy, cy, 0, 0, 0, 1, 0};
+  std::copy(pm, pm + 12, s.p);
+  dds_write(info_writer_, &s);
+}
+
+DdsClockPublisher::DdsClockPublisher(DdsParticipant& participant) {
+  const dds_entity_t t =
+      dds_create_topic(participant.handle(), &rosgraph_msgs_msg_dds__Clock__desc, "rt/clock", nullptr, nullptr);
+  if (t < 0) throw ConfigError("cannot create the DDS topic 'rt/clock': " + Retcode(t));
+  Qos qos(false, 1);
+  writer_ = dds_create_writer(participant.handle(), t, qos.q, nullptr);
+  if (writer_ < 0) throw ConfigError("cannot write the DDS topic '/clock': " + Retcode(writer_));
+}
+
+DdsClockPublisher::~DdsClockPublisher() { dds_delete(writer_); }
+
+void DdsClockPublisher::Publish(TimeNs sim_ns) {
+  rosgraph_msgs_msg_dds__Clock_ c{};
+  c.clock = WireStamp(sim_ns, 0);
+  dds_write(writer_, &c);
+}
+
+namespace {
+dds_entity_t PoseStampedTopic(dds_entity_t participant, const std::string& ros_name) {
+  const std::string name = "rt" + ros_name;
+  const dds_entity_t t =
+      dds_create_topic(participant, &geometry_msgs_msg_dds__PoseStamped__desc, name.c_str(), nullptr, nullptr);
+  if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
+  return t;
+}
+}  // namespace
+
+DdsPosePublisher::DdsPosePublisher(DdsParticipant& participant, const std::string& topic, const std::string& frame_id,
+                                   TimeNs unix_minus_monotonic_ns)
+    : frame_id_(frame_id), unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
+  Qos qos(false, 1);
+  writer_ = dds_create_writer(participant.handle(), PoseStampedTopic(participant.handle(), topic), qos.q, nullptr);
+  if (writer_ < 0) throw ConfigError("cannot write the DDS topic '" + topic + "': " + Retcode(writer_));
+}
+
+DdsPosePublisher::~DdsPosePublisher() { dds_delete(writer_); }
+
+void DdsPosePublisher::Publish(TimeNs t_ns, const Pose& X) {
+  geometry_msgs_msg_dds__PoseStamped_ s{};
+  s.header.stamp = WireStamp(t_ns, unix_minus_monotonic_ns_);
+  s.header.frame_id = const_cast<char*>(frame_id_.c_str());
+  const Eigen::Vector3d p = X.translation();
+  const Eigen::Quaterniond q(X.rotation());
+  s.pose.position = {p.x(), p.y(), p.z()};
+  s.pose.orientation = {q.x(), q.y(), q.z(), q.w()};
+  dds_write(writer_, &s);
+}
+
+DdsPoseSubscriber::DdsPoseSubscriber(DdsParticipant& participant, const std::vector<std::string>& topics,
+                                     TimeNs unix_minus_monotonic_ns)
+    : unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
+  Qos qos(false, 8);
+  for (const std::string& topic : topics) {
+    const dds_entity_t r =
+        dds_create_reader(participant.handle(), PoseStampedTopic(participant.handle(), topic), qos.q, nullptr);
+    if (r < 0) throw ConfigError("cannot read the DDS topic '" + topic + "': " + Retcode(r));
+    readers_.push_back(r);
+  }
+}
+
+DdsPoseSubscriber::~DdsPoseSubscriber() {
+  for (dds_entity_t r : readers_) dds_delete(r);
+}
+
+void DdsPoseSubscriber::Take(const std::function<void(int, TimeNs, const Pose&)>& f) {
+  for (std::size_t j = 0; j < readers_.size(); ++j) {
+    TakeAll<geometry_msgs_msg_dds__PoseStamped_>(readers_[j], [&](const geometry_msgs_msg_dds__PoseStamped_& s) {
+      const double v[7] = {s.pose.position.x,    s.pose.position.y,    s.pose.position.z,   s.pose.orientation.w,
+                           s.pose.orientation.x, s.pose.orientation.y, s.pose.orientation.z};
+      const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
+      if (!Finite(v, 7) || std::abs(q.norm() - 1.0) > 1e-3) {
+        ++malformed_;
+        return;
+      }
+      f(static_cast<int>(j), LocalStamp(s.header.stamp, unix_minus_monotonic_ns_),
+        PoseFromPositionQuaternion(Eigen::Vector3d(v[0], v[1], v[2]), q.normalized()));
+    });
+  }
+}
 
 void DdsImagePublisher::PublishMono8(TimeNs t_exposure_ns, std::uint32_t width, std::uint32_t height,
                                      const std::uint8_t* pixels) {

@@ -97,4 +97,18 @@ void TeleopReference::Fill(ControlReference& r) const {
   r.tau_e_d.tail(n_).setZero();
 }
 
+Eigen::Vector3d SimulatedOperator::Correction(double dt, const Eigen::Vector3d& p_target_W, const Eigen::Vector3d& p_W,
+                                              double yaw) {
+  const Eigen::Matrix3d R_HW = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  Eigen::Vector3d e = R_HW * (p_target_W - p_W);
+  if (!model_.correct_z) e.z() = 0;
+  integral_ += e * dt;
+  Eigen::Vector3d v = model_.gain * e + model_.integral_gain * integral_;
+  if (v.norm() > model_.max_speed) {
+    v *= model_.max_speed / v.norm();
+    integral_ -= e * dt;  // no wind-up while limited
+  }
+  return v;
+}
+
 }  // namespace fpr::control

@@ -1,5 +1,6 @@
 #include "fpr/sim/flight_world.h"
 
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -261,14 +262,39 @@ void FlightWorld::Step() {
     }
   }
   for (int i = 0; i < n_; ++i) d->qfrc_applied[leg_qvel_[static_cast<std::size_t>(i)]] = leg_torques_(i);
+  Eigen::Vector3d support_f = Eigen::Vector3d::Zero(), support_m = Eigen::Vector3d::Zero();
+  if (!held_ && d->time < support_until_) {
+    const double a = (support_until_ - d->time) / (support_until_ - support_from_);
+    const Eigen::Vector3d p(d->qpos + platform_qpos_);
+    const Eigen::Quaterniond q(d->qpos[platform_qpos_ + 3], d->qpos[platform_qpos_ + 4], d->qpos[platform_qpos_ + 5],
+                               d->qpos[platform_qpos_ + 6]);
+    const Eigen::Vector3d v(d->qvel + platform_qvel_);
+    const Eigen::Vector3d w_P(d->qvel + platform_qvel_ + 3);
+    const double mass = mj_getTotalmass(m);
+    // The weight the rotors do not carry yet (their actual thrust, after
+    // the motors' lag), and a spring and damper of about 1.6 Hz, well damped,
+    // for the robot's mass; the moment's for a platform-sized inertia.
+    double lifted = 0;
+    for (int i = 0; i < n_; ++i) lifted += RotorThrusts(i).sum() * Quadrotor(i).X_WB.linear()(2, 2);
+    const double weight = -mass * m->opt.gravity[2];
+    support_f = a * (Eigen::Vector3d(0, 0, std::clamp(weight - lifted, 0.0, weight)) +
+                     mass * (100.0 * (support_p_ - p) - 20.0 * v));
+    const Eigen::AngleAxisd e(support_q_ * q.conjugate());
+    support_m = a * (5.0 * e.angle() * e.axis() - 1.0 * (q * w_P));
+  }
   for (int k = 0; k < 3; ++k) {
-    d->xfrc_applied[6 * platform_body_ + k] = platform_force_(k);
-    d->xfrc_applied[6 * platform_body_ + 3 + k] = platform_moment_(k);
+    d->xfrc_applied[6 * platform_body_ + k] = platform_force_(k) + support_f(k);
+    d->xfrc_applied[6 * platform_body_ + 3 + k] = platform_moment_(k) + support_m(k);
   }
   const double t = d->time;
   const int before =
       d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQPOS].number;
   mj_step(m, d);
+  if (held_) {
+    for (int k = 0; k < m->nq; ++k) d->qpos[k] = held_qpos_[static_cast<std::size_t>(k)];
+    mju_zero(d->qvel, m->nv);
+    mj_forward(m, d);
+  }
   // MuJoCo answers a diverging state by resetting the data (time back to 0)
   // and counting a warning: a run that went on would be silently wrong.
   if (d->warning[mjWARN_BADQACC].number + d->warning[mjWARN_BADQVEL].number + d->warning[mjWARN_BADQPOS].number >
@@ -276,6 +302,24 @@ void FlightWorld::Step() {
     throw SimulationDiverged("MuJoCo's state diverged at t = " + std::to_string(t) +
                              " s (bad accelerations, velocities or positions); the robot was out of control");
   }
+}
+
+void FlightWorld::Hold(bool held) {
+  const mjModel* m = mj_.model();
+  const mjData* d = mj_.data();
+  if (held && !held_) held_qpos_.assign(d->qpos, d->qpos + m->nq);
+  held_ = held;
+  if (held) support_until_ = -1;
+}
+
+void FlightWorld::Release(double ramp_s) {
+  const mjData* d = mj_.data();
+  support_p_ = Eigen::Vector3d(d->qpos + platform_qpos_);
+  support_q_ = Eigen::Quaterniond(d->qpos[platform_qpos_ + 3], d->qpos[platform_qpos_ + 4], d->qpos[platform_qpos_ + 5],
+                                  d->qpos[platform_qpos_ + 6]);
+  support_from_ = d->time;
+  support_until_ = d->time + std::max(ramp_s, 0.0);
+  held_ = false;
 }
 
 double FlightWorld::time() const { return mj_.data()->time; }

@@ -358,20 +358,6 @@ Eigen::Vector3d WindForce::Next(double dt) {
   return wind_.mean_force_W + gust_;
 }
 
-Eigen::Vector3d SimulatedOperator::Correction(double dt, const Eigen::Vector3d& p_target_W, const Eigen::Vector3d& p_W,
-                                              double yaw) {
-  const Eigen::Matrix3d R_HW = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  Eigen::Vector3d e = R_HW * (p_target_W - p_W);
-  if (!model_.correct_z) e.z() = 0;
-  integral_ += e * dt;
-  Eigen::Vector3d v = model_.gain * e + model_.integral_gain * integral_;
-  if (v.norm() > model_.max_speed) {
-    v *= model_.max_speed / v.norm();
-    integral_ -= e * dt;  // no wind-up while limited
-  }
-  return v;
-}
-
 control::TeleopInput TeleopAt(const Scenario& s, double t) {
   control::TeleopInput in;
   in.legs = Eigen::Map<const Eigen::VectorXd>(s.robot.nominal_leg_angles.data(),

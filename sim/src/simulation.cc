@@ -1,6 +1,7 @@
 #include "fpr/sim/simulation.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "fpr/common/config.h"
 #include "fpr/model/statics.h"
@@ -48,7 +49,7 @@ Simulation::Simulation(const model::RobotDescription& robot, const SimulationCon
   reference_.nu_d = reference_.nudot_d = reference_.tau_e_d = Eigen::VectorXd::Zero(nv);
   reference_H_ = reference_;
   if (config.estimation == EstimationMode::kVision) {
-    if (config.mode != ControllerMode::kDecentralized) {
+    if (config.mode == ControllerMode::kCentralized) {
       throw ConfigError(
           "vision estimation needs the decentralized controller (the centralized one flies on the truth)");
     }
@@ -76,17 +77,34 @@ Pose Simulation::MarkerInCamera(int i, const Pose& X_WP) const {
   return Compose(Inverse(X_WC), Compose(X_WP, c.mount.X_PM));
 }
 
+void Simulation::ResetCameras() {
+  frames_in_flight_.clear();
+  frames_out_.clear();
+  if (cameras_.empty()) return;
+  const TimeNs t0 = NsFromSeconds(world_.time());
+  const CameraSimConfig& cc = config_.cameras;
+  const int history = std::max(2, static_cast<int>(std::lround(cc.exposure_s * config_.autopilot_rate_hz)) + 1);
+  const Pose X_WP = PlatformPose();
+  for (int i = 0; i < model_.num_legs(); ++i) {
+    Camera& c = cameras_[static_cast<std::size_t>(i)];
+    c.X_CM_history.assign(static_cast<std::size_t>(history), MarkerInCamera(i, X_WP));
+    c.counters = CameraCounters{};
+    c.frame_index = 0;
+    c.has_raw = false;
+    // The drones' frames interleaved over a camera period.
+    c.next_exposure_end_ns = t0 + NsFromSeconds((1.0 + static_cast<double>(i) / model_.num_legs()) / cc.rate_hz);
+  }
+}
+
 void Simulation::ResetNodes() {
   nodes_.clear();
-  frames_in_flight_.clear();
+  ResetCameras();
   if (config_.mode != ControllerMode::kDecentralized) return;
   // Reserved: moving a node would copy Eigen's LLT members of its agent,
   // whose status field Eigen leaves unset until the first factorization (UBSan).
   nodes_.reserve(static_cast<std::size_t>(model_.num_legs()));
   const TimeNs t0 = NsFromSeconds(world_.time());
   const CameraSimConfig& cc = config_.cameras;
-  const int history = std::max(2, static_cast<int>(std::lround(cc.exposure_s * config_.autopilot_rate_hz)) + 1);
-  const Pose X_WP = PlatformPose();
   for (int i = 0; i < model_.num_legs(); ++i) {
     if (cameras_.empty()) {
       nodes_.emplace_back(model_, i, config_.agent, bus_.endpoint(i));
@@ -98,12 +116,6 @@ void Simulation::ResetNodes() {
     onboard::DroneNode& node = nodes_.emplace_back(
         model_, i, config_.agent, bus_.endpoint(i),
         std::make_unique<onboard::RelativePoseEstimator>(*cc.camera, marker_, c.mount.X_BC, c.mount.X_PM, fc));
-    c.X_CM_history.assign(static_cast<std::size_t>(history), MarkerInCamera(i, X_WP));
-    c.counters = CameraCounters{};
-    c.frame_index = 0;
-    c.has_raw = false;
-    // The drones' frames interleaved over a camera period.
-    c.next_exposure_end_ns = t0 + NsFromSeconds((1.0 + static_cast<double>(i) / model_.num_legs()) / cc.rate_hz);
     // Before take-off each drone has seen the marker at rest: one still
     // frame initializes its filter.
     synth::RenderOptions r = cc.render;
@@ -126,7 +138,7 @@ void Simulation::StepCameras(TimeNs t_ns) {
   const Pose X_WP = PlatformPose();
   for (int i = 0; i < model_.num_legs(); ++i) {
     Camera& c = cameras_[static_cast<std::size_t>(i)];
-    nodes_[static_cast<std::size_t>(i)].AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].w_WB_B);
+    if (!nodes_.empty()) nodes_[static_cast<std::size_t>(i)].AddGyro(t_ns, quads_[static_cast<std::size_t>(i)].w_WB_B);
     std::rotate(c.X_CM_history.rbegin(), c.X_CM_history.rbegin() + 1, c.X_CM_history.rend());
     c.X_CM_history.front() = MarkerInCamera(i, X_WP);
     if (t_ns < c.next_exposure_end_ns) continue;
@@ -164,6 +176,12 @@ void Simulation::StepCameras(TimeNs t_ns) {
       continue;
     }
     Camera& c = cameras_[static_cast<std::size_t>(it->drone)];
+    if (nodes_.empty()) {  // kExternal: out to SITL's camera topics
+      ++c.counters.delivered;
+      frames_out_.push_back(RenderedFrame{it->drone, it->exposure_ns, it->image, it->X_PB_truth});
+      it = frames_in_flight_.erase(it);
+      continue;
+    }
     const onboard::FrameResult r = nodes_[static_cast<std::size_t>(it->drone)].AddFrame(it->exposure_ns, it->image);
     ++c.counters.delivered;
     if (r.marker) ++c.counters.detected;
@@ -184,7 +202,15 @@ double Simulation::YawOffset(int i, double t) const {
 
 const control::AutopilotCommand& Simulation::Command(int i) const {
   const std::size_t k = static_cast<std::size_t>(i);
-  return config_.mode == ControllerMode::kDecentralized ? nodes_[k].agent().command() : central_commands_[k];
+  switch (config_.mode) {
+    case ControllerMode::kDecentralized:
+      return nodes_[k].agent().command();
+    case ControllerMode::kExternal:
+      return external_commands_[k];
+    case ControllerMode::kCentralized:
+      break;
+  }
+  return central_commands_[k];
 }
 
 long Simulation::autopilot_saturations() const {
@@ -204,6 +230,10 @@ void Simulation::Reset(const Eigen::VectorXd& q0) {
   world_.Reset(q0, yaw, st.magnitude.mean() / 4);
   for (Px4LikeVehicle& v : vehicles_) v.Reset();
   central_commands_ = controller_.commands();
+  external_commands_ = central_commands_;
+  motors_on_.assign(static_cast<std::size_t>(model_.num_legs()), false);
+  external_steps_ = 0;
+  quads_.resize(static_cast<std::size_t>(model_.num_legs()));
   std::uniform_real_distribution<double> u(0, 1);
   gyro_bias_.assign(static_cast<std::size_t>(model_.num_legs()), Eigen::Vector3d::Zero());
   for (Eigen::Vector3d& b : gyro_bias_) {
@@ -294,14 +324,27 @@ void Simulation::FillSample(double t) {
   sample_.q_d = reference_.q_d;
   sample_.nu_d = reference_.nu_d;
   const bool central = config_.mode == ControllerMode::kCentralized;
-  sample_.tau_e_hat = central ? controller_.wrench_estimate() : agent(0).wrench_estimate();
-  sample_.thrust_forces = central ? controller_.thrust_forces() : agent(0).thrust_forces();
+  const bool external = config_.mode == ControllerMode::kExternal;
   sample_.thrust_n.resize(n);
-  long saturations = controller_.saturation_count() + autopilot_saturations();
-  for (int i = 0; i < n; ++i) {
-    const std::size_t k = static_cast<std::size_t>(i);
-    sample_.thrust_n(i) = central ? controller_.attitude_thrusts()[k].thrust_n : agent(i).zeta().thrust_n;
-    if (!central) saturations += agent(i).saturation_count();
+  long saturations = autopilot_saturations();
+  if (external) {
+    // The agents run in other processes: their estimates are in their logs.
+    sample_.tau_e_hat = Eigen::VectorXd::Zero(model_.nv());
+    sample_.thrust_forces = Eigen::VectorXd::Zero(3 * n);
+    const control::ThrustCurve curve{model_.description().thrust_max, model_.description().thrust_model_factor};
+    for (int i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      sample_.thrust_n(i) = motors_on_[k] ? curve.Newtons(external_commands_[k].thrust) : 0.0;
+    }
+  } else {
+    saturations += controller_.saturation_count();
+    sample_.tau_e_hat = central ? controller_.wrench_estimate() : agent(0).wrench_estimate();
+    sample_.thrust_forces = central ? controller_.thrust_forces() : agent(0).thrust_forces();
+    for (int i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      sample_.thrust_n(i) = central ? controller_.attitude_thrusts()[k].thrust_n : agent(i).zeta().thrust_n;
+      if (!central) saturations += agent(i).saturation_count();
+    }
   }
   sample_.saturations = saturations;
   sample_.board_force_W = world_.BoardForceOnRobot();
@@ -313,8 +356,53 @@ Eigen::Vector3d Simulation::Noise3(double sigma) {
   return Eigen::Vector3d(sigma * gauss_(rng_), sigma * gauss_(rng_), sigma * gauss_(rng_));
 }
 
+void Simulation::SetExternalCommand(int i, const control::AutopilotCommand& command, bool motors_on) {
+  const std::size_t k = static_cast<std::size_t>(i);
+  external_commands_.at(k) = command;
+  motors_on_.at(k) = motors_on;
+}
+
+void Simulation::StepExternal() {
+  if (config_.mode != ControllerMode::kExternal) throw std::logic_error("Simulation::StepExternal needs kExternal");
+  const int n = model_.num_legs();
+  const double dt_ap = 1.0 / config_.autopilot_rate_hz;
+  const int physics_per_ap = std::max(1, static_cast<int>(std::lround(dt_ap / config_.world.timestep)));
+  const int ap_per_control =
+      std::max(1, static_cast<int>(std::lround(config_.autopilot_rate_hz / config_.control_rate_hz)));
+  const double t = world_.time();
+  // The body velocity at the control rate, as Run reads it (ODOMETRY's rate).
+  ReadSensors(t, dt_ap, external_steps_ % ap_per_control == 0);
+  if (!cameras_.empty()) StepCameras(NsFromSeconds(t));
+  world_.ReadState(q_, nu_);
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    quads_[k].q_OB_d = external_commands_[k].q_OB;
+    quads_[k].X_PB =
+        Compose(Inverse(PoseFromPositionQuaternion(q_.head<3>(), model::PlatformQuaternion(q_))), quads_[k].truth.X_WB);
+    if (motors_on_[k]) {
+      world_.SetRotorCommands(i, vehicles_[k].Step(dt_ap, external_commands_[k], quads_[k].q_OB, quads_[k].w_WB_B));
+    } else {
+      vehicles_[k].Reset();
+      world_.SetRotorCommands(i, Eigen::Vector4d::Zero());
+    }
+  }
+  FillSample(t);
+  for (int k = 0; k < physics_per_ap; ++k) world_.Step();
+  ++external_steps_;
+}
+
+std::vector<Simulation::RenderedFrame> Simulation::TakeFrames() {
+  std::vector<RenderedFrame> out;
+  out.swap(frames_out_);
+  return out;
+}
+
+const SimulationSample& Simulation::ExternalSample() { return sample_; }
+
 void Simulation::Run(double seconds, const ReferenceFn& reference,
                      const std::function<void(const SimulationSample&)>& record) {
+  if (config_.mode == ControllerMode::kExternal)
+    throw std::logic_error("Simulation::Run: kExternal steps by StepExternal");
   const int n = model_.num_legs();
   const double dt_ap = 1.0 / config_.autopilot_rate_hz;
   const int physics_per_ap = std::max(1, static_cast<int>(std::lround(dt_ap / config_.world.timestep)));

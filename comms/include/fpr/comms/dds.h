@@ -17,6 +17,7 @@
 // peers, security) applies as Cyclone reads it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -178,12 +179,72 @@ class DdsImagePublisher {
   DdsImagePublisher& operator=(const DdsImagePublisher&) = delete;
   // An 8-bit grey frame (rows of `width` bytes) exposed at t_exposure_ns.
   void PublishMono8(TimeNs t_exposure_ns, std::uint32_t width, std::uint32_t height, const std::uint8_t* pixels);
+  // sensor_msgs/CameraInfo on `<prefix>/camera_info` with the frame's stamp:
+  // K (fx, fy, cx, cy), plumb_bob's five coefficients, R = I, P = [K 0].
+  void PublishCameraInfo(TimeNs t_exposure_ns, std::uint32_t width, std::uint32_t height, double fx, double fy,
+                         double cx, double cy, const std::array<double, 5>& plumb_bob);
   int matched() const;  // readers found
 
  private:
-  std::int32_t writer_ = 0;
+  std::int32_t writer_ = 0, info_writer_ = 0;
   TimeNs unix_minus_monotonic_ns_;
 };
+
+// rosgraph_msgs/Clock on /clock: a simulator's time, as ROS 2 nodes with
+// use_sim_time read it (best effort, keep last 1).
+class DdsClockPublisher {
+ public:
+  explicit DdsClockPublisher(DdsParticipant& participant);
+  ~DdsClockPublisher();
+  DdsClockPublisher(const DdsClockPublisher&) = delete;
+  DdsClockPublisher& operator=(const DdsClockPublisher&) = delete;
+  void Publish(TimeNs sim_ns);
+
+ private:
+  std::int32_t writer_ = 0;
+};
+
+// geometry_msgs/PoseStamped on some topics, as an observer reads them: the
+// drones' X_PB estimates (PoseTopic(i)) for SITL's metrics or a ground
+// station's display, the platform as the operator sees it in SITL
+// (kWatchedPlatformTopic).
+class DdsPoseSubscriber {
+ public:
+  DdsPoseSubscriber(DdsParticipant& participant, const std::vector<std::string>& topics,
+                    TimeNs unix_minus_monotonic_ns);
+  ~DdsPoseSubscriber();
+  DdsPoseSubscriber(const DdsPoseSubscriber&) = delete;
+  DdsPoseSubscriber& operator=(const DdsPoseSubscriber&) = delete;
+  // Each pose waiting, with its topic's index and its stamp (this end's
+  // monotonic clock); a non-unit quaternion or a NaN is dropped and counted.
+  void Take(const std::function<void(int topic, TimeNs t_ns, const Pose& X)>& f);
+  long malformed() const { return malformed_; }
+
+ private:
+  std::vector<std::int32_t> readers_;
+  TimeNs unix_minus_monotonic_ns_;
+  long malformed_ = 0;
+};
+
+class DdsPosePublisher {
+ public:
+  DdsPosePublisher(DdsParticipant& participant, const std::string& topic, const std::string& frame_id,
+                   TimeNs unix_minus_monotonic_ns);
+  ~DdsPosePublisher();
+  DdsPosePublisher(const DdsPosePublisher&) = delete;
+  DdsPosePublisher& operator=(const DdsPosePublisher&) = delete;
+  void Publish(TimeNs t_ns, const Pose& X);
+
+ private:
+  std::int32_t writer_ = 0;
+  std::string frame_id_;
+  TimeNs unix_minus_monotonic_ns_;
+};
+
+// SITL: the platform's true pose X_WP, what the operator sees of the robot
+// (a human watching it fly: the paper's teleoperation closes the position
+// loop by eye), for fpr-teleop's simulated operator.
+inline constexpr const char* kWatchedPlatformTopic = "/fpr/sitl/platform";
 
 // The topic names (ROS 2 name, DDS name = "rt" + ROS 2 name).
 std::string ZetaTopic(int drone);

@@ -57,4 +57,30 @@ class TeleopReference {
   bool started_ = false;
 };
 
+// A simulated operator who watches the platform, as the paper's does, and
+// adds to the scripted velocity command what keeps the platform at the
+// position the script leads to: a PI on that position error (in H), limited
+// in speed. On board nothing observes the position (its stiffness is zero in
+// the decentralized controller); the operator closes that loop by eye.
+struct OperatorModel {
+  double gain = 1.0;           // 1/s
+  double integral_gain = 0.3;  // 1/s^2
+  double max_speed = 0.3;      // m/s, of the correction
+  // false: the operator leaves the height to the script (experiment 2: the
+  // contact's height is the board's, the force is commanded).
+  bool correct_z = true;
+};
+
+class SimulatedOperator {
+ public:
+  explicit SimulatedOperator(const OperatorModel& model) : model_(model) {}
+  // The velocity correction in H for the platform at p_W with yaw `yaw`,
+  // the script's position p_target_W.
+  Eigen::Vector3d Correction(double dt, const Eigen::Vector3d& p_target_W, const Eigen::Vector3d& p_W, double yaw);
+
+ private:
+  OperatorModel model_;
+  Eigen::Vector3d integral_ = Eigen::Vector3d::Zero();
+};
+
 }  // namespace fpr::control

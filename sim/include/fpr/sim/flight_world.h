@@ -107,6 +107,21 @@ class FlightWorld {
   bool load_attached() const { return load_attached_; }
   double load_attach_time() const { return load_attach_time_; }
 
+  // A stand under the robot (SITL's launch: the robot rests where Reset put
+  // it while the drones connect, arm and engage OFFBOARD): while held, each
+  // Step puts the bodies back where Hold(true) found them, at rest, and the
+  // motors spin as commanded. Hold(false) lets go.
+  void Hold(bool held);
+  bool held() const { return held_; }
+  // Lets go of a held robot gradually, as a hand or a crane gives the
+  // weight to the rotors: the platform alone is supported by a spring and
+  // damper towards where it was held, carrying the robot's weight, their
+  // force falling linearly to zero over ramp_s. A rigid stand let go at
+  // once drops the robot by the force its agents' wrench observers had
+  // taken for the stand's (eq. 22-26 need a moment to see it gone).
+  void Release(double ramp_s);
+  bool supported() const { return held_ || support_until_ > time(); }
+
   void Step();  // one MuJoCo step
   double time() const;
   int num_legs() const { return n_; }
@@ -129,6 +144,11 @@ class FlightWorld {
   std::optional<LoadSpec> load_;
   int load_body_ = -1, tool_geom_ = -1;
   std::vector<int> board_geoms_;
+  bool held_ = false;
+  std::vector<double> held_qpos_;
+  double support_from_ = 0, support_until_ = -1;
+  Eigen::Vector3d support_p_ = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond support_q_ = Eigen::Quaterniond::Identity();
   bool load_attached_ = false;
   double load_attach_time_ = 0;
 };

@@ -46,6 +46,10 @@ struct SensorConfig {
 enum class ControllerMode {
   kCentralized,    // one controller on the true state (the motion-capture case)
   kDecentralized,  // one DroneAgent per quadrotor on its own measurements, zeta over the bus
+  // SITL: the autopilots' setpoints come from outside (fpr-drone over
+  // MAVLink, through fpr-sitl's simulated PX4s) and the cameras' frames go
+  // out (TakeFrames); no controller runs here.
+  kExternal,
 };
 
 // What each agent measures in the decentralized mode without cameras
@@ -180,10 +184,33 @@ class Simulation {
   }
   double time() const { return world_.time(); }
 
+  // ---- kExternal (SITL), after Reset.
+  // What autopilot i flies from now on: the setpoint, or motors off (disarmed:
+  // its controllers reset, rotors at zero).
+  void SetExternalCommand(int i, const control::AutopilotCommand& command, bool motors_on);
+  // One autopilot period (1 / autopilot_rate_hz): sensors, cameras,
+  // autopilots and physics. The quadrotors' readings at its start are quad(i).
+  void StepExternal();
+  const QuadrotorSample& quad(int i) const { return quads_.at(static_cast<std::size_t>(i)); }
+  // A camera frame whose latency has passed (CameraSimConfig::latency_s
+  // after mid-exposure): SITL publishes it.
+  struct RenderedFrame {
+    int drone = 0;
+    TimeNs exposure_ns = 0;  // mid-exposure, on the simulation's clock
+    cv::Mat image;
+    Pose X_PB_truth = Pose::Identity();  // at mid-exposure
+  };
+  // The frames due since the last call, oldest first.
+  std::vector<RenderedFrame> TakeFrames();
+  // The record of the step just taken (the truth, the autopilots' setpoints
+  // and readings; no agent's figures).
+  const SimulationSample& ExternalSample();
+
  private:
   double YawOffset(int i, double t) const;
   // Fresh onboard programs; with vision each filter starts on a still frame.
   void ResetNodes();
+  void ResetCameras();  // vision: the cameras' histories, schedules and counters
   // Vision mode, one autopilot step: gyro to the estimators, frames exposed and delivered.
   void StepCameras(TimeNs t_ns);
   // The parts of an autopilot step of Run.
@@ -233,6 +260,11 @@ class Simulation {
   std::vector<control::AutopilotCommand> central_commands_;  // what the autopilots hold (centralized)
   Eigen::VectorXd q_, nu_;
   SimulationSample sample_;
+  // kExternal.
+  std::vector<control::AutopilotCommand> external_commands_;
+  std::vector<bool> motors_on_;
+  std::vector<RenderedFrame> frames_out_;
+  long external_steps_ = 0;
 };
 
 // The controllers' configurations with the robot file's thrust limits (in

@@ -1,0 +1,669 @@
+// fpr-sitl: a scenario flown by the real programs, process by process, over
+// real sockets (DESIGN.md section 8). The simulator is the world: MuJoCo's
+// robot, one simulated PX4 per quadrotor on a MAVLink 2 UDP endpoint (PX4
+// SITL's ports, 14540 + i), each camera's rendered frames on DDS
+// (sensor_msgs/Image + CameraInfo, stamped at mid-exposure) and /clock. It
+// starts n fpr-drone (their data/drones/sitl-drone<i>.yaml) and a scripted
+// fpr-teleop (the scenario's operator track), flies the arm, the take-off
+// from the launch stand, the task and the landing in real time, and writes
+// the same metrics.json and logs as fpr-sim, plus each process's CPU, the
+// setpoint period at the autopilots and the message counts on each link.
+// docs/simulator.md.
+#include <poll.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <unistd.h>
+#include <yaml-cpp/yaml.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+#include "data_path.h"
+#include "exit_code.h"
+#include "fpr/common/config.h"
+#include "fpr/common/pose.h"
+#include "fpr/comms/dds.h"
+#include "fpr/comms/link.h"
+#include "fpr/estimation/consistency.h"
+#include "fpr/io/camera_io.h"
+#include "fpr/io/clock.h"
+#include "fpr/io/drone_config.h"
+#include "fpr/io/metrics_json.h"
+#include "fpr/io/output.h"
+#include "fpr/io/process.h"
+#include "fpr/sim/scenario_run.h"
+#include "fpr/sitl/simulated_px4.h"
+#include "fpr/sitl/sitl_run.h"
+
+namespace fpr {
+namespace {
+
+namespace fs = std::filesystem;
+using io::MonotonicNs;
+
+std::atomic<int> g_signals{0};
+
+// The children's process groups, for a crash of fpr-sitl itself: its
+// fatal-signal handler kills them (kill(2) is async-signal-safe) before
+// the default action, so that no fpr-drone outlives the world it flew in.
+constexpr int kMaxChildren = 64;
+std::atomic<pid_t> g_children[kMaxChildren];
+
+void RememberChild(pid_t pid) {
+  for (std::atomic<pid_t>& c : g_children) {
+    pid_t none = 0;
+    if (c.compare_exchange_strong(none, pid)) return;
+  }
+}
+
+void KillChildrenAndDie(int sig) {
+  for (std::atomic<pid_t>& c : g_children) {
+    const pid_t p = c.load();
+    if (p > 0) ::kill(-p, SIGKILL);
+  }
+  std::signal(sig, SIG_DFL);
+  std::raise(sig);
+}
+
+// A process event of the run: drone i killed (SIGKILL) or restarted at a
+// scenario time, or the operator killed.
+struct ProcessEvent {
+  enum class Kind { kKillDrone, kRestartDrone, kKillOperator } kind = Kind::kKillDrone;
+  int drone = -1;
+  double t = 0;  // scenario seconds
+  bool done = false;
+};
+
+struct Options {
+  std::string scenario;
+  std::string out;
+  std::vector<std::string> drone_files;  // default: data/drones/sitl-drone<i>.yaml
+  std::uint64_t seed = 1;
+  double duration = 0;
+  int port_base = -1;  // -1: the drone files' ports
+  int domain = -1;     // -1: the drone files' domain
+  double arm_at_s = 8.0;
+  std::vector<std::string> kill_drone, restart_drone;
+  double kill_operator_s = -1;
+  bool force = false;
+  bool quiet = false;
+};
+
+// "I@T" -> (I, T).
+ProcessEvent ParseEvent(const std::string& s, ProcessEvent::Kind kind, const char* option) {
+  const std::size_t at = s.find('@');
+  ProcessEvent e;
+  e.kind = kind;
+  try {
+    if (at == std::string::npos) throw std::invalid_argument("no @");
+    std::size_t used = 0;
+    e.drone = std::stoi(s.substr(0, at), &used);
+    if (used != at) throw std::invalid_argument("index");
+    e.t = std::stod(s.substr(at + 1), &used);
+    if (used != s.size() - at - 1) throw std::invalid_argument("time");
+  } catch (const std::exception&) {
+    throw ConfigError(std::string(option) + " '" + s + "': expected DRONE@SECONDS (e.g. 1@10: drone 1 at 10 s)");
+  }
+  return e;
+}
+
+// The drone's file as flown: its paths made absolute, the autopilot port
+// and the DDS domain replaced when asked, the log images off (SITL's logs
+// would be gigabytes); written into the run's folder.
+std::string EffectiveDroneFile(const std::string& file, int index, const Options& o, const std::string& dir) {
+  YAML::Node y;
+  try {
+    y = YAML::LoadFile(file);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": " + e.what());
+  }
+  const fs::path base = fs::absolute(file).parent_path();
+  const auto absolute = [&](YAML::Node node) {
+    if (node && node.IsScalar() && !node.as<std::string>().empty() && node.as<std::string>() != "null") {
+      const fs::path p(node.as<std::string>());
+      node = (p.is_absolute() ? p : (base / p).lexically_normal()).string();
+    }
+  };
+  absolute(y["robot"]);
+  absolute(y["extrinsics"]);
+  absolute(y["filter"]);
+  if (y["camera"]) absolute(y["camera"]["calibration"]);
+  if (y["autopilot"] && y["autopilot"]["signing_key"] && !y["autopilot"]["signing_key"].IsNull()) {
+    absolute(y["autopilot"]["signing_key"]);
+  }
+  if (o.port_base >= 0) y["autopilot"]["url"] = "udp://127.0.0.1:" + std::to_string(o.port_base + index);
+  if (o.domain >= 0) y["network"]["domain"] = o.domain;
+  if (!y["log"]) y["log"] = YAML::Node(YAML::NodeType::Map);
+  y["log"]["images_every"] = 0;
+  YAML::Emitter e;
+  e << y;
+  const std::string out = dir + "/drone" + std::to_string(index) + ".yaml";
+  io::WriteFileAtomically(out, std::string("# ") + file + " as fpr-sitl flies it\n" + e.c_str() + "\n");
+  return out;
+}
+
+// CPU seconds of a running process, from /proc (0 once it has gone).
+double ProcessCpuSeconds(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
+  std::string line;
+  if (!std::getline(in, line)) return 0;
+  const std::size_t close = line.rfind(')');
+  if (close == std::string::npos) return 0;
+  std::istringstream rest(line.substr(close + 2));
+  std::string field;
+  double utime = 0, stime = 0;
+  for (int k = 3; k <= 15 && rest >> field; ++k) {
+    if (k == 14) utime = std::stod(field);
+    if (k == 15) stime = std::stod(field);
+  }
+  return (utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+struct Managed {
+  std::string name;
+  std::vector<std::string> argv;
+  std::string output;
+  std::optional<io::ChildProcess> process;
+  double started_s = 0;  // world seconds
+  double cpu_s = 0;      // the last reading while it ran
+  std::optional<io::ExitStatus> status;
+  bool expected_end = false;  // killed or stopped by us, or its script ended
+  std::string failure;
+
+  void Start(double world_s) {
+    process.emplace(io::ChildProcess::Start(argv, {output, output}));
+    RememberChild(process->pid());
+    started_s = world_s;
+    status.reset();
+    expected_end = false;
+  }
+  bool Running() { return process && process->running() && !(status = process->Wait(0.0)); }
+};
+
+std::string Tail(const std::string& path, std::size_t lines) {
+  std::ifstream in(path);
+  std::deque<std::string> last;
+  for (std::string l; std::getline(in, l);) {
+    last.push_back(l);
+    if (last.size() > lines) last.pop_front();
+  }
+  std::string s;
+  for (const std::string& l : last) s += "    " + l + "\n";
+  return s;
+}
+
+int Run(const Options& o, const char* argv0) {
+  // ---- The scenario, as fpr-sim configures it, with the world external.
+  sim::Scenario sc = sim::LoadScenario(apps::ResolveData(o.scenario, "scenarios", "scenario", argv0));
+  if (o.duration > 0) sc.duration_s = o.duration;
+  sc.sim.seed = o.seed;
+  if (sc.sim.mode != sim::ControllerMode::kDecentralized || sc.sim.estimation != sim::EstimationMode::kVision) {
+    throw ConfigError(
+        sc.source +
+        ": SITL flies fpr-drone, which estimates from its camera: the scenario must be "
+        "decentralized with estimation vision (it is " +
+        std::string(sc.sim.mode == sim::ControllerMode::kDecentralized ? "decentralized" : "centralized") + ", " +
+        (sc.sim.estimation == sim::EstimationMode::kVision ? "vision" : "noisy truth") + ")");
+  }
+  if (!(sc.duration_s > sc.metrics_from_s)) {
+    throw ConfigError("the duration (" + std::to_string(sc.duration_s) + " s) must be longer than metrics_from_s");
+  }
+  const std::string camera_file =
+      !sc.camera_file.empty() ? sc.camera_file : apps::ResolveData("rpi-v2-640x480", "cameras", "camera", argv0);
+  sc.sim.cameras.camera = io::LoadCameraInfoYaml(camera_file);
+  sc.sim.mode = sim::ControllerMode::kExternal;
+  // The scenario's simulated operator (a human watching the platform) is
+  // fpr-teleop's, on the platform's pose fpr-sitl publishes (its script's
+  // `watch`); the driver's copy only scores against the track alone.
+  const int n = sc.robot.num_legs();
+
+  std::vector<ProcessEvent> events;
+  for (const std::string& s : o.kill_drone)
+    events.push_back(ParseEvent(s, ProcessEvent::Kind::kKillDrone, "--kill-drone"));
+  for (const std::string& s : o.restart_drone) {
+    events.push_back(ParseEvent(s, ProcessEvent::Kind::kRestartDrone, "--restart-drone"));
+  }
+  for (const ProcessEvent& e : events) {
+    if (e.drone < 0 || e.drone >= n)
+      throw ConfigError("no drone " + std::to_string(e.drone) + " (the robot has " + std::to_string(n) + ")");
+  }
+  if (o.kill_operator_s >= 0) events.push_back({ProcessEvent::Kind::kKillOperator, -1, o.kill_operator_s, false});
+
+  // ---- The run's folder and the drones' files as flown.
+  io::PrepareRunFolder(o.out, {"metrics.json", "log.csv", "quadrotors.csv", "teleop-script.yaml"}, o.force);
+  if (o.force) {
+    // The programs' own folders of the run replaced (PrepareRunFolder
+    // clears fpr-sitl's files; each fpr-drone refuses a log folder in use).
+    for (int i = 0; i < n; ++i) {
+      for (const std::string& d : {"/drone" + std::to_string(i), "/drone" + std::to_string(i) + "-restarted"}) {
+        fs::remove_all(o.out + d);
+      }
+    }
+  }
+  const std::string config_dir = o.out + "/config";
+  fs::create_directories(config_dir);
+  std::vector<std::string> files;
+  std::vector<io::DroneConfig> drones;
+  for (int i = 0; i < n; ++i) {
+    const std::string given =
+        i < static_cast<int>(o.drone_files.size())
+            ? o.drone_files[static_cast<std::size_t>(i)]
+            : apps::ResolveData("sitl-drone" + std::to_string(i), "drones", "drone configuration", argv0);
+    if (!o.drone_files.empty() && static_cast<int>(o.drone_files.size()) != n) {
+      throw ConfigError(std::to_string(o.drone_files.size()) + " --drone files for a robot of " + std::to_string(n) +
+                        " legs");
+    }
+    files.push_back(EffectiveDroneFile(given, i, o, config_dir));
+    drones.push_back(io::LoadDroneConfig(files.back()));
+  }
+  sitl::CheckDroneConfigs(drones, sc, *sc.sim.cameras.camera);
+  const int domain = drones[0].domain;
+
+  sitl::Timeline tl;
+  tl.arm_at_s = o.arm_at_s;
+  tl.duration_s = sc.duration_s;
+  const std::string script = o.out + "/teleop-script.yaml";
+
+  // ---- The world.
+  sim::Simulation simulation(sc.robot, sc.sim);
+  const model::RobotModel& model = simulation.model();
+  const Eigen::VectorXd q_start = model.NominalConfiguration(PoseFromPositionQuaternion(
+      sc.start_position, Eigen::Quaterniond(Eigen::AngleAxisd(sc.start_yaw, Eigen::Vector3d::UnitZ()))));
+  Eigen::VectorXd q0 = q_start;
+  q0.head<3>() += sc.start_offset;
+  simulation.Reset(q0);
+  simulation.world().Hold(true);
+  sim::ScenarioDriver driver(sc, simulation, q_start, o.seed);
+  sim::RunLog log(o.out, n, false);
+  sim::RunMetrics metrics(sc, n, false);
+  control::ControlReference reference;  // sized once: the driver's filter writes into it
+  reference.q_d = q_start;
+  reference.nu_d = reference.nudot_d = reference.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+
+  // ---- Its network ends: DDS (CYCLONEDDS_URI applies) and the autopilots' UDP.
+  const TimeNs unix_minus_monotonic = io::UnixMinusMonotonicNs();
+  comms::DdsParticipant participant(domain);
+  std::vector<std::unique_ptr<comms::DdsImagePublisher>> cameras;
+  comms::DdsClockPublisher clock(participant);
+  std::vector<std::string> pose_topics;
+  for (int j = 0; j < n; ++j) pose_topics.push_back(comms::PoseTopic(j));
+  comms::DdsPoseSubscriber poses(participant, pose_topics, unix_minus_monotonic);
+  comms::DdsPosePublisher platform(participant, comms::kWatchedPlatformTopic, "W", unix_minus_monotonic);
+  const vision::CameraModel& cam = *sc.sim.cameras.camera;
+  std::vector<std::unique_ptr<comms::Link>> links;
+  std::vector<std::unique_ptr<sitl::SimulatedPx4>> px4;
+  const control::ThrustCurve curve{sc.robot.thrust_max, sc.robot.thrust_model_factor};
+  TimeNs world_zero_mono = 0;  // the monotonic time of world time 0
+  std::vector<std::vector<double>> intervals(static_cast<std::size_t>(n));
+  std::vector<TimeNs> last_setpoint(static_cast<std::size_t>(n), -1);
+  for (int i = 0; i < n; ++i) {
+    const io::DroneConfig& c = drones[static_cast<std::size_t>(i)];
+    cameras.push_back(std::make_unique<comms::DdsImagePublisher>(participant, c.camera_location, unix_minus_monotonic));
+    const comms::LinkUrl url = comms::ParseLinkUrl(c.autopilot_url);
+    links.push_back(comms::OpenLink("udpout://127.0.0.1:" + std::to_string(url.port)));
+    sitl::SimulatedPx4Config pc;
+    pc.sysid = static_cast<std::uint8_t>(c.autopilot_sysid);
+    pc.clock_drift_ppm = 20.0 * (i + 1);  // each crystal its own
+    if (!c.signing_key.empty()) pc.signing_key = io::LoadSigningKey(c.signing_key);
+    // The signing clock is Unix time; world time 0 is about now.
+    pc.unix_minus_sim_ns = unix_minus_monotonic + MonotonicNs();
+    comms::Link* link = links.back().get();
+    px4.push_back(
+        std::make_unique<sitl::SimulatedPx4>(pc, curve, [link](std::span<const std::uint8_t> b) { link->Write(b); }));
+    px4.back()->on_event([&, i](TimeNs t, const std::string& e) {
+      if (!o.quiet) std::fprintf(stderr, "[%8.3f] px4 %d: %s\n", SecondsFromNs(t), i, e.c_str());
+    });
+    px4.back()->on_setpoint([&, i](TimeNs, const control::AutopilotCommand&) {
+      const TimeNs now = MonotonicNs();
+      TimeNs& last = last_setpoint[static_cast<std::size_t>(i)];
+      if (last >= 0 && px4[static_cast<std::size_t>(i)]->armed()) {
+        intervals[static_cast<std::size_t>(i)].push_back(1e3 * SecondsFromNs(now - last));
+      }
+      last = now;
+    });
+  }
+
+  // ---- The programs.
+  const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
+  std::vector<Managed> procs;
+  for (int i = 0; i < n; ++i) {
+    Managed m;
+    m.name = "fpr-drone " + std::to_string(i);
+    m.argv = {(bin / "fpr-drone").string(), "--config", files[static_cast<std::size_t>(i)], "--log",
+              o.out + "/drone" + std::to_string(i), "--force",
+              // A bound should fpr-sitl be killed outright (SIGKILL leaves no handler to run).
+              "--duration", std::to_string(static_cast<int>(tl.End() + 60))};
+    m.output = o.out + "/drone" + std::to_string(i) + ".out";
+    procs.push_back(std::move(m));
+  }
+  {
+    Managed m;
+    m.name = "fpr-teleop";
+    m.argv = {(bin / "fpr-teleop").string(), "--robot",  sc.robot_file, "--domain",
+              std::to_string(domain),        "--script", script};
+    m.output = o.out + "/teleop.out";
+    procs.push_back(std::move(m));
+  }
+  Managed& teleop = procs.back();
+  io::WriteFileAtomically(script, sitl::TeleopScript(sc, tl));
+  for (Managed& m : procs) m.Start(0.0);
+  world_zero_mono = MonotonicNs();
+
+  // ---- The loop, in real time: one autopilot step per period.
+  const double dt = 1.0 / sc.sim.autopilot_rate_hz;
+  const TimeNs period = NsFromSeconds(dt);
+  const int per_control = static_cast<int>(std::lround(sc.sim.autopilot_rate_hz / sc.sim.control_rate_hz));
+  std::vector<Eigen::Vector3d> v_prev(static_cast<std::size_t>(n), Eigen::Vector3d::Zero());
+  std::vector<estimation::PoseRmse> filtered(static_cast<std::size_t>(n));
+  std::deque<std::pair<double, std::vector<Pose>>> truth;  // (world s, X_PB of each drone), the last 2 s
+  std::vector<long> poses_in(static_cast<std::size_t>(n), 0);
+  std::array<std::uint8_t, 2048> buffer{};
+  std::vector<pollfd> fds;
+  for (const auto& l : links) fds.push_back({l->fd(), POLLIN, 0});
+  std::vector<std::string> failures;
+  std::optional<double> released_s;
+  long ticks = 0, late_ticks = 0;
+  double max_lag_ms = 0;
+  bool stopping = false;
+  double stop_at_s = -1;
+  TimeNs next = world_zero_mono;
+  const double scenario_start = tl.ScenarioStart();
+  rusage usage0{};
+  ::getrusage(RUSAGE_SELF, &usage0);
+  double last_cpu_sample = 0;
+
+  while (true) {
+    const double t = simulation.time();
+    const TimeNs t_ns = NsFromSeconds(t);
+    const double s = t - scenario_start;  // the scenario's time
+    // The setpoints that arrived, then one step of the world.
+    for (int i = 0; i < n; ++i) {
+      sitl::SimulatedPx4& p = *px4[static_cast<std::size_t>(i)];
+      for (std::size_t got; (got = links[static_cast<std::size_t>(i)]->Read(buffer)) > 0;) {
+        p.HandleBytes(std::span<const std::uint8_t>(buffer.data(), got), t_ns);
+      }
+      simulation.SetExternalCommand(i, p.command(), p.armed());
+    }
+    bool control_step = ticks % per_control == 0;
+    if (control_step && s >= 0 && s < sc.duration_s) driver(s, reference);  // disturbances, wind; the scored reference
+    try {
+      simulation.StepExternal();
+    } catch (const sim::SimulationDiverged& e) {
+      metrics.Diverged(e.what(), s);
+      failures.push_back(std::string("the world: ") + e.what());
+      break;
+    }
+    std::vector<Pose> X_PB(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      const std::size_t k = static_cast<std::size_t>(i);
+      const sim::QuadrotorSample& q = simulation.quad(i);
+      px4[k]->Tick(t_ns, sitl::ReadingOf(q, v_prev[k], ticks == 0 ? 0.0 : dt));
+      v_prev[k] = q.truth.v_WB_W;
+      X_PB[k] = q.X_PB;
+    }
+    truth.emplace_back(t, std::move(X_PB));
+    while (truth.size() > 2 && truth.front().first < t - 2.0) truth.pop_front();
+    for (const sim::Simulation::RenderedFrame& f : simulation.TakeFrames()) {
+      comms::DdsImagePublisher& c = *cameras[static_cast<std::size_t>(f.drone)];
+      const TimeNs stamp = f.exposure_ns + world_zero_mono;  // on the monotonic clock, as the drones'
+      c.PublishMono8(stamp, static_cast<std::uint32_t>(f.image.cols), static_cast<std::uint32_t>(f.image.rows),
+                     f.image.ptr<std::uint8_t>(0));
+      c.PublishCameraInfo(stamp, static_cast<std::uint32_t>(cam.width), static_cast<std::uint32_t>(cam.height), cam.fx,
+                          cam.fy, cam.cx, cam.cy, cam.distortion);
+    }
+    clock.Publish(t_ns);
+    // The drones' estimates against the truth at their stamps.
+    poses.Take([&](int j, TimeNs stamp, const Pose& X) {
+      ++poses_in[static_cast<std::size_t>(j)];
+      const double at = SecondsFromNs(stamp - world_zero_mono);
+      if (at - scenario_start < sc.metrics_from_s || at - scenario_start >= sc.duration_s || truth.empty()) return;
+      auto it = std::lower_bound(truth.begin(), truth.end(), at, [](const auto& e, double v) { return e.first < v; });
+      if (it == truth.end()) it = std::prev(truth.end());
+      filtered[static_cast<std::size_t>(j)].Add(estimation::AxisErrors(X, it->second[static_cast<std::size_t>(j)]));
+    });
+    if (control_step) {
+      // What the operator sees.
+      {
+        Eigen::VectorXd q(model.nq()), nu(model.nv());
+        simulation.world().ReadState(q, nu);
+        platform.Publish(t_ns + world_zero_mono, PoseFromPositionQuaternion(q.head<3>(), model::PlatformQuaternion(q)));
+      }
+      // The stand lets go once every vehicle flies its setpoints.
+      bool all_offboard = true;
+      for (const auto& p : px4) all_offboard = all_offboard && p->armed() && p->offboard();
+      if (!released_s && all_offboard) {
+        released_s = t;
+        simulation.world().Release(tl.release_s);
+        if (!o.quiet) {
+          std::fprintf(stderr, "[%8.3f] fpr-sitl: every vehicle in OFFBOARD: the stand lets go over %.1f s\n", t,
+                       tl.release_s);
+        }
+      }
+      if (!released_s && s >= 0) {
+        std::string who;
+        for (int i = 0; i < n; ++i) {
+          const sitl::SimulatedPx4& p = *px4[static_cast<std::size_t>(i)];
+          if (!(p.armed() && p.offboard()))
+            who += (who.empty() ? "" : ", ") + std::string("drone ") + std::to_string(i) +
+                   (p.armed() ? " (armed, not in OFFBOARD)" : " (not armed)");
+        }
+        failures.push_back("no take-off by the scenario's start (" + std::to_string(scenario_start) +
+                           " s after fpr-teleop started): " + who + "; see the drones' .out files");
+        break;
+      }
+      // Logged from the take-off (negative times: before the scenario's
+      // start), scored from metrics_from_s as fpr-sim scores.
+      if (released_s && s < sc.duration_s) {
+        sim::SimulationSample sample = simulation.ExternalSample();
+        sample.t = s;
+        sample.q_d = reference.q_d;
+        sample.nu_d = reference.nu_d;
+        log.Add(sample);
+        metrics.Add(sample, driver.ScoredPosition(sample));
+      }
+      // The process events, and the processes' health.
+      for (ProcessEvent& e : events) {
+        if (e.done || s < e.t) continue;
+        e.done = true;
+        Managed& m = e.kind == ProcessEvent::Kind::kKillOperator ? teleop : procs[static_cast<std::size_t>(e.drone)];
+        if (e.kind == ProcessEvent::Kind::kRestartDrone) {
+          if (m.Running()) m.process->Signal(SIGKILL), m.process->Wait(5.0);
+          m.argv[4] = o.out + "/drone" + std::to_string(e.drone) + "-restarted";
+          m.output = o.out + "/drone" + std::to_string(e.drone) + "-restarted.out";
+          m.Start(t);
+        } else {
+          m.expected_end = true;
+          m.cpu_s = std::max(m.cpu_s, ProcessCpuSeconds(m.process->pid()));
+          m.process->Signal(SIGKILL);
+        }
+        if (!o.quiet)
+          std::fprintf(stderr, "[%8.3f] fpr-sitl: %s %s\n", t, m.name.c_str(),
+                       e.kind == ProcessEvent::Kind::kRestartDrone ? "restarted" : "killed (SIGKILL)");
+      }
+      if (t - last_cpu_sample > 1.0) {
+        last_cpu_sample = t;
+        for (Managed& m : procs) {
+          if (m.process && m.process->running()) m.cpu_s = std::max(m.cpu_s, ProcessCpuSeconds(m.process->pid()));
+        }
+      }
+      bool drones_running = false;
+      for (Managed& m : procs) {
+        const bool running = m.Running();
+        if (&m != &teleop) drones_running = drones_running || running;
+        if (!running && m.status && !m.expected_end && m.failure.empty() && !stopping &&
+            !(&m == &teleop && m.status->Ok())) {
+          m.failure = m.name + " ended at " + std::to_string(t) + " s of the world: " + m.status->Describe();
+          failures.push_back(m.failure + "\n" + Tail(m.output, 8));
+        }
+      }
+      if (!failures.empty() && !released_s) break;  // nothing will fly: stop now
+      // The end: after the script's end, Ctrl-C to the drones (each lands
+      // first if still in the air); the world runs until they have exited.
+      if (g_signals.load() > 0 && !stopping) failures.push_back("fpr-sitl interrupted");
+      const bool teleop_ended = !teleop.Running() && !teleop.expected_end;
+      if (!stopping && (t >= tl.End() || g_signals.load() > 0 || teleop_ended)) {
+        stopping = true;
+        stop_at_s = t;
+        for (Managed& m : procs) {
+          if (m.Running()) {
+            m.expected_end = true;
+            m.process->Signal(SIGINT);
+          }
+        }
+      }
+      if (stopping && (!drones_running || t > stop_at_s + 20.0 || g_signals.load() > 1)) break;
+    }
+    ++ticks;
+    // Until the next step: read the autopilots' sockets as bytes arrive
+    // (the setpoints' arrival times are the autopilot's, to the
+    // microsecond, not the step's).
+    next += period;
+    for (;;) {
+      const TimeNs now = MonotonicNs();
+      if (now >= next) {
+        const double lag_ms = 1e3 * SecondsFromNs(now - next);
+        max_lag_ms = std::max(max_lag_ms, lag_ms);
+        if (now - next > period) ++late_ticks;
+        break;
+      }
+      const TimeNs left = next - now;
+      const timespec timeout{static_cast<time_t>(left / kNsPerSecond), static_cast<long>(left % kNsPerSecond)};
+      if (::ppoll(fds.data(), fds.size(), &timeout, nullptr) <= 0) continue;
+      for (std::size_t i = 0; i < fds.size(); ++i) {
+        if (!(fds[i].revents & POLLIN)) continue;
+        for (std::size_t got; (got = links[i]->Read(buffer)) > 0;) {
+          px4[i]->HandleBytes(std::span<const std::uint8_t>(buffer.data(), got), t_ns + period);
+        }
+      }
+    }
+  }
+  const double wall_s = SecondsFromNs(MonotonicNs() - world_zero_mono);
+  rusage usage{};
+  ::getrusage(RUSAGE_SELF, &usage);
+  const auto cpu = [](const rusage& u) {
+    return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+  };
+  // Everyone stops: Ctrl-C, then the group's SIGKILL when it does not.
+  for (Managed& m : procs) {
+    if (m.process && m.process->running()) {
+      m.cpu_s = std::max(m.cpu_s, ProcessCpuSeconds(m.process->pid()));
+      m.expected_end = true;
+      m.process->Signal(SIGINT);
+      if (!m.process->Wait(10.0)) m.process->Signal(SIGKILL);
+      m.status = m.process->Wait(5.0);
+    }
+  }
+
+  // ---- metrics.json: fpr-sim's, with each drone's filter from its pose
+  // topic, and what SITL adds.
+  nlohmann::json m = metrics.Json(simulation);
+  m["scenario"] = sc.name;
+  m["controller"] = "decentralized";
+  m["estimation"] = "vision";
+  m["scenario_file"] = sc.source;
+  m["seed"] = o.seed;
+  m["duration_s"] = sc.duration_s;
+  m["metrics_from_s"] = sc.metrics_from_s;
+  m["wall_s"] = wall_s;
+  nlohmann::json sitl;
+  sitl["mode"] = "realtime";
+  sitl["operator_model"] = sc.op ? "fpr-teleop's, watching the platform's true pose" : "none";
+  sitl["released_at_s"] = released_s ? nlohmann::json(*released_s - scenario_start) : nlohmann::json(nullptr);
+  sitl["world"] = {{"steps", ticks},
+                   {"late_steps", late_ticks},
+                   {"max_lag_ms", max_lag_ms},
+                   {"cpu_percent", 100 * (cpu(usage) - cpu(usage0)) / std::max(wall_s, 1e-9)}};
+  nlohmann::json processes = nlohmann::json::array();
+  for (const Managed& p : procs) {
+    processes.push_back({{"name", p.name},
+                         {"exit", p.status ? p.status->Describe() : std::string("running")},
+                         {"failure", p.failure},
+                         {"cpu_s", p.cpu_s},
+                         {"cpu_percent", 100 * p.cpu_s / std::max(wall_s - p.started_s, 1e-9)}});
+  }
+  sitl["processes"] = processes;
+  nlohmann::json links_json = nlohmann::json::array();
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const sitl::SimulatedPx4Counters& c = px4[k]->counters();
+    const sitl::Spread sp = sitl::SpreadOf(intervals[k]);
+    m["drones"][k]["relative_pose_filtered"] = io::PoseRmseJson(filtered[k].Value(), filtered[k].n);
+    m["drones"][k]["poses_received"] = poses_in[k];
+    links_json.push_back({{"drone", i},
+                          {"mavlink_in", c.frames_in},
+                          {"mavlink_out", c.frames_out},
+                          {"setpoints", c.setpoints},
+                          {"setpoints_in_offboard", c.setpoints_flown},
+                          {"commands", c.commands},
+                          {"attitude_out", c.attitude_out},
+                          {"bad_crc", px4[k]->parser_counters().bad_crc},
+                          {"writes_dropped", links[k]->counters().writes_dropped},
+                          {"offboard_entered", c.offboard_entered},
+                          {"offboard_lost", c.offboard_lost},
+                          {"auto_disarms", c.auto_disarms},
+                          {"setpoint_interval_ms", {{"n", sp.n}, {"p50", sp.p50}, {"p99", sp.p99}, {"max", sp.max}}}});
+  }
+  sitl["links"] = links_json;
+  sitl["failures"] = failures;
+  m["sitl"] = sitl;
+  log.Close();
+  io::WriteFileAtomically(o.out + "/metrics.json", m.dump(2) + "\n");
+  std::printf(
+      "%s (SITL, %d fpr-drone + fpr-teleop): %.1f s in %.1f s; from %.1f s: position %.3f m, roll %.2f, "
+      "pitch %.2f, legs %.2f deg RMS%s\n",
+      sc.name.c_str(), n, sc.duration_s, wall_s, sc.metrics_from_s, metrics.position_rmse_m(), metrics.roll_rmse_deg(),
+      metrics.pitch_rmse_deg(), metrics.leg_rmse_deg(), metrics.crashed() ? "; CRASHED" : "");
+  for (const std::string& f : failures) std::fprintf(stderr, "fpr-sitl: %s\n", f.c_str());
+  return failures.empty() ? kExitOk : kExitPartial;
+}
+
+}  // namespace
+}  // namespace fpr
+
+int main(int argc, char** argv) {
+  using namespace fpr;
+  CLI::App app{
+      "fpr-sitl: a scenario flown by the real fpr-drone and fpr-teleop over real sockets, the simulator as the "
+      "world (PX4s on UDP 14540 + i, cameras on DDS). docs/simulator.md."};
+  Options o;
+  app.add_option("--scenario", o.scenario, "a scenario name (data/scenarios) or file; decentralized with vision")
+      ->required();
+  app.add_option("--out", o.out, "the run's folder: metrics.json, log.csv, each program's log and output")->required();
+  app.add_option("--drone", o.drone_files, "the drones' configurations in leg order (default data/drones/sitl-droneI)");
+  app.add_option("--seed", o.seed, "the world's seed (sensor noise, rendering, wind)");
+  app.add_option("--duration", o.duration, "the scenario's duration instead of its own, s")
+      ->check(apps::Number(Range::Positive()));
+  app.add_option("--port-base", o.port_base, "drone i's autopilot on UDP port BASE + i instead of its file's")
+      ->check(apps::Number(Range::Closed(1024, 65000)));
+  app.add_option("--domain", o.domain, "the DDS domain instead of the files'")
+      ->check(apps::Number(Range::Closed(0, 232)));
+  app.add_option("--arm-at", o.arm_at_s, "the operator's arm, s after fpr-teleop starts")
+      ->check(apps::Number(Range::Closed(1, 120)));
+  app.add_option("--kill-drone", o.kill_drone, "SIGKILL drone I at scenario time T: I@T (repeatable)");
+  app.add_option("--restart-drone", o.restart_drone, "kill and start drone I again at scenario time T: I@T");
+  app.add_option("--kill-operator", o.kill_operator_s, "SIGKILL fpr-teleop at this scenario time, s");
+  app.add_flag("--force", o.force, "replace the run already in --out");
+  app.add_flag("--quiet", o.quiet, "print only the summary and failures");
+  FPR_PARSE(app, argc, argv);
+  std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });
+  std::signal(SIGTERM, [](int) { g_signals.fetch_add(1); });
+  for (int sig : {SIGSEGV, SIGABRT, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, KillChildrenAndDie);
+  try {
+    return Run(o, argv[0]);
+  } catch (const std::exception& e) {
+    return apps::Fail("fpr-sitl", e);
+  }
+}

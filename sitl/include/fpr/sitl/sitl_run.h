@@ -1,0 +1,65 @@
+// The parts of a SITL run (fpr-sitl) that are not operating-system I/O:
+// its timeline, the scenario's operator track as fpr-teleop's script, the
+// checks of the drones' configurations against each other and the
+// scenario, the vehicles' sensor readings, and the statistics it reports.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "fpr/io/drone_config.h"
+#include "fpr/sim/scenario.h"
+#include "fpr/sim/simulation.h"
+#include "fpr/sitl/simulated_px4.h"
+#include "fpr/vision/camera_model.h"
+
+namespace fpr::sitl {
+
+// When things happen, in seconds on fpr-teleop's script clock (from its
+// start). The robot rests on the launch stand (sim::FlightWorld::Hold)
+// until every vehicle is armed and in OFFBOARD, then lets go over
+// release_s (sim::FlightWorld::Release); the scenario's time zero is
+// ScenarioStart(), by which it must have begun to let go.
+struct Timeline {
+  double arm_at_s = 8.0;  // the drones need 2-3 s to be ready here, more on a loaded machine
+  // Arm -> OFFBOARD (about 0.1 s: the drones stream before they arm) -> the
+  // stand lets go over release_s -> the scenario starts.
+  double takeoff_s = 5.0;
+  double release_s = 3.0;
+  double duration_s = 30;   // the scenario's
+  double land_after_s = 0;  // after the scenario's end, the operator's land
+  double landing_s = 12.0;  // from the land to the script's end (the drones disarm before)
+  double ScenarioStart() const { return arm_at_s + takeoff_s; }
+  double LandAt() const { return ScenarioStart() + duration_s + land_after_s; }
+  double End() const { return LandAt() + landing_s; }
+};
+
+// The scenario's operator track as a script (format fpr-teleop-script/1):
+// the arm, the track's inputs at each segment's start and end (as
+// sim::TeleopAt has them, nominal legs between segments), the land, the end.
+std::string TeleopScript(const sim::Scenario& scenario, const Timeline& timeline);
+
+// A run's configuration refused before anything starts. Throws ConfigError
+// naming the drone's file and the key when: a drone index is not i for the
+// i-th file, or is taken twice; the robot file differs from the scenario's
+// (by content); the camera calibration is not the one the simulator
+// renders with (size or intrinsics); the camera source is not
+// dds:/fpr/drone<i>/camera; the autopilot URL is not a UDP port of its own;
+// the DDS domains differ.
+void CheckDroneConfigs(const std::vector<io::DroneConfig>& drones, const sim::Scenario& scenario,
+                       const vision::CameraModel& rendered);
+
+// What vehicle i's sensors read at this step, from the simulation's sample;
+// the accelerometer from the velocity's change over dt (the previous
+// velocity in W).
+VehicleReading ReadingOf(const sim::QuadrotorSample& q, const Eigen::Vector3d& v_prev_W, double dt);
+
+// Median, 99th percentile and maximum of a sample (nearest rank).
+struct Spread {
+  long n = 0;
+  double p50 = 0, p99 = 0, max = 0;
+};
+Spread SpreadOf(std::vector<double> values);
+
+}  // namespace fpr::sitl
