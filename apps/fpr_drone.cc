@@ -301,7 +301,8 @@ class FlightLog {
             const io::Extrinsics& extrinsics, const model::RobotDescription& robot, const vision::MarkerSpec& marker)
       : dir_(dir),
         sequence_(dir, Meta(c, marker), camera, extrinsics),
-        setpoints_(dir + "/setpoints.csv", {"t_ns", "state", "agent", "qw", "qx", "qy", "qz", "thrust"}),
+        setpoints_(dir + "/setpoints.csv", {"t_ns", "state", "agent", "qw", "qx", "qy", "qz", "thrust", "fx_e", "fy_e",
+                                            "fz_e", "mx_e", "my_e", "mz_e"}),
         transitions_(dir + "/transitions.csv", {"t_ns", "from", "to", "reason"}),
         events_(dir + "/events.csv", {"kind", "t_ns", "a", "b", "c", "d", "e", "f", "g", "h", "i", "j", "k"}),
         references_(dir + "/references.csv", ReferenceHeader(robot.num_legs())),
@@ -343,10 +344,13 @@ class FlightLog {
   void Step(TimeNs t, const onboard::AutopilotState& a) {
     Event("step", t, {a.rpy_O.x(), a.rpy_O.y(), a.rpy_O.z(), a.v_WB_B.x(), a.v_WB_B.y(), a.v_WB_B.z()});
   }
-  void Setpoint(TimeNs t, onboard::FlightState s, bool agent, const Eigen::Quaterniond& q, double thrust) {
-    setpoints_.Row({std::to_string(t), onboard::ToString(s), agent ? "1" : "0", io::CsvWriter::Num(q.w()),
-                    io::CsvWriter::Num(q.x()), io::CsvWriter::Num(q.y()), io::CsvWriter::Num(q.z()),
-                    io::CsvWriter::Num(thrust)});
+  void Setpoint(TimeNs t, onboard::FlightState s, bool agent, const Eigen::Quaterniond& q, double thrust,
+                const Eigen::VectorXd& wrench) {
+    row_ = {std::to_string(t),         onboard::ToString(s),      agent ? "1" : "0",
+            io::CsvWriter::Num(q.w()), io::CsvWriter::Num(q.x()), io::CsvWriter::Num(q.y()),
+            io::CsvWriter::Num(q.z()), io::CsvWriter::Num(thrust)};
+    for (Eigen::Index k = 0; k < 6; ++k) row_.push_back(io::CsvWriter::Num(k < wrench.size() ? wrench(k) : 0.0));
+    setpoints_.Row(row_);
   }
   void Transition(TimeNs t, onboard::FlightState from, onboard::FlightState to, std::string reason) {
     for (char& ch : reason) {
@@ -391,6 +395,7 @@ class FlightLog {
   std::string dir_;
   io::SequenceWriter sequence_;
   io::CsvWriter setpoints_, transitions_, events_, references_;
+  std::vector<std::string> row_;  // reused: one setpoint row at 50 Hz
   long references_rows_ = 0;
   int every_;
   TimeNs last_imu_ = 0, last_frame_ = 0;
@@ -718,7 +723,7 @@ int Run(const Options& o) {
           thrust = idle_thrust;
         }
         px4.SendSetpoint(now, q, thrust);
-        log.Setpoint(now, supervisor.state(), out.use_agent, q, thrust);
+        log.Setpoint(now, supervisor.state(), out.use_agent, q, thrust, a.wrench_estimate());
         ++setpoints;
       }
       if (out.request_kill) px4.RequestKill(now);

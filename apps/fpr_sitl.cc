@@ -39,6 +39,7 @@
 #include "fpr/estimation/consistency.h"
 #include "fpr/io/camera_io.h"
 #include "fpr/io/clock.h"
+#include "fpr/io/csv.h"
 #include "fpr/io/drone_config.h"
 #include "fpr/io/metrics_json.h"
 #include "fpr/io/output.h"
@@ -204,6 +205,64 @@ std::string Tail(const std::string& path, std::size_t lines) {
   return s;
 }
 
+// From a drone's flight log (events.csv, the node's inputs in the order
+// used): for each frame, from its mid-exposure to the step that first used
+// it, when that step's setpoint left for the autopilot; ms, on the drone's
+// clock (the exposure stamp came over DDS on the realtime clock).
+std::vector<double> FrameToSetpointMs(const std::string& log_dir) {
+  std::vector<double> out;
+  if (!fs::exists(log_dir + "/events.csv")) return out;
+  const io::CsvTable ev = io::CsvTable::Load(log_dir + "/events.csv");
+  const std::size_t kind = ev.Column("kind"), t = ev.Column("t_ns");
+  std::vector<std::int64_t> pending;
+  for (std::size_t r = 0; r < ev.Rows(); ++r) {
+    if (ev.Cell(r, kind) == "frame") pending.push_back(ev.Int64(r, t));
+    if (ev.Cell(r, kind) != "step") continue;
+    for (std::int64_t e : pending) out.push_back(1e-6 * static_cast<double>(ev.Int64(r, t) - e));
+    pending.clear();
+  }
+  return out;
+}
+
+// The load's weight as drone 0's observer saw it (setpoints.csv's fz_e),
+// averaged as fpr-sim averages it: 5 s from load_settle_s after the pickup.
+void LoadEstimateFromLog(const sim::Scenario& sc, const std::string& log_dir, TimeNs world_zero_mono,
+                         double scenario_start, nlohmann::json& m) {
+  if (!sc.sim.world.load || !m.contains("pickup_time_s") || !fs::exists(log_dir + "/setpoints.csv")) return;
+  const double from = m["pickup_time_s"].get<double>() + sc.load_settle_s, to = from + 5.0;
+  const io::CsvTable sp = io::CsvTable::Load(log_dir + "/setpoints.csv");
+  const std::size_t t = sp.Column("t_ns"), fz = sp.Column("fz_e");
+  double sum = 0, sq = 0;
+  long count = 0;
+  for (std::size_t r = 0; r < sp.Rows(); ++r) {
+    const double s = SecondsFromNs(sp.Int64(r, t) - world_zero_mono) - scenario_start;
+    if (s < from || s >= to) continue;
+    const double f = sp.Double(r, fz);
+    sum += f;
+    sq += f * f;
+    ++count;
+  }
+  if (count == 0) return;
+  const double mean = sum / static_cast<double>(count);
+  const double weight = -sc.sim.world.load->mass * model::kGravity;
+  m["force_est_n"] = mean;
+  m["force_est_std_n"] = std::sqrt(std::max(0.0, sq / static_cast<double>(count) - mean * mean));
+  m["force_est_window_s"] = static_cast<double>(count) / sc.sim.control_rate_hz;
+  m["force_true_n"] = weight;
+  m["force_est_err_n"] = std::abs(mean - weight);
+  m["force_est_source"] = log_dir + "/setpoints.csv";
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return nullptr;
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return nullptr;
+  }
+}
+
 int Run(const Options& o, const char* argv0) {
   // ---- The scenario, as fpr-sim configures it, with the world external.
   sim::Scenario sc = sim::LoadScenario(apps::ResolveData(o.scenario, "scenarios", "scenario", argv0));
@@ -267,6 +326,7 @@ int Run(const Options& o, const char* argv0) {
     }
     files.push_back(EffectiveDroneFile(given, i, o, config_dir));
     drones.push_back(io::LoadDroneConfig(files.back()));
+    drones.back().source = given;  // the faults named in the user's file
   }
   sitl::CheckDroneConfigs(drones, sc, *sc.sim.cameras.camera);
   const int domain = drones[0].domain;
@@ -374,6 +434,7 @@ int Run(const Options& o, const char* argv0) {
   for (const auto& l : links) fds.push_back({l->fd(), POLLIN, 0});
   std::vector<std::string> failures;
   std::optional<double> released_s;
+  long takeoff_saturations = 0;
   long ticks = 0, late_ticks = 0;
   double max_lag_ms = 0;
   bool stopping = false;
@@ -467,6 +528,10 @@ int Run(const Options& o, const char* argv0) {
       // start), scored from metrics_from_s as fpr-sim scores.
       if (released_s && s < sc.duration_s) {
         sim::SimulationSample sample = simulation.ExternalSample();
+        // Saturations counted from the scenario's start, as fpr-sim's
+        // (whose robot starts in hover); the take-off's apart.
+        if (s < 0) takeoff_saturations = sample.saturations;
+        sample.saturations = s < 0 ? 0 : sample.saturations - takeoff_saturations;
         sample.t = s;
         sample.q_d = reference.q_d;
         sample.nu_d = reference.nu_d;
@@ -594,7 +659,6 @@ int Run(const Options& o, const char* argv0) {
                          {"cpu_s", p.cpu_s},
                          {"cpu_percent", 100 * p.cpu_s / std::max(wall_s - p.started_s, 1e-9)}});
   }
-  sitl["processes"] = processes;
   nlohmann::json links_json = nlohmann::json::array();
   for (int i = 0; i < n; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
@@ -616,6 +680,32 @@ int Run(const Options& o, const char* argv0) {
                           {"auto_disarms", c.auto_disarms},
                           {"setpoint_interval_ms", {{"n", sp.n}, {"p50", sp.p50}, {"p99", sp.p99}, {"max", sp.max}}}});
   }
+  // What the drones' own logs say: their CPU, their DDS counts, the
+  // latency from exposure to setpoint; the load's estimate.
+  std::vector<double> latency_ms;
+  for (int i = 0; i < n; ++i) {
+    const std::size_t k = static_cast<std::size_t>(i);
+    const std::string dir = o.out + "/drone" + std::to_string(i);
+    const nlohmann::json summary = ReadJson(dir + "/summary.json");
+    if (!summary.is_null()) {
+      links_json[k]["dds"] = summary["dds"];
+      processes[k]["cpu_s"] = summary["cpu_s"];
+      processes[k]["cpu_percent"] = 100 * summary["cpu_fraction_of_one_core"].get<double>();
+      processes[k]["step_overruns"] = summary["step_overruns"];
+      processes[k]["final_state"] = summary["final_state"];
+    }
+    const std::vector<double> l = FrameToSetpointMs(dir);
+    latency_ms.insert(latency_ms.end(), l.begin(), l.end());
+  }
+  const sitl::Spread lat = sitl::SpreadOf(latency_ms);
+  sitl["exposure_to_setpoint_ms"] = {{"n", lat.n},
+                                     {"p50", lat.p50},
+                                     {"p99", lat.p99},
+                                     {"max", lat.max},
+                                     {"in_process_camera_latency_ms", 1e3 * sc.sim.cameras.latency_s}};
+  sitl["processes"] = processes;
+  sitl["takeoff_saturations"] = takeoff_saturations;
+  LoadEstimateFromLog(sc, o.out + "/drone0", world_zero_mono, scenario_start, m);
   sitl["links"] = links_json;
   sitl["failures"] = failures;
   m["sitl"] = sitl;

@@ -31,10 +31,12 @@ function(fpr_add_library name)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
 
-# fpr_add_test(<name> SOURCES ... DEPS ... [LABELS ...])
+# fpr_add_test(<name> SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [RUN_SERIAL])
 # One GoogleTest executable; each TEST becomes a ctest case. FPR_SOURCE_DIR points tests at data/.
+# RUN_SERIAL: ctest runs its cases alone (real-time flights whose timing a
+# second test on the two cores would disturb).
 function(fpr_add_test name)
-  cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "RUN_SERIAL" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -43,5 +45,11 @@ function(fpr_add_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}")
+  if(ARG_RUN_SERIAL)
+    set(serial TRUE)
+  else()
+    set(serial FALSE)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}" RUN_SERIAL ${serial})
 endfunction()

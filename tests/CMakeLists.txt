@@ -209,3 +209,7 @@ add_test(NAME scripts_fpr_plot_run_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT
 
 # ---- sitl
 fpr_add_test(sitl_simulated_px4_test SOURCES sitl/simulated_px4_test.cc DEPS fpr::sitl)
+fpr_add_test(sitl_run_test SOURCES sitl/sitl_run_test.cc DEPS fpr::sitl fpr_test_support)
+fpr_add_test(apps_fpr_sitl_test SOURCES apps/fpr_sitl_test.cc
+  DEPS fpr::comms fpr::io fpr_test_support nlohmann_json::nlohmann_json TIMEOUT 400 RUN_SERIAL)
+add_dependencies(apps_fpr_sitl_test fpr-sitl fpr-drone fpr-teleop)
