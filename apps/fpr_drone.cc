@@ -263,7 +263,21 @@ std::unique_ptr<Camera> OpenCamera(const io::DroneConfig& c, const vision::Camer
 class WatchedTransport final : public control::Transport {
  public:
   explicit WatchedTransport(comms::DdsTransport& inner) : inner_(inner) {}
-  void Publish(TimeNs t, const control::InformationVector& zeta) override { inner_.Publish(t, zeta); }
+  void Publish(TimeNs t, const control::InformationVector& zeta) override {
+    if (!not_in_control) {
+      inner_.Publish(t, zeta);
+      return;
+    }
+    // Its agent's commands are not flown (restarted, or disarmed, beside a
+    // robot in the air): its zeta says so, and the peers' agents take it
+    // as a peer's failsafe (eq. 28's flag) rather than a drone holding its
+    // part. Found in SITL: a restarted drone's fresh zeta hid its
+    // autopilot's own failsafe descent from the others.
+    control::InformationVector z = zeta;
+    z.failsafe = true;
+    ++flagged;
+    inner_.Publish(t, z);
+  }
   void PublishOperator(TimeNs t, const control::OperatorCommand& c) override { inner_.PublishOperator(t, c); }
   void DeliverUntil(TimeNs t, const std::function<void(int, const control::InformationVector&)>& zeta,
                     const std::function<void(int, const control::OperatorCommand&)>& command) override {
@@ -284,6 +298,8 @@ class WatchedTransport final : public control::Transport {
   std::function<void(const control::OperatorCommand&)> on_reference;
   bool has_operator = false;
   TimeNs last_operator_ns = 0;
+  bool not_in_control = false;
+  long flagged = 0;
 
  private:
   comms::DdsTransport& inner_;
@@ -707,6 +723,12 @@ int Run(const Options& o) {
       in.agent_failsafe = a.mode().failsafe;
       in.agent_landed = a.mode().landed;
       const onboard::SupervisorOutputs out = supervisor.Step(in);
+      {
+        using onboard::FlightState;
+        const FlightState st = supervisor.state();
+        transport.not_in_control = peer_airborne && (st == FlightState::kConnecting || st == FlightState::kConnected ||
+                                                     st == FlightState::kReady || st == FlightState::kDisarmed);
+      }
       if (out.agent_land) {
         node.Land();
         log.Land(now);
@@ -751,8 +773,9 @@ int Run(const Options& o) {
   ::getrusage(RUSAGE_SELF, &usage);
   const double wall_s = SecondsFromNs(MonotonicNs() - start);
   const double cpu_s = CpuSeconds(usage) - CpuSeconds(usage_start);
-  const nlohmann::json summary =
+  nlohmann::json summary =
       SummaryOf(c, o, supervisor, {frames, steps, overruns, setpoints}, px4, *link, dds, *cam, wall_s, cpu_s);
+  summary["dds"]["zeta_flagged_not_in_control"] = transport.flagged;
   log.Finish(summary);
   say(MonotonicNs(), std::string("stopped in ") + onboard::ToString(supervisor.state()) + "; CPU " +
                          std::to_string(static_cast<int>(100 * cpu_s / std::max(wall_s, 1e-9))) + " % of one core");

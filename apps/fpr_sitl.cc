@@ -16,6 +16,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
@@ -47,6 +48,7 @@
 #include "fpr/sim/scenario_run.h"
 #include "fpr/sitl/simulated_px4.h"
 #include "fpr/sitl/sitl_run.h"
+#include "sitl_network.h"
 
 namespace fpr {
 namespace {
@@ -98,6 +100,7 @@ struct Options {
   double arm_at_s = 8.0;
   std::vector<std::string> kill_drone, restart_drone;
   double kill_operator_s = -1;
+  bool netns = false;
   bool force = false;
   bool quiet = false;
 };
@@ -144,7 +147,11 @@ std::string EffectiveDroneFile(const std::string& file, int index, const Options
   if (y["autopilot"] && y["autopilot"]["signing_key"] && !y["autopilot"]["signing_key"].IsNull()) {
     absolute(y["autopilot"]["signing_key"]);
   }
-  if (o.port_base >= 0) y["autopilot"]["url"] = "udp://127.0.0.1:" + std::to_string(o.port_base + index);
+  // On loopback the port alone; in its own namespace on every interface
+  // (the simulated PX4 sends from the bridge).
+  if (o.port_base >= 0) {
+    y["autopilot"]["url"] = std::string(o.netns ? "udp://:" : "udp://127.0.0.1:") + std::to_string(o.port_base + index);
+  }
   if (o.domain >= 0) y["network"]["domain"] = o.domain;
   if (!y["log"]) y["log"] = YAML::Node(YAML::NodeType::Map);
   y["log"]["images_every"] = 0;
@@ -174,17 +181,22 @@ double ProcessCpuSeconds(pid_t pid) {
 
 struct Managed {
   std::string name;
+  std::vector<std::string> prefix;  // --netns: ip netns exec NS env CYCLONEDDS_URI=...
   std::vector<std::string> argv;
   std::string output;
   std::optional<io::ChildProcess> process;
   double started_s = 0;  // world seconds
   double cpu_s = 0;      // the last reading while it ran
+  std::string netns;     // its network namespace (/proc/PID/ns/net), read once it runs
   std::optional<io::ExitStatus> status;
   bool expected_end = false;  // killed or stopped by us, or its script ended
   std::string failure;
 
   void Start(double world_s) {
-    process.emplace(io::ChildProcess::Start(argv, {output, output}));
+    std::vector<std::string> full = prefix;
+    full.insert(full.end(), argv.begin(), argv.end());
+    process.emplace(io::ChildProcess::Start(full, {output, output}));
+    netns.clear();
     RememberChild(process->pid());
     started_s = world_s;
     status.reset();
@@ -352,6 +364,12 @@ int Run(const Options& o, const char* argv0) {
   reference.q_d = q_start;
   reference.nu_d = reference.nudot_d = reference.tau_e_d = Eigen::VectorXd::Zero(model.nv());
 
+  // ---- Separate machines: each program in its own network namespace.
+  std::optional<apps::SitlNetwork> network;
+  if (o.netns) {
+    network.emplace(n + 1);
+    ::setenv("CYCLONEDDS_URI", apps::SitlNetwork::DdsConfig(network->bridge()).c_str(), 1);
+  }
   // ---- Its network ends: DDS (CYCLONEDDS_URI applies) and the autopilots' UDP.
   const TimeNs unix_minus_monotonic = io::UnixMinusMonotonicNs();
   comms::DdsParticipant participant(domain);
@@ -372,7 +390,8 @@ int Run(const Options& o, const char* argv0) {
     const io::DroneConfig& c = drones[static_cast<std::size_t>(i)];
     cameras.push_back(std::make_unique<comms::DdsImagePublisher>(participant, c.camera_location, unix_minus_monotonic));
     const comms::LinkUrl url = comms::ParseLinkUrl(c.autopilot_url);
-    links.push_back(comms::OpenLink("udpout://127.0.0.1:" + std::to_string(url.port)));
+    links.push_back(comms::OpenLink("udpout://" + (network ? network->Address(i) : std::string("127.0.0.1")) + ":" +
+                                    std::to_string(url.port)));
     sitl::SimulatedPx4Config pc;
     pc.sysid = static_cast<std::uint8_t>(c.autopilot_sysid);
     pc.clock_drift_ppm = 20.0 * (i + 1);  // each crystal its own
@@ -406,6 +425,7 @@ int Run(const Options& o, const char* argv0) {
               // A bound should fpr-sitl be killed outright (SIGKILL leaves no handler to run).
               "--duration", std::to_string(static_cast<int>(tl.End() + 60))};
     m.output = o.out + "/drone" + std::to_string(i) + ".out";
+    if (network) m.prefix = network->Prefix(i);
     procs.push_back(std::move(m));
   }
   {
@@ -414,10 +434,17 @@ int Run(const Options& o, const char* argv0) {
     m.argv = {(bin / "fpr-teleop").string(), "--robot",  sc.robot_file, "--domain",
               std::to_string(domain),        "--script", script};
     m.output = o.out + "/teleop.out";
+    if (network) m.prefix = network->Prefix(n);
     procs.push_back(std::move(m));
   }
   Managed& teleop = procs.back();
-  io::WriteFileAtomically(script, sitl::TeleopScript(sc, tl));
+  // A drone restarted in flight: the operator tries to arm it 3 s later
+  // (it must refuse while the robot flies, without an allow-rejoin).
+  std::vector<sitl::ScriptAction> actions;
+  for (const ProcessEvent& e : events) {
+    if (e.kind == ProcessEvent::Kind::kRestartDrone) actions.push_back({e.t + 3.0, "arm", e.drone});
+  }
+  io::WriteFileAtomically(script, sitl::TeleopScript(sc, tl, actions));
   for (Managed& m : procs) m.Start(0.0);
   world_zero_mono = MonotonicNs();
 
@@ -434,6 +461,11 @@ int Run(const Options& o, const char* argv0) {
   for (const auto& l : links) fds.push_back({l->fd(), POLLIN, 0});
   std::vector<std::string> failures;
   std::optional<double> released_s;
+  // From the first fault on (a program killed), what the robot does.
+  std::optional<sitl::Aftermath> aftermath;
+  for (const ProcessEvent& e : events) {
+    if (!aftermath || e.t < aftermath->Json()["from_s"].get<double>()) aftermath.emplace(e.t);
+  }
   long takeoff_saturations = 0;
   long ticks = 0, late_ticks = 0;
   double max_lag_ms = 0;
@@ -524,9 +556,17 @@ int Run(const Options& o, const char* argv0) {
                            " s after fpr-teleop started): " + who + "; see the drones' .out files");
         break;
       }
+      if (aftermath) {
+        Eigen::VectorXd q(model.nq()), nu(model.nv());
+        simulation.world().ReadState(q, nu);
+        double lowest = q(2);
+        for (int i = 0; i < n; ++i) lowest = std::min(lowest, simulation.world().Quadrotor(i).X_WB.translation().z());
+        aftermath->Add(s, q, nu, lowest);
+      }
       // Logged from the take-off (negative times: before the scenario's
-      // start), scored from metrics_from_s as fpr-sim scores.
-      if (released_s && s < sc.duration_s) {
+      // start) to the landing's end (after the scenario's), scored from
+      // metrics_from_s to the scenario's end as fpr-sim scores.
+      if (released_s) {
         sim::SimulationSample sample = simulation.ExternalSample();
         // Saturations counted from the scenario's start, as fpr-sim's
         // (whose robot starts in hover); the take-off's apart.
@@ -536,7 +576,7 @@ int Run(const Options& o, const char* argv0) {
         sample.q_d = reference.q_d;
         sample.nu_d = reference.nu_d;
         log.Add(sample);
-        metrics.Add(sample, driver.ScoredPosition(sample));
+        if (s < sc.duration_s) metrics.Add(sample, driver.ScoredPosition(sample));
       }
       // The process events, and the processes' health.
       for (ProcessEvent& e : events) {
@@ -545,7 +585,8 @@ int Run(const Options& o, const char* argv0) {
         Managed& m = e.kind == ProcessEvent::Kind::kKillOperator ? teleop : procs[static_cast<std::size_t>(e.drone)];
         if (e.kind == ProcessEvent::Kind::kRestartDrone) {
           if (m.Running()) m.process->Signal(SIGKILL), m.process->Wait(5.0);
-          m.argv[4] = o.out + "/drone" + std::to_string(e.drone) + "-restarted";
+          *(std::find(m.argv.begin(), m.argv.end(), "--log") + 1) =
+              o.out + "/drone" + std::to_string(e.drone) + "-restarted";
           m.output = o.out + "/drone" + std::to_string(e.drone) + "-restarted.out";
           m.Start(t);
         } else {
@@ -560,7 +601,12 @@ int Run(const Options& o, const char* argv0) {
       if (t - last_cpu_sample > 1.0) {
         last_cpu_sample = t;
         for (Managed& m : procs) {
-          if (m.process && m.process->running()) m.cpu_s = std::max(m.cpu_s, ProcessCpuSeconds(m.process->pid()));
+          if (m.process && m.process->running()) {
+            m.cpu_s = std::max(m.cpu_s, ProcessCpuSeconds(m.process->pid()));
+            std::error_code ec;
+            if (m.netns.empty())
+              m.netns = fs::read_symlink("/proc/" + std::to_string(m.process->pid()) + "/ns/net", ec);
+          }
         }
       }
       bool drones_running = false;
@@ -645,6 +691,10 @@ int Run(const Options& o, const char* argv0) {
   m["wall_s"] = wall_s;
   nlohmann::json sitl;
   sitl["mode"] = "realtime";
+  std::error_code ec;
+  sitl["netns"] = {{"separate", network.has_value()},
+                   {"world", fs::read_symlink("/proc/self/ns/net", ec).string()},
+                   {"bridge", network ? network->bridge() : std::string()}};
   sitl["operator_model"] = sc.op ? "fpr-teleop's, watching the platform's true pose" : "none";
   sitl["released_at_s"] = released_s ? nlohmann::json(*released_s - scenario_start) : nlohmann::json(nullptr);
   sitl["world"] = {{"steps", ticks},
@@ -657,7 +707,8 @@ int Run(const Options& o, const char* argv0) {
                          {"exit", p.status ? p.status->Describe() : std::string("running")},
                          {"failure", p.failure},
                          {"cpu_s", p.cpu_s},
-                         {"cpu_percent", 100 * p.cpu_s / std::max(wall_s - p.started_s, 1e-9)}});
+                         {"cpu_percent", 100 * p.cpu_s / std::max(wall_s - p.started_s, 1e-9)},
+                         {"netns", p.netns}});
   }
   nlohmann::json links_json = nlohmann::json::array();
   for (int i = 0; i < n; ++i) {
@@ -705,8 +756,27 @@ int Run(const Options& o, const char* argv0) {
                                      {"in_process_camera_latency_ms", 1e3 * sc.sim.cameras.latency_s}};
   sitl["processes"] = processes;
   sitl["takeoff_saturations"] = takeoff_saturations;
+  if (aftermath) sitl["aftermath"] = aftermath->Json();
+  nlohmann::json ev = nlohmann::json::array();
+  for (const ProcessEvent& e : events) {
+    ev.push_back({{"kind", e.kind == ProcessEvent::Kind::kKillDrone      ? "kill-drone"
+                           : e.kind == ProcessEvent::Kind::kRestartDrone ? "restart-drone"
+                                                                         : "kill-operator"},
+                  {"drone", e.drone},
+                  {"at_s", e.t},
+                  {"done", e.done}});
+  }
+  sitl["events"] = ev;
   LoadEstimateFromLog(sc, o.out + "/drone0", world_zero_mono, scenario_start, m);
   sitl["links"] = links_json;
+  // A world behind real time flew the programs on stale sensors: its
+  // results are not a flight's.
+  if (max_lag_ms > 250.0) {
+    failures.push_back("the world fell behind real time by up to " + std::to_string(static_cast<int>(max_lag_ms)) +
+                       " ms (" + std::to_string(late_ticks) +
+                       " steps late): this machine was too busy for a real-time "
+                       "run, its figures are not a flight's");
+  }
   sitl["failures"] = failures;
   m["sitl"] = sitl;
   log.Close();
@@ -745,6 +815,9 @@ int main(int argc, char** argv) {
   app.add_option("--kill-drone", o.kill_drone, "SIGKILL drone I at scenario time T: I@T (repeatable)");
   app.add_option("--restart-drone", o.restart_drone, "kill and start drone I again at scenario time T: I@T");
   app.add_option("--kill-operator", o.kill_operator_s, "SIGKILL fpr-teleop at this scenario time, s");
+  app.add_flag("--netns", o.netns,
+               "each fpr-drone and fpr-teleop in its own network namespace, joined to the world by veth pairs on a "
+               "bridge (DDS discovery over that network, not loopback); needs root");
   app.add_flag("--force", o.force, "replace the run already in --out");
   app.add_flag("--quiet", o.quiet, "print only the summary and failures");
   FPR_PARSE(app, argc, argv);

@@ -45,7 +45,7 @@ bool SameFile(const std::string& a, const std::string& b) {
 
 }  // namespace
 
-std::string TeleopScript(const sim::Scenario& s, const Timeline& tl) {
+std::string TeleopScript(const sim::Scenario& s, const Timeline& tl, const std::vector<ScriptAction>& actions) {
   std::ostringstream out;
   out << "# " << s.name << " for fpr-sitl: its operator track (" << s.source
       << ") on fpr-teleop's clock, the scenario's time zero at " << Num(tl.ScenarioStart()) << " s.\n"
@@ -58,8 +58,8 @@ std::string TeleopScript(const sim::Scenario& s, const Timeline& tl) {
         << ", integral_gain: " << Num(s.op->integral_gain) << ", max_speed: " << Num(s.op->max_speed)
         << ", correct_z: " << (s.op->correct_z ? "true" : "false") << "}\n";
   }
-  out << "steps:\n"
-      << "  - {t: " << Num(tl.arm_at_s) << ", action: arm}\n";
+  // Steps in time order; at one time the track's input before an action.
+  std::vector<std::pair<double, std::string>> steps = {{tl.arm_at_s, "action: arm"}};
   // The inputs at every boundary of the track.
   std::vector<double> times = {0.0};
   for (const sim::TeleopSegment& seg : s.teleop) {
@@ -70,11 +70,18 @@ std::string TeleopScript(const sim::Scenario& s, const Timeline& tl) {
   times.erase(std::unique(times.begin(), times.end()), times.end());
   for (double t : times) {
     if (t < 0 || t >= s.duration_s) continue;
-    out << "  - {t: " << Num(tl.ScenarioStart() + t) << ", " << Inputs(sim::TeleopAt(s, t)) << "}\n";
+    steps.emplace_back(tl.ScenarioStart() + t, Inputs(sim::TeleopAt(s, t)));
   }
-  control::TeleopInput rest = sim::TeleopAt(s, -1.0);  // nominal, no motion
-  out << "  - {t: " << Num(tl.LandAt()) << ", " << Inputs(rest) << ", action: land}\n"
-      << "  - {t: " << Num(tl.End()) << ", action: end}\n";
+  for (const ScriptAction& a : actions) {
+    steps.emplace_back(tl.ScenarioStart() + a.t,
+                       "action: " + a.action + (a.drone >= 0 ? ", drone: " + std::to_string(a.drone) : ""));
+  }
+  const control::TeleopInput rest = sim::TeleopAt(s, -1.0);  // nominal, no motion
+  steps.emplace_back(tl.LandAt(), Inputs(rest) + ", action: land");
+  steps.emplace_back(tl.End(), "action: end");
+  std::stable_sort(steps.begin(), steps.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  out << "steps:\n";
+  for (const auto& [t, what] : steps) out << "  - {t: " << Num(t) << ", " << what << "}\n";
   return out.str();
 }
 
@@ -148,6 +155,42 @@ VehicleReading ReadingOf(const sim::QuadrotorSample& q, const Eigen::Vector3d& v
   const Eigen::Vector3d a_W = dt > 0 ? Eigen::Vector3d((q.truth.v_WB_W - v_prev_W) / dt) : Eigen::Vector3d::Zero();
   r.f_B = q.truth.X_WB.linear().transpose() * (a_W + Eigen::Vector3d(0, 0, model::kGravity));
   return r;
+}
+
+void Aftermath::Add(double s, const Eigen::VectorXd& q, const Eigen::VectorXd& nu, double lowest_z) {
+  if (s < from_s_) return;
+  ++samples_;
+  last_s_ = s;
+  const Eigen::Quaterniond q_WP = model::PlatformQuaternion(q);
+  const double tilt = std::acos(std::clamp((q_WP * Eigen::Vector3d::UnitZ()).z(), -1.0, 1.0)) / kDeg;
+  max_tilt_deg_ = std::max(max_tilt_deg_, tilt);
+  min_height_ = std::min(min_height_, q(2));
+  final_ = q.head<3>();
+  // On the ground: a quadrotor's centre (its frame 4 cm thick) or the
+  // platform's within 5 cm of it; the speed is the platform's last one
+  // above that.
+  constexpr double kOnGround = 0.05;
+  const bool down = lowest_z < kOnGround;
+  if (!down) descent_speed_ = std::max(0.0, -nu(2));
+  if (touchdown_s_ < 0 && down) {
+    touchdown_s_ = s;
+    touchdown_speed_ = descent_speed_;
+  }
+}
+
+nlohmann::json Aftermath::Json(double hard_landing_m_s) const {
+  nlohmann::json j = {{"from_s", from_s_},
+                      {"until_s", last_s_},
+                      {"max_tilt_deg", max_tilt_deg_},
+                      {"min_height_m", samples_ > 0 ? min_height_ : 0.0},
+                      {"final_position", {final_.x(), final_.y(), final_.z()}},
+                      {"landed", touchdown_s_ >= 0}};
+  if (touchdown_s_ >= 0) {
+    j["touchdown_s"] = touchdown_s_;
+    j["touchdown_speed_m_s"] = touchdown_speed_;
+  }
+  j["crashed"] = max_tilt_deg_ > 60.0 || (touchdown_s_ >= 0 && touchdown_speed_ > hard_landing_m_s);
+  return j;
 }
 
 Spread SpreadOf(std::vector<double> v) {

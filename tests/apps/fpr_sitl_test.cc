@@ -10,9 +10,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "../support/command.h"
 #include "fpr/comms/dds.h"
@@ -97,6 +99,121 @@ TEST(FprSitl, AShortScenarioFliesWithinTheBoundsAndEveryProcessEndsOnTheGround) 
        {"log.csv", "quadrotors.csv", "teleop-script.yaml", "drone0/summary.json", "drone2/events.csv"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
+}
+
+// A drone's state changes from its flight log, "to: reason".
+std::vector<std::string> Transitions(const std::string& log_dir) {
+  std::vector<std::string> path;
+  std::ifstream in(log_dir + "/transitions.csv");
+  std::string line;
+  std::getline(in, line);  // t_ns,from,to,reason
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::size_t start = 0;
+    for (int k = 0; k < 3; ++k) {
+      const std::size_t comma = line.find(',', start);
+      f.push_back(line.substr(start, comma - start));
+      start = comma + 1;
+    }
+    if (f[1] != f[2]) path.push_back(f[2] + ": " + line.substr(start));
+  }
+  return path;
+}
+
+bool Has(const std::vector<std::string>& path, const std::string& needle) {
+  for (const std::string& p : path) {
+    if (p.find(needle) != std::string::npos) return true;
+  }
+  return false;
+}
+
+nlohmann::json Fly(const std::string& out, const std::string& args, int port_base) {
+  const test::CommandResult r = test::RunCommand(kBin + "fpr-sitl --scenario sitl-check --arm-at 6 --quiet --out " +
+                                                 out + " " + args + Ports(port_base));
+  EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_TRUE(ProcessesMentioning(out).empty()) << "left behind: " << ProcessesMentioning(out).front();
+  std::ifstream in(out + "/metrics.json");
+  if (!in) return nullptr;
+  return nlohmann::json::parse(in);
+}
+
+TEST(FprSitl, ADroneKilledInFlightAndRestartedTheOthersLandAndTheNewProcessNeverArms) {
+  // Drone 1 killed (SIGKILL) 3 s into the scenario and started again at
+  // once; 3 s later the operator sends it an arm.
+  const std::string out = test::FreshPath("sitl_restart");
+  const nlohmann::json m = Fly(out, "--duration 10 --restart-drone 1@3", 34000 + (::getpid() % 500) * 10);
+  ASSERT_FALSE(m.is_null());
+  const nlohmann::json& s = m["sitl"];
+  EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
+  // Its autopilot: COM_OF_LOSS_T, then its own descent; the others' stay in OFFBOARD.
+  EXPECT_EQ(s["links"][1]["offboard_lost"], 1);
+  EXPECT_EQ(s["links"][0]["offboard_lost"], 0);
+  EXPECT_EQ(s["links"][2]["offboard_lost"], 0);
+  // The others fly their failsafe landing (a silent peer, or the agent's
+  // failsafe when the robot tilts the marker out of view) and end disarmed.
+  for (int i : {0, 2}) {
+    const std::vector<std::string> path = Transitions(out + "/drone" + std::to_string(i));
+    EXPECT_TRUE(Has(path, "landing: peers silent for") || Has(path, "landing: the agent's failsafe"))
+        << "drone " << i << ": " << testing::PrintToString(path);
+    EXPECT_EQ(path.back().substr(0, 9), "disarmed:") << testing::PrintToString(path);
+  }
+  // The restarted process: never armed, never sent a setpoint to an
+  // autopilot that was still flying its failsafe.
+  const std::vector<std::string> restarted = Transitions(out + "/drone1-restarted");
+  EXPECT_FALSE(restarted.empty());
+  EXPECT_FALSE(Has(restarted, "arming:")) << testing::PrintToString(restarted);
+  const std::string setpoints = test::ReadTextFile(out + "/drone1-restarted/setpoints.csv");
+  EXPECT_EQ(std::count(setpoints.begin(), setpoints.end(), '\n'), 1) << "the header alone";
+  // What the robot did is measured (docs/simulator.md), from the kill on.
+  const nlohmann::json& a = s["aftermath"];
+  EXPECT_DOUBLE_EQ(a["from_s"].get<double>(), 3.0);
+  for (const char* k : {"max_tilt_deg", "min_height_m", "final_position", "landed", "crashed"}) {
+    EXPECT_TRUE(a.contains(k)) << k;
+  }
+}
+
+TEST(FprSitl, TheOperatorKilledTheDronesHoldThenLand) {
+  const std::string out = test::FreshPath("sitl_operator");
+  const nlohmann::json m = Fly(out, "--kill-operator 3", 35000 + (::getpid() % 500) * 10);
+  ASSERT_FALSE(m.is_null());
+  const nlohmann::json& s = m["sitl"];
+  EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
+  for (int i = 0; i < 3; ++i) {
+    const std::vector<std::string> path = Transitions(out + "/drone" + std::to_string(i));
+    EXPECT_TRUE(Has(path, "landing: the operator silent for")) << "drone " << i << ": " << testing::PrintToString(path);
+    EXPECT_EQ(path.back().substr(0, 9), "disarmed:") << testing::PrintToString(path);
+    EXPECT_EQ(s["links"][static_cast<std::size_t>(i)]["offboard_lost"], 0) << "the drones, not their autopilots, land";
+  }
+  EXPECT_TRUE(s["aftermath"]["landed"].get<bool>()) << s["aftermath"].dump(2);
+}
+
+TEST(FprSitl, SeparateMachinesEachProgramInItsOwnNetworkNamespace) {
+  if (::geteuid() != 0) {
+    GTEST_SKIP() << "--netns makes network namespaces, veth pairs and a bridge: it needs root (CI runs it as root)";
+  }
+  const std::string out = test::FreshPath("sitl_netns");
+  const nlohmann::json m = Fly(out, "--netns", 36000 + (::getpid() % 500) * 10);
+  ASSERT_FALSE(m.is_null());
+  const nlohmann::json& s = m["sitl"];
+  EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
+  EXPECT_TRUE(s["netns"]["separate"].get<bool>());
+  // Every program in a namespace of its own, none the world's.
+  std::set<std::string> seen = {s["netns"]["world"].get<std::string>()};
+  for (const nlohmann::json& p : s["processes"]) {
+    const std::string ns = p["netns"].get<std::string>();
+    EXPECT_FALSE(ns.empty()) << p["name"];
+    EXPECT_TRUE(seen.insert(ns).second) << p["name"] << " shares " << ns;
+  }
+  // DDS over that network: the drones heard each other and the operator.
+  for (const nlohmann::json& l : s["links"]) {
+    EXPECT_GT(l["dds"]["zeta_in"].get<long>(), 500) << "drone " << l["drone"];
+    EXPECT_GT(l["dds"]["reference_in"].get<long>(), 300) << "drone " << l["drone"];
+    EXPECT_EQ(l["offboard_entered"], 1);
+  }
+  EXPECT_LT(m["pos_err_rmse_m"].get<double>(), 0.05);
+  // Nothing of the network is left.
+  const test::CommandResult links = test::RunCommand("ip -o link show");
+  EXPECT_EQ(links.out.find(s["netns"]["bridge"].get<std::string>()), std::string::npos) << links.out;
 }
 
 TEST(FprSitl, AStaleDroneFileIsRefusedBeforeAnythingStarts) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -35,10 +36,20 @@ struct Timeline {
   double End() const { return LandAt() + landing_s; }
 };
 
+// An operator's action at a scenario time (e.g. an arm sent to a drone just
+// restarted, which it must refuse while the robot flies).
+struct ScriptAction {
+  double t = 0;
+  std::string action;  // fpr-teleop's: arm, land, kill, hold, allow-rejoin
+  int drone = -1;      // -1: all
+};
+
 // The scenario's operator track as a script (format fpr-teleop-script/1):
 // the arm, the track's inputs at each segment's start and end (as
-// sim::TeleopAt has them, nominal legs between segments), the land, the end.
-std::string TeleopScript(const sim::Scenario& scenario, const Timeline& timeline);
+// sim::TeleopAt has them, nominal legs between segments), `actions`, the
+// land, the end; in time order.
+std::string TeleopScript(const sim::Scenario& scenario, const Timeline& timeline,
+                         const std::vector<ScriptAction>& actions = {});
 
 // A run's configuration refused before anything starts. Throws ConfigError
 // naming the drone's file and the key when: a drone index is not i for the
@@ -54,6 +65,31 @@ void CheckDroneConfigs(const std::vector<io::DroneConfig>& drones, const sim::Sc
 // the accelerometer from the velocity's change over dt (the previous
 // velocity in W).
 VehicleReading ReadingOf(const sim::QuadrotorSample& q, const Eigen::Vector3d& v_prev_W, double dt);
+
+// What the robot does after a fault (a program killed, the operator gone),
+// from the world's truth at each control step from the fault on: its worst
+// tilt, its lowest height, when and how fast the platform reached the
+// ground, where it came to rest. The paper does not say; SITL measures it.
+class Aftermath {
+ public:
+  explicit Aftermath(double from_s) : from_s_(from_s) {}
+  // The platform's state (q, nu as fpr::model has them) at scenario time
+  // s, and the height of the robot's lowest body centre (the quadrotors
+  // hang under the platform: they reach the ground first).
+  void Add(double s, const Eigen::VectorXd& q, const Eigen::VectorXd& nu, double lowest_z);
+  // Crashed: tilted past 60 degrees (as fpr-sim's metrics), or touched
+  // down faster than hard_landing_m_s.
+  nlohmann::json Json(double hard_landing_m_s = 1.0) const;
+  bool landed() const { return touchdown_s_ >= 0; }
+
+ private:
+  double from_s_;
+  double max_tilt_deg_ = 0, min_height_ = 1e9;
+  double touchdown_s_ = -1, touchdown_speed_ = 0, descent_speed_ = 0;
+  Eigen::Vector3d final_ = Eigen::Vector3d::Zero();
+  double last_s_ = 0;
+  long samples_ = 0;
+};
 
 // Median, 99th percentile and maximum of a sample (nearest rank).
 struct Spread {
