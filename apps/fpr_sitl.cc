@@ -100,10 +100,36 @@ struct Options {
   double arm_at_s = 8.0;
   std::vector<std::string> kill_drone, restart_drone;
   double kill_operator_s = -1;
+  std::vector<std::string> px4_params;  // NAME=VALUE of the simulated PX4s
   bool netns = false;
   bool force = false;
   bool quiet = false;
 };
+
+// --px4 NAME=VALUE: PX4's parameters that the simulated PX4s honour.
+void ApplyPx4Param(const std::string& s, sitl::SimulatedPx4Config& c) {
+  const std::size_t eq = s.find('=');
+  const std::string name = s.substr(0, eq);
+  const std::optional<double> v = eq == std::string::npos ? std::nullopt : ParseNumber(s.substr(eq + 1));
+  if (!v) throw ConfigError("--px4 '" + s + "': expected NAME=NUMBER (e.g. COM_OF_LOSS_T=1.0)");
+  const auto positive = [&](double& field) {
+    if (!(*v > 0)) throw ConfigError("--px4 " + name + " must be > 0, got '" + s.substr(eq + 1) + "'");
+    field = *v;
+  };
+  if (name == "COM_OF_LOSS_T") {
+    positive(c.offboard_loss_timeout_s);
+  } else if (name == "MPC_LAND_SPEED") {
+    positive(c.land_speed_m_s);
+  } else if (name == "COM_DISARM_LAND") {
+    positive(c.disarm_after_land_s);
+  } else if (name == "COM_DISARM_PRFLT") {
+    c.preflight_disarm_s = *v;  // <= 0: never, as PX4's
+  } else {
+    throw ConfigError("--px4 '" + name +
+                      "': the simulated PX4 honours COM_OF_LOSS_T, MPC_LAND_SPEED, COM_DISARM_LAND and "
+                      "COM_DISARM_PRFLT");
+  }
+}
 
 // "I@T" -> (I, T).
 ProcessEvent ParseEvent(const std::string& s, ProcessEvent::Kind kind, const char* option) {
@@ -395,6 +421,7 @@ int Run(const Options& o, const char* argv0) {
     sitl::SimulatedPx4Config pc;
     pc.sysid = static_cast<std::uint8_t>(c.autopilot_sysid);
     pc.clock_drift_ppm = 20.0 * (i + 1);  // each crystal its own
+    for (const std::string& param : o.px4_params) ApplyPx4Param(param, pc);
     if (!c.signing_key.empty()) pc.signing_key = io::LoadSigningKey(c.signing_key);
     // The signing clock is Unix time; world time 0 is about now.
     pc.unix_minus_sim_ns = unix_minus_monotonic + MonotonicNs();
@@ -469,6 +496,7 @@ int Run(const Options& o, const char* argv0) {
   long takeoff_saturations = 0;
   long ticks = 0, late_ticks = 0;
   double max_lag_ms = 0;
+  std::optional<double> behind_since_s;  // scenario time it first fell 250 ms behind
   bool stopping = false;
   double stop_at_s = -1;
   TimeNs next = world_zero_mono;
@@ -646,6 +674,7 @@ int Run(const Options& o, const char* argv0) {
       if (now >= next) {
         const double lag_ms = 1e3 * SecondsFromNs(now - next);
         max_lag_ms = std::max(max_lag_ms, lag_ms);
+        if (lag_ms > 250.0 && !behind_since_s) behind_since_s = t - scenario_start;
         if (now - next > period) ++late_ticks;
         break;
       }
@@ -691,15 +720,17 @@ int Run(const Options& o, const char* argv0) {
   m["wall_s"] = wall_s;
   nlohmann::json sitl;
   sitl["mode"] = "realtime";
+  sitl["px4_params"] = o.px4_params;
   std::error_code ec;
   sitl["netns"] = {{"separate", network.has_value()},
                    {"world", fs::read_symlink("/proc/self/ns/net", ec).string()},
                    {"bridge", network ? network->bridge() : std::string()}};
   sitl["operator_model"] = sc.op ? "fpr-teleop's, watching the platform's true pose" : "none";
   sitl["released_at_s"] = released_s ? nlohmann::json(*released_s - scenario_start) : nlohmann::json(nullptr);
-  sitl["world"] = {{"steps", ticks},
+    sitl["world"] = {{"steps", ticks},
                    {"late_steps", late_ticks},
                    {"max_lag_ms", max_lag_ms},
+                   {"behind_since_s", behind_since_s ? nlohmann::json(*behind_since_s) : nlohmann::json(nullptr)},
                    {"cpu_percent", 100 * (cpu(usage) - cpu(usage0)) / std::max(wall_s, 1e-9)}};
   nlohmann::json processes = nlohmann::json::array();
   for (const Managed& p : procs) {
@@ -772,10 +803,14 @@ int Run(const Options& o, const char* argv0) {
   // A world behind real time flew the programs on stale sensors: its
   // results are not a flight's.
   if (max_lag_ms > 250.0) {
+        const bool after_touchdown = aftermath && aftermath->landed() &&
+                                 *behind_since_s > aftermath->Json()["touchdown_s"].get<double>();
     failures.push_back("the world fell behind real time by up to " + std::to_string(static_cast<int>(max_lag_ms)) +
-                       " ms (" + std::to_string(late_ticks) +
-                       " steps late): this machine was too busy for a real-time "
-                       "run, its figures are not a flight's");
+                       " ms (" + std::to_string(late_ticks) + " steps late) from " + std::to_string(*behind_since_s) +
+                       " s of the scenario" +
+                       (after_touchdown ? ", after the robot's touchdown (the aftermath before it stands)"
+                                        : ": this machine was too busy for a real-time run, its figures are not a "
+                                          "flight's"));
   }
   sitl["failures"] = failures;
   m["sitl"] = sitl;
@@ -815,6 +850,9 @@ int main(int argc, char** argv) {
   app.add_option("--kill-drone", o.kill_drone, "SIGKILL drone I at scenario time T: I@T (repeatable)");
   app.add_option("--restart-drone", o.restart_drone, "kill and start drone I again at scenario time T: I@T");
   app.add_option("--kill-operator", o.kill_operator_s, "SIGKILL fpr-teleop at this scenario time, s");
+  app.add_option("--px4", o.px4_params,
+                 "a PX4 parameter of every simulated PX4, NAME=VALUE (COM_OF_LOSS_T, MPC_LAND_SPEED, "
+                 "COM_DISARM_LAND, COM_DISARM_PRFLT; repeatable)");
   app.add_flag("--netns", o.netns,
                "each fpr-drone and fpr-teleop in its own network namespace, joined to the world by veth pairs on a "
                "bridge (DDS discovery over that network, not loopback); needs root");
