@@ -42,6 +42,7 @@
 #include "fpr/comms/link.h"
 #include "fpr/comms/px4_client.h"
 #include "fpr/control/drone_agent.h"
+#include "fpr/control/network_faults.h"
 #include "fpr/io/camera_io.h"
 #include "fpr/io/clock.h"
 #include "fpr/io/csv.h"
@@ -262,7 +263,7 @@ std::unique_ptr<Camera> OpenCamera(const io::DroneConfig& c, const vision::Camer
 // zeta received (for the flight log).
 class WatchedTransport final : public control::Transport {
  public:
-  explicit WatchedTransport(comms::DdsTransport& inner) : inner_(inner) {}
+  explicit WatchedTransport(control::Transport& inner) : inner_(inner) {}
   void Publish(TimeNs t, const control::InformationVector& zeta) override {
     if (!not_in_control) {
       inner_.Publish(t, zeta);
@@ -302,7 +303,7 @@ class WatchedTransport final : public control::Transport {
   long flagged = 0;
 
  private:
-  comms::DdsTransport& inner_;
+  control::Transport& inner_;
 };
 
 // The flight log: the sequence layout (images every k-th frame), and
@@ -464,7 +465,21 @@ struct Options {
   bool force = false;
   double duration_s = 0;  // 0: until Ctrl-C
   bool quiet = false;
+  std::string faults;                  // a fpr-faults/1 file: its network faults on what this drone receives
+  std::int64_t faults_t0_unix_ns = 0;  // the faults' time zero (0: the program's start)
 };
+
+// The network part of a faults file, for the real sockets (the camera's
+// faults are the simulator's: a real camera has its own).
+control::NetworkFaults LoadNetworkFaults(const std::string& path, int drones) {
+  const ConfigNode root = ConfigNode::LoadFile(path);
+  root.ExpectOnlyKeys({"format", "network"});
+  if (root.GetString("format") != "fpr-faults/1") {
+    root.Child("format").Fail("expected 'fpr-faults/1', got '" + root.GetString("format") + "'");
+  }
+  if (!root.Has("network")) root.Fail("no 'network' faults: fpr-drone applies only those");
+  return control::ParseNetworkFaults(root.Child("network"), drones, 1e9);
+}
 
 double CpuSeconds(const rusage& u) {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
@@ -551,7 +566,14 @@ int Run(const Options& o) {
   tc.self = c.drone;
   tc.unix_minus_monotonic_ns = unix_minus_monotonic;
   comms::DdsTransport dds(participant, tc);
-  WatchedTransport transport(dds);
+  // Network faults (--faults) on what this drone receives: the kernel has
+  // no netem, so a test injects them here, on real sockets.
+  std::optional<control::FaultyTransport> faulty;
+  if (!o.faults.empty()) {
+    const TimeNs t0 = o.faults_t0_unix_ns != 0 ? o.faults_t0_unix_ns - unix_minus_monotonic : start;
+    faulty.emplace(dds, LoadNetworkFaults(o.faults, n), t0, 1000 + static_cast<std::uint64_t>(c.drone));
+  }
+  WatchedTransport transport(faulty ? static_cast<control::Transport&>(*faulty) : dds);
   transport.on_zeta = [&](const control::InformationVector& z) { log.Zeta(z); };
   transport.on_reference = [&](const control::OperatorCommand& r) { log.Reference(r); };
   onboard::DroneNode node(
@@ -776,6 +798,14 @@ int Run(const Options& o) {
   nlohmann::json summary =
       SummaryOf(c, o, supervisor, {frames, steps, overruns, setpoints}, px4, *link, dds, *cam, wall_s, cpu_s);
   summary["dds"]["zeta_flagged_not_in_control"] = transport.flagged;
+  if (faulty) {
+    const control::FaultCounters& faults = faulty->counters();
+    summary["dds"]["faults"] = {{"file", o.faults},
+                                {"passed", faults.passed},
+                                {"lost", faults.lost},
+                                {"blacked_out", faults.blacked},
+                                {"max_delay_ms", 1e-6 * static_cast<double>(faults.delayed_max_ns)}};
+  }
   log.Finish(summary);
   say(MonotonicNs(), std::string("stopped in ") + onboard::ToString(supervisor.state()) + "; CPU " +
                          std::to_string(static_cast<int>(100 * cpu_s / std::max(wall_s, 1e-9))) + " % of one core");
@@ -797,6 +827,10 @@ int main(int argc, char** argv) {
   app.add_option("--duration", o.duration_s, "stop (landing first) after this many seconds; 0: at Ctrl-C")
       ->check(apps::Number(Range::NonNegative()));
   app.add_flag("--quiet", o.quiet, "print nothing but errors");
+  app.add_option("--faults", o.faults,
+                 "a faults file (fpr-faults/1) whose network faults (latency, jitter, loss, blackouts, silent "
+                 "peers) apply to what this drone receives: tests only");
+  app.add_option("--faults-t0", o.faults_t0_unix_ns, "the faults' time zero, Unix ns (default: this program's start)");
   FPR_PARSE(app, argc, argv);
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });

@@ -41,7 +41,7 @@ struct SimArgs {
 void AddOptions(CLI::App& app, SimArgs& a) {
   app.add_option("--scenario", a.scenario,
                  "scenario file, or the name of one in data/scenarios: the paper's experiment1, experiment2, appendix; "
-                 "comm-blackout, wide-legs, hover, teleop, contact, pickup, gusts")
+                 "comm-blackout, wide-legs, hover, teleop, contact, pickup, gusts, sitl-check (fpr-sitl's check)")
       ->required();
   app.add_option("--out", a.out_dir, "folder for log.csv and metrics.json (created)")->required();
   app.add_option("--seed", a.seed, "random seed (noise and disturbances; same seed, same run)");

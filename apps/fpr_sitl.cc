@@ -101,6 +101,7 @@ struct Options {
   std::vector<std::string> kill_drone, restart_drone;
   double kill_operator_s = -1;
   std::vector<std::string> px4_params;  // NAME=VALUE of the simulated PX4s
+  std::string faults;                   // fpr-faults/1: the camera's in the world, the network's in each fpr-drone
   bool netns = false;
   bool force = false;
   bool quiet = false;
@@ -321,6 +322,9 @@ int Run(const Options& o, const char* argv0) {
       !sc.camera_file.empty() ? sc.camera_file : apps::ResolveData("rpi-v2-640x480", "cameras", "camera", argv0);
   sc.sim.cameras.camera = io::LoadCameraInfoYaml(camera_file);
   sc.sim.mode = sim::ControllerMode::kExternal;
+  // Faults: the cameras' (frame drops, blackouts) in the world; the
+  // network's on each drone's real sockets (fpr-drone --faults).
+  if (!o.faults.empty()) sim::LoadFaults(o.faults, sc.robot.num_legs(), sc.duration_s, sc.sim);
   // The scenario's simulated operator (a human watching the platform) is
   // fpr-teleop's, on the platform's pose fpr-sitl publishes (its script's
   // `watch`); the driver's copy only scores against the track alone.
@@ -441,7 +445,8 @@ int Run(const Options& o, const char* argv0) {
     });
   }
 
-  // ---- The programs.
+  // ---- The programs, their clock's zero (the world's) now.
+  world_zero_mono = MonotonicNs();
   const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
   std::vector<Managed> procs;
   for (int i = 0; i < n; ++i) {
@@ -451,6 +456,11 @@ int Run(const Options& o, const char* argv0) {
               o.out + "/drone" + std::to_string(i), "--force",
               // A bound should fpr-sitl be killed outright (SIGKILL leaves no handler to run).
               "--duration", std::to_string(static_cast<int>(tl.End() + 60))};
+    if (sc.sim.bus.any()) {
+      // The faults' windows in scenario seconds: their zero is the scenario's.
+      const TimeNs t0 = world_zero_mono + NsFromSeconds(tl.ScenarioStart()) + unix_minus_monotonic;
+      m.argv.insert(m.argv.end(), {"--faults", fs::absolute(o.faults).string(), "--faults-t0", std::to_string(t0)});
+    }
     m.output = o.out + "/drone" + std::to_string(i) + ".out";
     if (network) m.prefix = network->Prefix(i);
     procs.push_back(std::move(m));
@@ -473,7 +483,6 @@ int Run(const Options& o, const char* argv0) {
   }
   io::WriteFileAtomically(script, sitl::TeleopScript(sc, tl, actions));
   for (Managed& m : procs) m.Start(0.0);
-  world_zero_mono = MonotonicNs();
 
   // ---- The loop, in real time: one autopilot step per period.
   const double dt = 1.0 / sc.sim.autopilot_rate_hz;
@@ -721,13 +730,14 @@ int Run(const Options& o, const char* argv0) {
   nlohmann::json sitl;
   sitl["mode"] = "realtime";
   sitl["px4_params"] = o.px4_params;
+  sitl["faults"] = o.faults;
   std::error_code ec;
   sitl["netns"] = {{"separate", network.has_value()},
                    {"world", fs::read_symlink("/proc/self/ns/net", ec).string()},
                    {"bridge", network ? network->bridge() : std::string()}};
   sitl["operator_model"] = sc.op ? "fpr-teleop's, watching the platform's true pose" : "none";
   sitl["released_at_s"] = released_s ? nlohmann::json(*released_s - scenario_start) : nlohmann::json(nullptr);
-    sitl["world"] = {{"steps", ticks},
+  sitl["world"] = {{"steps", ticks},
                    {"late_steps", late_ticks},
                    {"max_lag_ms", max_lag_ms},
                    {"behind_since_s", behind_since_s ? nlohmann::json(*behind_since_s) : nlohmann::json(nullptr)},
@@ -803,8 +813,8 @@ int Run(const Options& o, const char* argv0) {
   // A world behind real time flew the programs on stale sensors: its
   // results are not a flight's.
   if (max_lag_ms > 250.0) {
-        const bool after_touchdown = aftermath && aftermath->landed() &&
-                                 *behind_since_s > aftermath->Json()["touchdown_s"].get<double>();
+    const bool after_touchdown =
+        aftermath && aftermath->landed() && *behind_since_s > aftermath->Json()["touchdown_s"].get<double>();
     failures.push_back("the world fell behind real time by up to " + std::to_string(static_cast<int>(max_lag_ms)) +
                        " ms (" + std::to_string(late_ticks) + " steps late) from " + std::to_string(*behind_since_s) +
                        " s of the scenario" +
@@ -850,6 +860,9 @@ int main(int argc, char** argv) {
   app.add_option("--kill-drone", o.kill_drone, "SIGKILL drone I at scenario time T: I@T (repeatable)");
   app.add_option("--restart-drone", o.restart_drone, "kill and start drone I again at scenario time T: I@T");
   app.add_option("--kill-operator", o.kill_operator_s, "SIGKILL fpr-teleop at this scenario time, s");
+  app.add_option("--faults", o.faults,
+                 "a faults file (fpr-faults/1, times in scenario seconds): frame drops and camera blackouts in the "
+                 "world, network latency, jitter, loss, blackouts and silent peers on the drones' real sockets");
   app.add_option("--px4", o.px4_params,
                  "a PX4 parameter of every simulated PX4, NAME=VALUE (COM_OF_LOSS_T, MPC_LAND_SPEED, "
                  "COM_DISARM_LAND, COM_DISARM_PRFLT; repeatable)");

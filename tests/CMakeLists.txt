@@ -82,6 +82,7 @@ fpr_add_test(control_interaction_vs_mujoco_test SOURCES control/interaction_vs_m
   DEPS fpr::control fpr::sim fpr_test_support)
 fpr_add_test(control_impedance_controller_test SOURCES control/impedance_controller_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_thrust_command_test SOURCES control/thrust_command_test.cc DEPS fpr::control fpr_test_support)
+fpr_add_test(control_network_faults_test SOURCES control/network_faults_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_centralized_controller_test SOURCES control/centralized_controller_test.cc DEPS fpr::control)
 fpr_add_test(control_drone_agent_test SOURCES control/drone_agent_test.cc DEPS fpr::control fpr_test_support)
 fpr_add_test(control_wrench_observer_test SOURCES control/wrench_observer_test.cc DEPS fpr::control fpr_test_support)

@@ -72,33 +72,7 @@ void ParseFaults(const ConfigNode& f, int drones, double duration, SimulationCon
       sim.faults.camera_blackouts.push_back(w);
     }
   }
-  if (const auto n = f.OptionalChild("network")) {
-    n->ExpectOnlyKeys({"latency_s", "jitter_s", "loss", "blackouts", "silent"});
-    if (n->Has("latency_s")) sim.bus.latency_s = n->GetDouble("latency_s", Range::Closed(0, 5));
-    if (n->Has("jitter_s")) sim.bus.jitter_s = n->GetDouble("jitter_s", Range::Closed(0, 5));
-    if (n->Has("loss")) sim.bus.loss = n->GetDouble("loss", Range::Closed(0, 1));
-    // blackouts: nothing gets through (zeta nor operator); silent: one drone publishes nothing.
-    for (const std::string key : {"blackouts", "silent"}) {
-      const auto b = n->OptionalChild(key);
-      if (!b) continue;
-      for (std::size_t k = 0; k < b->Size(); ++k) {
-        const ConfigNode e = b->At(k);
-        if (key == "silent") {
-          e.ExpectOnlyKeys({"drone", "from_s", "to_s"});
-        } else {
-          e.ExpectOnlyKeys({"from_s", "to_s"});
-        }
-        BusConfig::Blackout w;
-        if (key == "silent") {
-          if (!e.Has("drone")) e.Fail("a silent peer needs its 'drone'");
-          w.drone = drone_of(e);
-          if (w.drone < 0) e.Child("drone").Fail("must name one drone, 0.." + std::to_string(drones - 1));
-        }
-        std::tie(w.from_s, w.to_s) = Interval(e, duration);
-        sim.bus.blackouts.push_back(w);
-      }
-    }
-  }
+  if (const auto n = f.OptionalChild("network")) sim.bus = control::ParseNetworkFaults(*n, drones, duration);
 }
 
 void LoadFaults(const std::string& path, int drones, double duration, SimulationConfig& sim) {

@@ -11,6 +11,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -180,8 +181,19 @@ void CheckTheStatesAndTheirReasons() {
     std::vector<std::string> tail = {"arming: the operator armed", "starting: armed", "flying: OFFBOARD engaged"};
     if (i == 0) tail.insert(tail.end(), {"landing: the operator's land", "disarmed: touched down and disarmed"});
     if (i == 1) tail.insert(tail.end(), {"disarmed: killed by the operator"});
-    if (i == 2)
-      tail.insert(tail.end(), {"landing: shutdown asked: landing first", "disarmed: touched down and disarmed"});
+    // Drone 2 lands at its Ctrl-C, or before it on drone 0's zeta: once
+    // disarmed beside a robot in the air, drone 0 flags its zeta as a
+    // failsafe (it no longer holds its leg), and drone 2's agent lands on a
+    // peer's failsafe; which comes first depends on the touchdown's timing.
+    if (i == 2) {
+      const bool on_peer = std::find(path.begin(), path.end(),
+                                     "landing: the agent's failsafe (vision lost beyond its hold; or a peer's "
+                                     "failsafe)") != path.end();
+      tail.insert(tail.end(), {on_peer ? "landing: the agent's failsafe (vision lost beyond its hold; or a peer's "
+                                         "failsafe)"
+                                       : "landing: shutdown asked: landing first",
+                               "disarmed: touched down and disarmed"});
+    }
     ASSERT_GE(path.size(), tail.size()) << test::ReadTextFile(dir_ + "/drone" + std::to_string(i) + ".out");
     EXPECT_EQ(std::vector<std::string>(path.end() - static_cast<std::ptrdiff_t>(tail.size()), path.end()), tail)
         << "drone " << i << ":\n"

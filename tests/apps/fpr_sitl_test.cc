@@ -191,8 +191,11 @@ TEST(FprSitl, SeparateMachinesEachProgramInItsOwnNetworkNamespace) {
   if (::geteuid() != 0) {
     GTEST_SKIP() << "--netns makes network namespaces, veth pairs and a bridge: it needs root (CI runs it as root)";
   }
+  // And a lossy, late network, injected on the drones' real sockets.
   const std::string out = test::FreshPath("sitl_netns");
-  const nlohmann::json m = Fly(out, "--netns", 36000 + (::getpid() % 500) * 10);
+  const std::string faults = test::FreshPath("sitl_netns_faults.yaml");
+  std::ofstream(faults) << "format: fpr-faults/1\nnetwork: {latency_s: 0.02, jitter_s: 0.01, loss: 0.1}\n";
+  const nlohmann::json m = Fly(out, "--netns --faults " + faults, 36000 + (::getpid() % 500) * 10);
   ASSERT_FALSE(m.is_null());
   const nlohmann::json& s = m["sitl"];
   EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
@@ -209,6 +212,12 @@ TEST(FprSitl, SeparateMachinesEachProgramInItsOwnNetworkNamespace) {
     EXPECT_GT(l["dds"]["zeta_in"].get<long>(), 500) << "drone " << l["drone"];
     EXPECT_GT(l["dds"]["reference_in"].get<long>(), 300) << "drone " << l["drone"];
     EXPECT_EQ(l["offboard_entered"], 1);
+    // A tenth lost, each kept one 20-30 ms late.
+    const nlohmann::json& f = l["dds"]["faults"];
+    const double lost = f["lost"].get<double>(), passed = f["passed"].get<double>();
+    EXPECT_NEAR(lost / (lost + passed), 0.1, 0.03) << f.dump();
+    EXPECT_GE(f["max_delay_ms"].get<double>(), 20.0);
+    EXPECT_LE(f["max_delay_ms"].get<double>(), 30.0);
   }
   EXPECT_LT(m["pos_err_rmse_m"].get<double>(), 0.05);
   // Nothing of the network is left.

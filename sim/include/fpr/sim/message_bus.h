@@ -13,20 +13,14 @@
 #include <vector>
 
 #include "fpr/common/time.h"
+#include "fpr/control/network_faults.h"
 #include "fpr/control/transport.h"
 
 namespace fpr::sim {
 
-struct BusConfig {
-  double latency_s = 0.0;
-  double jitter_s = 0.0;  // uniform in [0, jitter_s] on top of the latency
-  double loss = 0.0;      // probability that one delivery is lost
-  struct Blackout {
-    double from_s = 0, to_s = 0;
-    int drone = -1;  // whose messages are dropped; -1: everyone's, the operator's too
-  };
-  std::vector<Blackout> blackouts;
-};
+// The network's faults (control's: the flight program applies the same
+// description to its real sockets).
+using BusConfig = control::NetworkFaults;
 
 class MessageBus : public control::Transport {
  public:
