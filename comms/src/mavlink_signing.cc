@@ -106,4 +106,9 @@ SignatureCheck SignatureVerifier::Check(const MavlinkFrame& f, std::uint64_t now
   return SignatureCheck::kAccepted;
 }
 
+std::uint64_t FrameWriter::NextTimestamp(std::int64_t unix_ns) {
+  last_timestamp_ = std::max(SigningTimestamp(unix_ns), last_timestamp_ + 1);
+  return last_timestamp_;
+}
+
 }  // namespace fpr::comms

@@ -48,7 +48,10 @@ Eigen::Quaterniond OurAttitudeFromPx4(const Eigen::Quaterniond& q) { return {q.w
 Eigen::Quaterniond Px4AttitudeFromOurs(const Eigen::Quaterniond& q) { return {q.w(), q.x(), -q.y(), -q.z()}; }
 
 Px4Client::Px4Client(const Px4ClientConfig& config, Sink sink)
-    : config_(config), sink_(std::move(sink)), parser_([this](const MavlinkFrame& f) { OnFrame(f); }) {
+    : config_(config),
+      sink_(std::move(sink)),
+      writer_(config.own_sysid, config.own_compid, config.signing_key, config.signing_link_id),
+      parser_([this](const MavlinkFrame& f) { OnFrame(f); }) {
   if (config_.signing_key) verifier_.emplace(*config_.signing_key);
   intervals_[0].message = AttitudeQuaternion::kId;
   intervals_[0].rate_hz = config_.attitude_rate_hz;
@@ -71,26 +74,8 @@ void Px4Client::Event(TimeNs t, const std::string& what) {
 
 template <typename Message>
 void Px4Client::Send(const Message& m, TimeNs now_ns) {
-  std::array<std::uint8_t, Message::kLength> payload{};
-  m.Pack(payload.data());
-  MavlinkFrame header;
-  header.seq = seq_++;
-  header.sysid = config_.own_sysid;
-  header.compid = config_.own_compid;
-  header.msgid = Message::kId;
-  std::size_t n;
-  if (config_.signing_key) {
-    // Strictly increasing, as the receiver's replay rule requires, also for
-    // several frames within one 10 us tick.
-    const std::uint64_t ts =
-        std::max(SigningTimestamp(now_ns + config_.unix_minus_monotonic_ns), last_signing_timestamp_ + 1);
-    last_signing_timestamp_ = ts;
-    n = EncodeSignedFrame(header, payload, *config_.signing_key, config_.signing_link_id, ts, out_);
-  } else {
-    n = EncodeFrame(header, payload, out_);
-  }
   ++counters_.frames_out;
-  sink_(std::span<const std::uint8_t>(out_.data(), n));
+  sink_(writer_.Encode(m, now_ns + config_.unix_minus_monotonic_ns));
 }
 
 void Px4Client::HandleBytes(std::span<const std::uint8_t> bytes, TimeNs now_ns) {

@@ -6,8 +6,6 @@
 
 namespace fpr::control {
 
-namespace {
-
 std::pair<double, double> Interval(const ConfigNode& e, double duration) {
   const double from = e.GetDouble("from_s", Range::NonNegative());
   const double to = e.GetDouble("to_s", Range::NonNegative());
@@ -15,6 +13,8 @@ std::pair<double, double> Interval(const ConfigNode& e, double duration) {
   if (from > duration) e.Child("from_s").Fail("is after the scenario's end (" + std::to_string(duration) + " s)");
   return {from, to};
 }
+
+namespace {
 
 // Sorted by due time, stable: equal times keep their arrival order.
 template <typename Queue, typename Item>

@@ -46,13 +46,7 @@ std::string Beside(const std::string& scenario, const std::filesystem::path& fil
   return (file.is_absolute() ? file : std::filesystem::path(scenario).parent_path() / file).lexically_normal();
 }
 
-std::pair<double, double> Interval(const ConfigNode& e, double duration) {
-  const double from = e.GetDouble("from_s", Range::NonNegative());
-  const double to = e.GetDouble("to_s", Range::NonNegative());
-  if (!(to > from)) e.Child("to_s").Fail("must be after from_s (" + std::to_string(from) + ")");
-  if (from > duration) e.Child("from_s").Fail("is after the scenario's end (" + std::to_string(duration) + " s)");
-  return {from, to};
-}
+using control::Interval;  // from_s / to_s of a scenario's window
 
 }  // namespace
 

@@ -25,6 +25,7 @@ SimulatedPx4::SimulatedPx4(const SimulatedPx4Config& config, const control::Thru
     : config_(config),
       curve_(curve),
       sink_(std::move(sink)),
+      writer_(config.sysid, config.compid, config.signing_key),
       parser_([this](const comms::MavlinkFrame& f) { OnFrame(f); }) {
   if (config_.signing_key) verifier_.emplace(*config_.signing_key);
   const double defaults[3] = {config.default_attitude_hz, config.default_imu_hz, config.default_odometry_hz};
@@ -49,24 +50,8 @@ void SimulatedPx4::Event(const std::string& what) {
 
 template <typename Message>
 void SimulatedPx4::Send(const Message& m) {
-  std::array<std::uint8_t, Message::kLength> payload{};
-  m.Pack(payload.data());
-  comms::MavlinkFrame header;
-  header.seq = seq_++;
-  header.sysid = config_.sysid;
-  header.compid = config_.compid;
-  header.msgid = Message::kId;
-  std::size_t n;
-  if (config_.signing_key) {
-    const std::uint64_t ts =
-        std::max(comms::SigningTimestamp(now_ns_ + config_.unix_minus_sim_ns), last_signing_timestamp_ + 1);
-    last_signing_timestamp_ = ts;
-    n = comms::EncodeSignedFrame(header, payload, *config_.signing_key, 0, ts, out_);
-  } else {
-    n = comms::EncodeFrame(header, payload, out_);
-  }
   ++counters_.frames_out;
-  sink_(std::span<const std::uint8_t>(out_.data(), n));
+  sink_(writer_.Encode(m, now_ns_ + config_.unix_minus_sim_ns));
 }
 
 void SimulatedPx4::SendHeartbeat() {

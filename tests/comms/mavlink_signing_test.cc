@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "fpr/comms/mavlink_messages.h"
 #include "mavlink_peer.h"
 
 namespace fpr::comms {
@@ -67,6 +68,34 @@ TEST(MavlinkSigning, AgreesWithNodeMavlinkAndAppliesTheReceiversRules) {
   EXPECT_EQ(v.counters().accepted, 2);
   EXPECT_EQ(v.counters().replayed, 1);
   EXPECT_EQ(v.counters().unsigned_frames, 1);
+}
+
+TEST(FrameWriter, NumbersItsFramesAndNeverRepeatsASigningTimestamp) {
+  SigningKey key{};
+  key.fill(3);
+  FrameWriter writer(7, 191, key, 2);
+  std::vector<MavlinkFrame> got;
+  MavlinkParser parser([&](const MavlinkFrame& f) { got.push_back(f); });
+  Heartbeat h;
+  const std::int64_t unix_ns = 1'700'000'000'000'000'000;
+  for (int k = 0; k < 5; ++k) parser.Feed(writer.Encode(h, unix_ns));  // five frames within one 10 us tick
+  ASSERT_EQ(got.size(), 5u);
+  SignatureVerifier verifier(key);
+  for (std::size_t k = 0; k < got.size(); ++k) {
+    EXPECT_EQ(got[k].seq, k);
+    EXPECT_EQ(got[k].sysid, 7);
+    EXPECT_EQ(got[k].compid, 191);
+    EXPECT_TRUE(got[k].is_signed());
+    EXPECT_EQ(got[k].signature[0], 2) << "the link id";
+    // Each accepted: the receiver's replay rule sees strictly increasing stamps.
+    EXPECT_EQ(verifier.Check(got[k], SigningTimestamp(unix_ns)), SignatureCheck::kAccepted) << k;
+  }
+  // Without a key: plain MAVLink 2 frames.
+  FrameWriter plain(1, 1);
+  got.clear();
+  parser.Feed(plain.Encode(h, 0));
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_FALSE(got[0].is_signed());
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "fpr/comms/mavlink_frame.h"
@@ -59,6 +60,42 @@ class SignatureVerifier {
   SigningKey key_;
   std::array<Stream, kStreams> streams_{};
   SigningCounters counters_;
+};
+
+// The frames of one sender (system and component), numbered in turn and,
+// with a key, signed on a signing clock that never repeats a timestamp,
+// even for several frames within one 10 us tick (the receiver's replay
+// rule). The flight program's PX4 client and SITL's simulated PX4 both send
+// through one.
+class FrameWriter {
+ public:
+  FrameWriter(std::uint8_t sysid, std::uint8_t compid, std::optional<SigningKey> key = std::nullopt,
+              std::uint8_t link_id = 0)
+      : sysid_(sysid), compid_(compid), key_(key), link_id_(link_id) {}
+  // `m`'s frame, in this writer's buffer until the next call; unix_ns: the
+  // signing clock's time (Unix).
+  template <typename Message>
+  std::span<const std::uint8_t> Encode(const Message& m, std::int64_t unix_ns) {
+    std::array<std::uint8_t, Message::kLength> payload{};
+    m.Pack(payload.data());
+    MavlinkFrame header;
+    header.seq = seq_++;
+    header.sysid = sysid_;
+    header.compid = compid_;
+    header.msgid = Message::kId;
+    const std::size_t n = key_ ? EncodeSignedFrame(header, payload, *key_, link_id_, NextTimestamp(unix_ns), out_)
+                               : EncodeFrame(header, payload, out_);
+    return {out_.data(), n};
+  }
+
+ private:
+  std::uint64_t NextTimestamp(std::int64_t unix_ns);
+  std::uint8_t sysid_, compid_;
+  std::optional<SigningKey> key_;
+  std::uint8_t link_id_;
+  std::uint8_t seq_ = 0;
+  std::uint64_t last_timestamp_ = 0;
+  std::array<std::uint8_t, kMavlinkMaxFrame> out_{};
 };
 
 }  // namespace fpr::comms

@@ -209,6 +209,7 @@ class Px4Client {
 
   Px4ClientConfig config_;
   Sink sink_;
+  FrameWriter writer_;
   std::function<void(const AttitudeSample&)> on_attitude_;
   std::function<void(const ImuSample&)> on_imu_;
   std::function<void(const VelocitySample&)> on_velocity_;
@@ -229,14 +230,11 @@ class Px4Client {
   std::optional<ImuSample> imu_;
   std::optional<VelocitySample> velocity_;
   Px4ClientCounters counters_;
-  std::uint8_t seq_ = 0;
   TimeNs now_ns_ = 0;  // the time of the bytes being handled
   TimeNs last_heartbeat_sent_ns_ = 0;
   bool heartbeat_sent_ = false;
   TimeNs last_timesync_sent_ns_ = 0;
   bool timesync_sent_ = false;
-  std::uint64_t last_signing_timestamp_ = 0;
-  std::array<std::uint8_t, kMavlinkMaxFrame> out_{};
 };
 
 }  // namespace fpr::comms

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <deque>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "fpr/common/config.h"
@@ -28,6 +29,10 @@ struct NetworkFaults {
   std::vector<Blackout> blackouts;
   bool any() const { return latency_s > 0 || jitter_s > 0 || loss > 0 || !blackouts.empty(); }
 };
+
+// A window of a scenario or faults file: `from_s` and `to_s` of node `e`,
+// to after from, from within the duration (ConfigError naming the key).
+std::pair<double, double> Interval(const ConfigNode& e, double duration_s);
 
 // The `network:` map of a faults file (fpr-faults/1, docs/formats.md):
 // latency_s, jitter_s, loss, blackouts [{from_s, to_s}] (nothing gets

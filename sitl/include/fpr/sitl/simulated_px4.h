@@ -141,11 +141,9 @@ class SimulatedPx4 {
   SimulatedPx4Config config_;
   control::ThrustCurve curve_;
   Sink sink_;
+  comms::FrameWriter writer_;
   comms::MavlinkParser parser_;
   std::optional<comms::SignatureVerifier> verifier_;
-  std::array<std::uint8_t, comms::kMavlinkMaxFrame> out_{};
-  std::uint8_t seq_ = 0;
-  std::uint64_t last_signing_timestamp_ = 0;
   TimeNs now_ns_ = 0;
   bool armed_ = false;
   std::uint8_t main_mode_ = 3, sub_mode_ = 0;  // POSCTL, as PX4 boots with an RC-less setup
