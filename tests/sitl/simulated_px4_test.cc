@@ -49,6 +49,14 @@ struct Pair {
     }
   }
   Eigen::Quaterniond setpoint_q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
+  // Connected, armed, 1.2 s of setpoints, OFFBOARD asked and flown for `then` s.
+  void Takeoff(double thrust, double then) {
+    Run(1.0);
+    client->RequestArm(t + client_offset);
+    Run(1.2, true, thrust);
+    client->RequestOffboard(t + client_offset);
+    Run(then, true, thrust);
+  }
 };
 
 TEST(SimulatedPx4, StreamsAtTheRatesAskedAndInOurFramesThroughTheClient) {
@@ -123,11 +131,7 @@ TEST(SimulatedPx4, OffboardOnlyOnARunningStreamThenTheSetpointIsFlown) {
 
 TEST(SimulatedPx4, AtIdleThrustADisarmIsAccepted) {
   Pair p;
-  p.Run(1.0);
-  p.client->RequestArm(p.t + p.client_offset);
-  p.Run(1.2, true, 0.1);
-  p.client->RequestOffboard(p.t + p.client_offset);
-  p.Run(0.2, true, 0.1);
+  p.Takeoff(0.1, 0.2);
   ASSERT_TRUE(p.px4->offboard());
   p.client->RequestDisarm(p.t + p.client_offset);
   p.Run(0.1, true, 0.1);
@@ -136,11 +140,7 @@ TEST(SimulatedPx4, AtIdleThrustADisarmIsAccepted) {
 
 TEST(SimulatedPx4, OffboardLossLandsByDescentAndDisarmsAfterTouchdown) {
   Pair p;
-  p.Run(1.0);
-  p.client->RequestArm(p.t + p.client_offset);
-  p.Run(1.2, true, 0.5);
-  p.client->RequestOffboard(p.t + p.client_offset);
-  p.Run(0.5, true, 0.5);
+  p.Takeoff(0.5, 0.5);
   ASSERT_TRUE(p.px4->offboard());
   const TimeNs last = p.t;
   // The companion stops (killed): COM_OF_LOSS_T later, AUTO.LAND.
