@@ -191,6 +191,12 @@ TEST(FprSitl, SeparateMachinesEachProgramInItsOwnNetworkNamespace) {
   if (::geteuid() != 0) {
     GTEST_SKIP() << "--netns makes network namespaces, veth pairs and a bridge: it needs root (CI runs it as root)";
   }
+  // Root in a container may still be refused namespaces: then say so.
+  const std::string probe = "fprprobe" + std::to_string(::getpid() % 100000);
+  if (test::RunCommand("ip netns add " + probe + " 2>&1").exit_code != 0) {
+    GTEST_SKIP() << "root, but 'ip netns add' is refused here (no CAP_SYS_ADMIN, or no iproute2)";
+  }
+  test::RunCommand("ip netns del " + probe);
   // And a lossy, late network, injected on the drones' real sockets.
   const std::string out = test::FreshPath("sitl_netns");
   const std::string faults = test::FreshPath("sitl_netns_faults.yaml");
