@@ -495,7 +495,7 @@ int Run(const Options& o, const char* argv0) {
   std::array<std::uint8_t, 2048> buffer{};
   std::vector<pollfd> fds;
   for (const auto& l : links) fds.push_back({l->fd(), POLLIN, 0});
-  std::vector<std::string> failures;
+  std::vector<std::string> failures, warnings;
   std::optional<double> released_s;
   // From the first fault on (a program killed), what the robot does.
   std::optional<sitl::Aftermath> aftermath;
@@ -815,13 +815,17 @@ int Run(const Options& o, const char* argv0) {
   if (max_lag_ms > 250.0) {
     const bool after_touchdown =
         aftermath && aftermath->landed() && *behind_since_s > aftermath->Json()["touchdown_s"].get<double>();
-    failures.push_back("the world fell behind real time by up to " + std::to_string(static_cast<int>(max_lag_ms)) +
-                       " ms (" + std::to_string(late_ticks) + " steps late) from " + std::to_string(*behind_since_s) +
-                       " s of the scenario" +
-                       (after_touchdown ? ", after the robot's touchdown (the aftermath before it stands)"
-                                        : ": this machine was too busy for a real-time run, its figures are not a "
-                                          "flight's"));
+    const std::string what = "the world fell behind real time by up to " +
+                             std::to_string(static_cast<int>(max_lag_ms)) + " ms (" + std::to_string(late_ticks) +
+                             " steps late) from " + std::to_string(*behind_since_s) + " s of the scenario";
+    // After a crash's touchdown the flight is over: what it measured stands.
+    if (after_touchdown) {
+      warnings.push_back(what + ", after the robot's touchdown: the aftermath before it stands");
+    } else {
+      failures.push_back(what + ": this machine was too busy for a real-time run, its figures are not a flight's");
+    }
   }
+  sitl["warnings"] = warnings;
   sitl["failures"] = failures;
   m["sitl"] = sitl;
   log.Close();
@@ -831,6 +835,7 @@ int Run(const Options& o, const char* argv0) {
       "pitch %.2f, legs %.2f deg RMS%s\n",
       sc.name.c_str(), n, sc.duration_s, wall_s, sc.metrics_from_s, metrics.position_rmse_m(), metrics.roll_rmse_deg(),
       metrics.pitch_rmse_deg(), metrics.leg_rmse_deg(), metrics.crashed() ? "; CRASHED" : "");
+  for (const std::string& w : warnings) std::fprintf(stderr, "fpr-sitl: warning: %s\n", w.c_str());
   for (const std::string& f : failures) std::fprintf(stderr, "fpr-sitl: %s\n", f.c_str());
   return failures.empty() ? kExitOk : kExitPartial;
 }

@@ -159,8 +159,9 @@ TEST(FprSitl, ADroneKilledInFlightAndRestartedTheOthersLandAndTheNewProcessNever
   }
   // The restarted process: never armed, never sent a setpoint to an
   // autopilot that was still flying its failsafe.
+  // (It may never see the marker again: the robot may be down by then.)
+  EXPECT_TRUE(fs::exists(out + "/drone1-restarted/summary.json")) << "it ran and stopped";
   const std::vector<std::string> restarted = Transitions(out + "/drone1-restarted");
-  EXPECT_FALSE(restarted.empty());
   EXPECT_FALSE(Has(restarted, "arming:")) << testing::PrintToString(restarted);
   const std::string setpoints = test::ReadTextFile(out + "/drone1-restarted/setpoints.csv");
   EXPECT_EQ(std::count(setpoints.begin(), setpoints.end(), '\n'), 1) << "the header alone";
