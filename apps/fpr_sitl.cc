@@ -532,7 +532,13 @@ int Run(const Options& o, const char* argv0) {
       simulation.StepExternal();
     } catch (const sim::SimulationDiverged& e) {
       metrics.Diverged(e.what(), s);
-      failures.push_back(std::string("the world: ") + e.what());
+      // A robot tumbling on the ground after a crash can drive MuJoCo out
+      // of its domain: that ends the world, not a failed program.
+      if (aftermath && aftermath->landed()) {
+        warnings.push_back(std::string("the world ended after the robot's touchdown: ") + e.what());
+      } else {
+        failures.push_back(std::string("the world: ") + e.what());
+      }
       break;
     }
     std::vector<Pose> X_PB(static_cast<std::size_t>(n));

@@ -150,12 +150,17 @@ TEST(FprSitl, ADroneKilledInFlightAndRestartedTheOthersLandAndTheNewProcessNever
   EXPECT_EQ(s["links"][0]["offboard_lost"], 0);
   EXPECT_EQ(s["links"][2]["offboard_lost"], 0);
   // The others fly their failsafe landing (a silent peer, or the agent's
-  // failsafe when the robot tilts the marker out of view) and end disarmed.
+  // failsafe when the robot tilts the marker out of view) and never fly
+  // again. (The robot falls: after it the world may fall behind real time
+  // or MuJoCo may leave its domain, which end the world as warnings.)
   for (int i : {0, 2}) {
     const std::vector<std::string> path = Transitions(out + "/drone" + std::to_string(i));
     EXPECT_TRUE(Has(path, "landing: peers silent for") || Has(path, "landing: the agent's failsafe"))
         << "drone " << i << ": " << testing::PrintToString(path);
-    EXPECT_EQ(path.back().substr(0, 9), "disarmed:") << testing::PrintToString(path);
+    const auto landing =
+        std::find_if(path.begin(), path.end(), [](const std::string& p) { return p.rfind("landing:", 0) == 0; });
+    EXPECT_TRUE(std::none_of(landing, path.end(), [](const std::string& p) { return p.rfind("flying:", 0) == 0; }))
+        << testing::PrintToString(path);
   }
   // The restarted process: never armed, never sent a setpoint to an
   // autopilot that was still flying its failsafe.
