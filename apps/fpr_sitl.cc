@@ -500,7 +500,7 @@ int Run(const Options& o, const char* argv0) {
   // From the first fault on (a program killed), what the robot does.
   std::optional<sitl::Aftermath> aftermath;
   for (const ProcessEvent& e : events) {
-    if (!aftermath || e.t < aftermath->Json()["from_s"].get<double>()) aftermath.emplace(e.t);
+    if (!aftermath || e.t < aftermath->from_s()) aftermath.emplace(e.t);
   }
   long takeoff_saturations = 0;
   long ticks = 0, late_ticks = 0;
@@ -819,8 +819,7 @@ int Run(const Options& o, const char* argv0) {
   // A world behind real time flew the programs on stale sensors: its
   // results are not a flight's.
   if (max_lag_ms > 250.0) {
-    const bool after_touchdown =
-        aftermath && aftermath->landed() && *behind_since_s > aftermath->Json()["touchdown_s"].get<double>();
+    const bool after_touchdown = aftermath && aftermath->landed() && *behind_since_s > aftermath->touchdown_s();
     const std::string what = "the world fell behind real time by up to " +
                              std::to_string(static_cast<int>(max_lag_ms)) + " ms (" + std::to_string(late_ticks) +
                              " steps late) from " + std::to_string(*behind_since_s) + " s of the scenario";

@@ -119,6 +119,41 @@ TEST(SitlRun, AtRestTheAccelerometerReadsGravityUpInTheBody) {
   EXPECT_NEAR(ReadingOf(q, Eigen::Vector3d::Zero(), 0.004).f_B.z(), 9.81 + 1.0, 1e-3);
 }
 
+TEST(SitlRun, TheAftermathSeesTheTouchdownItsSpeedAndACrash) {
+  // The platform descends at 0.5 m/s from 1.0 m, its lowest quadrotor
+  // 0.8 m below it, from a fault at 2 s on; it rests once the quadrotor is down.
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(10), nu = Eigen::VectorXd::Zero(9);
+  q(3) = 1;  // level
+  Aftermath a(2.0);
+  a.Add(1.0, q, nu, 5.0);  // before the fault: not counted
+  for (int k = 0; k <= 200; ++k) {
+    const double s = 2.0 + 0.01 * k;
+    q(2) = std::max(0.81, 1.0 - 0.5 * (s - 2.0));
+    nu(2) = q(2) > 0.81 ? -0.5 : 0.0;
+    a.Add(s, q, nu, q(2) - 0.8);
+  }
+  const nlohmann::json j = a.Json();
+  EXPECT_TRUE(j["landed"].get<bool>());
+  EXPECT_NEAR(j["touchdown_s"].get<double>(), 2.0 + (1.0 - 0.85) / 0.5, 0.02) << "the quadrotor 5 cm above ground";
+  EXPECT_NEAR(j["touchdown_speed_m_s"].get<double>(), 0.5, 1e-9);
+  EXPECT_FALSE(j["crashed"].get<bool>()) << "0.5 m/s, level";
+  EXPECT_NEAR(j["min_height_m"].get<double>(), 0.81, 1e-9);
+  EXPECT_DOUBLE_EQ(j["from_s"].get<double>(), 2.0);
+  // Tipped over 90 degrees: a crash, however it came down.
+  q.segment<4>(3) << std::cos(M_PI / 4), std::sin(M_PI / 4), 0, 0;
+  a.Add(4.5, q, nu, 0.0);
+  EXPECT_TRUE(a.Json()["crashed"].get<bool>());
+  EXPECT_NEAR(a.Json()["max_tilt_deg"].get<double>(), 90.0, 1e-6);
+  // Too fast a touchdown is a crash too.
+  Aftermath hard(0.0);
+  q.segment<4>(3) << 1, 0, 0, 0;
+  q(2) = 1.0;
+  nu(2) = -2.0;
+  hard.Add(0.0, q, nu, 0.5);
+  hard.Add(0.1, q, nu, 0.0);
+  EXPECT_TRUE(hard.Json()["crashed"].get<bool>());
+}
+
 TEST(SitlRun, SpreadsAreNearestRank) {
   std::vector<double> v;
   for (int k = 1; k <= 200; ++k) v.push_back(k);

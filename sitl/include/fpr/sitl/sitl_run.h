@@ -81,6 +81,8 @@ class Aftermath {
   // down faster than hard_landing_m_s.
   nlohmann::json Json(double hard_landing_m_s = 1.0) const;
   bool landed() const { return touchdown_s_ >= 0; }
+  double from_s() const { return from_s_; }
+  double touchdown_s() const { return touchdown_s_; }  // -1 before
 
  private:
   double from_s_;
