@@ -59,6 +59,21 @@ struct Qos {
   Qos& operator=(const Qos&) = delete;
 };
 
+// A topic by its ROS 2 name (DDS name "rt" + it), and a writer on it: the
+// failure names the topic.
+dds_entity_t RosTopic(dds_entity_t participant, const dds_topic_descriptor_t* desc, const std::string& ros_name) {
+  const std::string name = "rt" + ros_name;
+  const dds_entity_t t = dds_create_topic(participant, desc, name.c_str(), nullptr, nullptr);
+  if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
+  return t;
+}
+dds_entity_t RosWriter(dds_entity_t participant, const dds_topic_descriptor_t* desc, const std::string& ros_name,
+                       const Qos& qos) {
+  const dds_entity_t w = dds_create_writer(participant, RosTopic(participant, desc, ros_name), qos.q, nullptr);
+  if (w < 0) throw ConfigError("cannot write the DDS topic '" + ros_name + "': " + Retcode(w));
+  return w;
+}
+
 bool Finite(const double* v, std::size_t n) {
   for (std::size_t k = 0; k < n; ++k) {
     if (!std::isfinite(v[k])) return false;
@@ -98,10 +113,7 @@ struct DdsTransport::Impl {
   dds_entity_t waitset = 0;  // the zeta readers' read conditions
 
   dds_entity_t Topic(const dds_topic_descriptor_t* desc, const std::string& ros_name) {
-    const std::string name = "rt" + ros_name;
-    const dds_entity_t t = dds_create_topic(participant, desc, name.c_str(), nullptr, nullptr);
-    if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
-    return t;
+    return RosTopic(participant, desc, ros_name);
   }
   dds_entity_t Writer(dds_entity_t topic, bool reliable, int depth) {
     Qos qos(reliable, depth);
@@ -383,11 +395,7 @@ int DdsTransport::MatchedZetaPublishers() const {
 
 namespace {
 dds_entity_t ImageTopic(dds_entity_t participant, const std::string& prefix) {
-  const std::string name = "rt" + prefix + "/image_raw";
-  const dds_entity_t t =
-      dds_create_topic(participant, &sensor_msgs_msg_dds__Image__desc, name.c_str(), nullptr, nullptr);
-  if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
-  return t;
+  return RosTopic(participant, &sensor_msgs_msg_dds__Image__desc, prefix + "/image_raw");
 }
 }  // namespace
 
@@ -426,14 +434,8 @@ DdsImagePublisher::DdsImagePublisher(DdsParticipant& participant, const std::str
                                      TimeNs unix_minus_monotonic_ns)
     : unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
   Qos qos(false, 5);  // ROS 2's sensor QoS
-  writer_ = dds_create_writer(participant.handle(), ImageTopic(participant.handle(), prefix), qos.q, nullptr);
-  if (writer_ < 0) throw ConfigError("cannot write the DDS topic '" + prefix + "/image_raw': " + Retcode(writer_));
-  const std::string info = "rt" + prefix + "/camera_info";
-  const dds_entity_t t =
-      dds_create_topic(participant.handle(), &sensor_msgs_msg_dds__CameraInfo__desc, info.c_str(), nullptr, nullptr);
-  if (t < 0) throw ConfigError("cannot create the DDS topic '" + info + "': " + Retcode(t));
-  info_writer_ = dds_create_writer(participant.handle(), t, qos.q, nullptr);
-  if (info_writer_ < 0) throw ConfigError("cannot write the DDS topic '" + info + "': " + Retcode(info_writer_));
+  writer_ = RosWriter(participant.handle(), &sensor_msgs_msg_dds__Image__desc, prefix + "/image_raw", qos);
+  info_writer_ = RosWriter(participant.handle(), &sensor_msgs_msg_dds__CameraInfo__desc, prefix + "/camera_info", qos);
 }
 
 DdsImagePublisher::~DdsImagePublisher() {
@@ -464,12 +466,8 @@ void DdsImagePublisher::PublishCameraInfo(TimeNs t_exposure_ns, std::uint32_t wi
 }
 
 DdsClockPublisher::DdsClockPublisher(DdsParticipant& participant) {
-  const dds_entity_t t =
-      dds_create_topic(participant.handle(), &rosgraph_msgs_msg_dds__Clock__desc, "rt/clock", nullptr, nullptr);
-  if (t < 0) throw ConfigError("cannot create the DDS topic 'rt/clock': " + Retcode(t));
   Qos qos(false, 1);
-  writer_ = dds_create_writer(participant.handle(), t, qos.q, nullptr);
-  if (writer_ < 0) throw ConfigError("cannot write the DDS topic '/clock': " + Retcode(writer_));
+  writer_ = RosWriter(participant.handle(), &rosgraph_msgs_msg_dds__Clock__desc, "/clock", qos);
 }
 
 DdsClockPublisher::~DdsClockPublisher() { dds_delete(writer_); }
@@ -482,11 +480,7 @@ void DdsClockPublisher::Publish(TimeNs sim_ns) {
 
 namespace {
 dds_entity_t PoseStampedTopic(dds_entity_t participant, const std::string& ros_name) {
-  const std::string name = "rt" + ros_name;
-  const dds_entity_t t =
-      dds_create_topic(participant, &geometry_msgs_msg_dds__PoseStamped__desc, name.c_str(), nullptr, nullptr);
-  if (t < 0) throw ConfigError("cannot create the DDS topic '" + name + "': " + Retcode(t));
-  return t;
+  return RosTopic(participant, &geometry_msgs_msg_dds__PoseStamped__desc, ros_name);
 }
 }  // namespace
 
@@ -494,8 +488,7 @@ DdsPosePublisher::DdsPosePublisher(DdsParticipant& participant, const std::strin
                                    TimeNs unix_minus_monotonic_ns)
     : frame_id_(frame_id), unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
   Qos qos(false, 1);
-  writer_ = dds_create_writer(participant.handle(), PoseStampedTopic(participant.handle(), topic), qos.q, nullptr);
-  if (writer_ < 0) throw ConfigError("cannot write the DDS topic '" + topic + "': " + Retcode(writer_));
+  writer_ = RosWriter(participant.handle(), &geometry_msgs_msg_dds__PoseStamped__desc, topic, qos);
 }
 
 DdsPosePublisher::~DdsPosePublisher() { dds_delete(writer_); }
