@@ -356,6 +356,12 @@ Eigen::Vector3d Simulation::Noise3(double sigma) {
   return Eigen::Vector3d(sigma * gauss_(rng_), sigma * gauss_(rng_), sigma * gauss_(rng_));
 }
 
+Simulation::StepCadence Simulation::Cadence() const {
+  const double dt_ap = 1.0 / config_.autopilot_rate_hz;
+  return {dt_ap, std::max(1, static_cast<int>(std::lround(dt_ap / config_.world.timestep))),
+          std::max(1, static_cast<int>(std::lround(config_.autopilot_rate_hz / config_.control_rate_hz)))};
+}
+
 void Simulation::SetExternalCommand(int i, const control::AutopilotCommand& command, bool motors_on) {
   const std::size_t k = static_cast<std::size_t>(i);
   external_commands_.at(k) = command;
@@ -365,10 +371,7 @@ void Simulation::SetExternalCommand(int i, const control::AutopilotCommand& comm
 void Simulation::StepExternal() {
   if (config_.mode != ControllerMode::kExternal) throw std::logic_error("Simulation::StepExternal needs kExternal");
   const int n = model_.num_legs();
-  const double dt_ap = 1.0 / config_.autopilot_rate_hz;
-  const int physics_per_ap = std::max(1, static_cast<int>(std::lround(dt_ap / config_.world.timestep)));
-  const int ap_per_control =
-      std::max(1, static_cast<int>(std::lround(config_.autopilot_rate_hz / config_.control_rate_hz)));
+  const auto [dt_ap, physics_per_ap, ap_per_control] = Cadence();
   const double t = world_.time();
   // The body velocity at the control rate, as Run reads it (ODOMETRY's rate).
   ReadSensors(t, dt_ap, external_steps_ % ap_per_control == 0);
@@ -404,10 +407,7 @@ void Simulation::Run(double seconds, const ReferenceFn& reference,
   if (config_.mode == ControllerMode::kExternal)
     throw std::logic_error("Simulation::Run: kExternal steps by StepExternal");
   const int n = model_.num_legs();
-  const double dt_ap = 1.0 / config_.autopilot_rate_hz;
-  const int physics_per_ap = std::max(1, static_cast<int>(std::lround(dt_ap / config_.world.timestep)));
-  const int ap_per_control =
-      std::max(1, static_cast<int>(std::lround(config_.autopilot_rate_hz / config_.control_rate_hz)));
+  const auto [dt_ap, physics_per_ap, ap_per_control] = Cadence();
   const double t_end = world_.time() + seconds - 1e-9;
   int ap_step = 0;
   gauss_.reset();  // each run from the generator's state alone (reproducible in pieces)

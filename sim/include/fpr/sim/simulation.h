@@ -207,6 +207,13 @@ class Simulation {
   const SimulationSample& ExternalSample();
 
  private:
+  // One autopilot period, the physics steps in it, the autopilot steps per control step.
+  struct StepCadence {
+    double dt_ap;
+    int physics_per_ap;
+    int ap_per_control;
+  };
+  StepCadence Cadence() const;
   double YawOffset(int i, double t) const;
   // Fresh onboard programs; with vision each filter starts on a still frame.
   void ResetNodes();
