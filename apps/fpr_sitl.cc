@@ -506,6 +506,7 @@ int Run(const Options& o, const char* argv0) {
   long ticks = 0, late_ticks = 0;
   double max_lag_ms = 0;
   std::optional<double> behind_since_s;  // scenario time it first fell 250 ms behind
+  bool behind_after_crash = false;       // ... once the robot had come down or tipped over
   bool stopping = false;
   double stop_at_s = -1;
   TimeNs next = world_zero_mono;
@@ -534,8 +535,8 @@ int Run(const Options& o, const char* argv0) {
       metrics.Diverged(e.what(), s);
       // A robot tumbling on the ground after a crash can drive MuJoCo out
       // of its domain: that ends the world, not a failed program.
-      if (aftermath && aftermath->landed()) {
-        warnings.push_back(std::string("the world ended after the robot's touchdown: ") + e.what());
+      if (aftermath && (aftermath->landed() || aftermath->tipped_over())) {
+        warnings.push_back(std::string("the world ended after the robot's crash or touchdown: ") + e.what());
       } else {
         failures.push_back(std::string("the world: ") + e.what());
       }
@@ -689,7 +690,10 @@ int Run(const Options& o, const char* argv0) {
       if (now >= next) {
         const double lag_ms = 1e3 * SecondsFromNs(now - next);
         max_lag_ms = std::max(max_lag_ms, lag_ms);
-        if (lag_ms > 250.0 && !behind_since_s) behind_since_s = t - scenario_start;
+        if (lag_ms > 250.0 && !behind_since_s) {
+          behind_since_s = t - scenario_start;
+          behind_after_crash = aftermath && (aftermath->landed() || aftermath->tipped_over());
+        }
         if (now - next > period) ++late_ticks;
         break;
       }
@@ -819,13 +823,13 @@ int Run(const Options& o, const char* argv0) {
   // A world behind real time flew the programs on stale sensors: its
   // results are not a flight's.
   if (max_lag_ms > 250.0) {
-    const bool after_touchdown = aftermath && aftermath->landed() && *behind_since_s > aftermath->touchdown_s();
+    const bool after_touchdown = behind_after_crash;
     const std::string what = "the world fell behind real time by up to " +
                              std::to_string(static_cast<int>(max_lag_ms)) + " ms (" + std::to_string(late_ticks) +
                              " steps late) from " + std::to_string(*behind_since_s) + " s of the scenario";
     // After a crash's touchdown the flight is over: what it measured stands.
     if (after_touchdown) {
-      warnings.push_back(what + ", after the robot's touchdown: the aftermath before it stands");
+      warnings.push_back(what + ", after the robot had tipped over or come down: the aftermath before it stands");
     } else {
       failures.push_back(what + ": this machine was too busy for a real-time run, its figures are not a flight's");
     }

@@ -82,7 +82,8 @@ class Aftermath {
   nlohmann::json Json(double hard_landing_m_s = 1.0) const;
   bool landed() const { return touchdown_s_ >= 0; }
   double from_s() const { return from_s_; }
-  double touchdown_s() const { return touchdown_s_; }  // -1 before
+  double touchdown_s() const { return touchdown_s_; }        // -1 before
+  bool tipped_over() const { return max_tilt_deg_ > 60.0; }  // crashed, whatever comes after
 
  private:
   double from_s_;
