@@ -54,6 +54,7 @@
 #include "fpr/model/robot_description.h"
 #include "fpr/onboard/drone_node.h"
 #include "fpr/onboard/flight_supervisor.h"
+#include "lockstep_clock.h"
 
 namespace {
 
@@ -169,11 +170,13 @@ class ThreadedCamera final : public Camera {
   std::atomic<double> cpu_s_{0};
 };
 
-// sensor_msgs/Image on DDS, polled (the reader never blocks).
+// sensor_msgs/Image on DDS, polled (the reader never blocks). Reliable in
+// lockstep (fpr-sitl waits for the frame to arrive before its next tick).
 class DdsCamera final : public Camera {
  public:
-  DdsCamera(comms::DdsParticipant& p, const std::string& prefix, TimeNs unix_minus_monotonic_ns, cv::Size size)
-      : sub_(p, prefix, unix_minus_monotonic_ns), size_(size) {}
+  DdsCamera(comms::DdsParticipant& p, const std::string& prefix, TimeNs unix_minus_monotonic_ns, cv::Size size,
+            bool reliable)
+      : sub_(p, prefix, unix_minus_monotonic_ns, reliable), size_(size) {}
   bool Take(Frame& frame) override {
     if (!sub_.TakeNewest(buffer_)) return false;
     const cv::Size got(static_cast<int>(buffer_.width), static_cast<int>(buffer_.height));
@@ -213,13 +216,13 @@ class DdsCamera final : public Camera {
 // stand-in autopilot replaying the same recording's IMU runs in step).
 std::unique_ptr<Camera> OpenCamera(const io::DroneConfig& c, const vision::CameraModel& model,
                                    comms::DdsParticipant& participant, TimeNs unix_minus_monotonic_ns,
-                                   std::shared_ptr<std::atomic<TimeNs>> replay_start) {
+                                   std::shared_ptr<std::atomic<TimeNs>> replay_start, bool lockstep) {
   const cv::Size size(model.width, model.height);
   const TimeNs latency = NsFromSeconds(c.camera_latency_s);
   using Kind = io::DroneConfig::CameraKind;
   switch (c.camera_kind) {
     case Kind::kDds:
-      return std::make_unique<DdsCamera>(participant, c.camera_location, unix_minus_monotonic_ns, size);
+      return std::make_unique<DdsCamera>(participant, c.camera_location, unix_minus_monotonic_ns, size, lockstep);
     case Kind::kV4l2:
       // The driver's buffer stamps are CLOCK_MONOTONIC, the program's clock.
       return std::make_unique<ThreadedCamera>(
@@ -289,7 +292,7 @@ class WatchedTransport final : public control::Transport {
           zeta(to, z);
         },
         [&](int to, const control::OperatorCommand& c) {
-          last_operator_ns = MonotonicNs();
+          last_operator_ns = t;  // the step's time (the program's clock, or /clock in lockstep)
           has_operator = true;
           if (on_reference) on_reference(c);
           command(to, c);
@@ -467,6 +470,7 @@ struct Options {
   bool quiet = false;
   std::string faults;                  // a fpr-faults/1 file: its network faults on what this drone receives
   std::int64_t faults_t0_unix_ns = 0;  // the faults' time zero (0: the program's start)
+  bool lockstep = false;               // the time is /clock's; each tick answered (fpr-sitl --lockstep)
 };
 
 // The network part of a faults file, for the real sockets (the camera's
@@ -558,19 +562,33 @@ int Run(const Options& o) {
       o.force, "--log");
   FlightLog log(log_dir, c, camera, extrinsics, robot, marker);
 
+  if (o.lockstep && c.camera_kind != io::DroneConfig::CameraKind::kDds) {
+    throw ConfigError(c.source +
+                      ": --lockstep follows a simulator's /clock: camera.source must be a dds: topic (it is '" +
+                      c.camera_location + "')");
+  }
   const TimeNs unix_minus_monotonic = UnixMinusMonotonicNs();
-  const TimeNs start = MonotonicNs();
+  const TimeNs wall_start = MonotonicNs();
   comms::DdsParticipant participant(c.domain);
+  // The program's clock: the monotonic clock, or in lockstep the
+  // simulator's (then the stamps on DDS are its time too, as ROS 2's
+  // use_sim_time has them, and no conversion applies).
+  std::optional<apps::LockstepClock> lockstep;
+  if (o.lockstep) lockstep.emplace(participant, "drone" + std::to_string(c.drone), g_signals);
+  const TimeNs start = lockstep ? lockstep->First(60.0) : wall_start;
+  const auto Now = [&] { return lockstep ? lockstep->now() : MonotonicNs(); };
+  const TimeNs dds_offset = lockstep ? 0 : unix_minus_monotonic;
   comms::DdsTransportConfig tc;
   tc.drones = n;
   tc.self = c.drone;
-  tc.unix_minus_monotonic_ns = unix_minus_monotonic;
+  tc.unix_minus_monotonic_ns = dds_offset;
+  tc.lockstep = o.lockstep;
   comms::DdsTransport dds(participant, tc);
   // Network faults (--faults) on what this drone receives: the kernel has
   // no netem, so a test injects them here, on real sockets.
   std::optional<control::FaultyTransport> faulty;
   if (!o.faults.empty()) {
-    const TimeNs t0 = o.faults_t0_unix_ns != 0 ? o.faults_t0_unix_ns - unix_minus_monotonic : start;
+    const TimeNs t0 = o.faults_t0_unix_ns != 0 ? o.faults_t0_unix_ns - dds_offset : start;
     faulty.emplace(dds, LoadNetworkFaults(o.faults, n), t0, 1000 + static_cast<std::uint64_t>(c.drone));
   }
   WatchedTransport transport(faulty ? static_cast<control::Transport&>(*faulty) : dds);
@@ -586,7 +604,9 @@ int Run(const Options& o) {
   pc.own_sysid = pc.autopilot_sysid;
   pc.attitude_rate_hz = c.attitude_rate_hz;
   pc.heartbeat_timeout_ns = NsFromSeconds(c.autopilot_timeout_s);
-  pc.unix_minus_monotonic_ns = unix_minus_monotonic;
+  // The signing clock is Unix time (in lockstep: Unix time at the start
+  // plus the simulator's).
+  pc.unix_minus_monotonic_ns = lockstep ? unix_minus_monotonic + wall_start - start : unix_minus_monotonic;
   if (!c.signing_key.empty()) pc.signing_key = io::LoadSigningKey(c.signing_key);
   comms::Px4Client px4(pc, [&](std::span<const std::uint8_t> bytes) { link->Write(bytes); });
 
@@ -628,7 +648,7 @@ int Run(const Options& o) {
   });
 
   auto replay_start = std::make_shared<std::atomic<TimeNs>>(0);
-  std::unique_ptr<Camera> cam = OpenCamera(c, camera, participant, unix_minus_monotonic, replay_start);
+  std::unique_ptr<Camera> cam = OpenCamera(c, camera, participant, dds_offset, replay_start, o.lockstep);
   // Destroyed before `cam`: releases a replay still waiting for its start.
   struct ReleaseReplay {
     std::shared_ptr<std::atomic<TimeNs>> start;
@@ -637,10 +657,10 @@ int Run(const Options& o) {
       start->compare_exchange_strong(zero, -1);
     }
   } release_replay{replay_start};
-  say(MonotonicNs(), "drone " + std::to_string(c.drone) + " of " + robot.name + " (" + std::to_string(n) +
-                         " legs): camera " + cam->Describe() + ", autopilot " + link->Describe() + ", DDS domain " +
-                         std::to_string(c.domain) + (pc.signing_key ? ", signed" : ", unsigned") +
-                         (o.dry_run ? ", DRY RUN (never arms)" : "") + "; log " + log_dir);
+  say(Now(), "drone " + std::to_string(c.drone) + " of " + robot.name + " (" + std::to_string(n) + " legs): camera " +
+                 cam->Describe() + ", autopilot " + link->Describe() + ", DDS domain " + std::to_string(c.domain) +
+                 (pc.signing_key ? ", signed" : ", unsigned") + (o.dry_run ? ", DRY RUN (never arms)" : "") +
+                 (o.lockstep ? ", LOCKSTEP on /clock" : "") + "; log " + log_dir);
 
   std::vector<PeerStatus> peers(static_cast<std::size_t>(n));
   const control::ThrustCurve curve{robot.thrust_max, robot.thrust_model_factor};
@@ -655,9 +675,22 @@ int Run(const Options& o) {
   const TimeNs end = o.duration_s > 0 ? start + NsFromSeconds(o.duration_s) : 0;
   rusage usage_start{};
   ::getrusage(RUSAGE_SELF, &usage_start);
+  long flush_timeouts = 0;
+  bool first_tick = true;
 
   while (!supervisor.done()) {
-    TimeNs now = MonotonicNs();
+    if (lockstep) {
+      // The next tick (the first is the start's, already here); what is
+      // stamped from it on waits for the next step.
+      if (!first_tick && !lockstep->Next()) {
+        say(Now(), g_signals.load() > 1 ? "second signal: leaving at once"
+                                        : "lockstep: no tick of /clock for 30 s: the simulator has gone; leaving");
+        break;
+      }
+      first_tick = false;
+      dds.HoldBackFrom(lockstep->now());
+    }
+    TimeNs now = Now();
     if (g_signals.load() > 0 || (end > 0 && now >= end)) supervisor.RequestShutdown(now);
     if (g_signals.load() > 1) {
       say(now, "second signal: disarming and leaving at once");
@@ -665,17 +698,18 @@ int Run(const Options& o) {
       break;
     }
     for (std::size_t got; (got = link->Read(buffer)) > 0;) {
-      px4.HandleBytes(std::span<const std::uint8_t>(buffer.data(), got), MonotonicNs());
+      px4.HandleBytes(std::span<const std::uint8_t>(buffer.data(), got), Now());
     }
     if (px4.status().heard && replay_start->load() == 0) replay_start->store(MonotonicNs());
     if (cam->Take(frame)) {
+      if (lockstep) frame.t_arrival_ns = now;  // arrived by this tick
       const onboard::FrameResult r = node.AddFrame(frame.t_exposure_ns, frame.gray);
       log.FrameUsed(frame, r);
       has_frame = true;
       last_frame = frame.t_arrival_ns;
       ++frames;
     }
-    now = MonotonicNs();
+    now = Now();
     if (now >= next_step) {
       ++steps;
       next_step += period;
@@ -781,7 +815,14 @@ int Run(const Options& o) {
         dds.PublishStatus(st);
       }
     }
-    px4.Tick(MonotonicNs());
+    px4.Tick(Now());
+    if (lockstep) {
+      // The tick's work is done: what it wrote reaches its readers, then
+      // the answer (the setpoint went before, on the autopilot's socket).
+      if (!dds.Flush(1'000'000'000)) ++flush_timeouts;
+      lockstep->Answer();
+      continue;
+    }
     // Sleep until the autopilot speaks, a frame waits or the next step is
     // due (a DDS camera is polled every 2 ms).
     pollfd fds[2] = {{link->fd(), POLLIN, 0}, {cam->wake_fd(), POLLIN, 0}};
@@ -793,11 +834,16 @@ int Run(const Options& o) {
 
   rusage usage{};
   ::getrusage(RUSAGE_SELF, &usage);
-  const double wall_s = SecondsFromNs(MonotonicNs() - start);
+  const double wall_s = SecondsFromNs(MonotonicNs() - wall_start);
   const double cpu_s = CpuSeconds(usage) - CpuSeconds(usage_start);
   nlohmann::json summary =
       SummaryOf(c, o, supervisor, {frames, steps, overruns, setpoints}, px4, *link, dds, *cam, wall_s, cpu_s);
   summary["dds"]["zeta_flagged_not_in_control"] = transport.flagged;
+  if (lockstep) {
+    summary["lockstep"] = {{"ticks_answered", lockstep->ticks_answered()},
+                           {"sim_s", SecondsFromNs(lockstep->now() - start)},
+                           {"flush_timeouts", flush_timeouts}};
+  }
   if (faulty) {
     const control::FaultCounters& faults = faulty->counters();
     summary["dds"]["faults"] = {{"file", o.faults},
@@ -807,8 +853,8 @@ int Run(const Options& o) {
                                 {"max_delay_ms", 1e-6 * static_cast<double>(faults.delayed_max_ns)}};
   }
   log.Finish(summary);
-  say(MonotonicNs(), std::string("stopped in ") + onboard::ToString(supervisor.state()) + "; CPU " +
-                         std::to_string(static_cast<int>(100 * cpu_s / std::max(wall_s, 1e-9))) + " % of one core");
+  say(Now(), std::string("stopped in ") + onboard::ToString(supervisor.state()) + "; CPU " +
+                 std::to_string(static_cast<int>(100 * cpu_s / std::max(wall_s, 1e-9))) + " % of one core");
   return kExitOk;
 }
 
@@ -830,7 +876,11 @@ int main(int argc, char** argv) {
   app.add_option("--faults", o.faults,
                  "a faults file (fpr-faults/1) whose network faults (latency, jitter, loss, blackouts, silent "
                  "peers) apply to what this drone receives: tests only");
-  app.add_option("--faults-t0", o.faults_t0_unix_ns, "the faults' time zero, Unix ns (default: this program's start)");
+  app.add_option("--faults-t0", o.faults_t0_unix_ns,
+                 "the faults' time zero, Unix ns (with --lockstep: on /clock; default: this program's start)");
+  app.add_flag("--lockstep", o.lockstep,
+               "take the time from the simulator's /clock and answer each tick on /fpr/lockstep/droneI once its work "
+               "is done (fpr-sitl --lockstep); needs a dds: camera");
   FPR_PARSE(app, argc, argv);
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });

@@ -103,6 +103,7 @@ struct Options {
   std::vector<std::string> px4_params;  // NAME=VALUE of the simulated PX4s
   std::string faults;                   // fpr-faults/1: the camera's in the world, the network's in each fpr-drone
   bool netns = false;
+  bool lockstep = false;
   bool force = false;
   bool quiet = false;
 };
@@ -218,6 +219,10 @@ struct Managed {
   std::optional<io::ExitStatus> status;
   bool expected_end = false;  // killed or stopped by us, or its script ended
   std::string failure;
+  // Lockstep: whether it has answered a tick since it started, and the
+  // latest tick it answered (the world waits only for those that joined).
+  bool joined = false;
+  TimeNs answered = -1;
 
   void Start(double world_s) {
     std::vector<std::string> full = prefix;
@@ -228,6 +233,8 @@ struct Managed {
     started_s = world_s;
     status.reset();
     expected_end = false;
+    joined = false;
+    answered = -1;
   }
   bool Running() { return process && process->running() && !(status = process->Wait(0.0)); }
 };
@@ -265,8 +272,8 @@ std::vector<double> FrameToSetpointMs(const std::string& log_dir) {
 
 // The load's weight as drone 0's observer saw it (setpoints.csv's fz_e),
 // averaged as fpr-sim averages it: 5 s from load_settle_s after the pickup.
-void LoadEstimateFromLog(const sim::Scenario& sc, const std::string& log_dir, TimeNs world_zero_mono,
-                         double scenario_start, nlohmann::json& m) {
+void LoadEstimateFromLog(const sim::Scenario& sc, const std::string& log_dir, TimeNs world_zero, double scenario_start,
+                         nlohmann::json& m) {
   if (!sc.sim.world.load || !m.contains("pickup_time_s") || !fs::exists(log_dir + "/setpoints.csv")) return;
   const double from = m["pickup_time_s"].get<double>() + sc.load_settle_s, to = from + 5.0;
   const io::CsvTable sp = io::CsvTable::Load(log_dir + "/setpoints.csv");
@@ -274,7 +281,7 @@ void LoadEstimateFromLog(const sim::Scenario& sc, const std::string& log_dir, Ti
   double sum = 0, sq = 0;
   long count = 0;
   for (std::size_t r = 0; r < sp.Rows(); ++r) {
-    const double s = SecondsFromNs(sp.Int64(r, t) - world_zero_mono) - scenario_start;
+    const double s = SecondsFromNs(sp.Int64(r, t) - world_zero) - scenario_start;
     if (s < from || s >= to) continue;
     const double f = sp.Double(r, fz);
     sum += f;
@@ -400,25 +407,45 @@ int Run(const Options& o, const char* argv0) {
     network.emplace(n + 1);
     ::setenv("CYCLONEDDS_URI", apps::SitlNetwork::DdsConfig(network->bridge()).c_str(), 1);
   }
+  // Lockstep waits, each tick, for the reliable writers' acknowledgements
+  // (dds_wait_for_acks). Cyclone asks for them with its writers' periodic
+  // heartbeat, every 100 ms by default: a tick then took 100-200 ms
+  // (measured: 0.15x real time). Heartbeats every millisecond: 2.7x. For
+  // fpr-sitl and the programs it starts (CYCLONEDDS_URI is a list).
+  if (o.lockstep) {
+    const char* uri = std::getenv("CYCLONEDDS_URI");
+    const std::string fast =
+        "<Internal><HeartbeatInterval min=\"0 ms\" minsched=\"1 ms\">1 ms</HeartbeatInterval></Internal>";
+    ::setenv("CYCLONEDDS_URI", (uri != nullptr && *uri != '\0' ? std::string(uri) + "," + fast : fast).c_str(), 1);
+  }
   // ---- Its network ends: DDS (CYCLONEDDS_URI applies) and the autopilots' UDP.
+  // The programs' clock: the monotonic clock (world time 0 when they
+  // start), or in lockstep /clock, whose ticks are kLockstepEpochNs + the
+  // world's time; DDS stamps are then that time unconverted (ROS 2's
+  // use_sim_time). The epoch keeps every stamp positive and far from the
+  // programs' "never" of 0.
+  constexpr TimeNs kLockstepEpochNs = 1'000 * kNsPerSecond;
   const TimeNs unix_minus_monotonic = io::UnixMinusMonotonicNs();
+  const TimeNs dds_offset = o.lockstep ? 0 : unix_minus_monotonic;
   comms::DdsParticipant participant(domain);
   std::vector<std::unique_ptr<comms::DdsImagePublisher>> cameras;
   comms::DdsClockPublisher clock(participant);
   std::vector<std::string> pose_topics;
   for (int j = 0; j < n; ++j) pose_topics.push_back(comms::PoseTopic(j));
-  comms::DdsPoseSubscriber poses(participant, pose_topics, unix_minus_monotonic);
-  comms::DdsPosePublisher platform(participant, comms::kWatchedPlatformTopic, "W", unix_minus_monotonic);
+  comms::DdsPoseSubscriber poses(participant, pose_topics, dds_offset, o.lockstep);
+  comms::DdsPosePublisher platform(participant, comms::kWatchedPlatformTopic, "W", dds_offset, o.lockstep);
   const vision::CameraModel& cam = *sc.sim.cameras.camera;
   std::vector<std::unique_ptr<comms::Link>> links;
   std::vector<std::unique_ptr<sitl::SimulatedPx4>> px4;
   const control::ThrustCurve curve{sc.robot.thrust_max, sc.robot.thrust_model_factor};
-  TimeNs world_zero_mono = 0;  // the monotonic time of world time 0
+  TimeNs world_zero = 0;  // the programs' clock at world time 0
+  TimeNs wall_zero = 0;   // the monotonic clock then
   std::vector<std::vector<double>> intervals(static_cast<std::size_t>(n));
   std::vector<TimeNs> last_setpoint(static_cast<std::size_t>(n), -1);
   for (int i = 0; i < n; ++i) {
     const io::DroneConfig& c = drones[static_cast<std::size_t>(i)];
-    cameras.push_back(std::make_unique<comms::DdsImagePublisher>(participant, c.camera_location, unix_minus_monotonic));
+    cameras.push_back(
+        std::make_unique<comms::DdsImagePublisher>(participant, c.camera_location, dds_offset, o.lockstep));
     const comms::LinkUrl url = comms::ParseLinkUrl(c.autopilot_url);
     links.push_back(comms::OpenLink("udpout://" + (network ? network->Address(i) : std::string("127.0.0.1")) + ":" +
                                     std::to_string(url.port)));
@@ -435,8 +462,10 @@ int Run(const Options& o, const char* argv0) {
     px4.back()->on_event([&, i](TimeNs t, const std::string& e) {
       if (!o.quiet) std::fprintf(stderr, "[%8.3f] px4 %d: %s\n", SecondsFromNs(t), i, e.c_str());
     });
-    px4.back()->on_setpoint([&, i](TimeNs, const control::AutopilotCommand&) {
-      const TimeNs now = MonotonicNs();
+    px4.back()->on_setpoint([&, i](TimeNs t_arrival, const control::AutopilotCommand&) {
+      // Real time: when the bytes arrived, to the microsecond. Lockstep:
+      // the tick they were handled at (the world's clock).
+      const TimeNs now = o.lockstep ? t_arrival : MonotonicNs();
       TimeNs& last = last_setpoint[static_cast<std::size_t>(i)];
       if (last >= 0 && px4[static_cast<std::size_t>(i)]->armed()) {
         intervals[static_cast<std::size_t>(i)].push_back(1e3 * SecondsFromNs(now - last));
@@ -446,7 +475,8 @@ int Run(const Options& o, const char* argv0) {
   }
 
   // ---- The programs, their clock's zero (the world's) now.
-  world_zero_mono = MonotonicNs();
+  wall_zero = MonotonicNs();
+  world_zero = o.lockstep ? kLockstepEpochNs : wall_zero;
   const fs::path bin = fs::canonical("/proc/self/exe").parent_path();
   std::vector<Managed> procs;
   for (int i = 0; i < n; ++i) {
@@ -458,9 +488,10 @@ int Run(const Options& o, const char* argv0) {
               "--duration", std::to_string(static_cast<int>(tl.End() + 60))};
     if (sc.sim.bus.any()) {
       // The faults' windows in scenario seconds: their zero is the scenario's.
-      const TimeNs t0 = world_zero_mono + NsFromSeconds(tl.ScenarioStart()) + unix_minus_monotonic;
+      const TimeNs t0 = world_zero + NsFromSeconds(tl.ScenarioStart()) + dds_offset;
       m.argv.insert(m.argv.end(), {"--faults", fs::absolute(o.faults).string(), "--faults-t0", std::to_string(t0)});
     }
+    if (o.lockstep) m.argv.push_back("--lockstep");
     m.output = o.out + "/drone" + std::to_string(i) + ".out";
     if (network) m.prefix = network->Prefix(i);
     procs.push_back(std::move(m));
@@ -470,11 +501,20 @@ int Run(const Options& o, const char* argv0) {
     m.name = "fpr-teleop";
     m.argv = {(bin / "fpr-teleop").string(), "--robot",  sc.robot_file, "--domain",
               std::to_string(domain),        "--script", script};
+    if (o.lockstep) m.argv.push_back("--lockstep");
     m.output = o.out + "/teleop.out";
     if (network) m.prefix = network->Prefix(n);
     procs.push_back(std::move(m));
   }
   Managed& teleop = procs.back();
+  // Lockstep: each program's answers (procs' order: drone0.., operator).
+  std::optional<comms::DdsClockSubscriber> answers;
+  if (o.lockstep) {
+    std::vector<std::string> topics;
+    for (int i = 0; i < n; ++i) topics.push_back(comms::LockstepAnswerTopic("drone" + std::to_string(i)));
+    topics.push_back(comms::LockstepAnswerTopic("operator"));
+    answers.emplace(participant, topics);
+  }
   // A drone restarted in flight: the operator tries to arm it 3 s later
   // (it must refuse while the robot flies, without an allow-rejoin).
   std::vector<sitl::ScriptAction> actions;
@@ -509,11 +549,67 @@ int Run(const Options& o, const char* argv0) {
   bool behind_after_crash = false;       // ... once the robot had come down or tipped over
   bool stopping = false;
   double stop_at_s = -1;
-  TimeNs next = world_zero_mono;
+  TimeNs next = wall_zero;
   const double scenario_start = tl.ScenarioStart();
   rusage usage0{};
   ::getrusage(RUSAGE_SELF, &usage0);
   double last_cpu_sample = 0;
+
+  // Lockstep's tick: the frames and the platform's pose at their readers
+  // (reliable writers, acknowledged), then /clock, then the wait for every
+  // program that has joined to answer it. The first tick is the start's
+  // handshake: every program answers it (each has found the world and its
+  // peers), then it is repeated for a second more so that the discovery
+  // among the programs settles too before anything they say counts. A tick
+  // not answered in 50 ms is published again (best effort: one lost must
+  // not stall the run).
+  struct LockstepStats {
+    long ticks = 0, republished = 0, flush_timeouts = 0, timeouts = 0;
+    std::vector<double> wait_ms;
+  } lockstep;
+  const auto lockstep_tick = [&](TimeNs tick, bool handshake) {
+    for (const auto& c : cameras) lockstep.flush_timeouts += c->Flush(kNsPerSecond) ? 0 : 1;
+    lockstep.flush_timeouts += platform.Flush(kNsPerSecond) ? 0 : 1;
+    clock.Publish(tick);
+    ++lockstep.ticks;
+    const TimeNs from = MonotonicNs();
+    TimeNs published = from, all_since = -1;
+    for (;;) {
+      answers->Take([&](int j, TimeNs answered) {
+        Managed& m = procs[static_cast<std::size_t>(j)];
+        m.joined = true;
+        m.answered = std::max(m.answered, answered);
+      });
+      bool all = true;
+      std::string missing;
+      for (Managed& m : procs) {
+        if (!m.Running() || (!handshake && !m.joined) || m.answered >= tick) continue;
+        all = false;
+        missing += (missing.empty() ? "" : ", ") + m.name;
+      }
+      const TimeNs now = MonotonicNs();
+      if (all && !handshake) break;
+      if (all && all_since < 0) all_since = now;
+      if (all && now - all_since > kNsPerSecond) break;
+      const double waited_s = SecondsFromNs(now - from);
+      if (!all && waited_s > (handshake ? 60.0 : 10.0)) {
+        ++lockstep.timeouts;
+        failures.push_back(
+            std::string(handshake ? "lockstep: no answer to the first tick of /clock" : "lockstep: tick ") +
+            (handshake ? "" : std::to_string(SecondsFromNs(tick - world_zero)) + " s not answered") + " within " +
+            std::to_string(static_cast<int>(waited_s)) + " s by " + missing + " (started with --lockstep? hung?)");
+        return false;
+      }
+      if (now - published > 50'000'000) {
+        clock.Publish(tick);
+        published = now;
+        ++lockstep.republished;
+      }
+      answers->Wait(5'000'000);
+    }
+    lockstep.wait_ms.push_back(1e3 * SecondsFromNs(MonotonicNs() - from));
+    return true;
+  };
 
   while (true) {
     const double t = simulation.time();
@@ -554,17 +650,17 @@ int Run(const Options& o, const char* argv0) {
     while (truth.size() > 2 && truth.front().first < t - 2.0) truth.pop_front();
     for (const sim::Simulation::RenderedFrame& f : simulation.TakeFrames()) {
       comms::DdsImagePublisher& c = *cameras[static_cast<std::size_t>(f.drone)];
-      const TimeNs stamp = f.exposure_ns + world_zero_mono;  // on the monotonic clock, as the drones'
+      const TimeNs stamp = f.exposure_ns + world_zero;  // on the programs' clock
       c.PublishMono8(stamp, static_cast<std::uint32_t>(f.image.cols), static_cast<std::uint32_t>(f.image.rows),
                      f.image.ptr<std::uint8_t>(0));
       c.PublishCameraInfo(stamp, static_cast<std::uint32_t>(cam.width), static_cast<std::uint32_t>(cam.height), cam.fx,
                           cam.fy, cam.cx, cam.cy, cam.distortion);
     }
-    clock.Publish(t_ns);
+    if (!o.lockstep) clock.Publish(t_ns);  // lockstep: once the frames are at the drones, below
     // The drones' estimates against the truth at their stamps.
     poses.Take([&](int j, TimeNs stamp, const Pose& X) {
       ++poses_in[static_cast<std::size_t>(j)];
-      const double at = SecondsFromNs(stamp - world_zero_mono);
+      const double at = SecondsFromNs(stamp - world_zero);
       if (at - scenario_start < sc.metrics_from_s || at - scenario_start >= sc.duration_s || truth.empty()) return;
       auto it = std::lower_bound(truth.begin(), truth.end(), at, [](const auto& e, double v) { return e.first < v; });
       if (it == truth.end()) it = std::prev(truth.end());
@@ -575,7 +671,7 @@ int Run(const Options& o, const char* argv0) {
       {
         Eigen::VectorXd q(model.nq()), nu(model.nv());
         simulation.world().ReadState(q, nu);
-        platform.Publish(t_ns + world_zero_mono, PoseFromPositionQuaternion(q.head<3>(), model::PlatformQuaternion(q)));
+        platform.Publish(t_ns + world_zero, PoseFromPositionQuaternion(q.head<3>(), model::PlatformQuaternion(q)));
       }
       // The stand lets go once every vehicle flies its setpoints.
       bool all_offboard = true;
@@ -681,6 +777,12 @@ int Run(const Options& o, const char* argv0) {
       if (stopping && (!drones_running || t > stop_at_s + 20.0 || g_signals.load() > 1)) break;
     }
     ++ticks;
+    if (o.lockstep) {
+      // The tick's clock counted in whole periods (the world's time in
+      // seconds would round to a nanosecond off the drones' step times).
+      if (!lockstep_tick(world_zero + (ticks - 1) * period, ticks == 1)) break;
+      continue;
+    }
     // Until the next step: read the autopilots' sockets as bytes arrive
     // (the setpoints' arrival times are the autopilot's, to the
     // microsecond, not the step's).
@@ -708,7 +810,7 @@ int Run(const Options& o, const char* argv0) {
       }
     }
   }
-  const double wall_s = SecondsFromNs(MonotonicNs() - world_zero_mono);
+  const double wall_s = SecondsFromNs(MonotonicNs() - wall_zero);
   rusage usage{};
   ::getrusage(RUSAGE_SELF, &usage);
   const auto cpu = [](const rusage& u) {
@@ -738,7 +840,16 @@ int Run(const Options& o, const char* argv0) {
   m["metrics_from_s"] = sc.metrics_from_s;
   m["wall_s"] = wall_s;
   nlohmann::json sitl;
-  sitl["mode"] = "realtime";
+  sitl["mode"] = o.lockstep ? "lockstep" : "realtime";
+  if (o.lockstep) {
+    const sitl::Spread w = sitl::SpreadOf(lockstep.wait_ms);
+    sitl["lockstep"] = {{"ticks", lockstep.ticks},
+                        {"sim_s_per_wall_s", simulation.time() / std::max(wall_s, 1e-9)},
+                        {"answer_wait_ms", {{"n", w.n}, {"p50", w.p50}, {"p99", w.p99}, {"max", w.max}}},
+                        {"republished", lockstep.republished},
+                        {"flush_timeouts", lockstep.flush_timeouts},
+                        {"timeouts", lockstep.timeouts}};
+  }
   sitl["px4_params"] = o.px4_params;
   sitl["faults"] = o.faults;
   std::error_code ec;
@@ -795,6 +906,7 @@ int Run(const Options& o, const char* argv0) {
       processes[k]["cpu_percent"] = 100 * summary["cpu_fraction_of_one_core"].get<double>();
       processes[k]["step_overruns"] = summary["step_overruns"];
       processes[k]["final_state"] = summary["final_state"];
+      if (summary.contains("lockstep")) processes[k]["lockstep"] = summary["lockstep"];
     }
     const std::vector<double> l = FrameToSetpointMs(dir);
     latency_ms.insert(latency_ms.end(), l.begin(), l.end());
@@ -818,7 +930,7 @@ int Run(const Options& o, const char* argv0) {
                   {"done", e.done}});
   }
   sitl["events"] = ev;
-  LoadEstimateFromLog(sc, o.out + "/drone0", world_zero_mono, scenario_start, m);
+  LoadEstimateFromLog(sc, o.out + "/drone0", world_zero, scenario_start, m);
   sitl["links"] = links_json;
   // A world behind real time flew the programs on stale sensors: its
   // results are not a flight's.
@@ -883,6 +995,9 @@ int main(int argc, char** argv) {
   app.add_flag("--netns", o.netns,
                "each fpr-drone and fpr-teleop in its own network namespace, joined to the world by veth pairs on a "
                "bridge (DDS discovery over that network, not loopback); needs root");
+  app.add_flag("--lockstep", o.lockstep,
+               "advance the world a tick only once every program has answered it (fpr-drone and fpr-teleop follow "
+               "/clock): reproducible, as fast as the machine allows, but no real-time figures");
   app.add_flag("--force", o.force, "replace the run already in --out");
   app.add_flag("--quiet", o.quiet, "print only the summary and failures");
   FPR_PARSE(app, argc, argv);

@@ -35,6 +35,7 @@
 #include "fpr/io/clock.h"
 #include "fpr/model/robot_description.h"
 #include "fpr/model/robot_model.h"
+#include "lockstep_clock.h"
 
 namespace {
 
@@ -273,6 +274,7 @@ struct Options {
   double max_tilt_deg = 10;
   double max_speed = 0.3;
   bool quiet = false;
+  bool lockstep = false;  // the time is /clock's; each tick answered (fpr-sitl --lockstep)
 };
 
 void PrintTable(const std::map<int, comms::DroneStatusMessage>& statuses, int n, TimeNs now, bool tty) {
@@ -313,10 +315,17 @@ int Run(const Options& o) {
   if (tty) terminal.emplace();
 
   comms::DdsParticipant participant(o.domain);
+  // The time: the monotonic clock, or the simulator's /clock in lockstep
+  // (then the stamps on DDS are its time, unconverted).
+  std::optional<apps::LockstepClock> lockstep;
+  if (o.lockstep) lockstep.emplace(participant, "operator", g_signals);
+  const TimeNs start = lockstep ? lockstep->First(60.0) : MonotonicNs();
+  const auto Now = [&] { return lockstep ? lockstep->now() : MonotonicNs(); };
   comms::DdsTransportConfig tc;
   tc.drones = n;
   tc.self = comms::DdsTransport::kOperator;
-  tc.unix_minus_monotonic_ns = io::UnixMinusMonotonicNs();
+  tc.unix_minus_monotonic_ns = lockstep ? 0 : io::UnixMinusMonotonicNs();
+  tc.lockstep = o.lockstep;
   comms::DdsTransport dds(participant, tc);
 
   control::TeleopReference teleop(model);
@@ -333,7 +342,7 @@ int Run(const Options& o) {
   bool watching = false;
   if (watch) {
     watched = std::make_unique<comms::DdsPoseSubscriber>(participant, std::vector<std::string>{watch->topic},
-                                                         tc.unix_minus_monotonic_ns);
+                                                         tc.unix_minus_monotonic_ns, o.lockstep);
     script_alone.Reset(model.NominalConfiguration(PoseFromPositionQuaternion(
         watch->start, Eigen::Quaterniond(Eigen::AngleAxisd(watch->start_yaw, Eigen::Vector3d::UnitZ())))));
     scripted = control::ControlReference{};
@@ -350,7 +359,6 @@ int Run(const Options& o) {
   std::uint32_t seq = 0;
   std::map<int, comms::DroneStatusMessage> statuses;
   std::map<int, std::string> last_state;
-  const TimeNs start = MonotonicNs();
   const TimeNs period = NsFromSeconds(1.0 / o.rate_hz);
   TimeNs next = start, next_table = start;
   std::size_t script_next = 0;
@@ -362,8 +370,15 @@ int Run(const Options& o) {
                    drone < 0 ? "" : (" (drone " + std::to_string(drone) + ")").c_str());
     }
   };
+  bool first_tick = true;
+  long flush_timeouts = 0;
   while (!ended && g_signals.load() == 0) {
-    const TimeNs now = MonotonicNs();
+    if (lockstep) {
+      if (!first_tick && !lockstep->Next()) break;
+      first_tick = false;
+      dds.HoldBackFrom(lockstep->now());
+    }
+    const TimeNs now = Now();
     if (o.duration_s > 0 && now - start >= NsFromSeconds(o.duration_s)) break;
     // The operator's input.
     while (script_next < script.size() && SecondsFromNs(now - start) >= script[script_next].t) {
@@ -428,9 +443,19 @@ int Run(const Options& o) {
       next_table = now + 500'000'000;
       PrintTable(statuses, n, now, true);
     }
+    if (lockstep) {
+      // The tick's reference and actions at the drones, then the answer.
+      if (!dds.Flush(1'000'000'000)) ++flush_timeouts;
+      lockstep->Answer();
+      continue;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
-  if (!o.quiet) PrintTable(statuses, n, MonotonicNs(), false);
+  if (lockstep && !o.quiet) {
+    std::fprintf(stderr, "operator: lockstep: %ld ticks answered, %.1f s of /clock, %ld flush timeouts\n",
+                 lockstep->ticks_answered(), SecondsFromNs(lockstep->now() - start), flush_timeouts);
+  }
+  if (!o.quiet) PrintTable(statuses, n, Now(), false);
   return kExitOk;
 }
 
@@ -453,6 +478,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-speed", o.max_speed, "largest platform speed asked, m/s")
       ->check(apps::Number(Range::Closed(0, 2)));
   app.add_flag("--quiet", o.quiet, "print nothing but errors");
+  app.add_flag("--lockstep", o.lockstep,
+               "take the time from the simulator's /clock and answer each tick on /fpr/lockstep/operator once its "
+               "work is done (fpr-sitl --lockstep)");
   FPR_PARSE(app, argc, argv);
   std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });
   std::signal(SIGTERM, [](int) { g_signals.fetch_add(1); });

@@ -2,8 +2,11 @@
 
 #include <dds/dds.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <deque>
+#include <limits>
 
 #include "fpr/common/config.h"
 #include "fpr/common/error.h"
@@ -74,6 +77,25 @@ dds_entity_t RosWriter(dds_entity_t participant, const dds_topic_descriptor_t* d
   return w;
 }
 
+// Lockstep's hold-back (DdsTransport::HoldBackFrom): the messages stamped
+// before the horizon go to `f` in arrival order, the others wait.
+template <typename T, typename Stamp, typename F>
+void Release(std::deque<T>& pending, TimeNs horizon, Stamp&& stamp, F&& f) {
+  std::deque<T> later;
+  for (T& x : pending) {
+    if (stamp(x) < horizon) {
+      f(x);
+    } else {
+      later.push_back(std::move(x));
+    }
+  }
+  pending.swap(later);
+}
+
+bool WaitForAcks(dds_entity_t writer, TimeNs timeout_ns) {
+  return writer <= 0 || dds_wait_for_acks(writer, static_cast<dds_duration_t>(timeout_ns)) == DDS_RETCODE_OK;
+}
+
 bool Finite(const double* v, std::size_t n) {
   for (std::size_t k = 0; k < n; ++k) {
     if (!std::isfinite(v[k])) return false;
@@ -111,6 +133,13 @@ struct DdsTransport::Impl {
   dds_entity_t reference_writer = 0, reference_reader = 0;
   dds_entity_t command_writer = 0, command_reader = 0;
   dds_entity_t waitset = 0;  // the zeta readers' read conditions
+  // Lockstep's hold-back: nothing is held while the horizon is the maximum.
+  static constexpr TimeNs kNoHorizon = std::numeric_limits<TimeNs>::max();
+  TimeNs horizon = kNoHorizon;
+  std::deque<std::pair<int, control::InformationVector>> zeta_held;
+  std::deque<control::OperatorCommand> references_held;
+  std::deque<OperatorActionMessage> actions_held;
+  std::deque<DroneStatusMessage> statuses_held;
 
   dds_entity_t Topic(const dds_topic_descriptor_t* desc, const std::string& ros_name) {
     return RosTopic(participant, desc, ros_name);
@@ -147,11 +176,14 @@ DdsTransport::DdsTransport(DdsParticipant& participant, const DdsTransportConfig
   for (int j = 0; j < config.drones; ++j) {
     const dds_entity_t zeta = m.Topic(&fpr_msgs_msg_dds__InformationVector__desc, ZetaTopic(j));
     if (j == config.self) {
-      m.zeta_writer = m.Writer(zeta, false, 1);
+      m.zeta_writer = m.Writer(zeta, config.lockstep, 1);
       m.status_writer = m.Writer(m.Topic(&fpr_msgs_msg_dds__DroneStatus__desc, StatusTopic(j)), true, 10);
       m.pose_writer = m.Writer(m.Topic(&geometry_msgs_msg_dds__PoseStamped__desc, PoseTopic(j)), true, 10);
     } else {
-      m.zeta_readers[static_cast<std::size_t>(j)] = m.Reader(zeta, false, 1);
+      // Lockstep: reliable, and deep enough for a step's zeta and the next
+      // step's, one of which the horizon holds back.
+      m.zeta_readers[static_cast<std::size_t>(j)] =
+          config.lockstep ? m.Reader(zeta, true, 8) : m.Reader(zeta, false, 1);
       // The operator's table, and each drone's view of the others (all
       // ready before arming; a robot in the air for a restarted drone).
       m.status_readers[static_cast<std::size_t>(j)] =
@@ -233,8 +265,10 @@ void DdsTransport::PublishOperator(TimeNs t_ns, const control::OperatorCommand& 
 void DdsTransport::DeliverUntil(TimeNs /*t_ns*/,
                                 const std::function<void(int to, const control::InformationVector&)>& zeta,
                                 const std::function<void(int to, const control::OperatorCommand&)>& command) {
-  // Whatever has arrived is due: the network's delay has already happened.
-  const Impl& m = *impl_;
+  // Whatever has arrived is due: the network's delay has already happened
+  // (in lockstep, whatever was stamped before the horizon).
+  Impl& m = *impl_;
+  const bool hold = m.horizon != Impl::kNoHorizon;
   const int n = m.config.drones;
   for (int j = 0; j < n; ++j) {
     const dds_entity_t reader = m.zeta_readers[static_cast<std::size_t>(j)];
@@ -259,8 +293,22 @@ void DdsTransport::DeliverUntil(TimeNs /*t_ns*/,
       z.thrust_n = s.thrust_n;
       z.failsafe = s.failsafe;
       ++counters_.zeta_in;
-      zeta(m.config.self == kOperator ? j : m.config.self, z);
+      const int to = m.config.self == kOperator ? j : m.config.self;
+      if (hold) {
+        m.zeta_held.emplace_back(to, z);
+      } else {
+        zeta(to, z);
+      }
     });
+  }
+  if (hold) {
+    // By sender, then stamp: the same order whichever peer's came first.
+    std::stable_sort(m.zeta_held.begin(), m.zeta_held.end(), [](const auto& a, const auto& b) {
+      return a.second.drone != b.second.drone ? a.second.drone < b.second.drone : a.second.t_ns < b.second.t_ns;
+    });
+    Release(
+        m.zeta_held, m.horizon, [](const auto& e) { return e.second.t_ns; },
+        [&](const auto& e) { zeta(e.first, e.second); });
   }
   if (m.reference_reader <= 0) return;
   TakeAll<fpr_msgs_msg_dds__OperatorReference_>(m.reference_reader, [&](const fpr_msgs_msg_dds__OperatorReference_& s) {
@@ -278,8 +326,17 @@ void DdsTransport::DeliverUntil(TimeNs /*t_ns*/,
     c.reference.nudot_d = Eigen::Map<const Eigen::VectorXd>(s.nudot_d._buffer, v_n);
     c.reference.tau_e_d = Eigen::Map<const Eigen::VectorXd>(s.tau_e_d._buffer, v_n);
     ++counters_.reference_in;
-    command(m.config.self, c);
+    if (hold) {
+      m.references_held.push_back(std::move(c));
+    } else {
+      command(m.config.self, c);
+    }
   });
+  if (hold) {
+    Release(
+        m.references_held, m.horizon, [](const control::OperatorCommand& c) { return c.t_ns; },
+        [&](const control::OperatorCommand& c) { command(m.config.self, c); });
+  }
 }
 
 void DdsTransport::PublishAction(const OperatorActionMessage& a) {
@@ -295,7 +352,8 @@ void DdsTransport::PublishAction(const OperatorActionMessage& a) {
 }
 
 void DdsTransport::TakeActions(const std::function<void(const OperatorActionMessage&)>& f) {
-  const Impl& m = *impl_;
+  Impl& m = *impl_;
+  const bool hold = m.horizon != Impl::kNoHorizon;
   if (m.command_reader <= 0) return;
   TakeAll<fpr_msgs_msg_dds__OperatorCommand_>(m.command_reader, [&](const fpr_msgs_msg_dds__OperatorCommand_& s) {
     const bool known = s.command >= static_cast<std::uint8_t>(OperatorAction::kArm) &&
@@ -311,8 +369,16 @@ void DdsTransport::TakeActions(const std::function<void(const OperatorActionMess
     a.drone = s.drone;
     a.action = static_cast<OperatorAction>(s.command);
     ++counters_.actions_in;
-    f(a);
+    if (hold) {
+      m.actions_held.push_back(a);
+    } else {
+      f(a);
+    }
   });
+  if (hold) {
+    Release(
+        m.actions_held, m.horizon, [](const OperatorActionMessage& a) { return a.t_ns; }, f);
+  }
 }
 
 void DdsTransport::PublishStatus(const DroneStatusMessage& st) {
@@ -337,7 +403,8 @@ void DdsTransport::PublishStatus(const DroneStatusMessage& st) {
 }
 
 void DdsTransport::TakeStatuses(const std::function<void(const DroneStatusMessage&)>& f) {
-  const Impl& m = *impl_;
+  Impl& m = *impl_;
+  const bool hold = m.horizon != Impl::kNoHorizon;
   for (int j = 0; j < m.config.drones; ++j) {
     const dds_entity_t reader = m.status_readers[static_cast<std::size_t>(j)];
     if (reader <= 0) continue;
@@ -361,9 +428,28 @@ void DdsTransport::TakeStatuses(const std::function<void(const DroneStatusMessag
       st.ready = s.ready;
       st.last_reason = s.last_reason != nullptr ? s.last_reason : "";
       ++counters_.status_in;
-      f(st);
+      if (hold) {
+        m.statuses_held.push_back(std::move(st));
+      } else {
+        f(st);
+      }
     });
   }
+  if (hold) {
+    Release(
+        m.statuses_held, m.horizon, [](const DroneStatusMessage& st) { return st.t_ns; }, f);
+  }
+}
+
+void DdsTransport::HoldBackFrom(TimeNs t_ns) { impl_->horizon = t_ns; }
+
+bool DdsTransport::Flush(TimeNs timeout_ns) {
+  const Impl& m = *impl_;
+  bool all = true;
+  for (dds_entity_t w : {m.zeta_writer, m.status_writer, m.pose_writer, m.reference_writer, m.command_writer}) {
+    all = WaitForAcks(w, timeout_ns) && all;
+  }
+  return all;
 }
 
 void DdsTransport::PublishPose(TimeNs t_ns, const Pose& X_PB) {
@@ -400,9 +486,9 @@ dds_entity_t ImageTopic(dds_entity_t participant, const std::string& prefix) {
 }  // namespace
 
 DdsImageSubscriber::DdsImageSubscriber(DdsParticipant& participant, const std::string& prefix,
-                                       TimeNs unix_minus_monotonic_ns)
+                                       TimeNs unix_minus_monotonic_ns, bool reliable)
     : topic_(prefix + "/image_raw"), unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
-  Qos qos(false, 2);  // ROS 2's sensor QoS is best effort; the newest two are enough
+  Qos qos(reliable, 2);  // ROS 2's sensor QoS is best effort; the newest two are enough
   reader_ = dds_create_reader(participant.handle(), ImageTopic(participant.handle(), prefix), qos.q, nullptr);
   if (reader_ < 0) throw ConfigError("cannot read the DDS topic '" + topic_ + "': " + Retcode(reader_));
 }
@@ -431,9 +517,9 @@ bool DdsImageSubscriber::TakeNewest(ImageFrame& frame) {
 }
 
 DdsImagePublisher::DdsImagePublisher(DdsParticipant& participant, const std::string& prefix,
-                                     TimeNs unix_minus_monotonic_ns)
+                                     TimeNs unix_minus_monotonic_ns, bool reliable)
     : unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
-  Qos qos(false, 5);  // ROS 2's sensor QoS
+  Qos qos(reliable, 5);  // ROS 2's sensor QoS (best effort) unless lockstep's
   writer_ = RosWriter(participant.handle(), &sensor_msgs_msg_dds__Image__desc, prefix + "/image_raw", qos);
   info_writer_ = RosWriter(participant.handle(), &sensor_msgs_msg_dds__CameraInfo__desc, prefix + "/camera_info", qos);
 }
@@ -465,9 +551,9 @@ void DdsImagePublisher::PublishCameraInfo(TimeNs t_exposure_ns, std::uint32_t wi
   dds_write(info_writer_, &s);
 }
 
-DdsClockPublisher::DdsClockPublisher(DdsParticipant& participant) {
+DdsClockPublisher::DdsClockPublisher(DdsParticipant& participant, const std::string& topic) {
   Qos qos(false, 1);
-  writer_ = RosWriter(participant.handle(), &rosgraph_msgs_msg_dds__Clock__desc, "/clock", qos);
+  writer_ = RosWriter(participant.handle(), &rosgraph_msgs_msg_dds__Clock__desc, topic, qos);
 }
 
 DdsClockPublisher::~DdsClockPublisher() { dds_delete(writer_); }
@@ -478,6 +564,42 @@ void DdsClockPublisher::Publish(TimeNs sim_ns) {
   dds_write(writer_, &c);
 }
 
+DdsClockSubscriber::DdsClockSubscriber(DdsParticipant& participant, const std::vector<std::string>& topics) {
+  // Best effort, keep last 1: a lockstep tick lost is published again.
+  Qos qos(false, 1);
+  waitset_ = dds_create_waitset(participant.handle());
+  if (waitset_ < 0) throw ConfigError("cannot create a DDS waitset: " + Retcode(waitset_));
+  for (const std::string& topic : topics) {
+    const dds_entity_t r =
+        dds_create_reader(participant.handle(),
+                          RosTopic(participant.handle(), &rosgraph_msgs_msg_dds__Clock__desc, topic), qos.q, nullptr);
+    if (r < 0) throw ConfigError("cannot read the DDS topic '" + topic + "': " + Retcode(r));
+    const dds_entity_t cond = dds_create_readcondition(r, DDS_ANY_STATE);
+    if (cond < 0 || dds_waitset_attach(waitset_, cond, r) < 0) {
+      throw ConfigError("cannot watch the DDS topic '" + topic + "'");
+    }
+    readers_.push_back(r);
+  }
+}
+
+DdsClockSubscriber::~DdsClockSubscriber() {
+  dds_delete(waitset_);
+  for (dds_entity_t r : readers_) dds_delete(r);
+}
+
+bool DdsClockSubscriber::Wait(TimeNs timeout_ns) {
+  return dds_waitset_wait(waitset_, nullptr, 0, static_cast<dds_duration_t>(timeout_ns)) > 0;
+}
+
+void DdsClockSubscriber::Take(const std::function<void(int, TimeNs)>& f) {
+  for (std::size_t j = 0; j < readers_.size(); ++j) {
+    TakeAll<rosgraph_msgs_msg_dds__Clock_>(
+        readers_[j], [&](const rosgraph_msgs_msg_dds__Clock_& c) { f(static_cast<int>(j), LocalStamp(c.clock, 0)); });
+  }
+}
+
+std::string LockstepAnswerTopic(const std::string& program) { return "/fpr/lockstep/" + program; }
+
 namespace {
 dds_entity_t PoseStampedTopic(dds_entity_t participant, const std::string& ros_name) {
   return RosTopic(participant, &geometry_msgs_msg_dds__PoseStamped__desc, ros_name);
@@ -485,9 +607,9 @@ dds_entity_t PoseStampedTopic(dds_entity_t participant, const std::string& ros_n
 }  // namespace
 
 DdsPosePublisher::DdsPosePublisher(DdsParticipant& participant, const std::string& topic, const std::string& frame_id,
-                                   TimeNs unix_minus_monotonic_ns)
+                                   TimeNs unix_minus_monotonic_ns, bool reliable)
     : frame_id_(frame_id), unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
-  Qos qos(false, 1);
+  Qos qos(reliable, 1);
   writer_ = RosWriter(participant.handle(), &geometry_msgs_msg_dds__PoseStamped__desc, topic, qos);
 }
 
@@ -505,9 +627,9 @@ void DdsPosePublisher::Publish(TimeNs t_ns, const Pose& X) {
 }
 
 DdsPoseSubscriber::DdsPoseSubscriber(DdsParticipant& participant, const std::vector<std::string>& topics,
-                                     TimeNs unix_minus_monotonic_ns)
+                                     TimeNs unix_minus_monotonic_ns, bool reliable)
     : unix_minus_monotonic_ns_(unix_minus_monotonic_ns) {
-  Qos qos(false, 8);
+  Qos qos(reliable, 8);
   for (const std::string& topic : topics) {
     const dds_entity_t r =
         dds_create_reader(participant.handle(), PoseStampedTopic(participant.handle(), topic), qos.q, nullptr);
@@ -551,6 +673,12 @@ void DdsImagePublisher::PublishMono8(TimeNs t_exposure_ns, std::uint32_t width, 
   s.data._release = false;
   dds_write(writer_, &s);
 }
+
+bool DdsImagePublisher::Flush(TimeNs timeout_ns) {
+  return WaitForAcks(writer_, timeout_ns) && WaitForAcks(info_writer_, timeout_ns);
+}
+
+bool DdsPosePublisher::Flush(TimeNs timeout_ns) { return WaitForAcks(writer_, timeout_ns); }
 
 int DdsImagePublisher::matched() const {
   dds_publication_matched_status_t st{};

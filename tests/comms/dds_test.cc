@@ -210,6 +210,102 @@ TEST(DdsImages, TheNewestFrameWithItsExposureStamp) {
   EXPECT_EQ(sub.topic(), "/fpr/drone0/camera/image_raw");
 }
 
+// fpr-sitl --lockstep: a drone's step k must see exactly what was sent
+// before tick k, whatever the scheduler. Reliable zeta, Flush (the writer
+// waits for the readers' acks: after it, the samples are in the reader's
+// cache, no sleep needed) and the hold-back horizon.
+TEST(DdsTransport, LockstepFlushesAndHoldsBackWhatIsStampedFromTheHorizon) {
+  const int domain = PinnedDomain();
+  const int n = 3;
+  DdsParticipant a(domain), b(domain), op_side(domain);
+  DdsTransportConfig c;
+  c.drones = n;
+  c.lockstep = true;
+  c.self = 0;
+  DdsTransport drone0(a, c);
+  c.self = 1;
+  DdsTransport drone1(b, c);
+  c.self = DdsTransport::kOperator;
+  DdsTransport op(op_side, c);
+  // Discovery: drone 0 hears drone 1's zeta writer; the operator's command
+  // writer is matched when an action flushed arrives.
+  ASSERT_TRUE(Spin([&] { return drone0.MatchedZetaPublishers() >= 1; }, 10.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the other endpoints' discovery, same messages
+  control::InformationVector z;
+  z.drone = 1;
+  for (TimeNs t : {100, 200, 300}) {
+    z.t_ns = t;
+    z.theta = static_cast<double>(t);
+    drone1.Publish(t, z);
+  }
+  DroneStatusMessage st;
+  st.drone = 1;
+  st.t_ns = 300;
+  drone1.PublishStatus(st);
+  op.PublishAction({250, 7, -1, OperatorAction::kArm});
+  op.PublishAction({300, 8, -1, OperatorAction::kLand});
+  ASSERT_TRUE(drone1.Flush(NsFromSeconds(5.0)));
+  ASSERT_TRUE(op.Flush(NsFromSeconds(5.0)));
+
+  std::vector<TimeNs> seen;
+  std::vector<std::uint32_t> actions;
+  int statuses = 0;
+  const auto deliver = [&] {
+    drone0.DeliverUntil(
+        0, [&](int, const control::InformationVector& got) { seen.push_back(got.t_ns); },
+        [](int, const control::OperatorCommand&) {});
+    drone0.TakeActions([&](const OperatorActionMessage& m) { actions.push_back(m.seq); });
+    drone0.TakeStatuses([&](const DroneStatusMessage&) { ++statuses; });
+  };
+  drone0.HoldBackFrom(250);  // tick 250: what was stamped before it
+  deliver();
+  EXPECT_EQ(seen, (std::vector<TimeNs>{100, 200})) << "all three zeta arrived (flushed, reliable); two are due";
+  EXPECT_TRUE(actions.empty()) << "the arm stamped 250 is held back at horizon 250";
+  EXPECT_EQ(statuses, 0);
+  drone0.HoldBackFrom(301);
+  deliver();
+  EXPECT_EQ(seen, (std::vector<TimeNs>{100, 200, 300}));
+  EXPECT_EQ(actions, (std::vector<std::uint32_t>{7, 8})) << "in order";
+  EXPECT_EQ(statuses, 1);
+}
+
+// The lockstep handshake's message: rosgraph_msgs/Clock on /clock and on a
+// program's answer topic, waited for without polling.
+TEST(DdsClock, ClockAndAnswersAreWaitedFor) {
+  const int domain = PinnedDomain();
+  DdsParticipant world(domain), drone(domain);
+  DdsClockPublisher clock(world);
+  DdsClockSubscriber follows(drone, {"/clock"});
+  DdsClockPublisher answer(drone, LockstepAnswerTopic("drone0"));
+  DdsClockSubscriber answers(world, {LockstepAnswerTopic("operator"), LockstepAnswerTopic("drone0")});
+  EXPECT_EQ(LockstepAnswerTopic("drone0"), "/fpr/lockstep/drone0");
+  EXPECT_FALSE(follows.Wait(NsFromSeconds(0.05))) << "nothing published yet";
+  TimeNs got = -1, answered = -1;
+  int from = -1;
+  // Best effort: published until heard (discovery takes a moment).
+  ASSERT_TRUE(Spin(
+      [&] {
+        follows.Take([&](int, TimeNs t) { got = t; });
+        return got == 1'000'004'000;
+      },
+      10.0,
+      [&] {
+        clock.Publish(1'000'004'000);
+        follows.Wait(NsFromSeconds(0.01));
+      }));
+  ASSERT_TRUE(Spin(
+      [&] {
+        answers.Take([&](int topic, TimeNs t) { from = topic, answered = t; });
+        return answered == got;
+      },
+      10.0,
+      [&] {
+        answer.Publish(got);
+        answers.Wait(NsFromSeconds(0.01));
+      }));
+  EXPECT_EQ(from, 1) << "the index of drone0's topic in the list";
+}
+
 TEST(DdsTransport, BadConfigurationsAreNamed) {
   EXPECT_THROW(DdsParticipant(233), ConfigError);
   const int domain = PinnedDomain();

@@ -94,6 +94,9 @@ struct DdsTransportConfig {
   int self = 0;
   // Realtime minus monotonic at this end (stamps on the wire are realtime).
   TimeNs unix_minus_monotonic_ns = 0;
+  // fpr-sitl --lockstep: zeta reliable too (a lost one would make the run
+  // depend on the scheduler), so that Flush can wait for every reader.
+  bool lockstep = false;
 };
 
 class DdsTransport final : public control::Transport {
@@ -132,6 +135,18 @@ class DdsTransport final : public control::Transport {
   // (a DDS waitset: no polling); returns whether one waits. For programs
   // that sleep until the network speaks, and the latency benchmark.
   bool WaitForZeta(TimeNs timeout_ns);
+  // Lockstep (fpr-sitl --lockstep): a message stamped at or after t_ns is
+  // held back from DeliverUntil, TakeActions and TakeStatuses until a later
+  // horizon. In lockstep the drones and the operator step on the same tick
+  // of /clock, each publishing as it goes: without the horizon, whether
+  // drone i's step k saw drone j's zeta of step k or of step k-1 would be
+  // the scheduler's choice. With it, step k sees exactly what was sent
+  // before tick k. Not set (the default): everything received is due.
+  void HoldBackFrom(TimeNs t_ns);
+  // Blocks until every reliable reader has acknowledged what this end has
+  // written (dds_wait_for_acks on each writer), or the timeout; false on
+  // the timeout. Lockstep: what a step wrote has arrived before it answers.
+  bool Flush(TimeNs timeout_ns);
   const DdsCounters& counters() const { return counters_; }
 
  private:
@@ -152,7 +167,10 @@ struct ImageFrame {
 
 class DdsImageSubscriber {
  public:
-  DdsImageSubscriber(DdsParticipant& participant, const std::string& prefix, TimeNs unix_minus_monotonic_ns);
+  // `reliable`: fpr-sitl --lockstep's (the world waits for the frame to
+  // arrive before its next tick); a camera driver's is best effort.
+  DdsImageSubscriber(DdsParticipant& participant, const std::string& prefix, TimeNs unix_minus_monotonic_ns,
+                     bool reliable = false);
   ~DdsImageSubscriber();
   DdsImageSubscriber(const DdsImageSubscriber&) = delete;
   DdsImageSubscriber& operator=(const DdsImageSubscriber&) = delete;
@@ -173,7 +191,8 @@ class DdsImageSubscriber {
 
 class DdsImagePublisher {
  public:
-  DdsImagePublisher(DdsParticipant& participant, const std::string& prefix, TimeNs unix_minus_monotonic_ns);
+  DdsImagePublisher(DdsParticipant& participant, const std::string& prefix, TimeNs unix_minus_monotonic_ns,
+                    bool reliable = false);
   ~DdsImagePublisher();
   DdsImagePublisher(const DdsImagePublisher&) = delete;
   DdsImagePublisher& operator=(const DdsImagePublisher&) = delete;
@@ -184,6 +203,9 @@ class DdsImagePublisher {
   void PublishCameraInfo(TimeNs t_exposure_ns, std::uint32_t width, std::uint32_t height, double fx, double fy,
                          double cx, double cy, const std::array<double, 5>& plumb_bob);
   int matched() const;  // readers found
+  // Reliable only: waits until every reliable reader has the frames written
+  // (dds_wait_for_acks); false on the timeout.
+  bool Flush(TimeNs timeout_ns);
 
  private:
   std::int32_t writer_ = 0, info_writer_ = 0;
@@ -191,10 +213,11 @@ class DdsImagePublisher {
 };
 
 // rosgraph_msgs/Clock on /clock: a simulator's time, as ROS 2 nodes with
-// use_sim_time read it (best effort, keep last 1).
+// use_sim_time read it (best effort, keep last 1). The same message on
+// another topic is a lockstep program's answer (LockstepAnswerTopic).
 class DdsClockPublisher {
  public:
-  explicit DdsClockPublisher(DdsParticipant& participant);
+  explicit DdsClockPublisher(DdsParticipant& participant, const std::string& topic = "/clock");
   ~DdsClockPublisher();
   DdsClockPublisher(const DdsClockPublisher&) = delete;
   DdsClockPublisher& operator=(const DdsClockPublisher&) = delete;
@@ -204,14 +227,38 @@ class DdsClockPublisher {
   std::int32_t writer_ = 0;
 };
 
+// rosgraph_msgs/Clock read from some topics: /clock by a program following
+// the simulator's time, the programs' answers by fpr-sitl in lockstep.
+class DdsClockSubscriber {
+ public:
+  DdsClockSubscriber(DdsParticipant& participant, const std::vector<std::string>& topics);
+  ~DdsClockSubscriber();
+  DdsClockSubscriber(const DdsClockSubscriber&) = delete;
+  DdsClockSubscriber& operator=(const DdsClockSubscriber&) = delete;
+  // Blocks until a sample waits on any of the topics or the timeout passes
+  // (a waitset: no polling); whether one waits.
+  bool Wait(TimeNs timeout_ns);
+  // Each sample waiting, with its topic's index, in arrival order per topic.
+  void Take(const std::function<void(int topic, TimeNs t_ns)>& f);
+
+ private:
+  std::vector<std::int32_t> readers_;
+  std::int32_t waitset_ = 0;
+};
+
+// Lockstep (fpr-sitl --lockstep): where program NAME (drone0, drone1, ...,
+// operator) answers each tick of /clock once it has done that tick's work:
+// its setpoint sent, its messages flushed.
+std::string LockstepAnswerTopic(const std::string& program);
+
 // geometry_msgs/PoseStamped on some topics, as an observer reads them: the
 // drones' X_PB estimates (PoseTopic(i)) for SITL's metrics or a ground
 // station's display, the platform as the operator sees it in SITL
 // (kWatchedPlatformTopic).
 class DdsPoseSubscriber {
  public:
-  DdsPoseSubscriber(DdsParticipant& participant, const std::vector<std::string>& topics,
-                    TimeNs unix_minus_monotonic_ns);
+  DdsPoseSubscriber(DdsParticipant& participant, const std::vector<std::string>& topics, TimeNs unix_minus_monotonic_ns,
+                    bool reliable = false);
   ~DdsPoseSubscriber();
   DdsPoseSubscriber(const DdsPoseSubscriber&) = delete;
   DdsPoseSubscriber& operator=(const DdsPoseSubscriber&) = delete;
@@ -229,11 +276,12 @@ class DdsPoseSubscriber {
 class DdsPosePublisher {
  public:
   DdsPosePublisher(DdsParticipant& participant, const std::string& topic, const std::string& frame_id,
-                   TimeNs unix_minus_monotonic_ns);
+                   TimeNs unix_minus_monotonic_ns, bool reliable = false);
   ~DdsPosePublisher();
   DdsPosePublisher(const DdsPosePublisher&) = delete;
   DdsPosePublisher& operator=(const DdsPosePublisher&) = delete;
   void Publish(TimeNs t_ns, const Pose& X);
+  bool Flush(TimeNs timeout_ns);  // as DdsImagePublisher::Flush
 
  private:
   std::int32_t writer_ = 0;
