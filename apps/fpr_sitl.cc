@@ -395,7 +395,10 @@ int Run(const Options& o, const char* argv0) {
   simulation.Reset(q0);
   simulation.world().Hold(true);
   sim::ScenarioDriver driver(sc, simulation, q_start, o.seed);
-  sim::RunLog log(o.out, n, false);
+  // quadrotors.csv with fpr-sim's decentralized columns: X_PB's truth, the
+  // drone's estimate (its newest on /fpr/drone<i>/pose) and its agent's
+  // mode (its status); the raw measurements stay in the drones' own logs.
+  sim::RunLog log(o.out, n, true);
   sim::RunMetrics metrics(sc, n, false);
   control::ControlReference reference;  // sized once: the driver's filter writes into it
   reference.q_d = q_start;
@@ -434,6 +437,20 @@ int Run(const Options& o, const char* argv0) {
   for (int j = 0; j < n; ++j) pose_topics.push_back(comms::PoseTopic(j));
   comms::DdsPoseSubscriber poses(participant, pose_topics, dds_offset, o.lockstep);
   comms::DdsPosePublisher platform(participant, comms::kWatchedPlatformTopic, "W", dds_offset, o.lockstep);
+  // The drones' statuses (their agents' modes for quadrotors.csv), read as
+  // the operator's table reads them.
+  comms::DdsTransportConfig watch_config;
+  watch_config.drones = n;
+  watch_config.self = comms::DdsTransport::kOperator;
+  watch_config.unix_minus_monotonic_ns = dds_offset;
+  watch_config.lockstep = o.lockstep;
+  comms::DdsTransport statuses(participant, watch_config);
+  struct Seen {
+    Pose X_PB = Pose::Identity();
+    TimeNs stamp = -1;
+    control::AgentMode mode;
+  };
+  std::vector<Seen> seen(static_cast<std::size_t>(n));
   const vision::CameraModel& cam = *sc.sim.cameras.camera;
   std::vector<std::unique_ptr<comms::Link>> links;
   std::vector<std::unique_ptr<sitl::SimulatedPx4>> px4;
@@ -660,6 +677,8 @@ int Run(const Options& o, const char* argv0) {
     // The drones' estimates against the truth at their stamps.
     poses.Take([&](int j, TimeNs stamp, const Pose& X) {
       ++poses_in[static_cast<std::size_t>(j)];
+      seen[static_cast<std::size_t>(j)].X_PB = X;
+      seen[static_cast<std::size_t>(j)].stamp = stamp;
       const double at = SecondsFromNs(stamp - world_zero);
       if (at - scenario_start < sc.metrics_from_s || at - scenario_start >= sc.duration_s || truth.empty()) return;
       auto it = std::lower_bound(truth.begin(), truth.end(), at, [](const auto& e, double v) { return e.first < v; });
@@ -715,6 +734,25 @@ int Run(const Options& o, const char* argv0) {
         sample.t = s;
         sample.q_d = reference.q_d;
         sample.nu_d = reference.nu_d;
+        statuses.TakeStatuses([&](const comms::DroneStatusMessage& st) {
+          // Its one reported mode (the status names the first that holds).
+          control::AgentMode& a = seen[static_cast<std::size_t>(st.drone)].mode;
+          a = control::AgentMode{};
+          a.landed = st.agent_mode == "landed";
+          a.landing = st.agent_mode == "landing";
+          a.failsafe = st.agent_mode == "failsafe";
+          a.holding = st.agent_mode == "holding";
+          a.operator_stale = st.agent_mode == "operator-stale";
+          for (int j = 0; j < n; ++j) a.stale_peers += j != st.drone && !(st.peers_fresh >> j & 1u) ? 1 : 0;
+        });
+        for (int i = 0; i < n; ++i) {
+          const Seen& e = seen[static_cast<std::size_t>(i)];
+          sim::QuadrotorSample& qs = sample.quads[static_cast<std::size_t>(i)];
+          qs.X_PB_estimate = e.X_PB;
+          qs.tracking = e.stamp >= 0 && t_ns + world_zero - e.stamp < 200'000'000;
+          qs.has_raw = false;
+          qs.mode = e.mode;
+        }
         log.Add(sample);
         if (s < sc.duration_s) metrics.Add(sample, driver.ScoredPosition(sample));
       }

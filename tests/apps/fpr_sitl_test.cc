@@ -6,11 +6,13 @@
 // each drone's filter), the setpoint period at the autopilots (p99 <= 25
 // ms), the links (no loss), every process ended well and on the ground, no
 // process left behind. A stale configuration is refused before anything
-// starts. The full experiments are fpr-sitl's (docs/simulator.md).
+// starts. In lockstep the same seed flies the same flight byte for byte. The full experiments are fpr-sitl's
+// (docs/simulator.md).
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -18,6 +20,7 @@
 
 #include "../support/command.h"
 #include "fpr/comms/dds.h"
+#include "fpr/io/csv.h"
 
 namespace fpr {
 namespace {
@@ -135,6 +138,71 @@ nlohmann::json Fly(const std::string& out, const std::string& args, int port_bas
   std::ifstream in(out + "/metrics.json");
   if (!in) return nullptr;
   return nlohmann::json::parse(in);
+}
+
+std::string FileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// --lockstep: the world advances a tick only when every program has
+// answered it, so the same seed flies the same flight, byte for byte, in
+// every program's log, whatever the machine's load; and another seed
+// does not (the comparison can fail).
+TEST(FprSitl, LockstepFliesTheSameFlightTwiceByteForByte) {
+  const int base = 32000 + (::getpid() % 500) * 10;
+  const std::string a = test::FreshPath("sitl_lockstep_a"), b = test::FreshPath("sitl_lockstep_b"),
+                    other = test::FreshPath("sitl_lockstep_seed2");
+  const nlohmann::json ma = Fly(a, "--lockstep", base);
+  const nlohmann::json mb = Fly(b, "--lockstep", base + 5);
+  const nlohmann::json mo = Fly(other, "--lockstep --seed 2", base);
+  ASSERT_FALSE(ma.is_null() || mb.is_null() || mo.is_null());
+  for (const nlohmann::json* m : {&ma, &mb, &mo}) {
+    const nlohmann::json& s = (*m)["sitl"];
+    EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
+    EXPECT_EQ(s["mode"], "lockstep");
+    EXPECT_EQ(s["lockstep"]["timeouts"], 0);
+    EXPECT_EQ(s["lockstep"]["flush_timeouts"], 0);
+    EXPECT_FALSE((*m)["crashed"].get<bool>());
+    EXPECT_LT((*m)["pos_err_rmse_m"].get<double>(), 0.05) << "it flew the track";
+    for (const nlohmann::json& l : s["links"]) {
+      EXPECT_GT(l["setpoint_interval_ms"]["n"].get<long>(), 500) << "drone " << l["drone"];
+      // On the world's clock each setpoint comes one control period after
+      // the last: the drones step on the ticks.
+      EXPECT_EQ(l["setpoint_interval_ms"]["max"].get<double>(), 20.0) << "drone " << l["drone"];
+    }
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_GT(s["processes"][static_cast<std::size_t>(i)]["lockstep"]["ticks_answered"].get<long>(), 5000);
+    }
+  }
+  // Every program's inputs in the order used (events.csv), its setpoints,
+  // and the world's log: identical.
+  for (const std::string f : {"drone0/events.csv", "drone1/events.csv", "drone2/events.csv", "drone0/setpoints.csv",
+                              "drone1/setpoints.csv", "drone2/setpoints.csv", "log.csv", "quadrotors.csv"}) {
+    const std::string ta = FileText(a + "/" + f), tb = FileText(b + "/" + f);
+    EXPECT_GT(ta.size(), 10000u) << f;
+    EXPECT_TRUE(ta == tb) << f << " differs between two lockstep runs of the same seed";
+  }
+  EXPECT_EQ(ma["pos_err_rmse_m"], mb["pos_err_rmse_m"]);
+  EXPECT_EQ(ma["sitl"]["exposure_to_setpoint_ms"], mb["sitl"]["exposure_to_setpoint_ms"]);
+  EXPECT_FALSE(FileText(a + "/log.csv") == FileText(other + "/log.csv")) << "another seed, another flight";
+  // quadrotors.csv has fpr-sim's per-drone X_PB (Fig. 6): the truth and the
+  // drone's estimate from its pose topic, within millimetres while tracking.
+  const io::CsvTable quads = io::CsvTable::Load(a + "/quadrotors.csv");
+  ASSERT_TRUE(quads.HasColumn("pb_est_px") && quads.HasColumn("pb_pz") && quads.HasColumn("tracking"));
+  double sum = 0;
+  long tracked = 0;
+  for (std::size_t r = 0; r < quads.Rows(); ++r) {
+    if (quads.Cell(r, quads.Column("tracking")) != "1") continue;
+    ++tracked;
+    for (const char* c : {"px", "py", "pz"}) {
+      sum += std::abs(quads.Double(r, quads.Column(std::string("pb_est_") + c)) -
+                      quads.Double(r, quads.Column(std::string("pb_") + c)));
+    }
+  }
+  ASSERT_GT(tracked, static_cast<long>(quads.Rows()) / 2);
+  EXPECT_LT(sum / (3.0 * static_cast<double>(tracked)), 0.005) << "mean |estimate - truth| per axis, m";
+  EXPECT_FALSE(FileText(a + "/drone0/events.csv") == FileText(other + "/drone0/events.csv"));
 }
 
 TEST(FprSitl, ADroneKilledInFlightAndRestartedTheOthersLandAndTheNewProcessNeverArms) {
