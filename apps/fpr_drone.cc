@@ -39,6 +39,7 @@
 #include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/comms/dds.h"
+#include "fpr/comms/dds_security.h"
 #include "fpr/comms/link.h"
 #include "fpr/comms/px4_client.h"
 #include "fpr/control/drone_agent.h"
@@ -569,7 +570,11 @@ int Run(const Options& o) {
   }
   const TimeNs unix_minus_monotonic = UnixMinusMonotonicNs();
   const TimeNs wall_start = MonotonicNs();
-  comms::DdsParticipant participant(c.domain);
+  // DDS Security: this drone's certificate and permissions from the key
+  // set, unless the file says off.
+  std::optional<comms::DdsSecurityFiles> security;
+  if (!c.security_off) security = comms::SecurityFilesIn(c.security_keys, "drone" + std::to_string(c.drone));
+  comms::DdsParticipant participant(c.domain, security ? &*security : nullptr);
   // The program's clock: the monotonic clock, or in lockstep the
   // simulator's (then the stamps on DDS are its time too, as ROS 2's
   // use_sim_time has them, and no conversion applies).
@@ -659,6 +664,8 @@ int Run(const Options& o) {
   } release_replay{replay_start};
   say(Now(), "drone " + std::to_string(c.drone) + " of " + robot.name + " (" + std::to_string(n) + " legs): camera " +
                  cam->Describe() + ", autopilot " + link->Describe() + ", DDS domain " + std::to_string(c.domain) +
+                 (security ? ", DDS Security (" + c.security_keys + ")"
+                           : ", DDS SECURITY OFF (anyone on the network can command this robot)") +
                  (pc.signing_key ? ", signed" : ", unsigned") + (o.dry_run ? ", DRY RUN (never arms)" : "") +
                  (o.lockstep ? ", LOCKSTEP on /clock" : "") + "; log " + log_dir);
 

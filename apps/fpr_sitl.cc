@@ -36,6 +36,7 @@
 #include "fpr/common/config.h"
 #include "fpr/common/pose.h"
 #include "fpr/comms/dds.h"
+#include "fpr/comms/dds_security.h"
 #include "fpr/comms/link.h"
 #include "fpr/estimation/consistency.h"
 #include "fpr/io/camera_io.h"
@@ -104,6 +105,7 @@ struct Options {
   std::string faults;                   // fpr-faults/1: the camera's in the world, the network's in each fpr-drone
   bool netns = false;
   bool lockstep = false;
+  bool secure = false;  // a key set of the run's own, every participant on DDS Security
   bool force = false;
   bool quiet = false;
 };
@@ -154,7 +156,8 @@ ProcessEvent ParseEvent(const std::string& s, ProcessEvent::Kind kind, const cha
 // The drone's file as flown: its paths made absolute, the autopilot port
 // and the DDS domain replaced when asked, the log images off (SITL's logs
 // would be gigabytes); written into the run's folder.
-std::string EffectiveDroneFile(const std::string& file, int index, const Options& o, const std::string& dir) {
+std::string EffectiveDroneFile(const std::string& file, int index, const Options& o, const std::string& dir,
+                               const std::string& keys) {
   YAML::Node y;
   try {
     y = YAML::LoadFile(file);
@@ -181,6 +184,9 @@ std::string EffectiveDroneFile(const std::string& file, int index, const Options
     y["autopilot"]["url"] = std::string(o.netns ? "udp://:" : "udp://127.0.0.1:") + std::to_string(o.port_base + index);
   }
   if (o.domain >= 0) y["network"]["domain"] = o.domain;
+  // DDS Security: the run's key set (--secure), else none: a set of the
+  // user's would not hold the world's certificate.
+  y["network"]["security"] = keys.empty() ? std::string("off") : keys;
   if (!y["log"]) y["log"] = YAML::Node(YAML::NodeType::Map);
   y["log"]["images_every"] = 0;
   YAML::Emitter e;
@@ -362,6 +368,10 @@ int Run(const Options& o, const char* argv0) {
   }
   const std::string config_dir = o.out + "/config";
   fs::create_directories(config_dir);
+  // --secure: a key set of the run's own (fpr-keys'), with the world as a
+  // participant that publishes the cameras, /clock and what SITL adds.
+  const std::string keys = o.secure ? fs::absolute(o.out + "/keys").string() : std::string();
+  if (o.secure) fs::create_directories(keys);  // the files name it; the set is made below
   std::vector<std::string> files;
   std::vector<io::DroneConfig> drones;
   for (int i = 0; i < n; ++i) {
@@ -373,12 +383,20 @@ int Run(const Options& o, const char* argv0) {
       throw ConfigError(std::to_string(o.drone_files.size()) + " --drone files for a robot of " + std::to_string(n) +
                         " legs");
     }
-    files.push_back(EffectiveDroneFile(given, i, o, config_dir));
+    files.push_back(EffectiveDroneFile(given, i, o, config_dir, keys));
     drones.push_back(io::LoadDroneConfig(files.back()));
     drones.back().source = given;  // the faults named in the user's file
   }
   sitl::CheckDroneConfigs(drones, sc, *sc.sim.cameras.camera);
   const int domain = drones[0].domain;
+  if (o.secure) {
+    comms::KeySetConfig kc;
+    kc.drones = n;
+    kc.domain = domain;
+    kc.valid_days = 2;
+    comms::MakeKeySet(keys, kc, true);
+    comms::IssueParticipant(keys, "world", domain, {"rt/clock", "rt/fpr/drone*/camera/*", "rt/fpr/sitl/*"}, 2, 0);
+  }
 
   sitl::Timeline tl;
   tl.arm_at_s = o.arm_at_s;
@@ -430,7 +448,9 @@ int Run(const Options& o, const char* argv0) {
   constexpr TimeNs kLockstepEpochNs = 1'000 * kNsPerSecond;
   const TimeNs unix_minus_monotonic = io::UnixMinusMonotonicNs();
   const TimeNs dds_offset = o.lockstep ? 0 : unix_minus_monotonic;
-  comms::DdsParticipant participant(domain);
+  std::optional<comms::DdsSecurityFiles> security;
+  if (o.secure) security = comms::SecurityFilesIn(keys, "world");
+  comms::DdsParticipant participant(domain, security ? &*security : nullptr);
   std::vector<std::unique_ptr<comms::DdsImagePublisher>> cameras;
   comms::DdsClockPublisher clock(participant);
   std::vector<std::string> pose_topics;
@@ -444,6 +464,7 @@ int Run(const Options& o, const char* argv0) {
   watch_config.self = comms::DdsTransport::kOperator;
   watch_config.unix_minus_monotonic_ns = dds_offset;
   watch_config.lockstep = o.lockstep;
+  watch_config.watch_only = true;
   comms::DdsTransport statuses(participant, watch_config);
   struct Seen {
     Pose X_PB = Pose::Identity();
@@ -516,8 +537,15 @@ int Run(const Options& o, const char* argv0) {
   {
     Managed m;
     m.name = "fpr-teleop";
-    m.argv = {(bin / "fpr-teleop").string(), "--robot",  sc.robot_file, "--domain",
-              std::to_string(domain),        "--script", script};
+    m.argv = {(bin / "fpr-teleop").string(),
+              "--robot",
+              sc.robot_file,
+              "--domain",
+              std::to_string(domain),
+              "--script",
+              script,
+              "--security",
+              keys.empty() ? std::string("off") : keys};
     if (o.lockstep) m.argv.push_back("--lockstep");
     m.output = o.out + "/teleop.out";
     if (network) m.prefix = network->Prefix(n);
@@ -879,6 +907,7 @@ int Run(const Options& o, const char* argv0) {
   m["wall_s"] = wall_s;
   nlohmann::json sitl;
   sitl["mode"] = o.lockstep ? "lockstep" : "realtime";
+  sitl["dds_security"] = o.secure ? keys : std::string("off");
   if (o.lockstep) {
     const sitl::Spread w = sitl::SpreadOf(lockstep.wait_ms);
     sitl["lockstep"] = {{"ticks", lockstep.ticks},
@@ -1036,6 +1065,9 @@ int main(int argc, char** argv) {
   app.add_flag("--lockstep", o.lockstep,
                "advance the world a tick only once every program has answered it (fpr-drone and fpr-teleop follow "
                "/clock): reproducible, as fast as the machine allows, but no real-time figures");
+  app.add_flag("--secure", o.secure,
+               "every participant on DDS Security, with a key set of the run's own (DIR/keys, as fpr-keys makes "
+               "it); without it the run flies with security off");
   app.add_flag("--force", o.force, "replace the run already in --out");
   app.add_flag("--quiet", o.quiet, "print only the summary and failures");
   FPR_PARSE(app, argc, argv);

@@ -30,6 +30,7 @@
 #include "fpr/common/config.h"
 #include "fpr/common/pose.h"
 #include "fpr/comms/dds.h"
+#include "fpr/comms/dds_security.h"
 #include "fpr/control/drone_agent.h"
 #include "fpr/control/teleop_reference.h"
 #include "fpr/io/clock.h"
@@ -275,6 +276,7 @@ struct Options {
   double max_speed = 0.3;
   bool quiet = false;
   bool lockstep = false;  // the time is /clock's; each tick answered (fpr-sitl --lockstep)
+  std::string security;   // the key set (fpr-keys init), or "off"
 };
 
 void PrintTable(const std::map<int, comms::DroneStatusMessage>& statuses, int n, TimeNs now, bool tty) {
@@ -314,7 +316,13 @@ int Run(const Options& o) {
   std::optional<RawTerminal> terminal;
   if (tty) terminal.emplace();
 
-  comms::DdsParticipant participant(o.domain);
+  // DDS Security: the operator's certificate and permissions, unless off.
+  std::optional<comms::DdsSecurityFiles> security;
+  if (o.security != "off") security = comms::SecurityFilesIn(o.security, "operator");
+  if (!security && !o.quiet) {
+    std::fprintf(stderr, "operator: DDS SECURITY OFF: anyone on the network can command this robot\n");
+  }
+  comms::DdsParticipant participant(o.domain, security ? &*security : nullptr);
   // The time: the monotonic clock, or the simulator's /clock in lockstep
   // (then the stamps on DDS are its time, unconverted).
   std::optional<apps::LockstepClock> lockstep;
@@ -478,6 +486,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-speed", o.max_speed, "largest platform speed asked, m/s")
       ->check(apps::Number(Range::Closed(0, 2)));
   app.add_flag("--quiet", o.quiet, "print nothing but errors");
+  app.add_option("--security", o.security,
+                 "the robot's key set (fpr-keys init --out DIR; this is its operator), or off to run without DDS "
+                 "Security (anyone on the network could then command the robot)")
+      ->required();
   app.add_flag("--lockstep", o.lockstep,
                "take the time from the simulator's /clock and answer each tick on /fpr/lockstep/operator once its "
                "work is done (fpr-sitl --lockstep)");

@@ -3,7 +3,10 @@
 // answered by a pong at 50 Hz (the control rate), both reporting the round
 // trip's median: the ratio does not depend on how either halves it.
 //   fpr-bench-dds                 the benchmarks (CYCLONEDDS_URI pinned to lo unless set)
-//   fpr-bench-dds --pong DOMAIN   the other process (started by the benchmark)
+//   fpr-bench-dds --pong DOMAIN [KEYS]   the other process (started by the benchmark)
+// The round trip also with DDS Security (a key set made as fpr-keys makes
+// it; discovery, liveliness, messages and data encrypted): its cost against
+// the unsecured transport in the same run.
 #include <benchmark/benchmark.h>
 #include <signal.h>
 #include <unistd.h>
@@ -18,7 +21,10 @@
 #include <thread>
 #include <vector>
 
+#include <optional>
+
 #include "fpr/comms/dds.h"
+#include "fpr/comms/dds_security.h"
 #include "fpr/io/clock.h"
 #include "fpr/io/process.h"
 
@@ -30,9 +36,23 @@ fpr::TimeNs Now() { return fpr::io::MonotonicNs(); }
 
 int Domain() { return 150 + ::getpid() % 50; }
 
+// A key set for the secured round trip, made once.
+const std::string& Keys() {
+  static const std::string dir = [] {
+    const std::string d = "/tmp/fpr_bench_dds_keys_" + std::to_string(::getpid());
+    comms::KeySetConfig c;
+    c.domain = Domain() + 1;
+    comms::MakeKeySet(d, c, true);
+    return d;
+  }();
+  return dir;
+}
+
 // Drone 1: each zeta of drone 0 answered at once with its own.
-int Pong(int domain) {
-  comms::DdsParticipant p(domain);
+int Pong(int domain, const std::string& keys) {
+  std::optional<comms::DdsSecurityFiles> f;
+  if (!keys.empty()) f = comms::SecurityFilesIn(keys, "drone1");
+  comms::DdsParticipant p(domain, f ? &*f : nullptr);
   comms::DdsTransportConfig c;
   c.self = 1;
   comms::DdsTransport t(p, c);
@@ -60,10 +80,19 @@ double Median(std::vector<double> v) {
 
 // Round trips at 50 Hz, the answer taken as soon as it is there (both ends
 // wait on a DDS waitset, as ddsperf does).
+// state.range(0): 1 with DDS Security (its own domain: Cyclone secures a
+// domain per process).
 void BM_ZetaRoundTripBetweenProcesses(benchmark::State& state) {
-  const int domain = Domain();
-  io::ChildProcess pong = io::ChildProcess::Start({"/proc/self/exe", "--pong", std::to_string(domain)});
-  comms::DdsParticipant p(domain);
+  const bool secure = state.range(0) == 1;
+  const int domain = Domain() + (secure ? 1 : 0);
+  std::vector<std::string> argv = {"/proc/self/exe", "--pong", std::to_string(domain)};
+  std::optional<comms::DdsSecurityFiles> f;
+  if (secure) {
+    argv.push_back(Keys());
+    f = comms::SecurityFilesIn(Keys(), "drone0");
+  }
+  io::ChildProcess pong = io::ChildProcess::Start(argv);
+  comms::DdsParticipant p(domain, f ? &*f : nullptr);
   comms::DdsTransportConfig c;
   c.self = 0;
   comms::DdsTransport t(p, c);
@@ -104,7 +133,13 @@ void BM_ZetaRoundTripBetweenProcesses(benchmark::State& state) {
   pong.Signal(SIGTERM);
   pong.Wait(5.0);
 }
-BENCHMARK(BM_ZetaRoundTripBetweenProcesses)->UseManualTime()->Iterations(250)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ZetaRoundTripBetweenProcesses)
+    ->ArgName("secure")
+    ->Arg(0)
+    ->Arg(1)
+    ->UseManualTime()
+    ->Iterations(250)
+    ->Unit(benchmark::kMicrosecond);
 
 // Cyclone's ddsperf, ping at 50 Hz against its pong, 5 s: the median of its
 // per-second medians ("50%").
@@ -134,7 +169,9 @@ BENCHMARK(BM_DdsperfPingPongBaseline)->Iterations(1)->Unit(benchmark::kSecond);
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 3 && std::string(argv[1]) == "--pong") return Pong(std::stoi(argv[2]));
+  if ((argc == 3 || argc == 4) && std::string(argv[1]) == "--pong") {
+    return Pong(std::stoi(argv[2]), argc == 4 ? argv[3] : "");
+  }
   ::setenv("CYCLONEDDS_URI", fpr::comms::kLoopbackOnlyConfig, 0);
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();

@@ -118,6 +118,12 @@ find_package(CycloneDDS 0.10 REQUIRED)
 fpr_add_test(comms_dds_test SOURCES comms/dds_test.cc DEPS fpr::comms fpr::io CycloneDDS::ddsc)
 target_compile_definitions(comms_dds_test PRIVATE FPR_DDS_PEER="$<TARGET_FILE:fpr_test_dds_peer>")
 add_dependencies(comms_dds_test fpr_test_dds_peer)
+add_executable(fpr_test_dds_intruder comms/dds_intruder.cc)
+target_link_libraries(fpr_test_dds_intruder PRIVATE fpr::comms fpr::io)
+fpr_set_warnings(fpr_test_dds_intruder)
+fpr_add_test(comms_dds_security_test SOURCES comms/dds_security_test.cc DEPS fpr::comms fpr::io fpr_test_support)
+target_compile_definitions(comms_dds_security_test PRIVATE FPR_DDS_INTRUDER="$<TARGET_FILE:fpr_test_dds_intruder>")
+add_dependencies(comms_dds_security_test fpr_test_dds_intruder)
 fpr_add_test(comms_px4_offboard_test SOURCES comms/px4_offboard_test.cc DEPS fpr::comms fpr::io
   nlohmann_json::nlohmann_json)
 target_compile_definitions(comms_px4_offboard_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"

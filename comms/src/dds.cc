@@ -6,10 +6,12 @@
 #include <cmath>
 #include <cstdlib>
 #include <deque>
+#include <filesystem>
 #include <limits>
 
 #include "fpr/common/config.h"
 #include "fpr/common/error.h"
+#include "fpr/comms/dds_security.h"
 #include "fpr_msgs.h"
 
 namespace fpr::comms {
@@ -109,14 +111,48 @@ std::string ZetaTopic(int drone) { return "/fpr/drone" + std::to_string(drone) +
 std::string StatusTopic(int drone) { return "/fpr/drone" + std::to_string(drone) + "/status"; }
 std::string PoseTopic(int drone) { return "/fpr/drone" + std::to_string(drone) + "/pose"; }
 
-DdsParticipant::DdsParticipant(int domain) : domain_(domain) {
+DdsParticipant::DdsParticipant(int domain, const DdsSecurityFiles* security)
+    : domain_(domain), secure_(security != nullptr) {
   if (domain < 0 || domain > 232) {
     throw ConfigError("DDS domain " + std::to_string(domain) + " is outside [0, 232]");
   }
-  handle_ = dds_create_participant(static_cast<dds_domainid_t>(domain), nullptr, nullptr);
+  dds_qos_t* qos = nullptr;
+  if (security != nullptr) {
+    // Cyclone's built-in plugins, by path: Debian ships them in
+    // libddsc0debian's private folder, which libddsc's RUNPATH does not
+    // name, so Cyclone's default (by library name) does not find them.
+    const char* env = std::getenv("FPR_DDS_SECURITY_PLUGINS");
+    const std::string dir = env != nullptr && *env != '\0' ? env : FPR_DDS_SECURITY_PLUGIN_DIR;
+    const auto file = [](const std::string& p) { return "file:" + std::filesystem::absolute(p).string(); };
+    qos = dds_create_qos();
+    const std::pair<const char*, std::string> props[] = {
+        {"dds.sec.auth.library.path", dir + "/libdds_security_auth.so"},
+        {"dds.sec.auth.library.init", "init_authentication"},
+        {"dds.sec.auth.library.finalize", "finalize_authentication"},
+        {"dds.sec.crypto.library.path", dir + "/libdds_security_crypto.so"},
+        {"dds.sec.crypto.library.init", "init_crypto"},
+        {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+        {"dds.sec.access.library.path", dir + "/libdds_security_ac.so"},
+        {"dds.sec.access.library.init", "init_access_control"},
+        {"dds.sec.access.library.finalize", "finalize_access_control"},
+        {"dds.sec.auth.identity_ca", file(security->identity_ca)},
+        {"dds.sec.auth.identity_certificate", file(security->certificate)},
+        {"dds.sec.auth.private_key", file(security->private_key)},
+        {"dds.sec.access.permissions_ca", file(security->permissions_ca)},
+        {"dds.sec.access.governance", file(security->governance)},
+        {"dds.sec.access.permissions", file(security->permissions)},
+    };
+    for (const auto& [name, value] : props) dds_qset_prop(qos, name, value.c_str());
+  }
+  handle_ = dds_create_participant(static_cast<dds_domainid_t>(domain), qos, nullptr);
+  if (qos != nullptr) dds_delete_qos(qos);
   if (handle_ < 0) {
     const char* uri = std::getenv("CYCLONEDDS_URI");
     throw ConfigError("cannot join DDS domain " + std::to_string(domain) + ": " + Retcode(handle_) +
+                      (security != nullptr
+                           ? " with DDS Security (certificate " + security->certificate +
+                                 ": expired, not the identity CA's, or permissions not the permissions CA's?)"
+                           : std::string()) +
                       (uri != nullptr ? std::string(" (CYCLONEDDS_URI='") + uri + "': check it)" : std::string()));
   }
 }
@@ -147,13 +183,23 @@ struct DdsTransport::Impl {
   dds_entity_t Writer(dds_entity_t topic, bool reliable, int depth) {
     Qos qos(reliable, depth);
     const dds_entity_t w = dds_create_writer(participant, topic, qos.q, nullptr);
-    if (w < 0) throw ConfigError("cannot create a DDS writer: " + Retcode(w));
+    if (w < 0) {
+      char name[128] = "";
+      dds_get_name(topic, name, sizeof name);
+      throw ConfigError(std::string("cannot create a DDS writer on '") + name + "': " + Retcode(w) +
+                        " (with DDS Security: not in this participant's permissions?)");
+    }
     return w;
   }
   dds_entity_t Reader(dds_entity_t topic, bool reliable, int depth) {
     Qos qos(reliable, depth);
     const dds_entity_t r = dds_create_reader(participant, topic, qos.q, nullptr);
-    if (r < 0) throw ConfigError("cannot create a DDS reader: " + Retcode(r));
+    if (r < 0) {
+      char name[128] = "";
+      dds_get_name(topic, name, sizeof name);
+      throw ConfigError(std::string("cannot create a DDS reader on '") + name + "': " + Retcode(r) +
+                        " (with DDS Security: not in this participant's permissions?)");
+    }
     return r;
   }
 };
@@ -200,8 +246,10 @@ DdsTransport::DdsTransport(DdsParticipant& participant, const DdsTransportConfig
   const dds_entity_t reference = m.Topic(&fpr_msgs_msg_dds__OperatorReference__desc, kReferenceTopic);
   const dds_entity_t command = m.Topic(&fpr_msgs_msg_dds__OperatorCommand__desc, kCommandTopic);
   if (is_operator) {
-    m.reference_writer = m.Writer(reference, true, 10);
-    m.command_writer = m.Writer(command, true, 10);
+    if (!config.watch_only) {
+      m.reference_writer = m.Writer(reference, true, 10);
+      m.command_writer = m.Writer(command, true, 10);
+    }
   } else {
     m.reference_reader = m.Reader(reference, true, 10);
     m.command_reader = m.Reader(command, true, 10);

@@ -18,6 +18,7 @@ autopilot:
   signing_key: null                              # or a 32-byte key file, chmod 600 (docs/flight.md)
 network:
   domain: 0
+  security: ../keys                              # the key set of fpr-keys init --out data/keys (docs/security.md); off: none
 limits:
   max_tilt_deg: 35
   operator_land_after_s: 5.0

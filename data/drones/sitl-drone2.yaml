@@ -15,3 +15,4 @@ autopilot:
   signing_key: null
 network:
   domain: 0                               # CYCLONEDDS_URI still applies
+  security: off                           # a simulation on one machine: no DDS Security (fpr-sitl)

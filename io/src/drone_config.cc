@@ -74,10 +74,25 @@ DroneConfig LoadDroneConfig(const std::string& path) {
   }
   if (autopilot.Has("timeout_s")) c.autopilot_timeout_s = autopilot.GetDouble("timeout_s", Range::Closed(0.2, 10));
 
-  if (root.Has("network")) {
-    const ConfigNode network = root.Child("network");
-    network.ExpectOnlyKeys({"domain"});
-    if (network.Has("domain")) c.domain = static_cast<int>(network.GetInt("domain", 0, 232));
+  // DDS Security is not optional by default: without it anyone on the
+  // network could publish a zeta or an operator command. `off` says so.
+  const std::string no_security =
+      "network.security is missing: the key set fpr-keys init made (DDS Security: only the robot's certificates "
+      "join, drone i writes only its own topics; docs/security.md), or 'off' to fly without it (anyone on the "
+      "network could then command the robot)";
+  if (!root.Has("network")) throw ConfigError(path + ": " + no_security);
+  const ConfigNode network = root.Child("network");
+  network.ExpectOnlyKeys({"domain", "security"});
+  if (network.Has("domain")) c.domain = static_cast<int>(network.GetInt("domain", 0, 232));
+  if (!network.Has("security")) network.Fail(no_security);
+  const ConfigNode security = network.Child("security");
+  if (security.IsScalar() && security.AsString() == "off") {
+    c.security_off = true;
+  } else {
+    c.security_keys = ExistingPath(security, base);
+    if (!fs::is_directory(c.security_keys)) {
+      security.Fail("'" + security.AsString() + "' is not a folder: expected the key set fpr-keys init made, or off");
+    }
   }
   if (root.Has("rates")) {
     const ConfigNode rates = root.Child("rates");

@@ -111,7 +111,7 @@ class ThreeDrones {
           << "/camera.yaml\n  source: \"sequence:" << seq << "\"\nextrinsics: " << seq
           << "/extrinsics.yaml\nautopilot:\n  url: \"udp://127.0.0.1:" << port0 + i
           << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  domain: " << domain
-          << "\nlog:\n  images_every: " << (i == 0 ? 1 : 10) << "\n";
+          << "\n  security: off\nlog:\n  images_every: " << (i == 0 ? 1 : 10) << "\n";
     }
     std::ofstream(dir_ + "/script.yaml") << "format: fpr-teleop-script/1\nsteps:\n"
                                          // 8 s to be ready: they take 2-3 s here, more
@@ -139,9 +139,10 @@ class ThreeDrones {
           {kBin + "fpr-drone", "--config", dir_ + "/drone" + s + ".yaml", "--log", Log(i), "--duration", "40"},
           {dir_ + "/drone" + s + ".out", dir_ + "/drone" + s + ".out"}));
     }
-    const io::ExitStatus teleop = io::RunProcess(
-        {kBin + "fpr-teleop", "--robot", kRobot, "--domain", std::to_string(domain), "--script", dir_ + "/script.yaml"},
-        {dir_ + "/teleop.out", dir_ + "/teleop.out"}, 60.0);
+    const io::ExitStatus teleop =
+        io::RunProcess({kBin + "fpr-teleop", "--robot", kRobot, "--security", "off", "--domain", std::to_string(domain),
+                        "--script", dir_ + "/script.yaml"},
+                       {dir_ + "/teleop.out", dir_ + "/teleop.out"}, 60.0);
     if (!teleop.Ok()) failure_ += "fpr-teleop: " + teleop.Describe() + "; ";
     // Ctrl-C to each: the two on the ground stop at once, the one in the
     // air lands first.

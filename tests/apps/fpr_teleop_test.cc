@@ -66,8 +66,8 @@ TEST(FprTeleop, TheKeyboardInATerminal) {
   char name[256] = {};
   ASSERT_EQ(::openpty(&master, &slave, name, nullptr, nullptr), 0);
   const std::string out = test::TempPath("teleop_keyboard.out");
-  io::ChildProcess teleop =
-      io::ChildProcess::Start({kTeleop, "--robot", kRobot, "--domain", std::to_string(domain)}, {out, out, name});
+  io::ChildProcess teleop = io::ChildProcess::Start(
+      {kTeleop, "--robot", kRobot, "--security", "off", "--domain", std::to_string(domain)}, {out, out, name});
   ASSERT_TRUE(drone.Until([&] { return drone.reference.has_value(); }, 20.0)) << test::ReadTextFile(out);
   EXPECT_EQ(drone.reference->reference.q_d.size(), 10) << "7 + n";
   const auto type = [&](const std::string& keys) {
@@ -102,8 +102,8 @@ TEST(FprTeleop, AScriptAddressesOneDroneOrAll) {
                         << "  - {t: 1.2, action: kill, drone: 1}\n"
                         << "  - {t: 1.4, action: land, drone: 0}\n"
                         << "  - {t: 2.0, action: end}\n";
-  const test::CommandResult r =
-      test::RunTool("fpr-teleop", "--robot " + kRobot + " --domain " + std::to_string(domain) + " --script " + script);
+  const test::CommandResult r = test::RunTool(
+      "fpr-teleop", "--robot " + kRobot + " --security off --domain " + std::to_string(domain) + " --script " + script);
   // RunTool waits; the actions were reliable and are still in the reader.
   drone.Until([&] { return drone.actions.size() >= 2; }, 5.0);
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -123,9 +123,9 @@ TEST(FprTeleop, AJoystick) {
   ::unlink(fifo.c_str());
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   const std::string out = test::TempPath("teleop_joystick.out");
-  io::ChildProcess teleop = io::ChildProcess::Start(
-      {kTeleop, "--robot", kRobot, "--domain", std::to_string(domain), "--joystick", fifo, "--duration", "20"},
-      {out, out});
+  io::ChildProcess teleop = io::ChildProcess::Start({kTeleop, "--robot", kRobot, "--security", "off", "--domain",
+                                                     std::to_string(domain), "--joystick", fifo, "--duration", "20"},
+                                                    {out, out});
   const int js = ::open(fifo.c_str(), O_WRONLY);  // blocks until fpr-teleop opens it
   ASSERT_GE(js, 0);
   const auto event = [&](std::uint8_t type, std::uint8_t number, std::int16_t value) {
@@ -158,7 +158,7 @@ TEST(FprTeleop, AJoystick) {
 TEST(FprTeleop, ABadScriptIsNamed) {
   const std::string script = test::TempPath("teleop_bad.yaml");
   std::ofstream(script) << "format: fpr-teleop-script/1\nsteps:\n  - {t: 1.0, action: jump}\n";
-  const test::CommandResult r = test::RunTool("fpr-teleop", "--robot " + kRobot + " --script " + script);
+  const test::CommandResult r = test::RunTool("fpr-teleop", "--robot " + kRobot + " --security off --script " + script);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("teleop_bad.yaml"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("jump"), std::string::npos) << r.err;

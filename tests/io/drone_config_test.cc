@@ -31,8 +31,20 @@ TEST(DroneConfig, TheShippedFilesLoad) {
     EXPECT_EQ(c.autopilot_sysid, i + 1);
     EXPECT_TRUE(c.signing_key.empty());
     EXPECT_TRUE(fs::exists(c.robot)) << "paths resolved against the file's folder";
+    EXPECT_TRUE(c.security_off) << "SITL on one machine says so";
   }
-  const DroneConfig pi = LoadDroneConfig(kData + "/drones/pi-drone0.yaml");
+  // The Pi's template names the key set a lab makes next to it (data/keys):
+  // a copy of the data folder with one.
+  const std::string lab = test::FreshPath("drone_config_pi");
+  fs::create_directories(lab);
+  for (const char* d : {"drones", "robots", "cameras", "extrinsics", "filters"}) {
+    if (fs::exists(kData + "/" + d)) fs::copy(kData + "/" + d, lab + "/" + d, fs::copy_options::recursive);
+  }
+  EXPECT_THROW(LoadDroneConfig(lab + "/drones/pi-drone0.yaml"), ConfigError) << "no key set made yet";
+  fs::create_directories(lab + "/keys");
+  const DroneConfig pi = LoadDroneConfig(lab + "/drones/pi-drone0.yaml");
+  EXPECT_FALSE(pi.security_off);
+  EXPECT_EQ(pi.security_keys, fs::path(lab + "/keys").lexically_normal().string());
   EXPECT_EQ(pi.camera_kind, DroneConfig::CameraKind::kGstreamer);
   EXPECT_EQ(pi.camera_location.rfind("libcamerasrc !", 0), 0u);
   EXPECT_EQ(pi.autopilot_url, "serial:///dev/ttyAMA0:921600");
@@ -78,6 +90,10 @@ TEST(DroneConfig, EachFaultIsNamed) {
       {"  domain: 0", "  domain: 300", "domain"},
       {"  sysid: 1", "  sysid: 0", "sysid"},
       {"signing_key: null", "signing_key: ../no-key", "signing_key"},
+      // DDS Security is said, either way: no key means no flight.
+      {"  security: off ", "  ", "network.security is missing"},
+      {"  security: off ", "  security: ../no-keys ", "'../no-keys' does not exist"},
+      {"  security: off ", "  security: ../robots/ls2n-fpr.yaml ", "is not a folder"},
   };
   for (const auto& [from, to, what] : cases) {
     const std::string path = Variant(from, to);

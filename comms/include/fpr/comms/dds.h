@@ -43,18 +43,25 @@ inline constexpr const char* kLoopbackOnlyConfig =
 // One DDS participant: what every topic, reader and writer of a process
 // hangs off. Throws ConfigError naming the domain (and CYCLONEDDS_URI when
 // set) when Cyclone refuses it.
+struct DdsSecurityFiles;  // dds_security.h
+
 class DdsParticipant {
  public:
-  explicit DdsParticipant(int domain);
+  // `security` (optional): join with DDS Security (dds_security.h): this
+  // participant's certificate, key and permissions, the domain's CAs and
+  // governance; without a valid set Cyclone refuses it (ConfigError).
+  explicit DdsParticipant(int domain, const DdsSecurityFiles* security = nullptr);
   ~DdsParticipant();
   DdsParticipant(const DdsParticipant&) = delete;
   DdsParticipant& operator=(const DdsParticipant&) = delete;
   std::int32_t handle() const { return handle_; }
   int domain() const { return domain_; }
+  bool secure() const { return secure_; }
 
  private:
   std::int32_t handle_;
   int domain_;
+  bool secure_ = false;
 };
 
 using control::OperatorAction;
@@ -97,6 +104,9 @@ struct DdsTransportConfig {
   // fpr-sitl --lockstep: zeta reliable too (a lost one would make the run
   // depend on the scheduler), so that Flush can wait for every reader.
   bool lockstep = false;
+  // The operator's end without its writers: an observer of the robot (the
+  // SITL world), which DDS Security's permissions need not let write.
+  bool watch_only = false;
 };
 
 class DdsTransport final : public control::Transport {

@@ -30,6 +30,10 @@ struct DroneConfig {
   int autopilot_sysid = 1;
   std::string signing_key;  // empty: unsigned
   int domain = 0;
+  // network.security: the key set (fpr-keys init) whose drone<i> this drone
+  // is, or off (then security_off and the program says so at start).
+  std::string security_keys;
+  bool security_off = false;
   // Rates.
   double control_rate_hz = 50;
   double attitude_rate_hz = 250;

@@ -1,0 +1,75 @@
+// DDS Security on the robot's domain (OMG DDS Security 1.1, Cyclone DDS's
+// built-in plugins: PKI-DH authentication, access control by signed
+// permissions, AES-GCM cryptography). What a participant needs, and what a
+// lab makes once with fpr-keys (docs/security.md):
+//
+//   KEYS/identity_ca.pem        the identity CA (signs each participant's certificate)
+//   KEYS/identity_ca.key        its private key (owner-only; keep it off the robot)
+//   KEYS/permissions_ca.pem     the permissions CA (signs governance and permissions)
+//   KEYS/permissions_ca.key     its private key (owner-only)
+//   KEYS/governance.p7s         the domain's rules, S/MIME signed: discovery, liveliness
+//                               and data encrypted, unauthenticated participants refused
+//   KEYS/<name>/cert.pem        drone<i> or operator: its identity, with expiry
+//   KEYS/<name>/key.pem         its private key (owner-only)
+//   KEYS/<name>/permissions.p7s what it may publish and read, S/MIME signed, with expiry
+//
+// Drone i may publish only rt/fpr/drone<i>/{zeta,status,pose}; the operator
+// only rt/fpr/operator/*; every participant may read the robot's topics.
+// The documents are written by hand (XML of a fixed shape), signed and
+// certified with OpenSSL's libcrypto: neither Cyclone nor Debian ships a
+// tool that makes them (the OMG examples are made with the openssl CLI).
+#pragma once
+#include <string>
+#include <vector>
+
+namespace fpr::comms {
+
+// The files of one participant, as Cyclone's properties take them.
+struct DdsSecurityFiles {
+  std::string identity_ca;
+  std::string certificate;
+  std::string private_key;
+  std::string permissions_ca;
+  std::string governance;
+  std::string permissions;
+};
+
+// The files of participant `name` (drone<i>, operator) in a keys folder;
+// throws ConfigError naming the first one missing.
+DdsSecurityFiles SecurityFilesIn(const std::string& keys_dir, const std::string& name);
+
+struct KeySetConfig {
+  int drones = 3;
+  int domain = 0;              // the domain the governance and permissions cover
+  double valid_days = 365;     // certificates and permissions
+  double valid_from_days = 0;  // negative: already valid (tests of expiry)
+  // Extra participants besides drone0.. and operator, with the drones'
+  // permissions of drone `as_drone` (tests: a second identity for a drone).
+  std::vector<std::string> extra;
+  int extra_as_drone = 0;
+};
+
+// Makes a whole key set in `dir` (created; refuses one that already holds a
+// set unless `force`): both CAs, the governance, and a certificate, key and
+// permissions for drone0 .. drone<n-1> and operator. Private keys are
+// written owner-only (0600).
+void MakeKeySet(const std::string& dir, const KeySetConfig& config, bool force);
+
+// Issues one more participant's certificate and permissions from an
+// existing key set's CAs (a replacement drone, or a test's participant).
+// `publish` lists the DDS topics it may write (rt/...).
+void IssueParticipant(const std::string& dir, const std::string& name, int domain,
+                      const std::vector<std::string>& publish, double valid_days, double valid_from_days);
+
+// The topics drone i may publish, and the operator's.
+std::vector<std::string> DronePublishes(int drone);
+std::vector<std::string> OperatorPublishes();
+
+// When a certificate stops being valid (Unix seconds), and its subject.
+struct CertificateInfo {
+  std::string subject;
+  long long not_before_unix = 0, not_after_unix = 0;
+};
+CertificateInfo ReadCertificate(const std::string& pem_file);
+
+}  // namespace fpr::comms

@@ -1,0 +1,330 @@
+#include "fpr/comms/dds_security.h"
+
+#include <openssl/bio.h>
+#include <openssl/ec.h>
+#include <openssl/err.h>
+#include <openssl/evp.h>
+#include <openssl/pem.h>
+#include <openssl/pkcs7.h>
+#include <openssl/x509.h>
+#include <openssl/x509v3.h>
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+
+#include "fpr/common/config.h"
+#include "fpr/common/error.h"
+
+namespace fpr::comms {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Free {
+  void operator()(EVP_PKEY* p) const { EVP_PKEY_free(p); }
+  void operator()(X509* p) const { X509_free(p); }
+  void operator()(BIO* p) const { BIO_free(p); }
+  void operator()(PKCS7* p) const { PKCS7_free(p); }
+  void operator()(X509_EXTENSION* p) const { X509_EXTENSION_free(p); }
+};
+template <typename T>
+using Owned = std::unique_ptr<T, Free>;
+
+[[noreturn]] void Fail(const std::string& what) {
+  const unsigned long e = ERR_get_error();
+  char buf[256] = "";
+  if (e != 0) ERR_error_string_n(e, buf, sizeof buf);
+  throw ConfigError("fpr-keys: " + what + (e != 0 ? std::string(" (OpenSSL: ") + buf + ")" : std::string()));
+}
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw ConfigError(p.string() + ": cannot read");
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// Written whole, then given its permissions: 0600 for a private key.
+void Write(const fs::path& p, const std::string& text, bool secret) {
+  const fs::path tmp = p.string() + ".partial";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw ConfigError(tmp.string() + ": cannot write");
+    if (secret) ::chmod(tmp.c_str(), 0600);  // before the key is in it
+    out << text;
+    if (!out.flush()) throw ConfigError(tmp.string() + ": write failed");
+  }
+  ::chmod(tmp.c_str(), secret ? 0600 : 0644);
+  fs::rename(tmp, p);
+}
+
+std::string BioText(BIO* b) {
+  char* data = nullptr;
+  const long n = BIO_get_mem_data(b, &data);
+  return std::string(data, static_cast<std::size_t>(n));
+}
+
+Owned<EVP_PKEY> NewKey() {
+  // ECDSA on P-256 (prime256v1): one of the two key types Cyclone's PKI-DH
+  // authentication takes (the other is RSA-2048), and the cheaper to sign.
+  Owned<EVP_PKEY> key(EVP_EC_gen("P-256"));
+  if (!key) Fail("cannot make an EC P-256 key");
+  return key;
+}
+
+std::string KeyPem(EVP_PKEY* key) {
+  Owned<BIO> b(BIO_new(BIO_s_mem()));
+  if (!PEM_write_bio_PrivateKey(b.get(), key, nullptr, nullptr, 0, nullptr, nullptr)) Fail("cannot write a key");
+  return BioText(b.get());
+}
+
+std::string CertPem(X509* cert) {
+  Owned<BIO> b(BIO_new(BIO_s_mem()));
+  if (!PEM_write_bio_X509(b.get(), cert)) Fail("cannot write a certificate");
+  return BioText(b.get());
+}
+
+Owned<X509> LoadCert(const fs::path& p) {
+  const std::string text = Read(p);
+  Owned<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
+  Owned<X509> c(PEM_read_bio_X509(b.get(), nullptr, nullptr, nullptr));
+  if (!c) Fail(p.string() + ": not a PEM certificate");
+  return c;
+}
+
+Owned<EVP_PKEY> LoadKey(const fs::path& p) {
+  const std::string text = Read(p);
+  Owned<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
+  Owned<EVP_PKEY> k(PEM_read_bio_PrivateKey(b.get(), nullptr, nullptr, nullptr));
+  if (!k) Fail(p.string() + ": not a PEM private key");
+  return k;
+}
+
+// The subject "CN=<cn>,O=fpr", as the permissions name it.
+std::string SubjectOf(const std::string& cn) { return "CN=" + cn + ",O=fpr"; }
+
+// A certificate for `cn` on `key`, issued by (issuer, issuer_key), or
+// self-signed as a CA when issuer is null. Valid from `from_days` to
+// from_days + days from now.
+Owned<X509> MakeCert(const std::string& cn, EVP_PKEY* key, X509* issuer, EVP_PKEY* issuer_key, bool ca, double days,
+                     double from_days, long serial) {
+  Owned<X509> x(X509_new());
+  if (!x) Fail("cannot make a certificate");
+  X509_set_version(x.get(), 2);  // v3
+  ASN1_INTEGER_set(X509_get_serialNumber(x.get()), serial);
+  X509_gmtime_adj(X509_getm_notBefore(x.get()), static_cast<long>(from_days * 86400.0));
+  X509_gmtime_adj(X509_getm_notAfter(x.get()), static_cast<long>((from_days + days) * 86400.0));
+  X509_set_pubkey(x.get(), key);
+  X509_NAME* name = X509_get_subject_name(x.get());
+  X509_NAME_add_entry_by_txt(name, "O", MBSTRING_ASC, reinterpret_cast<const unsigned char*>("fpr"), -1, -1, 0);
+  X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC, reinterpret_cast<const unsigned char*>(cn.c_str()), -1, -1, 0);
+  X509_set_issuer_name(x.get(), issuer != nullptr ? X509_get_subject_name(issuer) : name);
+  X509V3_CTX ctx;
+  X509V3_set_ctx_nodb(&ctx);
+  X509V3_set_ctx(&ctx, issuer != nullptr ? issuer : x.get(), x.get(), nullptr, nullptr, 0);
+  const auto add = [&](int nid, const char* value) {
+    Owned<X509_EXTENSION> e(X509V3_EXT_conf_nid(nullptr, &ctx, nid, value));
+    if (!e || !X509_add_ext(x.get(), e.get(), -1)) Fail(std::string("cannot add the extension ") + value);
+  };
+  add(NID_basic_constraints, ca ? "critical,CA:TRUE" : "critical,CA:FALSE");
+  add(NID_key_usage, ca ? "critical,keyCertSign,cRLSign,digitalSignature" : "critical,digitalSignature,keyAgreement");
+  add(NID_subject_key_identifier, "hash");
+  if (!X509_sign(x.get(), issuer_key != nullptr ? issuer_key : key, EVP_sha256())) Fail("cannot sign " + cn);
+  return x;
+}
+
+// S/MIME signed, detached, as `openssl smime -sign -text` writes it: what
+// Cyclone's access control reads and checks against the permissions CA.
+std::string Smime(const std::string& xml, X509* ca, EVP_PKEY* ca_key) {
+  const int flags = PKCS7_DETACHED | PKCS7_TEXT;
+  Owned<BIO> in(BIO_new_mem_buf(xml.data(), static_cast<int>(xml.size())));
+  Owned<PKCS7> p7(PKCS7_sign(ca, ca_key, nullptr, in.get(), flags));
+  if (!p7) Fail("cannot sign a document");
+  Owned<BIO> again(BIO_new_mem_buf(xml.data(), static_cast<int>(xml.size())));
+  Owned<BIO> out(BIO_new(BIO_s_mem()));
+  if (!SMIME_write_PKCS7(out.get(), p7.get(), again.get(), flags)) Fail("cannot write S/MIME");
+  return BioText(out.get());
+}
+
+// xs:dateTime in UTC, `days` from now.
+std::string DateTime(double days) {
+  const std::time_t t = std::time(nullptr) + static_cast<std::time_t>(days * 86400.0);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  return buf;
+}
+
+// Everything encrypted and signed: discovery, liveliness, each message
+// (rtps_protection) and each sample; joining the domain needs a valid
+// certificate and permissions; every topic's reads and writes checked.
+std::string GovernanceXml(int domain) {
+  std::ostringstream x;
+  x << R"(<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
+  <domain_access_rules>
+    <domain_rule>
+      <domains><id>)"
+    << domain << R"(</id></domains>
+      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+      <enable_join_access_control>true</enable_join_access_control>
+      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>
+      <topic_access_rules>
+        <topic_rule>
+          <topic_expression>*</topic_expression>
+          <enable_discovery_protection>true</enable_discovery_protection>
+          <enable_liveliness_protection>true</enable_liveliness_protection>
+          <enable_read_access_control>true</enable_read_access_control>
+          <enable_write_access_control>true</enable_write_access_control>
+          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+          <data_protection_kind>ENCRYPT</data_protection_kind>
+        </topic_rule>
+      </topic_access_rules>
+    </domain_rule>
+  </domain_access_rules>
+</dds>
+)";
+  return x.str();
+}
+
+std::string PermissionsXml(const std::string& name, int domain, const std::vector<std::string>& publish,
+                           double valid_days, double valid_from_days) {
+  std::ostringstream x;
+  x << R"(<?xml version="1.0" encoding="UTF-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+     xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name=")"
+    << name << R"(">
+      <subject_name>)"
+    << SubjectOf(name) << R"(</subject_name>
+      <validity>
+        <not_before>)"
+    << DateTime(valid_from_days) << R"(</not_before>
+        <not_after>)"
+    << DateTime(valid_from_days + valid_days) << R"(</not_after>
+      </validity>
+      <allow_rule>
+        <domains><id>)"
+    << domain << R"(</id></domains>
+        <publish>
+          <topics>
+)";
+  for (const std::string& t : publish) x << "            <topic>" << t << "</topic>\n";
+  x << R"(          </topics>
+        </publish>
+        <subscribe>
+          <topics>
+            <topic>rt/fpr/*</topic>
+            <topic>rt/clock</topic>
+          </topics>
+        </subscribe>
+      </allow_rule>
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
+)";
+  return x.str();
+}
+
+}  // namespace
+
+std::vector<std::string> DronePublishes(int drone) {
+  const std::string d = "rt/fpr/drone" + std::to_string(drone);
+  return {d + "/zeta", d + "/status", d + "/pose", "rt/fpr/lockstep/drone" + std::to_string(drone)};
+}
+
+std::vector<std::string> OperatorPublishes() {
+  return {"rt/fpr/operator/reference", "rt/fpr/operator/command", "rt/fpr/lockstep/operator"};
+}
+
+DdsSecurityFiles SecurityFilesIn(const std::string& keys_dir, const std::string& name) {
+  const fs::path d(keys_dir);
+  DdsSecurityFiles f{(d / "identity_ca.pem").string(), (d / name / "cert.pem").string(),
+                     (d / name / "key.pem").string(),  (d / "permissions_ca.pem").string(),
+                     (d / "governance.p7s").string(),  (d / name / "permissions.p7s").string()};
+  for (const std::string* p :
+       {&f.identity_ca, &f.certificate, &f.private_key, &f.permissions_ca, &f.governance, &f.permissions}) {
+    if (!fs::exists(*p)) {
+      throw ConfigError(*p + ": missing (make the robot's keys with fpr-keys init --out " + keys_dir + ")");
+    }
+  }
+  return f;
+}
+
+void IssueParticipant(const std::string& dir, const std::string& name, int domain,
+                      const std::vector<std::string>& publish, double valid_days, double valid_from_days) {
+  const fs::path d(dir);
+  const Owned<X509> id_ca = LoadCert(d / "identity_ca.pem"), perm_ca = LoadCert(d / "permissions_ca.pem");
+  const Owned<EVP_PKEY> id_key = LoadKey(d / "identity_ca.key"), perm_key = LoadKey(d / "permissions_ca.key");
+  fs::create_directories(d / name);
+  const Owned<EVP_PKEY> key = NewKey();
+  // Serial numbers from the clock and the name: unique within a set.
+  const long serial =
+      static_cast<long>(std::time(nullptr) % 100000000) * 100 + static_cast<long>(std::hash<std::string>{}(name) % 100);
+  const Owned<X509> cert =
+      MakeCert(name, key.get(), id_ca.get(), id_key.get(), false, valid_days, valid_from_days, serial);
+  Write(d / name / "key.pem", KeyPem(key.get()), true);
+  Write(d / name / "cert.pem", CertPem(cert.get()), false);
+  const std::string xml = PermissionsXml(name, domain, publish, valid_days, valid_from_days);
+  Write(d / name / "permissions.xml", xml, false);
+  Write(d / name / "permissions.p7s", Smime(xml, perm_ca.get(), perm_key.get()), false);
+}
+
+void MakeKeySet(const std::string& dir, const KeySetConfig& c, bool force) {
+  const fs::path d(dir);
+  if (c.drones < 1 || c.drones > 32) throw ConfigError("fpr-keys: " + std::to_string(c.drones) + " drones (1 to 32)");
+  if (fs::exists(d / "identity_ca.pem") && !force) {
+    throw ConfigError(dir +
+                      " already holds a key set (identity_ca.pem): --force replaces it, and every drone then "
+                      "needs its new files");
+  }
+  fs::create_directories(d);
+  // The CAs outlive what they sign by a year.
+  const double ca_days = c.valid_days + 365;
+  for (const char* ca : {"identity_ca", "permissions_ca"}) {
+    const Owned<EVP_PKEY> key = NewKey();
+    const Owned<X509> cert =
+        MakeCert(std::string("fpr ") + (ca[0] == 'i' ? "identity CA" : "permissions CA"), key.get(), nullptr, nullptr,
+                 true, ca_days, std::min(0.0, c.valid_from_days), ca[0] == 'i' ? 1 : 2);
+    Write(d / (std::string(ca) + ".key"), KeyPem(key.get()), true);
+    Write(d / (std::string(ca) + ".pem"), CertPem(cert.get()), false);
+  }
+  {
+    const Owned<X509> perm_ca = LoadCert(d / "permissions_ca.pem");
+    const Owned<EVP_PKEY> perm_key = LoadKey(d / "permissions_ca.key");
+    const std::string xml = GovernanceXml(c.domain);
+    Write(d / "governance.xml", xml, false);
+    Write(d / "governance.p7s", Smime(xml, perm_ca.get(), perm_key.get()), false);
+  }
+  for (int i = 0; i < c.drones; ++i) {
+    IssueParticipant(dir, "drone" + std::to_string(i), c.domain, DronePublishes(i), c.valid_days, c.valid_from_days);
+  }
+  IssueParticipant(dir, "operator", c.domain, OperatorPublishes(), c.valid_days, c.valid_from_days);
+  for (const std::string& e : c.extra) {
+    IssueParticipant(dir, e, c.domain, DronePublishes(c.extra_as_drone), c.valid_days, c.valid_from_days);
+  }
+}
+
+CertificateInfo ReadCertificate(const std::string& pem_file) {
+  const Owned<X509> c = LoadCert(pem_file);
+  CertificateInfo info;
+  char buf[256];
+  X509_NAME_oneline(X509_get_subject_name(c.get()), buf, sizeof buf);
+  info.subject = buf;
+  std::tm tm{};
+  if (ASN1_TIME_to_tm(X509_get0_notBefore(c.get()), &tm)) info.not_before_unix = timegm(&tm);
+  if (ASN1_TIME_to_tm(X509_get0_notAfter(c.get()), &tm)) info.not_after_unix = timegm(&tm);
+  return info;
+}
+
+}  // namespace fpr::comms

@@ -1,0 +1,208 @@
+// DDS Security on the robot's domain, with a key set made by MakeKeySet
+// (what fpr-keys writes) and Cyclone's own plugins doing the checking: the
+// robot's participants talk; one without a certificate sees nothing and
+// injects nothing; drone 1's certificate cannot write drone 2's zeta or the
+// operator's command; an expired certificate cannot join.
+#include "fpr/comms/dds_security.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "../support/command.h"
+#include "fpr/common/config.h"
+#include "fpr/comms/dds.h"
+#include "fpr/io/clock.h"
+#include "fpr/io/process.h"
+
+namespace fpr::comms {
+namespace {
+
+namespace fs = std::filesystem;
+
+int PinnedDomain() {
+  ::setenv("CYCLONEDDS_URI", kLoopbackOnlyConfig, 1);
+  return 10 + ::getpid() % 200;
+}
+
+// One key set for the whole test program (EC keys are quick; the
+// handshakes are what take time).
+const std::string& Keys() {
+  static const std::string dir = [] {
+    const std::string d = "/tmp/" + std::to_string(::getpid()) + "_dds_keys";
+    fs::remove_all(d);
+    KeySetConfig c;
+    c.drones = 3;
+    c.domain = PinnedDomain();
+    MakeKeySet(d, c, false);
+    IssueParticipant(d, "expired", c.domain, DronePublishes(1), 1.0, -10.0);
+    return d;
+  }();
+  return dir;
+}
+
+bool Spin(const std::function<bool()>& done, double timeout_s) {
+  const TimeNs end = io::MonotonicNs() + NsFromSeconds(timeout_s);
+  while (io::MonotonicNs() < end) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return false;
+}
+
+DdsTransportConfig Drone(int self) {
+  DdsTransportConfig c;
+  c.drones = 3;
+  c.self = self;
+  return c;
+}
+
+control::InformationVector Zeta(int drone, double theta) {
+  control::InformationVector z;
+  z.drone = drone;
+  z.theta = theta;
+  return z;
+}
+
+TEST(DdsSecurity, AKeySetHasEveryFileAndKeepsItsKeysPrivate) {
+  const std::string& d = Keys();
+  for (const char* f : {"identity_ca.pem", "permissions_ca.pem", "governance.p7s", "drone0/cert.pem",
+                        "drone2/permissions.p7s", "operator/key.pem"}) {
+    EXPECT_TRUE(fs::exists(d + "/" + f)) << f;
+  }
+  for (const char* f : {"identity_ca.key", "permissions_ca.key", "drone1/key.pem", "operator/key.pem"}) {
+    struct stat st {};
+    ASSERT_EQ(::stat((d + "/" + f).c_str(), &st), 0) << f;
+    EXPECT_EQ(st.st_mode & 0777, 0600u) << f << " must be owner-only";
+  }
+  const CertificateInfo c = ReadCertificate(d + "/drone1/cert.pem");
+  EXPECT_NE(c.subject.find("CN=drone1"), std::string::npos) << c.subject;
+  const long long now = std::time(nullptr);
+  EXPECT_LE(c.not_before_unix, now);
+  EXPECT_NEAR(static_cast<double>(c.not_after_unix - now), 365 * 86400.0, 120.0) << "a year, as asked";
+  // Permissions: drone 1 publishes its own topics only.
+  std::ifstream in(d + "/drone1/permissions.xml");
+  const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(xml.find("<topic>rt/fpr/drone1/zeta</topic>"), std::string::npos);
+  EXPECT_EQ(xml.find("rt/fpr/drone2/zeta"), std::string::npos);
+  EXPECT_EQ(xml.find("rt/fpr/operator/command"), std::string::npos);
+  EXPECT_THROW(MakeKeySet(d, KeySetConfig{}, false), ConfigError) << "an existing set is not overwritten";
+  EXPECT_THROW(SecurityFilesIn(d, "drone7"), ConfigError);
+}
+
+TEST(DdsSecurity, TheRobotTalksAndAParticipantWithoutCertificateHearsAndInjectsNothing) {
+  const int domain = PinnedDomain();
+  const DdsSecurityFiles f0 = SecurityFilesIn(Keys(), "drone0");
+  DdsParticipant p0(domain, &f0);
+  EXPECT_TRUE(p0.secure());
+  DdsTransport drone0(p0, Drone(0));
+  // Drone 1 with its certificate, and the intruder without one, each in its
+  // own process; the intruder writes drone 1's zeta and the operator's land
+  // and listens, for 8 s.
+  const std::string out1 = test::FreshPath("dds_drone1.out"), out = test::FreshPath("dds_intruder.out");
+  io::ChildProcess drone1 =
+      io::ChildProcess::Start({FPR_DDS_INTRUDER, std::to_string(domain), "8", Keys(), "drone1"}, {out1, out1});
+  io::ChildProcess intruder = io::ChildProcess::Start({FPR_DDS_INTRUDER, std::to_string(domain), "8"}, {out, out});
+  int from_drone1 = 0, injected = 0, actions = 0;
+  const auto step = [&] {
+    drone0.Publish(0, Zeta(0, 0.5));
+    drone0.DeliverUntil(
+        0,
+        [&](int, const control::InformationVector& z) {
+          if (z.theta == 1.0) ++from_drone1;
+          if (z.theta == 666.0) ++injected;
+        },
+        [](int, const control::OperatorCommand&) {});
+    drone0.TakeActions([&](const OperatorActionMessage&) { ++actions; });
+  };
+  // The authenticated pair finds each other (the handshake takes a moment).
+  ASSERT_TRUE(Spin(
+      [&] {
+        step();
+        return from_drone1 > 5;
+      },
+      20.0))
+      << "drone 0 and drone 1, both with the set's certificates, never heard each other";
+  // Then traffic both ways while the intruder runs.
+  Spin(
+      [&] {
+        step();
+        return intruder.Wait(0.0).has_value();
+      },
+      20.0);
+  const auto status = intruder.Wait(10.0);
+  ASSERT_TRUE(status && status->Ok()) << test::ReadTextFile(out);
+  const auto status1 = drone1.Wait(10.0);
+  ASSERT_TRUE(status1 && status1->Ok()) << test::ReadTextFile(out1);
+  EXPECT_GT(from_drone1, 100);
+  EXPECT_EQ(test::ReadTextFile(out1).find("heard=0 "), std::string::npos)
+      << "drone 1 with its certificate heard drone 0: " << test::ReadTextFile(out1);
+  EXPECT_EQ(injected, 0) << "a participant without a certificate reached drone 0";
+  EXPECT_EQ(actions, 0) << "an operator's command without a certificate reached drone 0";
+  EXPECT_NE(test::ReadTextFile(out).find("heard=0 matched=0"), std::string::npos)
+      << "the intruder heard the robot, or discovered it: " << test::ReadTextFile(out);
+}
+
+// The same intruder against an unsecured robot hears and injects: the test
+// above could fail.
+TEST(DdsSecurity, WithoutSecurityTheSameIntruderGetsThrough) {
+  const int domain = PinnedDomain() + 1;
+  DdsParticipant p0(domain);
+  DdsTransport drone0(p0, Drone(0));
+  const std::string out = test::FreshPath("dds_intruder_open.out");
+  io::ChildProcess intruder = io::ChildProcess::Start({FPR_DDS_INTRUDER, std::to_string(domain), "3"}, {out, out});
+  int injected = 0, actions = 0;
+  Spin(
+      [&] {
+        drone0.Publish(0, Zeta(0, 0.5));
+        drone0.DeliverUntil(
+            0, [&](int, const control::InformationVector& z) { injected += z.theta == 666.0 ? 1 : 0; },
+            [](int, const control::OperatorCommand&) {});
+        drone0.TakeActions([&](const OperatorActionMessage&) { ++actions; });
+        return intruder.Wait(0.0).has_value();
+      },
+      20.0);
+  intruder.Wait(10.0);
+  EXPECT_GT(injected, 10);
+  EXPECT_GT(actions, 10);
+  EXPECT_EQ(test::ReadTextFile(out).find("heard=0 "), std::string::npos) << test::ReadTextFile(out);
+}
+
+TEST(DdsSecurity, ADronesCertificateCannotWriteAnotherDronesZetaNorTheOperatorsCommand) {
+  const int domain = PinnedDomain();
+  const DdsSecurityFiles f1 = SecurityFilesIn(Keys(), "drone1");
+  DdsParticipant p1(domain, &f1);
+  EXPECT_NO_THROW(DdsTransport(p1, Drone(1)));  // its own topics
+  try {
+    DdsTransport as_drone2(p1, Drone(2));
+    ADD_FAILURE() << "drone 1's permissions let it write drone 2's zeta";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("writer"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(DdsTransport(p1, Drone(DdsTransport::kOperator)), ConfigError) << "nor the operator's topics";
+}
+
+TEST(DdsSecurity, AnExpiredCertificateCannotJoin) {
+  const int domain = PinnedDomain();
+  const CertificateInfo c = ReadCertificate(Keys() + "/expired/cert.pem");
+  ASSERT_LT(c.not_after_unix, std::time(nullptr)) << "the test's certificate has expired";
+  DdsSecurityFiles f = SecurityFilesIn(Keys(), "drone1");
+  EXPECT_NO_THROW(DdsParticipant(domain, &f)) << "the same set's valid certificate joins";
+  f.certificate = Keys() + "/expired/cert.pem";
+  f.private_key = Keys() + "/expired/key.pem";
+  f.permissions = Keys() + "/expired/permissions.p7s";
+  try {
+    DdsParticipant p(domain, &f);
+    ADD_FAILURE() << "Cyclone let an expired certificate join";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(f.certificate), std::string::npos) << "names the certificate: " << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace fpr::comms
