@@ -5,11 +5,18 @@
 // operator's command; an expired certificate cannot join.
 #include "fpr/comms/dds_security.h"
 
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <linux/if_ether.h>
+#include <linux/if_packet.h>
+#include <net/if.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -171,6 +178,54 @@ TEST(DdsSecurity, WithoutSecurityTheSameIntruderGetsThrough) {
   EXPECT_GT(injected, 10);
   EXPECT_GT(actions, 10);
   EXPECT_EQ(test::ReadTextFile(out).find("heard=0 "), std::string::npos) << test::ReadTextFile(out);
+}
+
+// Everything drone 0 sends while a peer reads it, as captured on the
+// loopback interface (AF_PACKET: root only); whether `marker` appears in it.
+bool MarkerOnTheWire(int domain, const DdsSecurityFiles* files, const std::string& marker) {
+  const int sock = ::socket(AF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+  if (sock < 0) {
+    ADD_FAILURE() << "AF_PACKET socket: " << std::strerror(errno);
+    return false;
+  }
+  sockaddr_ll at{};
+  at.sll_family = AF_PACKET;
+  at.sll_protocol = htons(ETH_P_ALL);
+  at.sll_ifindex = static_cast<int>(::if_nametoindex("lo"));
+  EXPECT_EQ(::bind(sock, reinterpret_cast<sockaddr*>(&at), sizeof at), 0) << std::strerror(errno);
+  const timeval tv{0, 10'000};
+  ::setsockopt(sock, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  DdsParticipant p(domain, files);
+  DdsTransport drone0(p, Drone(0));
+  const std::string out = test::FreshPath("dds_wire_peer.out");
+  std::vector<std::string> argv = {FPR_DDS_INTRUDER, std::to_string(domain), "4"};
+  if (files != nullptr) argv.insert(argv.end(), {Keys(), "drone1"});
+  io::ChildProcess peer = io::ChildProcess::Start(argv, {out, out});
+  std::string captured;
+  std::vector<char> buf(70000);
+  DroneStatusMessage st;
+  st.drone = 0;
+  st.last_reason = marker;
+  Spin(
+      [&] {
+        drone0.PublishStatus(st);
+        for (ssize_t got; (got = ::recv(sock, buf.data(), buf.size(), 0)) > 0;) captured.append(buf.data(), got);
+        return peer.Wait(0.0).has_value();
+      },
+      20.0);
+  ::close(sock);
+  EXPECT_GT(captured.size(), 10000u) << "the capture saw the traffic";
+  return captured.find(marker) != std::string::npos;
+}
+
+// The payload on the wire is encrypted: a status's text, in the clear
+// without security, is nowhere in the captured bytes with it.
+TEST(DdsSecurity, OnTheWireTheDataIsEncrypted) {
+  if (::geteuid() != 0) GTEST_SKIP() << "capturing the loopback interface (AF_PACKET) needs root";
+  const std::string marker = "fpr-plaintext-marker-7f3a9c";
+  EXPECT_TRUE(MarkerOnTheWire(PinnedDomain() + 2, nullptr, marker)) << "without security the text is in the clear";
+  const DdsSecurityFiles f0 = SecurityFilesIn(Keys(), "drone0");
+  EXPECT_FALSE(MarkerOnTheWire(PinnedDomain(), &f0, marker)) << "with DDS Security the text is on the wire";
 }
 
 TEST(DdsSecurity, ADronesCertificateCannotWriteAnotherDronesZetaNorTheOperatorsCommand) {
