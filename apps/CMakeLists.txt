@@ -68,6 +68,6 @@ add_dependencies(fpr-sitl fpr-drone fpr-teleop)
 install(TARGETS fpr-sitl RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(fpr-keys fpr_keys.cc)
-target_link_libraries(fpr-keys PRIVATE fpr::comms CLI11::CLI11)
+target_link_libraries(fpr-keys PRIVATE fpr::comms fpr::io CLI11::CLI11)
 fpr_set_warnings(fpr-keys)
 install(TARGETS fpr-keys RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

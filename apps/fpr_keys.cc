@@ -2,17 +2,30 @@
 // a whole set (the identity and permissions CAs, the governance, and a
 // certificate, key and permissions for each drone and the operator);
 // `issue` one participant more from an existing set's CAs (a replacement
-// drone); `show` what a set holds and when each certificate expires.
+// drone); `show` what a set holds and when each certificate expires. For
+// the autopilot link (MAVLink 2 signing): `mavlink-key` makes a 32-byte
+// secret, `mavlink-setup` gives it to the autopilot with SETUP_SIGNING.
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include "cli.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
 #include "fpr/comms/dds_security.h"
+#include "fpr/comms/link.h"
+#include "fpr/comms/px4_client.h"
+#include "fpr/io/clock.h"
+#include "fpr/io/drone_config.h"
 
 namespace {
 
@@ -51,6 +64,56 @@ int Show(const std::string& dir) {
   return expired == 0 ? kExitOk : kExitPartial;
 }
 
+void WriteSecret(const std::string& path, const comms::SigningKey& key, bool force) {
+  if (fs::exists(path) && !force) throw ConfigError(path + " exists: --force replaces it");
+  const std::string tmp = path + ".partial";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  if (fd < 0) throw ConfigError(tmp + ": cannot write");
+  const bool ok = ::fchmod(fd, 0600) == 0 && ::write(fd, key.data(), key.size()) == static_cast<ssize_t>(key.size());
+  ::close(fd);
+  if (!ok) throw ConfigError(tmp + ": write failed");
+  fs::rename(tmp, path);
+}
+
+// SETUP_SIGNING to the autopilot on `url`, then a signed frame from it with
+// the key: the proof it took the key.
+int MavlinkSetup(const std::string& url, const std::string& key_file, int sysid, double timeout_s) {
+  const comms::SigningKey key = io::LoadSigningKey(key_file);
+  std::unique_ptr<comms::Link> link = comms::OpenLink(url);
+  comms::Px4ClientConfig pc;
+  pc.autopilot_sysid = static_cast<std::uint8_t>(sysid);
+  pc.unix_minus_monotonic_ns = io::UnixMinusMonotonicNs();
+  comms::Px4Client px4(pc, [&](std::span<const std::uint8_t> b) { link->Write(b); });
+  std::array<std::uint8_t, 2048> buf{};
+  const TimeNs until = io::MonotonicNs() + NsFromSeconds(timeout_s);
+  bool sent = false;
+  while (io::MonotonicNs() < until) {
+    for (std::size_t got; (got = link->Read(buf)) > 0;) {
+      px4.HandleBytes(std::span<const std::uint8_t>(buf.data(), got), io::MonotonicNs());
+    }
+    px4.Tick(io::MonotonicNs());
+    if (!sent && px4.status().heard) {
+      px4.ProvisionSigning(io::MonotonicNs(), key);
+      sent = true;
+      std::printf("fpr-keys: SETUP_SIGNING sent to system %d on %s\n", sysid, link->Describe().c_str());
+    }
+    if (sent && px4.signing_counters()->accepted > 0) {
+      std::printf(
+          "fpr-keys: the autopilot signs with the key now (a frame of it checked): keep %s owner-only and "
+          "set autopilot.signing_key in the drone's file\n",
+          key_file.c_str());
+      return kExitOk;
+    }
+    pollfd fds{link->fd(), POLLIN, 0};
+    ::poll(&fds, 1, 10);
+  }
+  const std::string why = sent ? "no frame of the autopilot signed with the key: it did not take it (PX4 takes "
+                                 "SETUP_SIGNING on a link its MAV_SIGN_CFG allows: USB by default)"
+                               : "no heartbeat of system " + std::to_string(sysid) + " on " + url;
+  std::fprintf(stderr, "fpr-keys: %s\n", why.c_str());
+  return kExitPartial;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -85,6 +148,20 @@ int main(int argc, char** argv) {
   issue->add_option("--days", c.valid_days, "how long it is valid")->check(apps::Number(Range::Closed(1, 3650)));
   CLI::App* show = app.add_subcommand("show", "what a key set holds and until when");
   show->add_option("keys", keys, "the key set")->required();
+  std::string key_file, url;
+  int sysid = 1;
+  double timeout_s = 10;
+  CLI::App* mkey = app.add_subcommand("mavlink-key", "a MAVLink 2 signing key: 32 random bytes, owner-only");
+  mkey->add_option("--out", key_file, "the key file")->required();
+  mkey->add_flag("--force", force, "replace the file");
+  CLI::App* msetup = app.add_subcommand(
+      "mavlink-setup", "give the autopilot a signing key with SETUP_SIGNING, over a link trusted now (USB, a cable)");
+  msetup->add_option("--url", url, "the autopilot's link, as in the drone file (serial:///dev/ttyACM0:57600, ...)")
+      ->required();
+  msetup->add_option("--key", key_file, "the key file (fpr-keys mavlink-key)")->required();
+  msetup->add_option("--sysid", sysid, "the autopilot's MAV_SYS_ID")->check(CLI::Range(1, 255));
+  msetup->add_option("--timeout", timeout_s, "seconds to wait for the autopilot")
+      ->check(apps::Number(Range::Closed(1, 120)));
   FPR_PARSE(app, argc, argv);
   try {
     if (init->parsed()) {
@@ -100,6 +177,12 @@ int main(int argc, char** argv) {
       std::printf("fpr-keys: %s issued in %s/%s\n", name.c_str(), keys.c_str(), name.c_str());
       return kExitOk;
     }
+    if (mkey->parsed()) {
+      WriteSecret(key_file, comms::NewSigningKey(), force);
+      std::printf("fpr-keys: a signing key in %s (owner-only)\n", key_file.c_str());
+      return kExitOk;
+    }
+    if (msetup->parsed()) return MavlinkSetup(url, key_file, sysid, timeout_s);
     return Show(keys);
   } catch (const std::exception& e) {
     return apps::Fail("fpr-keys", e);

@@ -128,6 +128,7 @@ fpr_add_test(comms_px4_offboard_test SOURCES comms/px4_offboard_test.cc DEPS fpr
   nlohmann_json::nlohmann_json)
 target_compile_definitions(comms_px4_offboard_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
   FPR_NPM_MODULES="${PROJECT_SOURCE_DIR}/deps/npm/node_modules")
+add_dependencies(comms_px4_offboard_test fpr-keys)
 
 # ---- onboard
 fpr_add_test(onboard_relative_pose_estimator_test SOURCES onboard/relative_pose_estimator_test.cc
@@ -176,6 +177,8 @@ fpr_add_test(sim_scenario_run_test SOURCES sim/scenario_run_test.cc DEPS fpr::si
 fpr_add_test(apps_fpr_model_cli_test SOURCES apps/fpr_model_cli_test.cc
   DEPS fpr_test_support nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_model_cli_test fpr-model)
+fpr_add_test(apps_fpr_keys_cli_test SOURCES apps/fpr_keys_cli_test.cc DEPS fpr_test_support)
+add_dependencies(apps_fpr_keys_cli_test fpr-keys)
 fpr_add_test(apps_fpr_detect_cli_test SOURCES apps/fpr_detect_cli_test.cc
   DEPS fpr_test_support fpr::synth fpr::vision opencv_imgcodecs nlohmann_json::nlohmann_json)
 add_dependencies(apps_fpr_detect_cli_test fpr-detect fpr-synth-sequence)

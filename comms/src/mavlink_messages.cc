@@ -1,5 +1,7 @@
 #include "fpr/comms/mavlink_messages.h"
 
+#include <algorithm>
+
 namespace fpr::comms {
 
 using wire::Get;
@@ -115,6 +117,18 @@ void Timesync::Pack(std::uint8_t* p) const {
 Timesync Timesync::Unpack(const MavlinkFrame& f) {
   const std::uint8_t* p = f.payload.data();
   return {Get<std::int64_t>(p, 0), Get<std::int64_t>(p, 8), p[16], p[17]};
+}
+
+void SetupSigning::Pack(std::uint8_t* p) const {
+  Put(p, 0, initial_timestamp);
+  p[8] = target_system, p[9] = target_component;
+  std::copy(secret_key.begin(), secret_key.end(), p + 10);
+}
+SetupSigning SetupSigning::Unpack(const MavlinkFrame& f) {
+  const std::uint8_t* p = f.payload.data();
+  SetupSigning m{Get<std::uint64_t>(p, 0), p[8], p[9], {}};
+  std::copy(p + 10, p + 42, m.secret_key.begin());
+  return m;
 }
 
 void Odometry::Pack(std::uint8_t* p) const {

@@ -1,12 +1,21 @@
 #include "fpr/comms/mavlink_signing.h"
 
 #include <openssl/evp.h>
+#include <openssl/rand.h>
 
 #include <algorithm>
 #include <memory>
 #include <stdexcept>
 
 namespace fpr::comms {
+
+SigningKey NewSigningKey() {
+  SigningKey k{};
+  if (RAND_bytes(k.data(), static_cast<int>(k.size())) != 1) {
+    throw std::runtime_error("MAVLink signing: OpenSSL's random generator failed");
+  }
+  return k;
+}
 
 std::uint64_t SigningTimestamp(std::int64_t unix_ns) {
   const std::int64_t since = unix_ns - kSigningEpochUnixS * 1'000'000'000LL;

@@ -235,6 +235,18 @@ void Px4Client::OnAck(const MavlinkFrame& f) {
   }
 }
 
+void Px4Client::ProvisionSigning(TimeNs now_ns, const SigningKey& key) {
+  SetupSigning m;
+  m.target_system = config_.autopilot_sysid;
+  m.target_component = config_.autopilot_compid;
+  m.secret_key = key;
+  m.initial_timestamp = SigningTimestamp(now_ns + config_.unix_minus_monotonic_ns);
+  for (int k = 0; k < 3; ++k) Send(m, now_ns);  // signed with the old key, if any
+  config_.signing_key = key;
+  writer_.SetKey(key);
+  verifier_.emplace(key);
+}
+
 void Px4Client::SendCommand(TimeNs now_ns, const CommandLong& c, CommandStatus* status) {
   Pending* slot = nullptr;
   for (Pending& p : pending_) {

@@ -118,6 +118,20 @@ void SimulatedPx4::OnFrame(const comms::MavlinkFrame& f) {
   }
   ++counters_.frames_in;
   switch (f.msgid) {
+    case comms::SetupSigning::kId: {
+      // PX4 takes its key from SETUP_SIGNING addressed to it: unsigned while
+      // it has none (a link trusted at setup), else signed with the key it
+      // has (checked above: a stranger cannot replace it).
+      const comms::SetupSigning m = comms::SetupSigning::Unpack(f);
+      if (m.target_system != config_.sysid) return;
+      if (verifier_ && config_.signing_key == m.secret_key) return;  // the same key again
+      config_.signing_key = m.secret_key;
+      writer_.SetKey(m.secret_key);
+      verifier_.emplace(m.secret_key);
+      ++counters_.signing_setups;
+      Event("signing key set by SETUP_SIGNING: every frame signed and checked from now on");
+      return;
+    }
     case comms::Timesync::kId: {
       const comms::Timesync t = comms::Timesync::Unpack(f);
       if (t.tc1 != 0) return;  // an answer: PX4 sends no requests here

@@ -19,6 +19,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string_view>
 #include <thread>
 
 #include "../support/command.h"
@@ -193,8 +194,13 @@ bool MarkerOnTheWire(int domain, const DdsSecurityFiles* files, const std::strin
   at.sll_protocol = htons(ETH_P_ALL);
   at.sll_ifindex = static_cast<int>(::if_nametoindex("lo"));
   EXPECT_EQ(::bind(sock, reinterpret_cast<sockaddr*>(&at), sizeof at), 0) << std::strerror(errno);
-  const timeval tv{0, 10'000};
+  // Other tests may be flooding lo (ctest runs two at once: camera frames in
+  // SITL): a deep buffer, and the capture drained in short turns so that the
+  // status keeps being published.
+  const timeval tv{0, 2'000};
   ::setsockopt(sock, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  const int depth = 16 << 20;
+  ::setsockopt(sock, SOL_SOCKET, SO_RCVBUF, &depth, sizeof depth);
   DdsParticipant p(domain, files);
   DdsTransport drone0(p, Drone(0));
   const std::string out = test::FreshPath("dds_wire_peer.out");
@@ -202,6 +208,7 @@ bool MarkerOnTheWire(int domain, const DdsSecurityFiles* files, const std::strin
   if (files != nullptr) argv.insert(argv.end(), {Keys(), "drone1"});
   io::ChildProcess peer = io::ChildProcess::Start(argv, {out, out});
   std::string captured;
+  std::size_t total = 0;
   std::vector<char> buf(70000);
   DroneStatusMessage st;
   st.drone = 0;
@@ -209,12 +216,19 @@ bool MarkerOnTheWire(int domain, const DdsSecurityFiles* files, const std::strin
   Spin(
       [&] {
         drone0.PublishStatus(st);
-        for (ssize_t got; (got = ::recv(sock, buf.data(), buf.size(), 0)) > 0;) captured.append(buf.data(), got);
+        const TimeNs turn = io::MonotonicNs() + 5'000'000;
+        for (ssize_t got; io::MonotonicNs() < turn && (got = ::recv(sock, buf.data(), buf.size(), 0)) > 0;) {
+          // Only what carries the marker's first bytes is kept: a busy lo
+          // would otherwise fill the memory.
+          const std::string_view pkt(buf.data(), static_cast<std::size_t>(got));
+          total += pkt.size();
+          if (pkt.find(marker.substr(0, 8)) != std::string_view::npos) captured.append(pkt);
+        }
         return peer.Wait(0.0).has_value();
       },
       20.0);
   ::close(sock);
-  EXPECT_GT(captured.size(), 10000u) << "the capture saw the traffic";
+  EXPECT_GT(total, 10000u) << "the capture saw the traffic";
   return captured.find(marker) != std::string::npos;
 }
 

@@ -28,7 +28,7 @@ std::string Hex(const Message& m, std::uint8_t sysid, std::uint8_t compid, std::
 
 TEST(MavlinkMessages, LayoutsAgreeWithNodeMavlink) {
   const std::vector<std::string> theirs = test::Peer({"messages"});
-  ASSERT_EQ(theirs.size(), 5u);
+  ASSERT_EQ(theirs.size(), 6u);
 
   AttitudeQuaternion aq;
   aq.time_boot_ms = 4000000001u;
@@ -93,6 +93,15 @@ TEST(MavlinkMessages, LayoutsAgreeWithNodeMavlink) {
   EXPECT_EQ(od2.child_frame_id, Odometry::kFrameBodyFrd);
   EXPECT_EQ(od2.quality, -1);
   EXPECT_EQ(Hex(od, 1, 1, 15), theirs[4]);
+
+  SetupSigning ss;
+  ss.target_system = 1, ss.target_component = 1, ss.initial_timestamp = 60466176000000ull;
+  for (std::size_t k = 0; k < 32; ++k) ss.secret_key[k] = static_cast<std::uint8_t>((k * 7 + 3) % 256);
+  const SetupSigning ss2 = SetupSigning::Unpack(ParseHex(theirs[5]));
+  EXPECT_EQ(ss2.initial_timestamp, ss.initial_timestamp);
+  EXPECT_EQ(ss2.target_system, 1);
+  EXPECT_EQ(ss2.secret_key, ss.secret_key);
+  EXPECT_EQ(Hex(ss, 255, 190, 16), theirs[5]);
 }
 
 // The other messages round-trip through the framing (their layouts are in

@@ -42,7 +42,10 @@ function moreMessages() {
   od.pitchspeed = -0.02; od.yawspeed = 0.03; od.poseCovariance = Array.from({ length: 21 }, (_, k) => k + 1);
   od.velocityCovariance = Array.from({ length: 21 }, (_, k) => -(k + 1)); od.resetCounter = 7;
   od.estimatorType = 3; od.quality = -1;
-  return [[aq, 1, 1, 11], [cl, 255, 190, 12], [ack, 1, 1, 13], [imu, 1, 1, 14], [od, 1, 1, 15]];
+  const ss = new common.SetupSigning();
+  ss.targetSystem = 1; ss.targetComponent = 1; ss.initialTimestamp = 60466176000000n;
+  ss.secretKey = Array.from({ length: 32 }, (_, k) => (k * 7 + 3) % 256);
+  return [[aq, 1, 1, 11], [cl, 255, 190, 12], [ack, 1, 1, 13], [imu, 1, 1, 14], [od, 1, 1, 15], [ss, 255, 190, 16]];
 }
 
 if (process.argv[3] === 'signed') {

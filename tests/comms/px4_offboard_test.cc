@@ -4,7 +4,10 @@
 // stops for COM_OF_LOSS_T, arming ACKed, every frame's signature checked when
 // a key is set, its boot clock drifting.
 #include <gtest/gtest.h>
+
 #include <signal.h>
+#include <sys/stat.h>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -225,6 +228,70 @@ TEST(Px4Offboard, SignedBothWays) {
   EXPECT_EQ(c.signing_counters()->bad_signature + c.signing_counters()->unsigned_frames +
                 c.signing_counters()->replayed + c.signing_counters()->stale,
             0);
+}
+
+// Provisioning against node-mavlink: an unsigned link, SETUP_SIGNING (its
+// layout is node-mavlink's, comms_mavlink_messages_test), then signed both
+// ways with the new key, the arm taken.
+TEST(Px4Offboard, SetupSigningProvisionsTheKeyThenBothSidesSign) {
+  Px4ClientConfig config;
+  config.unix_minus_monotonic_ns = UnixMinusMonotonic();
+  Flight f({}, config);
+  Px4Client& c = f.client();
+  ASSERT_TRUE(f.RunUntil([&] { return c.status().heard; }, 10.0));
+  SigningKey key{};
+  for (std::size_t k = 0; k < key.size(); ++k) key[k] = static_cast<std::uint8_t>(3 * k + 9);
+  c.ProvisionSigning(Now(), key);
+  ASSERT_TRUE(f.RunUntil([&] { return c.signing_counters()->accepted > 20 && c.clock().converged(); }, 10.0))
+      << "the stand-in signs with the provisioned key";
+  c.RequestArm(Now());
+  ASSERT_TRUE(f.RunUntil([&] { return c.status().armed; }, 5.0));
+  const nlohmann::json seen = f.Report();
+  EXPECT_EQ(seen["signing_setups"], 1);
+  // The three unsigned copies of SETUP_SIGNING: the first gives the key, the
+  // two after it are unsigned frames to a vehicle that now signs, refused.
+  // Everything else the client sent after them was signed with the key.
+  EXPECT_LE(seen["rejected_signature"].get<long>(), 2);
+  EXPECT_GT(seen["frames"].get<long>(), 5);  // and the arm among them, signed (armed above)
+  EXPECT_EQ(seen["replayed"], 0);
+  EXPECT_EQ(c.signing_counters()->bad_signature, 0);
+}
+
+// A lab's provisioning as a command: fpr-keys mavlink-key, then
+// fpr-keys mavlink-setup against the stand-in, which takes the key and from
+// then on signs (fpr-keys waits for a frame signed with it).
+TEST(Px4Offboard, FprKeysMavlinkSetupGivesTheAutopilotItsKey) {
+  const std::string dir = testing::TempDir() + "fpr_keys_mavlink_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  const std::string key = dir + "/autopilot.key", out = dir + "/fpr-keys.out";
+  const std::string keys = std::string(FPR_BINARY_DIR) + "/bin/fpr-keys";
+  ASSERT_TRUE(io::RunProcess({keys, "mavlink-key", "--out", key, "--force"}, {out, out}, 20.0).Ok());
+  struct stat st {};
+  ASSERT_EQ(::stat(key.c_str(), &st), 0);
+  EXPECT_EQ(st.st_size, 32);
+  EXPECT_EQ(st.st_mode & 0777, 0600u) << "owner-only";
+  EXPECT_FALSE(io::RunProcess({keys, "mavlink-key", "--out", key}, {out, out}, 20.0).Ok()) << "not overwritten";
+  const int port = FreeUdpPort();
+  const std::string report = dir + "/standin.out";
+  io::ChildProcess standin =
+      io::ChildProcess::Start({FPR_NODE_EXECUTABLE, std::string(FPR_SOURCE_DIR) + "/tests/comms/px4_standin.js",
+                               FPR_NPM_MODULES, std::to_string(port), "--duration", "60"},
+                              {report, report});
+  const io::ExitStatus s = io::RunProcess(
+      {keys, "mavlink-setup", "--url", "udp://127.0.0.1:" + std::to_string(port), "--key", key, "--timeout", "20"},
+      {out, out}, 40.0);
+  std::ifstream said(out);
+  const std::string text((std::istreambuf_iterator<char>(said)), std::istreambuf_iterator<char>());
+  EXPECT_TRUE(s.Ok()) << s.Describe() << "\n" << text;
+  EXPECT_NE(text.find("signs with the key now"), std::string::npos) << text;
+  standin.Signal(SIGTERM);
+  standin.Wait(10.0);
+  std::ifstream in(report);
+  std::string line, last;
+  while (std::getline(in, line)) last = line;
+  const nlohmann::json seen = nlohmann::json::parse(last, nullptr, false);
+  ASSERT_FALSE(seen.is_discarded()) << last;
+  EXPECT_EQ(seen["signing_setups"], 1);
 }
 
 TEST(Px4Offboard, AWrongKeyIsRefusedBothWays) {

@@ -56,12 +56,13 @@ const seen = {
   frames: 0, rejected_signature: 0, replayed: 0, setpoints: 0, bad_type_mask: 0, wrong_target: 0,
   heartbeats: 0, companion_type: null, commands: {}, acks: {}, last_q: null, last_thrust: null,
   offboard_entered: 0, offboard_lost: 0, armed_ever: false, timesync_answered: 0, intervals: {},
+  signing_setups: 0,
 };
 const state = { armed: false, mode: 0, sub: 0, peer: null, intervals: {}, setpointTimes: [] };
 const MAIN_OFFBOARD = 6, MAIN_AUTO = 4, SUB_AUTO_LAND = 6, MAIN_POSCTL = 3;
 
 const socket = dgram.createSocket('udp4');
-const protocol = new MavLinkProtocolV2(opt.sysid, 1, opt.key ? MavLinkProtocolV2.IFLAG_SIGNED : 0);
+let protocol = new MavLinkProtocolV2(opt.sysid, 1, opt.key ? MavLinkProtocolV2.IFLAG_SIGNED : 0);
 let seq = 0;
 let lastSignTicks = 0;
 function send(msg) {
@@ -211,6 +212,14 @@ function onPacket(packet) {
   switch (packet.header.msgid) {
     case 0:
       seen.heartbeats++; seen.companion_type = m.type;
+      break;
+    case 256:  // SETUP_SIGNING, as PX4 takes it: its key from now on (signed with the old one, if any: checked above)
+      if (m.targetSystem === opt.sysid) {
+        const key = Buffer.from(m.secretKey);
+        if (!opt.key || !opt.key.equals(key)) seen.signing_setups++;
+        opt.key = key;
+        protocol = new MavLinkProtocolV2(opt.sysid, 1, MavLinkProtocolV2.IFLAG_SIGNED);
+      }
       break;
     case 111:  // TIMESYNC: answer requests with the boot clock, ts1 echoed
       if (m.tc1 === 0n) {

@@ -214,5 +214,58 @@ TEST(SimulatedPx4, SignedBothWaysOrNothingGetsThrough) {
   // receiver's policy; fpr-drone with a key refuses unsigned ones.)
 }
 
+// Provisioning as a lab does it (fpr-keys mavlink-setup): an unsigned link,
+// SETUP_SIGNING, then every frame signed and checked both ways; a stranger
+// can neither replace the key unsigned nor replay a signed frame.
+TEST(SimulatedPx4, SetupSigningProvisionsTheKeyAndThenOnlySignedFramesCount) {
+  comms::SigningKey key{};
+  for (std::size_t k = 0; k < key.size(); ++k) key[k] = static_cast<std::uint8_t>(11 * k + 5);
+  const TimeNs unix_offset = 1'700'000'000LL * kNsPerSecond;
+  SimulatedPx4Config pc;
+  pc.unix_minus_sim_ns = unix_offset;
+  comms::Px4ClientConfig cc;
+  cc.unix_minus_monotonic_ns = unix_offset - Pair().client_offset;
+  Pair p(pc, cc);
+  p.Run(1.0);
+  ASSERT_TRUE(p.client->status().heard);
+  EXPECT_EQ(p.px4->signing_counters(), nullptr) << "no key yet";
+  p.client->ProvisionSigning(p.t + p.client_offset, key);
+  p.Run(1.0);
+  EXPECT_EQ(p.px4->counters().signing_setups, 1) << "three copies, one key taken";
+  ASSERT_NE(p.px4->signing_counters(), nullptr);
+  ASSERT_NE(p.client->signing_counters(), nullptr);
+  EXPECT_GT(p.client->signing_counters()->accepted, 200) << "the vehicle signs with the new key";
+  const long accepted = p.px4->signing_counters()->accepted;
+  p.client->RequestArm(p.t + p.client_offset);
+  p.Run(0.2);
+  EXPECT_TRUE(p.px4->armed()) << "the client's signed arm is taken";
+  EXPECT_GT(p.px4->signing_counters()->accepted, accepted);
+
+  // A stranger without the key: an unsigned SETUP_SIGNING with its own key.
+  std::array<std::uint8_t, comms::kMavlinkMaxFrame> buf{};
+  comms::SetupSigning theirs;
+  theirs.target_system = 1;
+  theirs.secret_key.fill(0x42);
+  comms::MavlinkFrame h;
+  h.sysid = 200, h.compid = 190, h.msgid = comms::SetupSigning::kId;
+  std::array<std::uint8_t, comms::SetupSigning::kLength> payload{};
+  theirs.Pack(payload.data());
+  const std::size_t n = comms::EncodeFrame(h, payload, buf);
+  const long unsigned_before = p.px4->signing_counters()->unsigned_frames;
+  p.px4->HandleBytes(std::span<const std::uint8_t>(buf.data(), n), p.t);
+  EXPECT_EQ(p.px4->signing_counters()->unsigned_frames, unsigned_before + 1) << "refused and counted";
+  EXPECT_EQ(p.px4->counters().signing_setups, 1) << "the key stays";
+  // A signed frame seen twice (a replay of a captured one): the second refused.
+  comms::FrameWriter w(255, 190, key);
+  comms::CommandLong disarm;
+  disarm.command = 400, disarm.target_system = 1, disarm.target_component = 1;
+  const std::span<const std::uint8_t> frame = w.Encode(disarm, p.t + unix_offset + 1'000'000'000);
+  const std::vector<std::uint8_t> copy(frame.begin(), frame.end());
+  p.px4->HandleBytes(copy, p.t);
+  const long replayed = p.px4->signing_counters()->replayed;
+  p.px4->HandleBytes(copy, p.t);
+  EXPECT_EQ(p.px4->signing_counters()->replayed, replayed + 1);
+}
+
 }  // namespace
 }  // namespace fpr::sitl

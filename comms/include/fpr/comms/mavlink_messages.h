@@ -118,6 +118,20 @@ struct Timesync {  // #111
   static Timesync Unpack(const MavlinkFrame& f);
 };
 
+// The signing key given to an autopilot (PX4 takes its key from it; sent
+// over a link trusted at setup, USB or a cable on the bench: it carries the
+// secret in the clear).
+struct SetupSigning {  // #256
+  static constexpr std::uint32_t kId = 256;
+  static constexpr std::size_t kLength = 42;
+  std::uint64_t initial_timestamp = 0;        // @0 signing units (10 us since 2015-01-01)
+  std::uint8_t target_system = 0;             // @8
+  std::uint8_t target_component = 0;          // @9
+  std::array<std::uint8_t, 32> secret_key{};  // @10
+  void Pack(std::uint8_t* p) const;
+  static SetupSigning Unpack(const MavlinkFrame& f);
+};
+
 struct Odometry {  // #331
   static constexpr std::uint32_t kId = 331;
   static constexpr std::size_t kLength = 233;

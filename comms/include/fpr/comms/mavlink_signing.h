@@ -19,6 +19,9 @@ namespace fpr::comms {
 
 using SigningKey = std::array<std::uint8_t, 32>;
 
+// A new secret key from OpenSSL's CSPRNG (fpr-keys mavlink-key).
+SigningKey NewSigningKey();
+
 // The signing clock: 10 us units since 2015-01-01 00:00:00 UTC.
 inline constexpr std::int64_t kSigningEpochUnixS = 1420070400;
 std::uint64_t SigningTimestamp(std::int64_t unix_ns);
@@ -87,6 +90,8 @@ class FrameWriter {
                                : EncodeFrame(header, payload, out_);
     return {out_.data(), n};
   }
+  // Signs from the next frame on with `key` (SETUP_SIGNING's).
+  void SetKey(const SigningKey& key) { key_ = key; }
 
  private:
   std::uint64_t NextTimestamp(std::int64_t unix_ns);

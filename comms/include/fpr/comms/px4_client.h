@@ -174,6 +174,11 @@ class Px4Client {
   // Disarms in flight (the motors stop; the robot falls): the operator's kill.
   void RequestKill(TimeNs now_ns);
   void RequestOffboard(TimeNs now_ns);
+  // Gives the autopilot `key` with SETUP_SIGNING (three times: it has no
+  // answer) and signs and checks every frame with it from then on. The
+  // secret crosses the link in the clear: provision over a link trusted at
+  // setup (USB, a bench cable), as PX4 expects (fpr-keys mavlink-setup).
+  void ProvisionSigning(TimeNs now_ns, const SigningKey& key);
 
   const AutopilotStatus& status() const { return status_; }
   const CommandStatus& arm_status() const { return arm_; }

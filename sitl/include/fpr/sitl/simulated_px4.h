@@ -92,6 +92,7 @@ struct SimulatedPx4Counters {
   long auto_disarms = 0;   // after landing, or preflight
   long arms = 0;
   long kills = 0;
+  long signing_setups = 0;  // keys taken from SETUP_SIGNING
   long timesync_answered = 0;
   long frames_out = 0;
   long attitude_out = 0, imu_out = 0, odometry_out = 0;
