@@ -534,7 +534,14 @@ nlohmann::json SummaryOf(const io::DroneConfig& c, const Options& o, const onboa
         {"zeta_in", dds.counters().zeta_in},
         {"reference_in", dds.counters().reference_in},
         {"actions_in", dds.counters().actions_in},
-        {"dropped", dds.counters().dropped}}},
+        {"dropped", dds.counters().dropped},
+        {"dropped_by_reason",
+         {{"nonfinite", dds.counters().dropped_nonfinite},
+          {"sender", dds.counters().dropped_sender},
+          {"size", dds.counters().dropped_size},
+          {"leg_angle", dds.counters().dropped_leg},
+          {"speed", dds.counters().dropped_speed},
+          {"stamp", dds.counters().dropped_stamp}}}}},
   };
   if (const comms::SigningCounters* s = px4.signing_counters()) {
     summary["autopilot"]["signature_rejected"] = s->bad_signature + s->unsigned_frames + s->replayed + s->stale;
@@ -588,6 +595,9 @@ int Run(const Options& o) {
   tc.self = c.drone;
   tc.unix_minus_monotonic_ns = dds_offset;
   tc.lockstep = o.lockstep;
+  // What a peer's zeta and the operator's reference must be to be used.
+  tc.validation.leg_min_rad = robot.leg_angle_min;
+  tc.validation.leg_max_rad = robot.leg_angle_max;
   comms::DdsTransport dds(participant, tc);
   // Network faults (--faults) on what this drone receives: the kernel has
   // no netem, so a test injects them here, on real sockets.
@@ -818,7 +828,8 @@ int Run(const Options& o) {
       if (m.relative_pose_tracking) dds.PublishPose(now, m.X_PB);
       if (now >= next_status) {
         next_status = now + 200'000'000;  // 5 Hz
-        const comms::DroneStatusMessage st = StatusOf(now, c.drone, n, supervisor, a, in);
+        comms::DroneStatusMessage st = StatusOf(now, c.drone, n, supervisor, a, in);
+        st.peers_rejected = dds.RejectingPeers(now);
         dds.PublishStatus(st);
       }
     }

@@ -297,6 +297,12 @@ void PrintTable(const std::map<int, comms::DroneStatusMessage>& statuses, int n,
                  s.agent_mode.c_str(), s.marker_seen ? "yes" : "NO", s.filter_converged ? "ok" : "-", peers.c_str(),
                  s.autopilot_connected ? "ok" : "LOST", s.armed ? "ARMED" : "-", s.offboard ? "yes" : "-",
                  s.last_reason.c_str(), age > 1.0 ? "  (status stale)" : "");
+    if (s.peers_rejected != 0) {
+      std::string who;
+      for (int k = 0; k < n; ++k) who += (s.peers_rejected >> k & 1u) ? " " + std::to_string(k) : "";
+      std::fprintf(stderr, "      drone %d DROPS the zeta of drone%s (implausible: see its summary.json)\n", j,
+                   who.c_str());
+    }
   }
 }
 

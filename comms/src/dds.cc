@@ -176,6 +176,7 @@ struct DdsTransport::Impl {
   std::deque<control::OperatorCommand> references_held;
   std::deque<OperatorActionMessage> actions_held;
   std::deque<DroneStatusMessage> statuses_held;
+  std::vector<TimeNs> rejected_ns;  // per drone: its last zeta dropped (-1: never)
 
   dds_entity_t Topic(const dds_topic_descriptor_t* desc, const std::string& ros_name) {
     return RosTopic(participant, desc, ros_name);
@@ -217,6 +218,7 @@ DdsTransport::DdsTransport(DdsParticipant& participant, const DdsTransportConfig
   m.config = config;
   m.participant = participant.handle();
   m.zeta_readers.assign(static_cast<std::size_t>(config.drones), 0);
+  m.rejected_ns.assign(static_cast<std::size_t>(config.drones), -1);
   m.status_readers.assign(static_cast<std::size_t>(config.drones), 0);
   const bool is_operator = config.self == kOperator;
   for (int j = 0; j < config.drones; ++j) {
@@ -310,8 +312,7 @@ void DdsTransport::PublishOperator(TimeNs t_ns, const control::OperatorCommand& 
   if (dds_write(m.reference_writer, &s) == DDS_RETCODE_OK) ++counters_.reference_out;
 }
 
-void DdsTransport::DeliverUntil(TimeNs /*t_ns*/,
-                                const std::function<void(int to, const control::InformationVector&)>& zeta,
+void DdsTransport::DeliverUntil(TimeNs t_ns, const std::function<void(int to, const control::InformationVector&)>& zeta,
                                 const std::function<void(int to, const control::OperatorCommand&)>& command) {
   // Whatever has arrived is due: the network's delay has already happened
   // (in lockstep, whatever was stamped before the horizon).
@@ -322,19 +323,32 @@ void DdsTransport::DeliverUntil(TimeNs /*t_ns*/,
     const dds_entity_t reader = m.zeta_readers[static_cast<std::size_t>(j)];
     if (reader <= 0) continue;
     TakeAll<fpr_msgs_msg_dds__InformationVector_>(reader, [&](const fpr_msgs_msg_dds__InformationVector_& s) {
-      if (s.drone != j || !std::isfinite(s.theta) || !Finite(s.v_wb_h, 3) || !Finite(s.q_hb, 4) ||
-          !std::isfinite(s.thrust_n)) {
-        ++counters_.dropped;
-        return;
-      }
       const Eigen::Quaterniond q(s.q_hb[3], s.q_hb[0], s.q_hb[1], s.q_hb[2]);
-      if (std::abs(q.norm() - 1.0) > 1e-3) {
+      const TimeNs stamp = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+      const DdsValidation& v = m.config.validation;
+      long* reason = nullptr;
+      if (s.drone != j) {
+        reason = &counters_.dropped_sender;
+      } else if (!std::isfinite(s.theta) || !Finite(s.v_wb_h, 3) || !Finite(s.q_hb, 4) || !std::isfinite(s.thrust_n) ||
+                 std::abs(q.norm() - 1.0) > 1e-3) {
+        reason = &counters_.dropped_nonfinite;
+      } else if (v.leg_max_rad > v.leg_min_rad &&
+                 (s.theta < v.leg_min_rad - v.leg_margin_rad || s.theta > v.leg_max_rad + v.leg_margin_rad)) {
+        reason = &counters_.dropped_leg;
+      } else if (Eigen::Vector3d(s.v_wb_h[0], s.v_wb_h[1], s.v_wb_h[2]).norm() > v.max_speed_m_s) {
+        reason = &counters_.dropped_speed;
+      } else if (stamp > t_ns + v.max_future_ns || stamp < t_ns - v.max_age_ns) {
+        reason = &counters_.dropped_stamp;
+      }
+      if (reason != nullptr) {
+        ++*reason;
         ++counters_.dropped;
+        m.rejected_ns[static_cast<std::size_t>(j)] = t_ns;
         return;
       }
       control::InformationVector z;
       z.drone = s.drone;
-      z.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+      z.t_ns = stamp;
       z.theta = s.theta;
       z.v_WB_H = Eigen::Vector3d(s.v_wb_h[0], s.v_wb_h[1], s.v_wb_h[2]);
       z.q_HB = q.normalized();
@@ -361,14 +375,31 @@ void DdsTransport::DeliverUntil(TimeNs /*t_ns*/,
   if (m.reference_reader <= 0) return;
   TakeAll<fpr_msgs_msg_dds__OperatorReference_>(m.reference_reader, [&](const fpr_msgs_msg_dds__OperatorReference_& s) {
     const std::uint32_t q_n = static_cast<std::uint32_t>(7 + n), v_n = static_cast<std::uint32_t>(6 + n);
-    if (s.q_d._length != q_n || s.nu_d._length != v_n || s.nudot_d._length != v_n || s.tau_e_d._length != v_n ||
-        !Finite(s.q_d._buffer, q_n) || !Finite(s.nu_d._buffer, v_n) || !Finite(s.nudot_d._buffer, v_n) ||
-        !Finite(s.tau_e_d._buffer, v_n)) {
+    const DdsValidation& v = m.config.validation;
+    const TimeNs stamp = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+    long* reason = nullptr;
+    if (s.q_d._length != q_n || s.nu_d._length != v_n || s.nudot_d._length != v_n || s.tau_e_d._length != v_n) {
+      reason = &counters_.dropped_size;
+    } else if (!Finite(s.q_d._buffer, q_n) || !Finite(s.nu_d._buffer, v_n) || !Finite(s.nudot_d._buffer, v_n) ||
+               !Finite(s.tau_e_d._buffer, v_n)) {
+      reason = &counters_.dropped_nonfinite;
+    } else if (Eigen::Map<const Eigen::Vector3d>(s.nu_d._buffer).norm() > v.max_speed_m_s) {
+      reason = &counters_.dropped_speed;
+    } else if (stamp > t_ns + v.max_future_ns || stamp < t_ns - v.max_age_ns) {
+      reason = &counters_.dropped_stamp;
+    } else if (v.leg_max_rad > v.leg_min_rad) {
+      for (std::uint32_t k = 7; k < q_n; ++k) {
+        if (s.q_d._buffer[k] < v.leg_min_rad - v.leg_margin_rad || s.q_d._buffer[k] > v.leg_max_rad + v.leg_margin_rad)
+          reason = &counters_.dropped_leg;
+      }
+    }
+    if (reason != nullptr) {
+      ++*reason;
       ++counters_.dropped;
       return;
     }
     control::OperatorCommand c;
-    c.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
+    c.t_ns = stamp;
     c.reference.q_d = Eigen::Map<const Eigen::VectorXd>(s.q_d._buffer, q_n);
     c.reference.nu_d = Eigen::Map<const Eigen::VectorXd>(s.nu_d._buffer, v_n);
     c.reference.nudot_d = Eigen::Map<const Eigen::VectorXd>(s.nudot_d._buffer, v_n);
@@ -407,6 +438,7 @@ void DdsTransport::TakeActions(const std::function<void(const OperatorActionMess
     const bool known = s.command >= static_cast<std::uint8_t>(OperatorAction::kArm) &&
                        s.command <= static_cast<std::uint8_t>(OperatorAction::kAllowRejoin);
     if (!known || s.drone < -1 || s.drone >= m.config.drones) {
+      ++(known ? counters_.dropped_sender : counters_.dropped_size);
       ++counters_.dropped;
       return;
     }
@@ -447,6 +479,7 @@ void DdsTransport::PublishStatus(const DroneStatusMessage& st) {
   s.offboard = st.offboard;
   s.ready = st.ready;
   s.last_reason = Text(st.last_reason.c_str());
+  s.peers_rejected = st.peers_rejected;
   if (dds_write(m.status_writer, &s) == DDS_RETCODE_OK) ++counters_.status_out;
 }
 
@@ -458,6 +491,7 @@ void DdsTransport::TakeStatuses(const std::function<void(const DroneStatusMessag
     if (reader <= 0) continue;
     TakeAll<fpr_msgs_msg_dds__DroneStatus_>(reader, [&](const fpr_msgs_msg_dds__DroneStatus_& s) {
       if (s.drone != j) {
+        ++counters_.dropped_sender;
         ++counters_.dropped;
         return;
       }
@@ -475,6 +509,7 @@ void DdsTransport::TakeStatuses(const std::function<void(const DroneStatusMessag
       st.offboard = s.offboard;
       st.ready = s.ready;
       st.last_reason = s.last_reason != nullptr ? s.last_reason : "";
+      st.peers_rejected = s.peers_rejected;
       ++counters_.status_in;
       if (hold) {
         m.statuses_held.push_back(std::move(st));
@@ -490,6 +525,15 @@ void DdsTransport::TakeStatuses(const std::function<void(const DroneStatusMessag
 }
 
 void DdsTransport::HoldBackFrom(TimeNs t_ns) { impl_->horizon = t_ns; }
+
+std::uint32_t DdsTransport::RejectingPeers(TimeNs now_ns) const {
+  std::uint32_t bits = 0;
+  for (std::size_t j = 0; j < impl_->rejected_ns.size(); ++j) {
+    const TimeNs t = impl_->rejected_ns[j];
+    if (t >= 0 && now_ns - t < kNsPerSecond) bits |= 1u << j;
+  }
+  return bits;
+}
 
 bool DdsTransport::Flush(TimeNs timeout_ns) {
   const Impl& m = *impl_;

@@ -46,8 +46,8 @@ int main(int argc, char** argv) {
     if (!secure) op.PublishAction({fpr::io::MonotonicNs(), ++seq, -1, fpr::control::OperatorAction::kLand});
     // Another drone's (its own drone 1 zeta reaches its operator's reader).
     const auto count = [&](int, const fpr::control::InformationVector& got) { heard += got.drone != 1 ? 1 : 0; };
-    drone1.DeliverUntil(0, count, [](int, const fpr::control::OperatorCommand&) {});
-    op.DeliverUntil(0, count, [](int, const fpr::control::OperatorCommand&) {});
+    drone1.DeliverUntil(fpr::io::MonotonicNs(), count, [](int, const fpr::control::OperatorCommand&) {});
+    op.DeliverUntil(fpr::io::MonotonicNs(), count, [](int, const fpr::control::OperatorCommand&) {});
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   // Drone 1's readers are drone 0's and drone 2's zeta: writers of others.

@@ -118,9 +118,9 @@ TEST(DdsSecurity, TheRobotTalksAndAParticipantWithoutCertificateHearsAndInjectsN
   io::ChildProcess intruder = io::ChildProcess::Start({FPR_DDS_INTRUDER, std::to_string(domain), "8"}, {out, out});
   int from_drone1 = 0, injected = 0, actions = 0;
   const auto step = [&] {
-    drone0.Publish(0, Zeta(0, 0.5));
+    drone0.Publish(io::MonotonicNs(), Zeta(0, 0.5));
     drone0.DeliverUntil(
-        0,
+        io::MonotonicNs(),
         [&](int, const control::InformationVector& z) {
           if (z.theta == 1.0) ++from_drone1;
           if (z.theta == 666.0) ++injected;
@@ -167,9 +167,9 @@ TEST(DdsSecurity, WithoutSecurityTheSameIntruderGetsThrough) {
   int injected = 0, actions = 0;
   Spin(
       [&] {
-        drone0.Publish(0, Zeta(0, 0.5));
+        drone0.Publish(io::MonotonicNs(), Zeta(0, 0.5));
         drone0.DeliverUntil(
-            0, [&](int, const control::InformationVector& z) { injected += z.theta == 666.0 ? 1 : 0; },
+            io::MonotonicNs(), [&](int, const control::InformationVector& z) { injected += z.theta == 666.0 ? 1 : 0; },
             [](int, const control::OperatorCommand&) {});
         drone0.TakeActions([&](const OperatorActionMessage&) { ++actions; });
         return intruder.Wait(0.0).has_value();

@@ -269,6 +269,73 @@ TEST(DdsTransport, LockstepFlushesAndHoldsBackWhatIsStampedFromTheHorizon) {
   EXPECT_EQ(statuses, 1);
 }
 
+// Plausible, not only well-formed: a zeta with a leg angle no robot has, a
+// speed no robot flies, a stamp from the future or long past, or a
+// reference asking for one of those, is dropped and counted by reason, and
+// the sender shows among the rejected peers for a second.
+TEST(DdsTransport, ImplausibleZetaAndReferencesAreDroppedByReason) {
+  const int domain = PinnedDomain();
+  const int n = 3;
+  DdsParticipant a(domain), b(domain), c(domain);
+  DdsTransportConfig cfg;
+  cfg.drones = n;
+  cfg.self = 0;
+  cfg.validation.leg_min_rad = 35 * kDeg;
+  cfg.validation.leg_max_rad = 65 * kDeg;
+  DdsTransport drone0(a, cfg);
+  cfg.self = 1;
+  DdsTransport drone1(b, cfg);
+  cfg.self = DdsTransport::kOperator;
+  DdsTransport op(c, cfg);
+  ASSERT_TRUE(Spin([&] { return drone0.MatchedZetaPublishers() >= 1; }, 10.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const TimeNs now = Now();
+  const auto zeta = [&](double theta_deg, double speed, TimeNs stamp) {
+    control::InformationVector z;
+    z.drone = 1;
+    z.theta = theta_deg * kDeg;
+    z.v_WB_H = Eigen::Vector3d(speed, 0, 0);
+    drone1.Publish(stamp, z);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // keep last 1: one at a time
+    int got = 0;
+    drone0.DeliverUntil(
+        now, [&](int, const control::InformationVector&) { ++got; }, [](int, const control::OperatorCommand&) {});
+    return got;
+  };
+  EXPECT_EQ(zeta(50, 0.2, now), 1) << "a plausible one";
+  EXPECT_EQ(zeta(70, 0.2, now), 1) << "past the limit by less than the margin: a leg at the edge";
+  EXPECT_EQ(zeta(80, 0.2, now), 0) << "15 degrees past the limit";
+  EXPECT_EQ(zeta(-180, 0.2, now), 0) << "a leg angle from no pose";
+  EXPECT_EQ(zeta(50, 40.0, now), 0) << "40 m/s";
+  EXPECT_EQ(zeta(50, 0.2, now + NsFromSeconds(3.0)), 0) << "from 3 s in the future";
+  EXPECT_EQ(zeta(50, 0.2, now - NsFromSeconds(10.0)), 0) << "10 s old";
+  const DdsCounters& k = drone0.counters();
+  EXPECT_EQ(k.dropped_leg, 2);
+  EXPECT_EQ(k.dropped_speed, 1);
+  EXPECT_EQ(k.dropped_stamp, 2);
+  EXPECT_EQ(k.dropped, 5);
+  EXPECT_EQ(drone0.RejectingPeers(now), 1u << 1) << "drone 1 is being rejected";
+  EXPECT_EQ(drone0.RejectingPeers(now + NsFromSeconds(2.0)), 0u) << "for a second after its last";
+  // The operator's reference: desired legs at 90 degrees, then a good one.
+  control::ControlReference bad = Reference(n, 0.1);
+  bad.q_d.tail(n).setConstant(90 * kDeg);
+  control::ControlReference good = Reference(n, 0.2);
+  good.q_d.tail(n).setConstant(50 * kDeg);
+  int refs = 0;
+  ASSERT_TRUE(Spin([&] { return refs > 0; }, 10.0,
+                   [&] {
+                     op.PublishOperator(now, {now, bad});
+                     op.PublishOperator(now, {now, good});
+                     drone0.DeliverUntil(
+                         now, [](int, const control::InformationVector&) {},
+                         [&](int, const control::OperatorCommand& r) {
+                           EXPECT_NEAR(r.reference.q_d(0), 0.2, 1e-12) << "only the good one";
+                           ++refs;
+                         });
+                   }));
+  EXPECT_GE(k.dropped_leg, 3);
+}
+
 // The lockstep handshake's message: rosgraph_msgs/Clock on /clock and on a
 // program's answer topic, waited for without polling.
 TEST(DdsClock, ClockAndAnswersAreWaitedFor) {

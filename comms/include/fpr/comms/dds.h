@@ -76,7 +76,8 @@ struct DroneStatusMessage {
   std::string agent_mode;
   bool marker_seen = false;
   bool filter_converged = false;
-  std::uint32_t peers_fresh = 0;  // bit j: drone j's zeta is fresh
+  std::uint32_t peers_fresh = 0;     // bit j: drone j's zeta is fresh
+  std::uint32_t peers_rejected = 0;  // bit j: drone j's zeta is being dropped (DdsTransport::RejectingPeers)
   bool autopilot_connected = false;
   bool armed = false;
   bool offboard = false;
@@ -90,9 +91,30 @@ struct DdsCounters {
   long actions_out = 0, actions_in = 0;
   long status_out = 0, status_in = 0;
   long pose_out = 0;
-  // Dropped on receipt, never used: a drone index that does not match its
-  // topic or is out of range, a reference of the wrong size, NaN or Inf.
+  // Dropped on receipt, never used (the total, then by reason).
   long dropped = 0;
+  long dropped_nonfinite = 0;  // NaN or Inf, or a quaternion that is not a unit one
+  long dropped_sender = 0;     // a drone index that does not match its topic, or out of range
+  long dropped_size = 0;       // a reference of the wrong size
+  long dropped_leg = 0;        // a leg angle outside the robot's limits (with DdsValidation::leg_margin_rad)
+  long dropped_speed = 0;      // a speed no robot flies (DdsValidation::max_speed_m_s)
+  long dropped_stamp = 0;      // stamped in the future, or too far in the past
+};
+
+// What a zeta or reference must be to be used (DdsTransportConfig): the
+// plausible, not only the well-formed. A peer's garbage (a bug, a broken
+// sensor, an injected message on an unsecured network) is dropped and
+// counted, and the status says whose (RejectingPeers).
+struct DdsValidation {
+  // The robot file's leg limits (rad); both 0: not checked. A leg goes past
+  // them in transients and on the ground (SITL's landings: 31 deg against
+  // 35), so the check is outside them by leg_margin_rad: nonsense, not a
+  // leg at the edge.
+  double leg_min_rad = 0, leg_max_rad = 0;
+  double leg_margin_rad = 10.0 * 3.14159265358979323846 / 180.0;
+  double max_speed_m_s = 10.0;         // |v_WB_H|, and the reference's platform speed
+  TimeNs max_future_ns = 500'000'000;  // clocks kept together by chrony or PTP: 0.5 s is a broken clock
+  TimeNs max_age_ns = 2'000'000'000;   // older than the peers' land-after time: useless
 };
 
 struct DdsTransportConfig {
@@ -101,6 +123,7 @@ struct DdsTransportConfig {
   int self = 0;
   // Realtime minus monotonic at this end (stamps on the wire are realtime).
   TimeNs unix_minus_monotonic_ns = 0;
+  DdsValidation validation;
   // fpr-sitl --lockstep: zeta reliable too (a lost one would make the run
   // depend on the scheduler), so that Flush can wait for every reader.
   bool lockstep = false;
@@ -158,6 +181,9 @@ class DdsTransport final : public control::Transport {
   // the timeout. Lockstep: what a step wrote has arrived before it answers.
   bool Flush(TimeNs timeout_ns);
   const DdsCounters& counters() const { return counters_; }
+  // Bit j: a zeta of drone j dropped within the second before `now_ns`
+  // (the status's peers_rejected).
+  std::uint32_t RejectingPeers(TimeNs now_ns) const;
 
  private:
   struct Impl;
