@@ -26,6 +26,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -38,6 +39,8 @@
 #include "fpr/comms/dds.h"
 #include "fpr/comms/dds_security.h"
 #include "fpr/comms/link.h"
+#include "fpr/comms/mavlink_messages.h"
+#include "fpr/comms/mavlink_signing.h"
 #include "fpr/estimation/consistency.h"
 #include "fpr/io/camera_io.h"
 #include "fpr/io/clock.h"
@@ -103,6 +106,7 @@ struct Options {
   double kill_operator_s = -1;
   std::vector<std::string> px4_params;  // NAME=VALUE of the simulated PX4s
   std::string faults;                   // fpr-faults/1: the camera's in the world, the network's in each fpr-drone
+  double flood_mavlink_hz = 0;          // bogus MAVLink frames per second on each drone's link, during the scenario
   bool netns = false;
   bool lockstep = false;
   bool secure = false;  // a key set of the run's own, every participant on DDS Security
@@ -600,6 +604,54 @@ int Run(const Options& o, const char* argv0) {
   ::getrusage(RUSAGE_SELF, &usage0);
   double last_cpu_sample = 0;
 
+  // --flood-mavlink: what a broken radio or a stranger on the link sends, in
+  // turn: line noise, frames of the autopilot's messages with a bad CRC,
+  // well-formed frames of another system (77), a frame cut short.
+  struct Flood {
+    std::vector<std::vector<std::uint8_t>> frames;
+  };
+  std::optional<Flood> flood;
+  double flood_owed = 0;
+  long flood_sent = 0;
+  if (o.flood_mavlink_hz > 0) {
+    flood.emplace();
+    std::mt19937 rng(static_cast<std::uint32_t>(o.seed));
+    comms::FrameWriter stranger(77, 1);
+    comms::FrameWriter autopilot(static_cast<std::uint8_t>(drones[0].autopilot_sysid), 1);
+    for (int k = 0; k < 64; ++k) {
+      std::vector<std::uint8_t> f;
+      switch (k % 4) {
+        case 0: {  // noise, with a start byte or two in it
+          f.resize(24);
+          for (std::uint8_t& b : f) b = static_cast<std::uint8_t>(rng());
+          f[static_cast<std::size_t>(rng() % 24)] = 0xFD;
+          break;
+        }
+        case 1: {  // the autopilot's attitude, its CRC broken
+          comms::AttitudeQuaternion a;
+          a.q = {0.0f, 1.0f, 0.0f, 0.0f};  // upside down, were it taken
+          const std::span<const std::uint8_t> w = autopilot.Encode(a, 0);
+          f.assign(w.begin(), w.end());
+          f[f.size() - 1] ^= 0x5A;
+          break;
+        }
+        case 2: {  // another system's heartbeat, well formed
+          comms::Heartbeat h;
+          h.type = 2, h.autopilot = 12, h.base_mode = 0x81;
+          const std::span<const std::uint8_t> w = stranger.Encode(h, 0);
+          f.assign(w.begin(), w.end());
+          break;
+        }
+        default: {  // a frame cut short
+          comms::AttitudeQuaternion a;
+          const std::span<const std::uint8_t> w = autopilot.Encode(a, 0);
+          f.assign(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(w.size() / 2));
+        }
+      }
+      flood->frames.push_back(std::move(f));
+    }
+  }
+
   // Lockstep's tick: the frames and the platform's pose at their readers
   // (reliable writers, acknowledged), then /clock, then the wait for every
   // program that has joined to answer it. The first tick is the start's
@@ -693,6 +745,17 @@ int Run(const Options& o, const char* argv0) {
     }
     truth.emplace_back(t, std::move(X_PB));
     while (truth.size() > 2 && truth.front().first < t - 2.0) truth.pop_front();
+    // A flood on each drone's autopilot link (--flood-mavlink): frames per
+    // tick from the scenario's start to its end, from the autopilot's own
+    // socket (the drone answers the last sender: it cannot tell them apart).
+    if (flood && s >= 0 && s < sc.duration_s) {
+      flood_owed += o.flood_mavlink_hz * dt;
+      for (; flood_owed >= 1.0; flood_owed -= 1.0) {
+        const std::vector<std::uint8_t>& b = flood->frames[flood_sent % flood->frames.size()];
+        for (const auto& l : links) l->Write(b);
+        ++flood_sent;
+      }
+    }
     for (const sim::Simulation::RenderedFrame& f : simulation.TakeFrames()) {
       comms::DdsImagePublisher& c = *cameras[static_cast<std::size_t>(f.drone)];
       const TimeNs stamp = f.exposure_ns + world_zero;  // on the programs' clock
@@ -908,6 +971,7 @@ int Run(const Options& o, const char* argv0) {
   nlohmann::json sitl;
   sitl["mode"] = o.lockstep ? "lockstep" : "realtime";
   sitl["dds_security"] = o.secure ? keys : std::string("off");
+  sitl["flood_mavlink"] = {{"hz_per_link", o.flood_mavlink_hz}, {"frames_per_link", flood_sent}};
   if (o.lockstep) {
     const sitl::Spread w = sitl::SpreadOf(lockstep.wait_ms);
     sitl["lockstep"] = {{"ticks", lockstep.ticks},
@@ -969,6 +1033,11 @@ int Run(const Options& o, const char* argv0) {
     const nlohmann::json summary = ReadJson(dir + "/summary.json");
     if (!summary.is_null()) {
       links_json[k]["dds"] = summary["dds"];
+      // What the drone's own MAVLink parser and client refused.
+      links_json[k]["drone_side"] = {{"bad_crc", summary["autopilot"]["bad_crc"]},
+                                     {"garbage_bytes", summary["autopilot"]["garbage_bytes"]},
+                                     {"wrong_system", summary["autopilot"]["wrong_system"]},
+                                     {"frames_in", summary["autopilot"]["frames_in"]}};
       processes[k]["cpu_s"] = summary["cpu_s"];
       processes[k]["cpu_percent"] = 100 * summary["cpu_fraction_of_one_core"].get<double>();
       processes[k]["step_overruns"] = summary["step_overruns"];
@@ -1065,6 +1134,10 @@ int main(int argc, char** argv) {
   app.add_flag("--lockstep", o.lockstep,
                "advance the world a tick only once every program has answered it (fpr-drone and fpr-teleop follow "
                "/clock): reproducible, as fast as the machine allows, but no real-time figures");
+  app.add_option("--flood-mavlink", o.flood_mavlink_hz,
+                 "bogus MAVLink frames per second on each drone's autopilot link during the scenario (noise, bad "
+                 "CRCs, another system's frames, frames cut short): the load test")
+      ->check(apps::Number(Range::Closed(0, 100000)));
   app.add_flag("--secure", o.secure,
                "every participant on DDS Security, with a key set of the run's own (DIR/keys, as fpr-keys makes "
                "it); without it the run flies with security off");

@@ -208,6 +208,29 @@ TEST(FprSitl, LockstepFliesTheSameFlightTwiceByteForByte) {
   EXPECT_FALSE(FileText(a + "/drone0/events.csv") == FileText(other + "/drone0/events.csv"));
 }
 
+// Load: 10,000 bogus MAVLink frames a second on each drone's autopilot link
+// (noise, the autopilot's frames with bad CRCs, another system's, frames cut
+// short) through the whole scenario: the setpoint period keeps the issue's
+// bound, the flight its track, and each drone counts what it refused.
+TEST(FprSitl, AFloodOfBogusMavlinkFramesLeavesTheSetpointPeriodWithinBounds) {
+  const std::string out = test::FreshPath("sitl_flood");
+  const nlohmann::json m = Fly(out, "--flood-mavlink 10000", 32000 + (::getpid() % 500) * 10);
+  ASSERT_FALSE(m.is_null());
+  const nlohmann::json& s = m["sitl"];
+  EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
+  EXPECT_GT(s["flood_mavlink"]["frames_per_link"].get<long>(), 70000) << "8 s at 10 kHz";
+  EXPECT_FALSE(m["crashed"].get<bool>());
+  EXPECT_LT(m["pos_err_rmse_m"].get<double>(), 0.05);
+  for (const nlohmann::json& l : s["links"]) {
+    EXPECT_LE(l["setpoint_interval_ms"]["p99"].get<double>(), 25.0) << "drone " << l["drone"];
+    EXPECT_EQ(l["offboard_lost"], 0);
+    const nlohmann::json& d = l["drone_side"];
+    EXPECT_GT(d["bad_crc"].get<long>(), 10000) << d.dump();
+    EXPECT_GT(d["wrong_system"].get<long>(), 10000) << d.dump();
+    EXPECT_GT(d["garbage_bytes"].get<long>(), 100000) << d.dump();
+  }
+}
+
 TEST(FprSitl, ADroneKilledInFlightAndRestartedTheOthersLandAndTheNewProcessNeverArms) {
   // Drone 1 killed (SIGKILL) 3 s into the scenario and started again at
   // once; 3 s later the operator sends it an arm.
