@@ -269,6 +269,14 @@ class WatchedTransport final : public control::Transport {
  public:
   explicit WatchedTransport(control::Transport& inner) : inner_(inner) {}
   void Publish(TimeNs t, const control::InformationVector& zeta) override {
+    // Before its first relative pose the agent's leg angle is that of no
+    // pose (-180 deg): the peers would drop it as implausible
+    // (comms::DdsValidation), so it is not sent; the peers see this drone
+    // silent until it sees the marker.
+    if (!(zeta.theta >= leg_min_rad && zeta.theta <= leg_max_rad)) {
+      ++withheld;
+      return;
+    }
     if (!not_in_control) {
       inner_.Publish(t, zeta);
       return;
@@ -305,6 +313,8 @@ class WatchedTransport final : public control::Transport {
   TimeNs last_operator_ns = 0;
   bool not_in_control = false;
   long flagged = 0;
+  long withheld = 0;
+  double leg_min_rad = -1e9, leg_max_rad = 1e9;  // what the peers accept (DdsValidation's range)
 
  private:
   control::Transport& inner_;
@@ -608,6 +618,8 @@ int Run(const Options& o) {
   }
   WatchedTransport transport(faulty ? static_cast<control::Transport&>(*faulty) : dds);
   transport.on_zeta = [&](const control::InformationVector& z) { log.Zeta(z); };
+  transport.leg_min_rad = tc.validation.leg_min_rad - tc.validation.leg_margin_rad;
+  transport.leg_max_rad = tc.validation.leg_max_rad + tc.validation.leg_margin_rad;
   transport.on_reference = [&](const control::OperatorCommand& r) { log.Reference(r); };
   onboard::DroneNode node(
       model, c.drone, agent, transport,
@@ -857,6 +869,7 @@ int Run(const Options& o) {
   nlohmann::json summary =
       SummaryOf(c, o, supervisor, {frames, steps, overruns, setpoints}, px4, *link, dds, *cam, wall_s, cpu_s);
   summary["dds"]["zeta_flagged_not_in_control"] = transport.flagged;
+  summary["dds"]["zeta_withheld_no_pose"] = transport.withheld;
   if (lockstep) {
     summary["lockstep"] = {{"ticks_answered", lockstep->ticks_answered()},
                            {"sim_s", SecondsFromNs(lockstep->now() - start)},

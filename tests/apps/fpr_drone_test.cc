@@ -204,12 +204,11 @@ void CheckTheStatesAndTheirReasons() {
     EXPECT_EQ(summary["final_state"], "disarmed") << "each stopped on the ground";
     EXPECT_GT(summary["dds"]["zeta_in"].get<long>(), 500) << "two peers at 50 Hz";
     EXPECT_GT(summary["dds"]["reference_in"].get<long>(), 300) << "the operator at 50 Hz";
-    // Nothing malformed. A peer's first steps, before its first frame, carry
-    // the leg angle of no pose (-180 deg): dropped as implausible, a few
-    // (under 0.5 s of two peers at 50 Hz).
-    const nlohmann::json& why = summary["dds"]["dropped_by_reason"];
-    EXPECT_EQ(summary["dds"]["dropped"], why["leg_angle"]) << why.dump();
-    EXPECT_LT(why["leg_angle"].get<long>(), 50) << why.dump();
+    // Nothing a peer sent was dropped: malformed or implausible (before its
+    // first relative pose a drone withholds its zeta, whose leg angle would
+    // be that of no pose).
+    EXPECT_EQ(summary["dds"]["dropped"], 0) << summary["dds"].dump();
+    EXPECT_GT(summary["dds"]["zeta_withheld_no_pose"].get<long>(), 0) << "the first steps, before a frame";
     EXPECT_EQ(summary["frames_refused"], 0) << "the recordings are the camera file's size";
     EXPECT_EQ(summary["autopilot"]["wrong_system"], 0);
     // The log is a sequence fpr-replay reads.

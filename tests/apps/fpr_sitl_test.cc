@@ -81,10 +81,7 @@ TEST(FprSitl, AShortScenarioFliesWithinTheBoundsAndEveryProcessEndsOnTheGround) 
     EXPECT_EQ(l["offboard_lost"], 0) << "no drone went quiet";
     EXPECT_EQ(l["bad_crc"], 0);
     EXPECT_EQ(l["writes_dropped"], 0);
-    // Nothing malformed; a peer's zeta before its first frame (the leg
-    // angle of no pose) dropped as implausible, a few.
-    EXPECT_EQ(l["dds"]["dropped"], l["dds"]["dropped_by_reason"]["leg_angle"]) << l["dds"].dump();
-    EXPECT_LT(l["dds"]["dropped_by_reason"]["leg_angle"].get<long>(), 50) << l["dds"].dump();
+    EXPECT_EQ(l["dds"]["dropped"], 0) << "nothing malformed or implausible: " << l["dds"].dump();
     EXPECT_GT(l["dds"]["zeta_in"].get<long>(), 500) << "two peers at 50 Hz";
   }
   for (const nlohmann::json& p : s["processes"]) {
