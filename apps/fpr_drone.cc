@@ -590,7 +590,11 @@ int Run(const Options& o) {
   // DDS Security: this drone's certificate and permissions from the key
   // set, unless the file says off.
   std::optional<comms::DdsSecurityFiles> security;
-  if (!c.security_off) security = comms::SecurityFilesIn(c.security_keys, "drone" + std::to_string(c.drone));
+  if (!c.security_off) {
+    security = comms::SecurityFilesIn(c.security_keys, "drone" + std::to_string(c.drone));
+    const std::string w = comms::CertificateWarning(comms::ReadCertificate(security->certificate), std::time(nullptr));
+    if (!w.empty()) std::fprintf(stderr, "fpr-drone: warning: %s\n", w.c_str());
+  }
   comms::DdsParticipant participant(c.domain, security ? &*security : nullptr);
   // The program's clock: the monotonic clock, or in lockstep the
   // simulator's (then the stamps on DDS are its time too, as ROS 2's

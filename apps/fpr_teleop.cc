@@ -18,6 +18,7 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
 #include <map>
 #include <memory>
 #include <optional>
@@ -324,7 +325,11 @@ int Run(const Options& o) {
 
   // DDS Security: the operator's certificate and permissions, unless off.
   std::optional<comms::DdsSecurityFiles> security;
-  if (o.security != "off") security = comms::SecurityFilesIn(o.security, "operator");
+  if (o.security != "off") {
+    security = comms::SecurityFilesIn(o.security, "operator");
+    const std::string w = comms::CertificateWarning(comms::ReadCertificate(security->certificate), std::time(nullptr));
+    if (!w.empty()) std::fprintf(stderr, "fpr-teleop: warning: %s\n", w.c_str());
+  }
   if (!security && !o.quiet) {
     std::fprintf(stderr, "operator: DDS SECURITY OFF: anyone on the network can command this robot\n");
   }

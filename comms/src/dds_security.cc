@@ -315,6 +315,25 @@ void MakeKeySet(const std::string& dir, const KeySetConfig& c, bool force) {
   }
 }
 
+std::string CertificateWarning(const CertificateInfo& c, long long now_unix, double warn_days) {
+  const auto when = [](long long t) {
+    const std::time_t tt = static_cast<std::time_t>(t);
+    std::tm tm{};
+    gmtime_r(&tt, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
+    return std::string(buf);
+  };
+  if (now_unix < c.not_before_unix) return c.subject + ": not valid before " + when(c.not_before_unix);
+  if (now_unix >= c.not_after_unix) return c.subject + ": expired " + when(c.not_after_unix) + " (fpr-keys issue)";
+  const double days = static_cast<double>(c.not_after_unix - now_unix) / 86400.0;
+  if (days <= warn_days) {
+    return c.subject + ": expires in " + std::to_string(static_cast<int>(days)) + " days (" + when(c.not_after_unix) +
+           "): make its successor with fpr-keys issue";
+  }
+  return "";
+}
+
 CertificateInfo ReadCertificate(const std::string& pem_file) {
   const Owned<X509> c = LoadCert(pem_file);
   CertificateInfo info;

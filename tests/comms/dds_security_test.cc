@@ -17,6 +17,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <string_view>
@@ -254,6 +255,20 @@ TEST(DdsSecurity, ADronesCertificateCannotWriteAnotherDronesZetaNorTheOperatorsC
     EXPECT_NE(std::string(e.what()).find("writer"), std::string::npos) << e.what();
   }
   EXPECT_THROW(DdsTransport(p1, Drone(DdsTransport::kOperator)), ConfigError) << "nor the operator's topics";
+}
+
+// Said at start: a certificate near its end, past it, or not yet valid.
+TEST(DdsSecurity, TheProgramsWarnOfACertificateNearItsEnd) {
+  const long long now = std::time(nullptr);
+  const CertificateInfo year = ReadCertificate(Keys() + "/drone0/cert.pem");
+  EXPECT_EQ(CertificateWarning(year, now), "") << "a year left";
+  const std::string soon = CertificateWarning(year, year.not_after_unix - 3 * 86400);
+  EXPECT_NE(soon.find("expires in 3 days"), std::string::npos) << soon;
+  const CertificateInfo old = ReadCertificate(Keys() + "/expired/cert.pem");
+  const std::string gone = CertificateWarning(old, now);
+  EXPECT_NE(gone.find("expired"), std::string::npos) << gone;
+  EXPECT_NE(gone.find("CN=expired"), std::string::npos) << gone;
+  EXPECT_NE(CertificateWarning(year, year.not_before_unix - 60).find("not valid before"), std::string::npos);
 }
 
 TEST(DdsSecurity, AnExpiredCertificateCannotJoin) {

@@ -72,4 +72,9 @@ struct CertificateInfo {
 };
 CertificateInfo ReadCertificate(const std::string& pem_file);
 
+// What a program says at start of the certificate it joins with: empty when
+// it is valid for more than `warn_days`; else that it expires (when), or
+// that it is not valid now (then Cyclone will refuse it).
+std::string CertificateWarning(const CertificateInfo& c, long long now_unix, double warn_days = 14);
+
 }  // namespace fpr::comms
