@@ -238,8 +238,18 @@ TEST(FprSitl, ADroneKilledInFlightAndRestartedTheOthersLandAndTheNewProcessNever
   EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
   // Its autopilot: COM_OF_LOSS_T, then its own descent; the others' stay in OFFBOARD.
   EXPECT_EQ(s["links"][1]["offboard_lost"], 1);
-  EXPECT_EQ(s["links"][0]["offboard_lost"], 0);
-  EXPECT_EQ(s["links"][2]["offboard_lost"], 0);
+  if (s["world"]["behind_since_s"].is_null()) {
+    EXPECT_EQ(s["links"][0]["offboard_lost"], 0);
+    EXPECT_EQ(s["links"][2]["offboard_lost"], 0);
+  } else {
+    // The wreck's contacts can slow MuJoCo below real time (CI saw 581 ms
+    // behind from 2.3 s after the kill): the world's PX4s then fall silent
+    // and the others' links time out too. fpr-sitl says so, as a warning
+    // once the robot is down; what the autopilots did after it is not a
+    // flight's.
+    EXPECT_FALSE(s["warnings"].empty()) << "the lag is reported";
+    EXPECT_GE(s["world"]["behind_since_s"].get<double>(), 3.0) << "after the kill, not before";
+  }
   // The others fly their failsafe landing (a silent peer, or the agent's
   // failsafe when the robot tilts the marker out of view) and never fly
   // again. (The robot falls: after it the world may fall behind real time
