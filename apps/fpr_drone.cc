@@ -273,7 +273,7 @@ class WatchedTransport final : public control::Transport {
     // pose (-180 deg): the peers would drop it as implausible
     // (comms::DdsValidation), so it is not sent; the peers see this drone
     // silent until it sees the marker.
-    if (!(zeta.theta >= leg_min_rad && zeta.theta <= leg_max_rad)) {
+    if (!validation.LegAnglePlausible(zeta.theta)) {
       ++withheld;
       return;
     }
@@ -314,7 +314,7 @@ class WatchedTransport final : public control::Transport {
   bool not_in_control = false;
   long flagged = 0;
   long withheld = 0;
-  double leg_min_rad = -1e9, leg_max_rad = 1e9;  // what the peers accept (DdsValidation's range)
+  comms::DdsValidation validation;  // what the peers accept
 
  private:
   control::Transport& inner_;
@@ -622,8 +622,7 @@ int Run(const Options& o) {
   }
   WatchedTransport transport(faulty ? static_cast<control::Transport&>(*faulty) : dds);
   transport.on_zeta = [&](const control::InformationVector& z) { log.Zeta(z); };
-  transport.leg_min_rad = tc.validation.leg_min_rad - tc.validation.leg_margin_rad;
-  transport.leg_max_rad = tc.validation.leg_max_rad + tc.validation.leg_margin_rad;
+  transport.validation = tc.validation;
   transport.on_reference = [&](const control::OperatorCommand& r) { log.Reference(r); };
   onboard::DroneNode node(
       model, c.drone, agent, transport,

@@ -332,8 +332,7 @@ void DdsTransport::DeliverUntil(TimeNs t_ns, const std::function<void(int to, co
       } else if (!std::isfinite(s.theta) || !Finite(s.v_wb_h, 3) || !Finite(s.q_hb, 4) || !std::isfinite(s.thrust_n) ||
                  std::abs(q.norm() - 1.0) > 1e-3) {
         reason = &counters_.dropped_nonfinite;
-      } else if (v.leg_max_rad > v.leg_min_rad &&
-                 (s.theta < v.leg_min_rad - v.leg_margin_rad || s.theta > v.leg_max_rad + v.leg_margin_rad)) {
+      } else if (!v.LegAnglePlausible(s.theta)) {
         reason = &counters_.dropped_leg;
       } else if (Eigen::Vector3d(s.v_wb_h[0], s.v_wb_h[1], s.v_wb_h[2]).norm() > v.max_speed_m_s) {
         reason = &counters_.dropped_speed;
@@ -387,10 +386,9 @@ void DdsTransport::DeliverUntil(TimeNs t_ns, const std::function<void(int to, co
       reason = &counters_.dropped_speed;
     } else if (stamp > t_ns + v.max_future_ns || stamp < t_ns - v.max_age_ns) {
       reason = &counters_.dropped_stamp;
-    } else if (v.leg_max_rad > v.leg_min_rad) {
+    } else {
       for (std::uint32_t k = 7; k < q_n; ++k) {
-        if (s.q_d._buffer[k] < v.leg_min_rad - v.leg_margin_rad || s.q_d._buffer[k] > v.leg_max_rad + v.leg_margin_rad)
-          reason = &counters_.dropped_leg;
+        if (!v.LegAnglePlausible(s.q_d._buffer[k])) reason = &counters_.dropped_leg;
       }
     }
     if (reason != nullptr) {

@@ -112,6 +112,11 @@ struct DdsValidation {
   // leg at the edge.
   double leg_min_rad = 0, leg_max_rad = 0;
   double leg_margin_rad = 10.0 * 3.14159265358979323846 / 180.0;
+  // A leg angle a receiver uses (always, when the limits are not set); NaN is not one.
+  bool LegAnglePlausible(double theta) const {
+    return !(leg_max_rad > leg_min_rad) ||
+           (theta >= leg_min_rad - leg_margin_rad && theta <= leg_max_rad + leg_margin_rad);
+  }
   double max_speed_m_s = 10.0;         // |v_WB_H|, and the reference's platform speed
   TimeNs max_future_ns = 500'000'000;  // clocks kept together by chrony or PTP: 0.5 s is a broken clock
   TimeNs max_age_ns = 2'000'000'000;   // older than the peers' land-after time: useless
