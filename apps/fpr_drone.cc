@@ -749,7 +749,7 @@ int Run(const Options& o) {
         ++overruns;
         next_step = now + period;
       }
-      dds.TakeActions([&](const control::OperatorActionMessage& a) {
+      dds.TakeActions(now, [&](const control::OperatorActionMessage& a) {
         say(now, std::string("operator: ") + control::ToString(a.action));
         supervisor.OnAction(now, a.action);
         transport.last_operator_ns = now;

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "dds_decode.h"
 #include "fpr/common/config.h"
 #include "fpr/common/error.h"
 #include "fpr/comms/dds_security.h"
@@ -17,21 +18,10 @@
 namespace fpr::comms {
 namespace {
 
+using detail::LocalStamp;
+using detail::WireStamp;
+
 std::string Retcode(dds_return_t rc) { return dds_strretcode(rc); }
-
-builtin_interfaces_msg_dds__Time_ WireStamp(TimeNs t_ns, TimeNs unix_minus_monotonic_ns) {
-  const TimeNs u = t_ns + unix_minus_monotonic_ns;
-  TimeNs sec = u / kNsPerSecond, nsec = u % kNsPerSecond;
-  if (nsec < 0) {
-    nsec += kNsPerSecond;
-    --sec;
-  }
-  return {static_cast<std::int32_t>(sec), static_cast<std::uint32_t>(nsec)};
-}
-
-TimeNs LocalStamp(const builtin_interfaces_msg_dds__Time_& t, TimeNs unix_minus_monotonic_ns) {
-  return static_cast<TimeNs>(t.sec) * kNsPerSecond + static_cast<TimeNs>(t.nanosec) - unix_minus_monotonic_ns;
-}
 
 char* Text(const char* s) { return const_cast<char*>(s); }  // Cyclone's samples are not const-correct
 
@@ -96,13 +86,6 @@ void Release(std::deque<T>& pending, TimeNs horizon, Stamp&& stamp, F&& f) {
 
 bool WaitForAcks(dds_entity_t writer, TimeNs timeout_ns) {
   return writer <= 0 || dds_wait_for_acks(writer, static_cast<dds_duration_t>(timeout_ns)) == DDS_RETCODE_OK;
-}
-
-bool Finite(const double* v, std::size_t n) {
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!std::isfinite(v[k])) return false;
-  }
-  return true;
 }
 
 }  // namespace
@@ -323,36 +306,11 @@ void DdsTransport::DeliverUntil(TimeNs t_ns, const std::function<void(int to, co
     const dds_entity_t reader = m.zeta_readers[static_cast<std::size_t>(j)];
     if (reader <= 0) continue;
     TakeAll<fpr_msgs_msg_dds__InformationVector_>(reader, [&](const fpr_msgs_msg_dds__InformationVector_& s) {
-      const Eigen::Quaterniond q(s.q_hb[3], s.q_hb[0], s.q_hb[1], s.q_hb[2]);
-      const TimeNs stamp = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
-      const DdsValidation& v = m.config.validation;
-      long* reason = nullptr;
-      if (s.drone != j) {
-        reason = &counters_.dropped_sender;
-      } else if (!std::isfinite(s.theta) || !Finite(s.v_wb_h, 3) || !Finite(s.q_hb, 4) || !std::isfinite(s.thrust_n) ||
-                 std::abs(q.norm() - 1.0) > 1e-3) {
-        reason = &counters_.dropped_nonfinite;
-      } else if (!v.LegAnglePlausible(s.theta)) {
-        reason = &counters_.dropped_leg;
-      } else if (Eigen::Vector3d(s.v_wb_h[0], s.v_wb_h[1], s.v_wb_h[2]).norm() > v.max_speed_m_s) {
-        reason = &counters_.dropped_speed;
-      } else if (stamp > t_ns + v.max_future_ns || stamp < t_ns - v.max_age_ns) {
-        reason = &counters_.dropped_stamp;
-      }
-      if (reason != nullptr) {
-        ++*reason;
-        ++counters_.dropped;
+      control::InformationVector z;
+      if (!detail::Count(detail::DecodeZeta(s, j, t_ns, m.config, z), counters_)) {
         m.rejected_ns[static_cast<std::size_t>(j)] = t_ns;
         return;
       }
-      control::InformationVector z;
-      z.drone = s.drone;
-      z.t_ns = stamp;
-      z.theta = s.theta;
-      z.v_WB_H = Eigen::Vector3d(s.v_wb_h[0], s.v_wb_h[1], s.v_wb_h[2]);
-      z.q_HB = q.normalized();
-      z.thrust_n = s.thrust_n;
-      z.failsafe = s.failsafe;
       ++counters_.zeta_in;
       const int to = m.config.self == kOperator ? j : m.config.self;
       if (hold) {
@@ -373,35 +331,8 @@ void DdsTransport::DeliverUntil(TimeNs t_ns, const std::function<void(int to, co
   }
   if (m.reference_reader <= 0) return;
   TakeAll<fpr_msgs_msg_dds__OperatorReference_>(m.reference_reader, [&](const fpr_msgs_msg_dds__OperatorReference_& s) {
-    const std::uint32_t q_n = static_cast<std::uint32_t>(7 + n), v_n = static_cast<std::uint32_t>(6 + n);
-    const DdsValidation& v = m.config.validation;
-    const TimeNs stamp = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
-    long* reason = nullptr;
-    if (s.q_d._length != q_n || s.nu_d._length != v_n || s.nudot_d._length != v_n || s.tau_e_d._length != v_n) {
-      reason = &counters_.dropped_size;
-    } else if (!Finite(s.q_d._buffer, q_n) || !Finite(s.nu_d._buffer, v_n) || !Finite(s.nudot_d._buffer, v_n) ||
-               !Finite(s.tau_e_d._buffer, v_n)) {
-      reason = &counters_.dropped_nonfinite;
-    } else if (Eigen::Map<const Eigen::Vector3d>(s.nu_d._buffer).norm() > v.max_speed_m_s) {
-      reason = &counters_.dropped_speed;
-    } else if (stamp > t_ns + v.max_future_ns || stamp < t_ns - v.max_age_ns) {
-      reason = &counters_.dropped_stamp;
-    } else {
-      for (std::uint32_t k = 7; k < q_n; ++k) {
-        if (!v.LegAnglePlausible(s.q_d._buffer[k])) reason = &counters_.dropped_leg;
-      }
-    }
-    if (reason != nullptr) {
-      ++*reason;
-      ++counters_.dropped;
-      return;
-    }
     control::OperatorCommand c;
-    c.t_ns = stamp;
-    c.reference.q_d = Eigen::Map<const Eigen::VectorXd>(s.q_d._buffer, q_n);
-    c.reference.nu_d = Eigen::Map<const Eigen::VectorXd>(s.nu_d._buffer, v_n);
-    c.reference.nudot_d = Eigen::Map<const Eigen::VectorXd>(s.nudot_d._buffer, v_n);
-    c.reference.tau_e_d = Eigen::Map<const Eigen::VectorXd>(s.tau_e_d._buffer, v_n);
+    if (!detail::Count(detail::DecodeReference(s, t_ns, m.config, c), counters_)) return;
     ++counters_.reference_in;
     if (hold) {
       m.references_held.push_back(std::move(c));
@@ -428,24 +359,14 @@ void DdsTransport::PublishAction(const OperatorActionMessage& a) {
   if (dds_write(m.command_writer, &s) == DDS_RETCODE_OK) ++counters_.actions_out;
 }
 
-void DdsTransport::TakeActions(const std::function<void(const OperatorActionMessage&)>& f) {
+void DdsTransport::TakeActions(TimeNs now_ns, const std::function<void(const OperatorActionMessage&)>& f) {
   Impl& m = *impl_;
   const bool hold = m.horizon != Impl::kNoHorizon;
   if (m.command_reader <= 0) return;
   TakeAll<fpr_msgs_msg_dds__OperatorCommand_>(m.command_reader, [&](const fpr_msgs_msg_dds__OperatorCommand_& s) {
-    const bool known = s.command >= static_cast<std::uint8_t>(OperatorAction::kArm) &&
-                       s.command <= static_cast<std::uint8_t>(OperatorAction::kAllowRejoin);
-    if (!known || s.drone < -1 || s.drone >= m.config.drones) {
-      ++(known ? counters_.dropped_sender : counters_.dropped_size);
-      ++counters_.dropped;
-      return;
-    }
-    if (s.drone != -1 && s.drone != m.config.self) return;  // another drone's
     OperatorActionMessage a;
-    a.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
-    a.seq = s.seq;
-    a.drone = s.drone;
-    a.action = static_cast<OperatorAction>(s.command);
+    bool for_me = false;
+    if (!detail::Count(detail::DecodeAction(s, now_ns, m.config, a, for_me), counters_) || !for_me) return;
     ++counters_.actions_in;
     if (hold) {
       m.actions_held.push_back(a);
@@ -488,26 +409,8 @@ void DdsTransport::TakeStatuses(const std::function<void(const DroneStatusMessag
     const dds_entity_t reader = m.status_readers[static_cast<std::size_t>(j)];
     if (reader <= 0) continue;
     TakeAll<fpr_msgs_msg_dds__DroneStatus_>(reader, [&](const fpr_msgs_msg_dds__DroneStatus_& s) {
-      if (s.drone != j) {
-        ++counters_.dropped_sender;
-        ++counters_.dropped;
-        return;
-      }
       DroneStatusMessage st;
-      st.t_ns = LocalStamp(s.header.stamp, m.config.unix_minus_monotonic_ns);
-      st.drone = s.drone;
-      st.state = s.state;
-      st.state_name = s.state_name != nullptr ? s.state_name : "";
-      st.agent_mode = s.agent_mode != nullptr ? s.agent_mode : "";
-      st.marker_seen = s.marker_seen;
-      st.filter_converged = s.filter_converged;
-      st.peers_fresh = s.peers_fresh;
-      st.autopilot_connected = s.autopilot_connected;
-      st.armed = s.armed;
-      st.offboard = s.offboard;
-      st.ready = s.ready;
-      st.last_reason = s.last_reason != nullptr ? s.last_reason : "";
-      st.peers_rejected = s.peers_rejected;
+      if (!detail::Count(detail::DecodeStatus(s, j, m.config, st), counters_)) return;
       ++counters_.status_in;
       if (hold) {
         m.statuses_held.push_back(std::move(st));
@@ -589,19 +492,13 @@ bool DdsImageSubscriber::TakeNewest(ImageFrame& frame) {
   bool got = false;
   TakeAll<sensor_msgs_msg_dds__Image_>(reader_, [&](const sensor_msgs_msg_dds__Image_& s) {
     ++received_;
-    const std::uint64_t need = static_cast<std::uint64_t>(s.step) * s.height;
-    if (s.width == 0 || s.height == 0 || s.step < s.width || s.data._length < need || s.encoding == nullptr) {
+    // (DecodeImage leaves `frame` as it was when it refuses the sample.)
+    if (!detail::DecodeImage(s, unix_minus_monotonic_ns_, frame)) {
       ++malformed_;
       return;
     }
     if (got) ++skipped_;
     got = true;
-    frame.t_ns = LocalStamp(s.header.stamp, unix_minus_monotonic_ns_);
-    frame.width = s.width;
-    frame.height = s.height;
-    frame.step = s.step;
-    frame.encoding = s.encoding;
-    frame.data.assign(s.data._buffer, s.data._buffer + need);
   });
   return got;
 }
@@ -735,15 +632,13 @@ DdsPoseSubscriber::~DdsPoseSubscriber() {
 void DdsPoseSubscriber::Take(const std::function<void(int, TimeNs, const Pose&)>& f) {
   for (std::size_t j = 0; j < readers_.size(); ++j) {
     TakeAll<geometry_msgs_msg_dds__PoseStamped_>(readers_[j], [&](const geometry_msgs_msg_dds__PoseStamped_& s) {
-      const double v[7] = {s.pose.position.x,    s.pose.position.y,    s.pose.position.z,   s.pose.orientation.w,
-                           s.pose.orientation.x, s.pose.orientation.y, s.pose.orientation.z};
-      const Eigen::Quaterniond q(v[3], v[4], v[5], v[6]);
-      if (!Finite(v, 7) || std::abs(q.norm() - 1.0) > 1e-3) {
+      TimeNs t = 0;
+      Pose X;
+      if (!detail::DecodePose(s, unix_minus_monotonic_ns_, t, X)) {
         ++malformed_;
         return;
       }
-      f(static_cast<int>(j), LocalStamp(s.header.stamp, unix_minus_monotonic_ns_),
-        PoseFromPositionQuaternion(Eigen::Vector3d(v[0], v[1], v[2]), q.normalized()));
+      f(static_cast<int>(j), t, X);
     });
   }
 }

@@ -51,7 +51,7 @@ struct Drone {
       transport.DeliverUntil(
           io::MonotonicNs(), [](int, const control::InformationVector&) {},
           [&](int, const control::OperatorCommand& c) { reference = c; });
-      transport.TakeActions([&](const control::OperatorActionMessage& a) { actions.push_back(a); });
+      transport.TakeActions(io::MonotonicNs(), [&](const control::OperatorActionMessage& a) { actions.push_back(a); });
       if (done()) return true;
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }

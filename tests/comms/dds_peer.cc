@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
           ++refs;
           q0 = c.reference.q_d[0];
         });
-    transport.TakeActions([&](const fpr::comms::OperatorActionMessage& a) {
+    transport.TakeActions(Now(), [&](const fpr::comms::OperatorActionMessage& a) {
       actions += (actions.empty() ? "" : ",") + std::to_string(a.seq) + ":" + fpr::control::ToString(a.action);
     });
     if (Now() - last_status > 50'000'000) {

@@ -127,7 +127,7 @@ TEST(DdsSecurity, TheRobotTalksAndAParticipantWithoutCertificateHearsAndInjectsN
           if (z.theta == 666.0) ++injected;
         },
         [](int, const control::OperatorCommand&) {});
-    drone0.TakeActions([&](const OperatorActionMessage&) { ++actions; });
+    drone0.TakeActions(io::MonotonicNs(), [&](const OperatorActionMessage&) { ++actions; });
   };
   // The authenticated pair finds each other (the handshake takes a moment).
   ASSERT_TRUE(Spin(
@@ -172,7 +172,7 @@ TEST(DdsSecurity, WithoutSecurityTheSameIntruderGetsThrough) {
         drone0.DeliverUntil(
             io::MonotonicNs(), [&](int, const control::InformationVector& z) { injected += z.theta == 666.0 ? 1 : 0; },
             [](int, const control::OperatorCommand&) {});
-        drone0.TakeActions([&](const OperatorActionMessage&) { ++actions; });
+        drone0.TakeActions(io::MonotonicNs(), [&](const OperatorActionMessage&) { ++actions; });
         return intruder.Wait(0.0).has_value();
       },
       20.0);

@@ -254,7 +254,7 @@ TEST(DdsTransport, LockstepFlushesAndHoldsBackWhatIsStampedFromTheHorizon) {
     drone0.DeliverUntil(
         0, [&](int, const control::InformationVector& got) { seen.push_back(got.t_ns); },
         [](int, const control::OperatorCommand&) {});
-    drone0.TakeActions([&](const OperatorActionMessage& m) { actions.push_back(m.seq); });
+    drone0.TakeActions(0, [&](const OperatorActionMessage& m) { actions.push_back(m.seq); });
     drone0.TakeStatuses([&](const DroneStatusMessage&) { ++statuses; });
   };
   drone0.HoldBackFrom(250);  // tick 250: what was stamped before it
@@ -270,9 +270,10 @@ TEST(DdsTransport, LockstepFlushesAndHoldsBackWhatIsStampedFromTheHorizon) {
 }
 
 // Plausible, not only well-formed: a zeta with a leg angle no robot has, a
-// speed no robot flies, a stamp from the future or long past, or a
-// reference asking for one of those, is dropped and counted by reason, and
-// the sender shows among the rejected peers for a second.
+// speed no robot flies, a stamp from the future or long past, a reference
+// asking for one of those, or an action stamped in the future or long past,
+// is dropped and counted by reason, and the sender shows among the rejected
+// peers for a second.
 TEST(DdsTransport, ImplausibleZetaAndReferencesAreDroppedByReason) {
   const int domain = PinnedDomain();
   const int n = 3;
@@ -334,6 +335,19 @@ TEST(DdsTransport, ImplausibleZetaAndReferencesAreDroppedByReason) {
                          });
                    }));
   EXPECT_GE(k.dropped_leg, 3);
+  // An arm recorded 10 s ago and replayed, an arm from a clock 3 s ahead: dropped; a land now: taken.
+  const long stamps_before = k.dropped_stamp;
+  std::vector<std::uint32_t> actions;
+  ASSERT_TRUE(Spin([&] { return !actions.empty(); }, 10.0,
+                   [&] {
+                     op.PublishAction({now - NsFromSeconds(10.0), 1, -1, OperatorAction::kArm});
+                     op.PublishAction({now + NsFromSeconds(3.0), 2, 0, OperatorAction::kArm});
+                     op.PublishAction({now, 3, -1, OperatorAction::kLand});
+                     drone0.TakeActions(now, [&](const OperatorActionMessage& m) { actions.push_back(m.seq); });
+                   }));
+  EXPECT_EQ(actions.front(), 3u) << "only the land stamped now";
+  for (std::uint32_t seq : actions) EXPECT_EQ(seq, 3u);
+  EXPECT_GE(k.dropped_stamp - stamps_before, 2);
 }
 
 // The lockstep handshake's message: rosgraph_msgs/Clock on /clock and on a

@@ -158,8 +158,10 @@ class DdsTransport final : public control::Transport {
                     const std::function<void(int to, const control::OperatorCommand&)>& command) override;
 
   void PublishAction(const OperatorActionMessage& action);
-  // The actions addressed to this drone (or to all) received so far.
-  void TakeActions(const std::function<void(const OperatorActionMessage&)>& f);
+  // The actions addressed to this drone (or to all) received so far; one
+  // stamped more than DdsValidation's max_future_ns after `now_ns` or
+  // max_age_ns before it is dropped (a replayed or a broken clock's arm).
+  void TakeActions(TimeNs now_ns, const std::function<void(const OperatorActionMessage&)>& f);
   void PublishStatus(const DroneStatusMessage& status);
   // The statuses of the other drones received so far.
   void TakeStatuses(const std::function<void(const DroneStatusMessage&)>& f);
