@@ -1,4 +1,5 @@
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 
 #include <yaml-cpp/yaml.h>
 
@@ -34,8 +35,15 @@ void RefuseDuplicateKeys(const YAML::Node& node, const std::string& source, cons
   if (!node.IsMap()) return;
   std::vector<std::pair<std::string, int>> seen;  // key, line
   for (const auto& kv : node) {
-    const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string();
     const int line = kv.first.Mark().line + 1;
+    // YAML allows a map or a list as a key ("? [a, b]: 1"); no file of
+    // ours has one, and every reader compares keys as names (found by the
+    // fuzz targets: yaml-cpp's bad conversion escaped the loaders).
+    if (!kv.first.IsScalar()) {
+      throw ConfigError(source + ":" + std::to_string(line) + ": a key " + (path.empty() ? "" : "in '" + path + "' ") +
+                        "that is not a plain name (a map or a list used as a key)");
+    }
+    const std::string key = kv.first.Scalar();
     const std::string child = path.empty() ? key : path + "." + key;
     for (const auto& [k, first] : seen) {
       if (k == key && !key.empty()) {
@@ -117,7 +125,7 @@ ConfigNode ConfigNode::LoadString(const std::string& text, const std::string& so
 }
 
 ConfigNode ConfigNode::LoadFile(const std::string& path) {
-  if (std::filesystem::is_directory(path)) throw ConfigError(path + ": is a folder, not a YAML file");
+  if (IsDirectory(path)) throw ConfigError(path + ": is a folder, not a YAML file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ConfigError(path + ": cannot open file");
   std::ostringstream text;

@@ -3,12 +3,21 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include "fpr/common/error.h"
 
 namespace fpr::comms {
 
+namespace {
+bool Sane(TimeNs t) { return t >= -ClockMapping::kMaxClockNs && t <= ClockMapping::kMaxClockNs; }
+}  // namespace
+
 bool ClockMapping::AddRoundTrip(TimeNs local_sent_ns, TimeNs remote_ns, TimeNs local_received_ns) {
+  if (!Sane(local_sent_ns) || !Sane(remote_ns) || !Sane(local_received_ns)) {
+    ++rejected_;
+    return false;
+  }
   const TimeNs rtt = local_received_ns - local_sent_ns;
   if (rtt < 0 || rtt > config_.max_rtt_ns) {
     ++rejected_;
@@ -16,7 +25,9 @@ bool ClockMapping::AddRoundTrip(TimeNs local_sent_ns, TimeNs remote_ns, TimeNs l
   }
   const TimeNs mid = local_sent_ns + rtt / 2;
   const TimeNs offset = remote_ns - mid;
-  if (count_ > 0 && std::llabs(offset - offset_ns(mid)) > config_.reset_jump_ns) {
+  // (In double: the fit's offset may be anywhere a past sample put it.)
+  if (count_ > 0 && std::abs(static_cast<double>(offset) - (offset0_ + skew_ * static_cast<double>(mid - origin_))) >
+                        static_cast<double>(config_.reset_jump_ns)) {
     count_ = 0;  // the autopilot's clock jumped (a reboot): what we knew is void
     next_ = 0;
     ++resets_;
@@ -70,20 +81,36 @@ void ClockMapping::Fit() {
   }
 }
 
+namespace {
+// A double of nanoseconds as TimeNs, saturated at the sane range.
+TimeNs Saturated(double ns) {
+  constexpr double kMax = static_cast<double>(ClockMapping::kMaxClockNs);
+  return static_cast<TimeNs>(std::llround(std::clamp(ns, -kMax, kMax)));
+}
+TimeNs SaturatingAdd(TimeNs a, TimeNs b) {
+  TimeNs sum = 0;
+  if (__builtin_add_overflow(a, b, &sum)) {
+    return a > 0 ? std::numeric_limits<TimeNs>::max() : std::numeric_limits<TimeNs>::min();
+  }
+  return sum;
+}
+}  // namespace
+
 TimeNs ClockMapping::offset_ns(TimeNs local_ns) const {
-  return static_cast<TimeNs>(std::llround(offset0_ + skew_ * static_cast<double>(local_ns - origin_)));
+  return Saturated(offset0_ + skew_ * (static_cast<double>(local_ns) - static_cast<double>(origin_)));
 }
 
 TimeNs ClockMapping::ToRemote(TimeNs local_ns) const {
   FPR_INVARIANT(converged(), "the autopilot's clock is not mapped yet");
-  return local_ns + offset_ns(local_ns);
+  return SaturatingAdd(local_ns, offset_ns(local_ns));
 }
 
 TimeNs ClockMapping::ToLocal(TimeNs remote_ns) const {
   FPR_INVARIANT(converged(), "the autopilot's clock is not mapped yet");
   // remote = local + offset0 + skew (local - origin): solve for local about origin.
-  const double r = static_cast<double>(remote_ns - origin_);
-  return origin_ + static_cast<TimeNs>(std::llround((r - offset0_) / (1.0 + skew_)));
+  const TimeNs remote = std::clamp(remote_ns, -kMaxClockNs, kMaxClockNs);
+  const double r = static_cast<double>(remote) - static_cast<double>(origin_);  // exact below 2^53 ns (104 days)
+  return SaturatingAdd(origin_, Saturated((r - offset0_) / (1.0 + skew_)));
 }
 
 }  // namespace fpr::comms

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace fpr::comms {
 
@@ -46,6 +47,29 @@ Eigen::Vector3d FrdFromFlu(const Eigen::Vector3d& v) { return {v.x(), -v.y(), -v
 // q_OB = q_F q_NED_FRD q_F^-1 with q_F = (0, 1, 0, 0): (w, x, -y, -z).
 Eigen::Quaterniond OurAttitudeFromPx4(const Eigen::Quaterniond& q) { return {q.w(), q.x(), -q.y(), -q.z()}; }
 Eigen::Quaterniond Px4AttitudeFromOurs(const Eigen::Quaterniond& q) { return {q.w(), q.x(), -q.y(), -q.z()}; }
+
+namespace {
+
+// A PX4 quaternion (w, x, y, z: FRD in NED) as q_OB, when it is one. PX4
+// sends unit quaternions; a zero, NaN or far-from-unit one (a corrupted
+// frame whose CRC still matched, a stranger's frame) is no attitude. Eigen's
+// normalized() returns a zero quaternion unchanged, which reads as the
+// identity: found by the MAVLink fuzz target.
+std::optional<Eigen::Quaterniond> AttitudeFromPx4(const std::array<float, 4>& q) {
+  const Eigen::Quaterniond q_px4(q[0], q[1], q[2], q[3]);
+  const double norm = q_px4.norm();
+  if (!std::isfinite(norm) || std::abs(norm - 1.0) > 1e-3) return std::nullopt;
+  return OurAttitudeFromPx4(q_px4.normalized());
+}
+
+// A u64 of microseconds on the autopilot's clock in ns: saturated, as
+// 1000 x a value past 9.2e15 us (292 years) would overflow.
+TimeNs RemoteNsFromUs(std::uint64_t us) {
+  constexpr std::uint64_t kMaxUs = static_cast<std::uint64_t>(std::numeric_limits<TimeNs>::max() / 1000);
+  return static_cast<TimeNs>(std::min(us, kMaxUs)) * 1000;
+}
+
+}  // namespace
 
 Px4Client::Px4Client(const Px4ClientConfig& config, Sink sink)
     : config_(config),
@@ -103,12 +127,13 @@ void Px4Client::OnFrame(const MavlinkFrame& f) {
       const AttitudeQuaternion a = AttitudeQuaternion::Unpack(f);
       AttitudeSample s;
       s.t_ns = StampOf(static_cast<TimeNs>(a.time_boot_ms) * 1'000'000, &s.time_mapped);
-      s.q_OB = OurAttitudeFromPx4(Eigen::Quaterniond(a.q[0], a.q[1], a.q[2], a.q[3]).normalized());
+      const std::optional<Eigen::Quaterniond> q_OB = AttitudeFromPx4(a.q);
       s.w_B = FluFromFrd(Eigen::Vector3d(a.rollspeed, a.pitchspeed, a.yawspeed));
-      if (!s.q_OB.coeffs().allFinite() || !s.w_B.allFinite()) {
+      if (!q_OB || !s.w_B.allFinite()) {
         ++counters_.unused_messages;
         return;
       }
+      s.q_OB = *q_OB;
       ++counters_.attitude_in;
       attitude_ = s;
       if (on_attitude_) on_attitude_(s);
@@ -117,7 +142,7 @@ void Px4Client::OnFrame(const MavlinkFrame& f) {
     case HighresImu::kId: {
       const HighresImu m = HighresImu::Unpack(f);
       ImuSample s;
-      s.t_ns = StampOf(static_cast<TimeNs>(m.time_usec) * 1000, &s.time_mapped);
+      s.t_ns = StampOf(RemoteNsFromUs(m.time_usec), &s.time_mapped);
       s.w_B = FluFromFrd(Eigen::Vector3d(m.gyro[0], m.gyro[1], m.gyro[2]));
       s.a_B = FluFromFrd(Eigen::Vector3d(m.acc[0], m.acc[1], m.acc[2]));
       if (!s.w_B.allFinite() || !s.a_B.allFinite()) {
@@ -182,18 +207,18 @@ void Px4Client::OnOdometry(const MavlinkFrame& f) {
     return;
   }
   VelocitySample s;
-  s.t_ns = StampOf(static_cast<TimeNs>(o.time_usec) * 1000, &s.time_mapped);
+  s.t_ns = StampOf(RemoteNsFromUs(o.time_usec), &s.time_mapped);
   if (o.child_frame_id == Odometry::kFrameBodyFrd) {
     s.v_WB_B = FluFromFrd(v);
   } else {
     // Older firmware: the velocity in the local frame; into the body with
     // the message's own attitude.
-    const Eigen::Quaterniond q_OB = OurAttitudeFromPx4(Eigen::Quaterniond(o.q[0], o.q[1], o.q[2], o.q[3]).normalized());
-    if (!q_OB.coeffs().allFinite()) {
+    const std::optional<Eigen::Quaterniond> q_OB = AttitudeFromPx4(o.q);
+    if (!q_OB) {
       ++counters_.no_velocity;
       return;
     }
-    s.v_WB_B = q_OB.conjugate() * FluFromFrd(v);
+    s.v_WB_B = q_OB->conjugate() * FluFromFrd(v);
   }
   velocity_ = s;
   if (on_velocity_) on_velocity_(s);

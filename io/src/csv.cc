@@ -48,6 +48,17 @@ CsvTable CsvTable::Load(const std::string& path) {
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;  // blank lines
     std::vector<std::string> fields = SplitLine(line);
     if (t.header_.empty()) {
+      // Readers go by name: a second column of the same name would be
+      // silently ignored (the first wins), whichever the writer meant.
+      for (std::size_t i = 0; i < fields.size(); ++i) {
+        for (std::size_t k = 0; k < i; ++k) {
+          if (fields[k] == fields[i]) {
+            throw ConfigError(path + ":" + std::to_string(number) + ": column '" + fields[i] +
+                              "' appears twice in the header (columns " + std::to_string(k + 1) + " and " +
+                              std::to_string(i + 1) + ")");
+          }
+        }
+      }
       t.header_ = std::move(fields);
       continue;
     }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 
 namespace fpr::io {
 namespace fs = std::filesystem;
@@ -17,7 +18,7 @@ namespace {
 std::string ExistingPath(const ConfigNode& node, const fs::path& base) {
   const std::string text = node.AsString();
   const fs::path p = fs::path(text).is_absolute() ? fs::path(text) : base / text;
-  if (!fs::exists(p)) node.Fail("'" + text + "' does not exist (looked for " + p.lexically_normal().string() + ")");
+  if (!PathExists(p)) node.Fail("'" + text + "' does not exist (looked for " + p.lexically_normal().string() + ")");
   return p.lexically_normal().string();
 }
 
@@ -56,7 +57,7 @@ DroneConfig LoadDroneConfig(const std::string& path) {
     c.camera_kind = DroneConfig::CameraKind::kSequence;
     const fs::path p =
         fs::path(c.camera_location).is_absolute() ? fs::path(c.camera_location) : base / c.camera_location;
-    if (!fs::is_directory(p)) source.Fail("the sequence folder '" + c.camera_location + "' does not exist");
+    if (!IsDirectory(p)) source.Fail("the sequence folder '" + c.camera_location + "' does not exist");
     c.camera_location = p.lexically_normal().string();
   } else {
     source.Fail("'" + s + "': expected dds:TOPIC, v4l2:DEVICE, gst:PIPELINE or sequence:DIR");
@@ -90,7 +91,7 @@ DroneConfig LoadDroneConfig(const std::string& path) {
     c.security_off = true;
   } else {
     c.security_keys = ExistingPath(security, base);
-    if (!fs::is_directory(c.security_keys)) {
+    if (!IsDirectory(c.security_keys)) {
       security.Fail("'" + security.AsString() + "' is not a folder: expected the key set fpr-keys init made, or off");
     }
   }

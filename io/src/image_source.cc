@@ -13,6 +13,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 
 namespace fpr::io {
 
@@ -178,7 +179,7 @@ std::optional<cv::Size> ImageHeaderSize(const std::string& path) {
 cv::Mat ReadGrayImage(const std::string& path, std::string& error, std::optional<cv::Size> expected,
                       long long max_pixels) {
   error.clear();
-  if (fs::is_directory(path)) {
+  if (IsDirectory(path)) {
     error = "is a folder, not an image";
     return {};
   }
@@ -197,7 +198,9 @@ cv::Mat ReadGrayImage(const std::string& path, std::string& error, std::optional
   }
   cv::Mat gray;
   try {
-    gray = cv::imread(path, cv::IMREAD_GRAYSCALE);
+    // The sensor's own pixel grid, whatever an EXIF orientation tag says:
+    // the calibration and the header check above are for that grid.
+    gray = cv::imread(path, cv::IMREAD_GRAYSCALE | cv::IMREAD_IGNORE_ORIENTATION);
   } catch (const cv::Exception& e) {
     error = std::string("cannot decode the image (") + e.what() + ")";
     return {};
@@ -235,7 +238,7 @@ std::unique_ptr<ImageSource> OpenFileListSource(std::vector<std::string> files, 
 
 std::unique_ptr<ImageSource> OpenFolderSource(const std::string& dir, double rate_hz) {
   CheckRate(rate_hz);
-  if (!fs::is_directory(dir)) throw ConfigError(dir + ": no such image folder");
+  if (!IsDirectory(dir)) throw ConfigError(dir + ": no such image folder");
   std::vector<std::string> files;
   for (const auto& entry : fs::directory_iterator(dir)) {
     if (entry.is_regular_file() && IsImageFile(entry.path())) files.push_back(entry.path().string());
@@ -248,7 +251,7 @@ std::unique_ptr<ImageSource> OpenFolderSource(const std::string& dir, double rat
 }
 
 std::unique_ptr<ImageSource> OpenVideoSource(const std::string& file) {
-  if (!fs::is_regular_file(file)) throw ConfigError(file + ": no such video file");
+  if (!IsRegularFile(file)) throw ConfigError(file + ": no such video file");
   // FFmpeg would open a still image as a one-frame video and decode
   // whatever size its header declares.
   if (ImageHeaderSize(file)) {
@@ -270,7 +273,7 @@ std::unique_ptr<ImageSource> OpenVideoSource(const std::string& file) {
 
 std::unique_ptr<ImageSource> OpenV4l2Source(const std::string& device, int width, int height, double fps) {
   CheckRate(fps);
-  if (!fs::exists(device)) throw ConfigError(device + ": no such camera device");
+  if (!PathExists(device)) throw ConfigError(device + ": no such camera device");
   auto capture = std::make_unique<cv::VideoCapture>(device, cv::CAP_V4L2);
   if (!capture->isOpened()) throw ConfigError(device + ": cannot open as a V4L2 camera");
   capture->set(cv::CAP_PROP_FRAME_WIDTH, width);

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 #include "fpr/io/camera_io.h"
 #include "fpr/io/output.h"
 
@@ -139,7 +140,7 @@ std::optional<std::pair<const Sample*, double>> Bracket(const std::vector<Sample
 // already holds a sequence.
 std::string PrepareFolder(const std::string& dir) {
   for (const char* f : {"meta.yaml", "images.csv", "images.csv.partial"}) {
-    if (fs::exists(fs::path(dir) / f)) {
+    if (PathExists(fs::path(dir) / f)) {
       throw ConfigError(dir + ": already holds a sequence (" + f + "); choose an empty folder");
     }
   }
@@ -152,9 +153,9 @@ std::string PrepareFolder(const std::string& dir) {
 }  // namespace
 
 SequenceDataset SequenceDataset::Open(const std::string& dir) {
-  if (!fs::is_directory(dir)) throw ConfigError(dir + ": not a sequence folder (no such directory)");
-  if (!fs::is_regular_file(fs::path(dir) / "meta.yaml")) {
-    if (fs::exists(fs::path(dir) / "images.csv.partial")) {
+  if (!IsDirectory(dir)) throw ConfigError(dir + ": not a sequence folder (no such directory)");
+  if (!IsRegularFile(fs::path(dir) / "meta.yaml")) {
+    if (PathExists(fs::path(dir) / "images.csv.partial")) {
       throw ConfigError(dir +
                         ": an incomplete sequence (its writer stopped before the end: images.csv.partial, no "
                         "meta.yaml)");
@@ -165,7 +166,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
   d.dir_ = dir;
   d.meta_ = ParseMeta(ConfigNode::LoadFile((fs::path(dir) / "meta.yaml").string()), dir);
   d.camera_ = io::LoadCameraInfoYaml((fs::path(dir) / "camera.yaml").string());
-  if (const fs::path e = fs::path(dir) / "extrinsics.yaml"; fs::exists(e)) d.extrinsics_ = LoadExtrinsics(e.string());
+  if (const fs::path e = fs::path(dir) / "extrinsics.yaml"; PathExists(e)) d.extrinsics_ = LoadExtrinsics(e.string());
 
   const CsvTable images = CsvTable::Load((fs::path(dir) / "images.csv").string());
   const std::size_t ct = images.Column("t_ns");
@@ -176,13 +177,13 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
       throw ConfigError(images.path() + ": row " + std::to_string(r + 1) + ": t_ns " + std::to_string(f.t_ns) +
                         " does not increase");
     }
-    if (!fs::is_regular_file(fs::path(dir) / f.file)) {
+    if (!IsRegularFile(fs::path(dir) / f.file)) {
       throw ConfigError(images.path() + ": row " + std::to_string(r + 1) + ": image '" + f.file + "' does not exist");
     }
     d.frames_.push_back(std::move(f));
   }
 
-  if (const fs::path g = fs::path(dir) / "groundtruth.csv"; fs::exists(g)) {
+  if (const fs::path g = fs::path(dir) / "groundtruth.csv"; PathExists(g)) {
     const CsvTable truth = CsvTable::Load(g.string());
     const std::size_t tc = truth.Column("t_ns");
     const PoseColumns pose(truth, "");
@@ -190,7 +191,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
       AppendIncreasing(d.groundtruth_, PoseSample{truth.Int64(r, tc), pose.Row(r)}, g, r);
     }
   }
-  if (const fs::path m = fs::path(dir) / "mocap.csv"; fs::exists(m)) {
+  if (const fs::path m = fs::path(dir) / "mocap.csv"; PathExists(m)) {
     const CsvTable mocap = CsvTable::Load(m.string());
     const std::size_t tc = mocap.Column("t_ns");
     const PoseColumns body(mocap, "b_"), platform(mocap, "p_");
@@ -198,7 +199,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
       AppendIncreasing(d.mocap_, MocapSample{mocap.Int64(r, tc), body.Row(r), platform.Row(r)}, m, r);
     }
   }
-  if (const fs::path u = fs::path(dir) / "imu.csv"; fs::exists(u)) {
+  if (const fs::path u = fs::path(dir) / "imu.csv"; PathExists(u)) {
     const CsvTable imu = CsvTable::Load(u.string());
     const std::size_t tc = imu.Column("t_ns");
     const char* const names[] = {"wx", "wy", "wz", "roll", "pitch", "yaw"};
@@ -224,7 +225,7 @@ SequenceDataset SequenceDataset::Open(const std::string& dir) {
       AppendIncreasing(d.imu_, s, u, r);
     }
   }
-  if (const fs::path rf = fs::path(dir) / "robot.yaml"; fs::exists(rf)) d.robot_file_ = rf.string();
+  if (const fs::path rf = fs::path(dir) / "robot.yaml"; PathExists(rf)) d.robot_file_ = rf.string();
   if (d.meta_.leg >= 0 && d.robot_file_.empty()) {
     throw ConfigError(dir + "/meta.yaml: drone.leg is set but the sequence has no robot.yaml");
   }

@@ -58,16 +58,23 @@ bool ReadVispCameraXml(const std::string& path, const std::string& requested_nam
   // Try the model with distortion first; ViSP reports an error when the file
   // has no such <model> for that camera, then fall back to the one without.
   out.has_distortion = true;
-  if (parser.parse(cam, path, camera_name, vpCameraParameters::perspectiveProjWithDistortion) !=
-      vpXmlParserCamera::SEQUENCE_OK) {
-    out.has_distortion = false;
-    if (parser.parse(cam, path, camera_name, vpCameraParameters::perspectiveProjWithoutDistortion) !=
+  // ViSP throws, besides returning a code, for values it refuses (px = 0;
+  // found by the fuzz target): either way the file is the user's to fix.
+  try {
+    if (parser.parse(cam, path, camera_name, vpCameraParameters::perspectiveProjWithDistortion) !=
         vpXmlParserCamera::SEQUENCE_OK) {
-      error = "no perspective camera model" +
-              (camera_name.empty() ? std::string() : " for camera '" + camera_name + "'") +
-              " that ViSP can parse (Kannala-Brandt is not supported)";
-      return false;
+      out.has_distortion = false;
+      if (parser.parse(cam, path, camera_name, vpCameraParameters::perspectiveProjWithoutDistortion) !=
+          vpXmlParserCamera::SEQUENCE_OK) {
+        error = "no perspective camera model" +
+                (camera_name.empty() ? std::string() : " for camera '" + camera_name + "'") +
+                " that ViSP can parse (Kannala-Brandt is not supported)";
+        return false;
+      }
     }
+  } catch (const std::exception& e) {  // vpException is a std::exception
+    error = std::string("ViSP refuses the camera: ") + e.what();
+    return false;
   }
   out.name = parser.getCameraName();
   out.width = parser.getWidth();

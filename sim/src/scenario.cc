@@ -1,4 +1,5 @@
 #include "fpr/sim/scenario.h"
+#include "fpr/common/files.h"
 
 #include <cmath>
 #include <filesystem>
@@ -215,7 +216,7 @@ void ParseEstimation(const ConfigNode& root, const std::string& path, Scenario& 
     }
     if (e->Has("camera")) {
       s.camera_file = Beside(path, e->GetString("camera"));
-      if (!std::filesystem::exists(s.camera_file)) e->Child("camera").Fail("no such file: " + s.camera_file);
+      if (!PathExists(s.camera_file)) e->Child("camera").Fail("no such file: " + s.camera_file);
     }
     CameraSimConfig& c = s.sim.cameras;
     // A marker printed at another size than the robot file's: the simulated
@@ -278,7 +279,7 @@ Scenario LoadScenario(const std::string& path) {
   s.name = root.GetString("name");
   if (root.Has("description")) s.description = root.GetString("description");
   s.robot_file = Beside(path, root.GetString("robot"));
-  if (!std::filesystem::exists(s.robot_file)) root.Child("robot").Fail("no such file: " + s.robot_file);
+  if (!PathExists(s.robot_file)) root.Child("robot").Fail("no such file: " + s.robot_file);
   s.robot = model::LoadRobotDescription(s.robot_file);
   const int n = s.robot.num_legs();
   s.duration_s = root.GetDouble("duration_s", Range::Positive());

@@ -114,6 +114,15 @@ TEST(Config, AKeyGivenTwiceIsRefusedWithBothLines) {
   EXPECT_NO_THROW(ConfigNode::LoadString("a: {b: 1}\nc: {b: 2}\n", "ok.yaml"));  // the same key in two maps
 }
 
+// A map or a list as a key (YAML's "? " form): refused with the line, not
+// yaml-cpp's bad conversion escaping the loader (the fuzz targets' find).
+TEST(Config, AKeyThatIsNoNameIsRefused) {
+  ExpectConfigError([] { ConfigNode::LoadString("mass: 1\n? [a, b]\n: 2\n", "d.yaml"); },
+                    {"d.yaml:2", "not a plain name"});
+  ExpectConfigError([] { ConfigNode::LoadString("legs:\n  ? {x: 1}\n  : 2\n", "d.yaml"); },
+                    {"d.yaml:2", "in 'legs'", "not a plain name"});
+}
+
 // One pose rule for every file: {p, q}, q = [qw, qx, qy, qz] of unit norm
 // within 1e-3, normalized on reading.
 TEST(Config, PosesHaveOneRule) {

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <random>
 
 #include "fpr/common/error.h"
@@ -76,6 +77,27 @@ TEST(ClockMapping, RefusesImpossibleRoundTrips) {
   EXPECT_EQ(map.rejected(), 2);
   EXPECT_FALSE(map.converged());
   EXPECT_THROW(map.ToLocal(0), InvariantError);
+}
+
+// A stranger's TIMESYNC and stamps at the ends of int64 (the MAVLink fuzz
+// target's find: the offset's arithmetic overflowed): not used, and a
+// converged mapping saturates instead of wrapping around.
+TEST(ClockMapping, ClockReadingsNoClockGivesAreRefusedAndSaturated) {
+  ClockMapping map;
+  const TimeNs lowest = std::numeric_limits<TimeNs>::min(), highest = std::numeric_limits<TimeNs>::max();
+  EXPECT_FALSE(map.AddRoundTrip(1'000'000, lowest, 1'500'000));
+  EXPECT_FALSE(map.AddRoundTrip(1'000'000, highest, 1'500'000));
+  EXPECT_EQ(map.rejected(), 2);
+  const RemoteClock remote;
+  std::mt19937 rng(3);
+  Exchange(map, remote, 1'000'000'000, 3'000'000'000, 100'000'000, rng);
+  ASSERT_TRUE(map.converged());
+  EXPECT_FALSE(map.AddRoundTrip(4'000'000'000, highest, 4'000'500'000)) << "no jump to the end of time";
+  ASSERT_TRUE(map.converged()) << "the mapping was not reset by it";
+  EXPECT_GT(map.ToLocal(highest), 0);
+  EXPECT_LE(map.ToLocal(highest), ClockMapping::kMaxClockNs + 4'000'000'000);
+  EXPECT_LT(map.ToLocal(lowest), 0);
+  EXPECT_NEAR(static_cast<double>(map.ToLocal(remote.At(2'000'000'000))), 2e9, 1e6) << "ordinary stamps unchanged";
 }
 
 }  // namespace

@@ -227,6 +227,14 @@ TEST(Px4Client, AttitudeAndImuSamplesInOurFramesOnOurClock) {
   h.FromPx4(a, 7002 * kMs);
   EXPECT_EQ(got.size(), 1u);
   EXPECT_EQ(h.client.counters().unused_messages, 1);
+  // Nor a zero quaternion (Eigen would keep it zero, read as the identity:
+  // the MAVLink fuzz target's find), nor one far from unit.
+  a.q = {0, 0, 0, 0};
+  h.FromPx4(a, 7003 * kMs);
+  a.q = {0.5f, 0, 0, 0};
+  h.FromPx4(a, 7004 * kMs);
+  EXPECT_EQ(got.size(), 1u);
+  EXPECT_EQ(h.client.counters().unused_messages, 3);
 }
 
 TEST(Px4Client, TheBodyVelocityFromOdometryInEitherFrame) {

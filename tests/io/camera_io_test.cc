@@ -176,6 +176,19 @@ TEST(VispXml, MissingCameraOrFileIsAnError) {
   EXPECT_THROW(LoadVispXml(path, "Middle"), ConfigError);
   EXPECT_THROW(LoadVispXml("/no/such/file.xml"), ConfigError);
   EXPECT_THROW(LoadVispXml(Temp("garbage.xml", "<root><camera>")), ConfigError);
+  // A value ViSP refuses by throwing (px = 0): a ConfigError naming the
+  // file, not a vpException (the fuzz target's find).
+  std::string zero = kVispXml;
+  const std::size_t at = zero.find("<px>");
+  ASSERT_NE(at, std::string::npos);
+  zero.replace(at, zero.find("</px>") - at, "<px>0");
+  const std::string bad = Temp("px0.xml", zero);
+  try {
+    (void)LoadVispXml(bad);
+    ADD_FAILURE() << "px = 0 was read";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

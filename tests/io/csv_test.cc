@@ -29,6 +29,10 @@ TEST(Csv, ReadsByColumnNameAndNamesBadCells) {
   std::ofstream(path) << "a,b\n1\n";
   test::ExpectConfigError([&] { (void)CsvTable::Load(path); }, path + ":2: 1 fields where the header has 2");
   test::ExpectConfigError([&] { (void)CsvTable::Load("/no/such.csv"); }, "/no/such.csv: cannot open");
+  // A second column of a name would be shadowed by the first (the CSV fuzz target checks this too).
+  std::ofstream(path) << "t_ns,x,t_ns\n1,2,3\n";
+  test::ExpectConfigError([&] { (void)CsvTable::Load(path); },
+                          path + ":1: column 't_ns' appears twice in the header (columns 1 and 3)");
 }
 
 TEST(Csv, NumbersRoundTripExactly) {

@@ -73,6 +73,11 @@ TEST(Scenario, MistakesNameTheFileAndTheKey) {
   const std::string no_robot = test::TempPath("norobot.yaml");
   std::ofstream(no_robot) << "format: fpr-scenario/1\nname: x\nrobot: missing.yaml\nduration_s: 1\n";
   test::ExpectConfigError([&] { LoadScenario(no_robot); }, "missing.yaml");
+  // A name longer than the system takes (ENAMETOOLONG): "no such file", not
+  // std::filesystem's exception (the scenario fuzz target's find).
+  std::ofstream(no_robot) << "format: fpr-scenario/1\nname: x\nrobot: " << std::string(5000, 'r')
+                          << ".yaml\nduration_s: 1\n";
+  test::ExpectConfigError([&] { LoadScenario(no_robot); }, "no such file");
   const std::string old = test::TempPath("old.yaml");
   std::ofstream(old) << "format: fpr-scenario/0\nname: x\n";
   test::ExpectConfigError([&] { LoadScenario(old); }, "fpr-scenario/1");

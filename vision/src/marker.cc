@@ -22,6 +22,7 @@
 
 #include "aruco_dictionary.h"
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 
 namespace fpr::vision {
 
@@ -156,7 +157,7 @@ cv::Ptr<cv::aruco::Dictionary> ReadDictionary(const cv::FileStorage& fs, const s
 namespace internal {
 
 cv::Ptr<cv::aruco::Dictionary> LoadArucoDictionaryFile(const std::string& file) {
-  if (!std::filesystem::is_regular_file(file)) throw ConfigError(file + ": no such dictionary file");
+  if (!IsRegularFile(file)) throw ConfigError(file + ": no such dictionary file");
   cv::FileStorage fs;
   try {
     fs.open(file, cv::FileStorage::READ);

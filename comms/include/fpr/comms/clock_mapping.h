@@ -38,13 +38,19 @@ struct ClockMappingConfig {
 class ClockMapping {
  public:
   static constexpr std::size_t kWindow = 64;
+  // Beyond this (146 years from a clock's epoch) a stamp is no clock's: a
+  // round trip with one is not used, and ToLocal saturates there, so that
+  // the arithmetic on a stranger's stamps cannot overflow (the MAVLink fuzz
+  // target found a TIMESYNC that did).
+  static constexpr TimeNs kMaxClockNs = TimeNs{1} << 62;
   explicit ClockMapping(const ClockMappingConfig& config = {}) : config_(config) {}
 
   // One round trip; returns whether the sample was used.
   bool AddRoundTrip(TimeNs local_sent_ns, TimeNs remote_ns, TimeNs local_received_ns);
 
   bool converged() const { return count_ >= config_.min_samples; }
-  // The remote stamp on the local clock (requires converged()).
+  // The remote stamp on the local clock (requires converged()); a stamp
+  // beyond +-kMaxClockNs is taken as that bound.
   TimeNs ToLocal(TimeNs remote_ns) const;
   TimeNs ToRemote(TimeNs local_ns) const;
 

@@ -247,7 +247,6 @@ class RelativePoseFilter {
   TimeNs last_gyro_t_ = 0;
   Eigen::Vector3d last_gyro_ = Eigen::Vector3d::Zero();
   bool any_gyro_ = false;
-  TimeNs last_measurement_t_ = 0;
   TimeNs last_accepted_t_ = 0;
   double last_nis_ = std::numeric_limits<double>::quiet_NaN();
   FilterEstimate last_posterior_;

@@ -19,6 +19,7 @@ class CsvTable {
 
   const std::string& path() const { return path_; }
   std::size_t Rows() const { return rows_.size(); }
+  std::size_t Columns() const { return header_.size(); }
   bool HasColumn(const std::string& name) const;
   // Throws ConfigError "file: no column 'x' (columns: ...)".
   std::size_t Column(const std::string& name) const;
