@@ -6,6 +6,7 @@
 // What a handler accepts must satisfy what the program relies on, checked
 // here (a trap otherwise).
 #include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <vector>
 
@@ -117,31 +118,43 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const dds_topic_descriptor_t* desc = fpr::fuzz::kDdsTypes[type].desc;
   // The encapsulation header: CDR (XCDR1) or XCDR2, big or little endian;
   // Cyclone refuses the others before deserializing.
+  //
+  // XCDR2 only with FPR_FUZZ_DDS_XCDR2 set: Debian 12's Cyclone 0.10.2
+  // checks an XCDR2 8-byte value (and an array or sequence of them) for
+  // 4 bytes each, its alignment, then byte-swaps 8 (ddsi_cdrstream.c,
+  // normalize_uint64 and normalize_primarray; fixed upstream in 9dd9e75,
+  // Cyclone 11.0). A big-endian XCDR2 sample so writes past its buffer, in
+  // the programs too (serdata_default_from_ser runs the same normalizer on
+  // every received sample). This target found it; it is Cyclone's, not
+  // ours to fix, and would stop every run here, so it is reproduced on
+  // demand: FPR_FUZZ_DDS_XCDR2=1 fpr_fuzz_dds tests/fuzz/known/
+  // cyclone-0.10.2-xcdr2-normalize-overrun (docs/security.md).
+  static const bool xcdr2 = std::getenv("FPR_FUZZ_DDS_XCDR2") != nullptr;
   const std::uint8_t* header = data + 1;
   if (header[0] != 0) return 0;
   std::uint32_t xcdr = 0;
   if (header[1] == 0x00 || header[1] == 0x01) {
     xcdr = 1;
-  } else if (header[1] == 0x06 || header[1] == 0x07) {
+  } else if (xcdr2 && (header[1] == 0x06 || header[1] == 0x07)) {
     xcdr = 2;
   } else {
     return 0;
   }
   const bool bswap = (header[1] & 1) == 0;  // big endian on this little-endian machine
-  // Cyclone's receive buffers are aligned: so is this copy, with 64 bytes
-  // of slack after it, as a receive buffer has room after a sample. Debian
-  // 12's Cyclone 0.10.2 needs them: its dds_stream_normalize_data, given a
-  // big-endian XCDR2 sample whose last member's alignment lands past the
-  // end, byte-swaps in place beyond `size` (found by this target; the input
-  // is kept as tests/fuzz/dds/cyclone-0.10.2-normalize-writes-past-the-end,
-  // see docs/security.md). Our handlers come after it and are what is
-  // under test here.
+  // Cyclone's receive buffers are aligned: so is this copy, followed by
+  // canary bytes: Cyclone's code is not instrumented, so a write past the
+  // sample would go unseen by ASan (or be seen later, somewhere else).
   const std::uint32_t body = static_cast<std::uint32_t>(size - 5);
-  std::vector<std::uint64_t> aligned((body + 7) / 8 + 8);
+  constexpr std::size_t kCanaryWords = 8;
+  std::vector<std::uint64_t> aligned((body + 7) / 8 + kCanaryWords, 0xA5A5A5A5A5A5A5A5u);
   std::memcpy(aligned.data(), data + 5, body);
   char* bytes = reinterpret_cast<char*>(aligned.data());
   std::uint32_t off = 0;
-  if (dds_stream_normalize_data(bytes, &off, body, bswap, xcdr, desc->m_ops) == nullptr) return 0;
+  const bool normalized = dds_stream_normalize_data(bytes, &off, body, bswap, xcdr, desc->m_ops) != nullptr;
+  for (std::size_t k = body; k < aligned.size() * 8; ++k) {
+    fuzz::Require(static_cast<unsigned char>(bytes[k]) == 0xA5, "Cyclone's normalizer wrote past the sample");
+  }
+  if (!normalized) return 0;
   std::vector<std::uint64_t> sample(desc->m_size / 8 + 1, 0);
   dds_istream_t is;
   dds_istream_init(&is, body, bytes, xcdr);
