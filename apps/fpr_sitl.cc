@@ -9,9 +9,12 @@
 // the same metrics.json and logs as fpr-sim, plus each process's CPU, the
 // setpoint period at the autopilots and the message counts on each link.
 // docs/simulator.md.
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <unistd.h>
 #include <yaml-cpp/yaml.h>
 
@@ -21,6 +24,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -106,6 +110,7 @@ struct Options {
   double kill_operator_s = -1;
   std::vector<std::string> px4_params;  // NAME=VALUE of the simulated PX4s
   std::string faults;                   // fpr-faults/1: the camera's in the world, the network's in each fpr-drone
+  double flood_zeta_hz = 0;             // a stranger's zeta packets per second to each drone's DDS sockets
   double flood_mavlink_hz = 0;          // bogus MAVLink frames per second on each drone's link, during the scenario
   bool netns = false;
   bool lockstep = false;
@@ -215,6 +220,62 @@ double ProcessCpuSeconds(pid_t pid) {
     if (k == 15) stime = std::stod(field);
   }
   return (utime + stime) / static_cast<double>(::sysconf(_SC_CLK_TCK));
+}
+
+// The UDP ports a process has open within [lo, hi) (its DDS sockets):
+// /proc/PID/fd's socket inodes looked up in /proc/net/udp.
+std::vector<int> UdpPortsOf(pid_t pid, int lo, int hi) {
+  std::vector<std::string> inodes;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd", ec)) {
+    std::error_code ec2;
+    const std::string target = std::filesystem::read_symlink(e.path(), ec2).string();
+    if (target.rfind("socket:[", 0) == 0) inodes.push_back(target.substr(8, target.size() - 9));
+  }
+  std::vector<int> ports;
+  std::ifstream udp("/proc/net/udp");
+  std::string line;
+  std::getline(udp, line);  // the header
+  while (std::getline(udp, line)) {
+    std::istringstream f(line);
+    std::string slot, local, remote, state, queues, timer, retr, uid, timeout, inode;
+    f >> slot >> local >> remote >> state >> queues >> timer >> retr >> uid >> timeout >> inode;
+    const auto colon = local.find(':');
+    if (colon == std::string::npos || std::find(inodes.begin(), inodes.end(), inode) == inodes.end()) continue;
+    const int port = static_cast<int>(std::stol(local.substr(colon + 1), nullptr, 16));
+    if (port >= lo && port < hi) ports.push_back(port);
+  }
+  std::sort(ports.begin(), ports.end());
+  return ports;
+}
+
+// One RTPS message (RTPS 2.1 as Cyclone sends it): the header, INFO_TS and
+// a DATA submessage from a writer of a participant nobody discovered, to
+// any reader, carrying `payload` (its encapsulation header included).
+std::vector<std::uint8_t> RtpsData(std::uint32_t sn, TimeNs unix_ns, const std::vector<std::uint8_t>& payload) {
+  std::vector<std::uint8_t> m;
+  m.reserve(64 + payload.size());
+  const auto put = [&](std::initializer_list<std::uint8_t> bytes) {
+    for (std::uint8_t b : bytes) m.push_back(b);
+  };
+  put({'R', 'T', 'P', 'S', 2, 1, 0x01, 0x10});                        // protocol 2.1, vendor 1.16 (Cyclone)
+  put({0x01, 0x10, 0x5e, 0x1f, 0xde, 0xad, 0xbe, 0xef, 0, 0, 0, 1});  // GUID prefix
+  const auto u32 = [&](std::uint32_t v) {
+    for (int k = 0; k < 4; ++k) m.push_back(static_cast<std::uint8_t>(v >> (8 * k)));
+  };
+  put({0x09, 0x01, 8, 0});  // INFO_TS, little endian, 8 bytes
+  u32(static_cast<std::uint32_t>(unix_ns / kNsPerSecond));
+  u32(static_cast<std::uint32_t>(static_cast<double>(unix_ns % kNsPerSecond) * 4.294967296));  // 2^-32 s units
+  const std::size_t padded = (payload.size() + 3) / 4 * 4;
+  const std::size_t length = 20 + padded;
+  m.insert(m.end(), {0x15, 0x05, static_cast<std::uint8_t>(length & 0xFF), static_cast<std::uint8_t>(length >> 8)});
+  m.insert(m.end(), {0, 0, 16, 0});                   // extra flags; octetsToInlineQos
+  m.insert(m.end(), {0, 0, 0, 0, 0, 0, 0x12, 0x03});  // reader: unknown; writer: a user writer without a key
+  u32(0);
+  u32(sn);  // sequence number
+  m.insert(m.end(), payload.begin(), payload.end());
+  m.resize(m.size() + padded - payload.size(), 0);
+  return m;
 }
 
 struct Managed {
@@ -426,6 +487,9 @@ int Run(const Options& o, const char* argv0) {
   reference.q_d = q_start;
   reference.nu_d = reference.nudot_d = reference.tau_e_d = Eigen::VectorXd::Zero(model.nv());
 
+  if (o.flood_zeta_hz > 0 && o.netns) {
+    throw ConfigError("--flood-zeta sends to the programs' sockets on this machine's loopback: not with --netns");
+  }
   // ---- Separate machines: each program in its own network namespace.
   std::optional<apps::SitlNetwork> network;
   if (o.netns) {
@@ -652,6 +716,30 @@ int Run(const Options& o, const char* argv0) {
     }
   }
 
+  // --flood-zeta: what a stranger without a certificate sends the drones:
+  // well-formed, plausible zetas of every drone, stamped now, in RTPS DATA
+  // from a writer nobody discovered, to each drone's own DDS sockets (found
+  // in /proc when the scenario starts; an attacker on the network finds
+  // them from the domain's port numbers). Without DDS Security Cyclone
+  // drops them as from an unknown writer; with it, as messages not
+  // protected; what is measured is what that costs the drones.
+  struct ZetaFlood {
+    int socket = -1;
+    std::vector<std::vector<int>> ports;  // per drone
+    double owed = 0;
+    long sent = 0, send_errors = 0;
+    std::uint32_t sn = 0;
+    ~ZetaFlood() {
+      if (socket >= 0) ::close(socket);
+    }
+  };
+  std::optional<ZetaFlood> zeta_flood;
+  if (o.flood_zeta_hz > 0) {
+    zeta_flood.emplace();
+    zeta_flood->socket = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (zeta_flood->socket < 0) throw ConfigError(std::string("--flood-zeta: no UDP socket: ") + std::strerror(errno));
+  }
+
   // Lockstep's tick: the frames and the platform's pose at their readers
   // (reliable writers, acknowledged), then /clock, then the wait for every
   // program that has joined to answer it. The first tick is the start's
@@ -754,6 +842,40 @@ int Run(const Options& o, const char* argv0) {
         const std::vector<std::uint8_t>& b = flood->frames[flood_sent % flood->frames.size()];
         for (const auto& l : links) l->Write(b);
         ++flood_sent;
+      }
+    }
+    if (zeta_flood && s >= 0 && s < sc.duration_s) {
+      ZetaFlood& z = *zeta_flood;
+      if (z.ports.empty()) {
+        const int base = 7400 + 250 * domain;  // Cyclone's port mapping: the domain's 250 ports
+        for (int i = 0; i < n; ++i) {
+          const Managed& m = procs[static_cast<std::size_t>(i)];
+          z.ports.push_back(m.process ? UdpPortsOf(m.process->pid(), base, base + 250) : std::vector<int>{});
+        }
+      }
+      z.owed += o.flood_zeta_hz * dt;
+      for (; z.owed >= 1.0; z.owed -= 1.0) {
+        for (int i = 0; i < n; ++i) {
+          const std::vector<int>& ports = z.ports[static_cast<std::size_t>(i)];
+          if (ports.empty()) continue;
+          control::InformationVector fake;
+          fake.drone = static_cast<int>(z.sn % static_cast<std::uint32_t>(n));
+          fake.theta = 50.0 * kDeg;
+          fake.v_WB_H = Eigen::Vector3d(0.2, 0, 0);
+          fake.thrust_n = 12.0;
+          const TimeNs now_ns = MonotonicNs();
+          const std::vector<std::uint8_t> msg = RtpsData(++z.sn, now_ns + unix_minus_monotonic,
+                                                         comms::ZetaWirePayload(now_ns, fake, unix_minus_monotonic));
+          sockaddr_in to{};
+          to.sin_family = AF_INET;
+          to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+          to.sin_port = htons(static_cast<std::uint16_t>(ports[z.sn % ports.size()]));
+          if (::sendto(z.socket, msg.data(), msg.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to) < 0) {
+            ++z.send_errors;
+          } else {
+            ++z.sent;
+          }
+        }
       }
     }
     for (const sim::Simulation::RenderedFrame& f : simulation.TakeFrames()) {
@@ -972,6 +1094,14 @@ int Run(const Options& o, const char* argv0) {
   sitl["mode"] = o.lockstep ? "lockstep" : "realtime";
   sitl["dds_security"] = o.secure ? keys : std::string("off");
   sitl["flood_mavlink"] = {{"hz_per_link", o.flood_mavlink_hz}, {"frames_per_link", flood_sent}};
+  if (zeta_flood) {
+    sitl["flood_zeta"] = {{"hz_per_drone", o.flood_zeta_hz},
+                          {"packets", zeta_flood->sent},
+                          {"send_errors", zeta_flood->send_errors},
+                          {"ports_per_drone", zeta_flood->ports}};
+  } else {
+    sitl["flood_zeta"] = {{"hz_per_drone", 0}, {"packets", 0}};
+  }
   if (o.lockstep) {
     const sitl::Spread w = sitl::SpreadOf(lockstep.wait_ms);
     sitl["lockstep"] = {{"ticks", lockstep.ticks},
@@ -1137,6 +1267,10 @@ int main(int argc, char** argv) {
   app.add_option("--flood-mavlink", o.flood_mavlink_hz,
                  "bogus MAVLink frames per second on each drone's autopilot link during the scenario (noise, bad "
                  "CRCs, another system's frames, frames cut short): the load test")
+      ->check(apps::Number(Range::Closed(0, 100000)));
+  app.add_option("--flood-zeta", o.flood_zeta_hz,
+                 "well-formed zeta packets per second to each drone's DDS sockets during the scenario, as a stranger "
+                 "without a certificate sends them (RTPS DATA from an undiscovered writer): the load test")
       ->check(apps::Number(Range::Closed(0, 100000)));
   app.add_flag("--secure", o.secure,
                "every participant on DDS Security, with a key set of the run's own (DIR/keys, as fpr-keys makes "

@@ -1,10 +1,12 @@
 #include "fpr/comms/dds.h"
 
 #include <dds/dds.h>
+#include <dds/ddsi/ddsi_cdrstream.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <deque>
 #include <filesystem>
 #include <limits>
@@ -256,13 +258,11 @@ DdsTransport::~DdsTransport() {
   }
 }
 
-void DdsTransport::Publish(TimeNs t_ns, const control::InformationVector& zeta) {
-  const Impl& m = *impl_;
-  FPR_INVARIANT(zeta.drone == m.config.self, "drone " + std::to_string(m.config.self) +
-                                                 " publishes only its own zeta, not drone " +
-                                                 std::to_string(zeta.drone) + "'s");
+namespace {
+fpr_msgs_msg_dds__InformationVector_ ZetaSample(TimeNs t_ns, const control::InformationVector& zeta,
+                                                TimeNs unix_minus_monotonic_ns) {
   fpr_msgs_msg_dds__InformationVector_ s{};
-  s.header.stamp = WireStamp(t_ns, m.config.unix_minus_monotonic_ns);
+  s.header.stamp = WireStamp(t_ns, unix_minus_monotonic_ns);
   s.header.frame_id = Text("H");
   s.drone = zeta.drone;
   s.theta = zeta.theta;
@@ -271,6 +271,29 @@ void DdsTransport::Publish(TimeNs t_ns, const control::InformationVector& zeta) 
   for (int k = 0; k < 4; ++k) s.q_hb[k] = q[k];
   s.thrust_n = zeta.thrust_n;
   s.failsafe = zeta.failsafe;
+  return s;
+}
+}  // namespace
+
+std::vector<std::uint8_t> ZetaWirePayload(TimeNs t_ns, const control::InformationVector& zeta,
+                                          TimeNs unix_minus_monotonic_ns) {
+  const fpr_msgs_msg_dds__InformationVector_ s = ZetaSample(t_ns, zeta, unix_minus_monotonic_ns);
+  dds_ostream_t os;
+  dds_ostream_init(&os, 0, 1);
+  dds_stream_write(&os, reinterpret_cast<const char*>(&s), fpr_msgs_msg_dds__InformationVector__desc.m_ops);
+  std::vector<std::uint8_t> out(4 + os.m_index, 0);
+  out[1] = 0x01;  // CDR_LE, no options
+  std::memcpy(out.data() + 4, os.m_buffer, os.m_index);
+  dds_ostream_fini(&os);
+  return out;
+}
+
+void DdsTransport::Publish(TimeNs t_ns, const control::InformationVector& zeta) {
+  const Impl& m = *impl_;
+  FPR_INVARIANT(zeta.drone == m.config.self, "drone " + std::to_string(m.config.self) +
+                                                 " publishes only its own zeta, not drone " +
+                                                 std::to_string(zeta.drone) + "'s");
+  const fpr_msgs_msg_dds__InformationVector_ s = ZetaSample(t_ns, zeta, m.config.unix_minus_monotonic_ns);
   if (dds_write(m.zeta_writer, &s) == DDS_RETCODE_OK) ++counters_.zeta_out;
 }
 

@@ -228,6 +228,35 @@ TEST(FprSitl, AFloodOfBogusMavlinkFramesLeavesTheSetpointPeriodWithinBounds) {
   }
 }
 
+// Load: 10,000 well-formed zeta packets a second at each drone's own DDS
+// sockets from a stranger without a certificate (RTPS DATA from a writer
+// nobody discovered), through the whole scenario, with DDS Security on:
+// the setpoint period keeps the bound, the flight its track, and
+// no drone took one of them for a peer's zeta (it hears two peers at the
+// control rate, not thousands of zetas a second).
+TEST(FprSitl, AFloodOfAStrangersZetaPacketsLeavesTheSetpointPeriodWithinBounds) {
+  const std::string out = test::FreshPath("sitl_zeta_flood");
+  const nlohmann::json m = Fly(out, "--secure --flood-zeta 10000", 35000 + (::getpid() % 500) * 10);
+  ASSERT_FALSE(m.is_null());
+  const nlohmann::json& s = m["sitl"];
+  EXPECT_TRUE(s["failures"].empty()) << s["failures"].dump(2);
+  const nlohmann::json& z = s["flood_zeta"];
+  EXPECT_GT(z["packets"].get<long>(), 3 * 70000) << "8 s at 10 kHz for each of 3 drones: " << z.dump();
+  EXPECT_LT(z["send_errors"].get<long>(), z["packets"].get<long>() / 100) << z.dump();
+  for (const nlohmann::json& ports : z["ports_per_drone"]) EXPECT_FALSE(ports.empty()) << "its sockets found";
+  EXPECT_FALSE(m["crashed"].get<bool>());
+  EXPECT_LT(m["pos_err_rmse_m"].get<double>(), 0.05);
+  long sent = 0;
+  for (const nlohmann::json& l : s["links"]) sent += l["dds"]["zeta_out"].get<long>();
+  for (const nlohmann::json& l : s["links"]) {
+    EXPECT_LE(l["setpoint_interval_ms"]["p99"].get<double>(), 25.0) << "drone " << l["drone"];
+    EXPECT_EQ(l["offboard_lost"], 0);
+    EXPECT_EQ(l["dds"]["dropped"], 0) << "Cyclone refused them before our checks: " << l["dds"].dump();
+    EXPECT_LE(l["dds"]["zeta_in"].get<long>(), sent - l["dds"]["zeta_out"].get<long>())
+        << "no more than its two peers sent: " << l["dds"].dump();
+  }
+}
+
 TEST(FprSitl, ADroneKilledInFlightAndRestartedTheOthersLandAndTheNewProcessNeverArms) {
   // Drone 1 killed (SIGKILL) 3 s into the scenario and started again at
   // once; 3 s later the operator sends it an arm.

@@ -137,6 +137,13 @@ struct DdsTransportConfig {
   bool watch_only = false;
 };
 
+// What drone `zeta.drone`'s zeta writer puts in an RTPS DATA submessage for
+// a zeta stamped t_ns: the encapsulation header (CDR, little endian) and
+// the XCDR1 body, by Cyclone's serializer. For a stranger's packets
+// (fpr-sitl --flood-zeta) and tests.
+std::vector<std::uint8_t> ZetaWirePayload(TimeNs t_ns, const control::InformationVector& zeta,
+                                          TimeNs unix_minus_monotonic_ns);
+
 class DdsTransport final : public control::Transport {
  public:
   static constexpr int kOperator = -1;
