@@ -2,7 +2,9 @@
 // a whole set (the identity and permissions CAs, the governance, and a
 // certificate, key and permissions for each drone and the operator);
 // `issue` one participant more from an existing set's CAs (a replacement
-// drone); `show` what a set holds and when each certificate expires. For
+// drone); `revoke` puts a participant's certificate on the set's
+// revocation list (a stolen drone or laptop); `show` what a set holds, when
+// each certificate expires and which are revoked. For
 // the autopilot link (MAVLink 2 signing): `mavlink-key` makes a 32-byte
 // secret, `mavlink-setup` gives it to the autopilot with SETUP_SIGNING.
 #include <fcntl.h>
@@ -11,12 +13,14 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "cli.h"
 #include "exit_code.h"
@@ -47,12 +51,14 @@ int Show(const std::string& dir) {
   }
   const long long now = std::time(nullptr);
   int expired = 0;
+  const std::vector<std::string> revoked = comms::RevokedSerials(dir);
   const auto line = [&](const std::string& what, const std::string& pem) {
     const comms::CertificateInfo c = comms::ReadCertificate(pem);
     const bool valid = c.not_before_unix <= now && now < c.not_after_unix;
+    const bool is_revoked = std::find(revoked.begin(), revoked.end(), comms::CertificateSerial(pem)) != revoked.end();
     expired += valid ? 0 : 1;
-    std::printf("%-16s %-40s until %s%s\n", what.c_str(), c.subject.c_str(), Date(c.not_after_unix).c_str(),
-                valid ? "" : "  NOT VALID NOW");
+    std::printf("%-16s %-40s until %s%s%s\n", what.c_str(), c.subject.c_str(), Date(c.not_after_unix).c_str(),
+                valid ? "" : "  NOT VALID NOW", is_revoked ? "  REVOKED" : "");
   };
   line("identity CA", dir + "/identity_ca.pem");
   line("permissions CA", dir + "/permissions_ca.pem");
@@ -146,7 +152,13 @@ int main(int argc, char** argv) {
   issue->add_flag("--operator", op, "it is an operator (publishes the operator's topics)");
   issue->add_option("--domain", c.domain, "the DDS domain")->check(CLI::Range(0, 232));
   issue->add_option("--days", c.valid_days, "how long it is valid")->check(apps::Number(Range::Closed(1, 3650)));
-  CLI::App* show = app.add_subcommand("show", "what a key set holds and until when");
+  CLI::App* revoke =
+      app.add_subcommand("revoke",
+                         "put a participant's certificate on the set's revocation list (identity_crl.pem; copy it to "
+                         "every drone's keys folder)");
+  revoke->add_option("--keys", keys, "the key set (fpr-keys init --out)")->required();
+  revoke->add_option("--name", name, "the participant (drone1, operator, ...)")->required();
+  CLI::App* show = app.add_subcommand("show", "what a key set holds, until when, and what is revoked");
   show->add_option("keys", keys, "the key set")->required();
   std::string key_file, url;
   int sysid = 1;
@@ -176,6 +188,14 @@ int main(int argc, char** argv) {
                               c.valid_days, 0);
       std::printf("fpr-keys: %s issued in %s/%s\n", name.c_str(), keys.c_str(), name.c_str());
       return kExitOk;
+    }
+    if (revoke->parsed()) {
+      const std::string serial = comms::RevokeParticipant(keys, name);
+      std::printf(
+          "fpr-keys: %s (serial %s) revoked in %s/identity_crl.pem: copy it to every drone's and the "
+          "operator's keys folder\n",
+          name.c_str(), serial.c_str(), keys.c_str());
+      return Show(keys);
     }
     if (mkey->parsed()) {
       WriteSecret(key_file, comms::NewSigningKey(), force);

@@ -128,6 +128,8 @@ DdsParticipant::DdsParticipant(int domain, const DdsSecurityFiles* security)
         {"dds.sec.access.permissions", file(security->permissions)},
     };
     for (const auto& [name, value] : props) dds_qset_prop(qos, name, value.c_str());
+    // Cyclone's own property for the identity CA's revocation list.
+    if (!security->crl.empty()) dds_qset_prop(qos, "org.eclipse.cyclonedds.sec.auth.crl", file(security->crl).c_str());
   }
   handle_ = dds_create_participant(static_cast<dds_domainid_t>(domain), qos, nullptr);
   if (qos != nullptr) dds_delete_qos(qos);

@@ -1,6 +1,7 @@
 #include "fpr/comms/dds_security.h"
 
 #include <openssl/bio.h>
+#include <openssl/bn.h>
 #include <openssl/ec.h>
 #include <openssl/err.h>
 #include <openssl/evp.h>
@@ -31,6 +32,9 @@ struct Free {
   void operator()(BIO* p) const { BIO_free(p); }
   void operator()(PKCS7* p) const { PKCS7_free(p); }
   void operator()(X509_EXTENSION* p) const { X509_EXTENSION_free(p); }
+  void operator()(X509_CRL* p) const { X509_CRL_free(p); }
+  void operator()(ASN1_TIME* p) const { ASN1_TIME_free(p); }
+  void operator()(BIGNUM* p) const { BN_free(p); }
 };
 template <typename T>
 using Owned = std::unique_ptr<T, Free>;
@@ -115,7 +119,17 @@ Owned<X509> MakeCert(const std::string& cn, EVP_PKEY* key, X509* issuer, EVP_PKE
   Owned<X509> x(X509_new());
   if (!x) Fail("cannot make a certificate");
   X509_set_version(x.get(), 2);  // v3
-  ASN1_INTEGER_set(X509_get_serialNumber(x.get()), serial);
+  if (serial > 0) {
+    ASN1_INTEGER_set(X509_get_serialNumber(x.get()), serial);
+  } else {
+    // 63 random bits: unique within a set without a register of issued
+    // serials, which revocation (by serial) relies on.
+    Owned<BIGNUM> bn(BN_new());
+    if (!bn || !BN_rand(bn.get(), 63, BN_RAND_TOP_ANY, BN_RAND_BOTTOM_ANY) ||
+        !BN_to_ASN1_INTEGER(bn.get(), X509_get_serialNumber(x.get()))) {
+      Fail("cannot draw a serial number");
+    }
+  }
   X509_gmtime_adj(X509_getm_notBefore(x.get()), static_cast<long>(from_days * 86400.0));
   X509_gmtime_adj(X509_getm_notAfter(x.get()), static_cast<long>((from_days + days) * 86400.0));
   X509_set_pubkey(x.get(), key);
@@ -249,15 +263,20 @@ std::vector<std::string> OperatorPublishes() {
 
 DdsSecurityFiles SecurityFilesIn(const std::string& keys_dir, const std::string& name) {
   const fs::path d(keys_dir);
-  DdsSecurityFiles f{(d / "identity_ca.pem").string(), (d / name / "cert.pem").string(),
-                     (d / name / "key.pem").string(),  (d / "permissions_ca.pem").string(),
-                     (d / "governance.p7s").string(),  (d / name / "permissions.p7s").string()};
+  DdsSecurityFiles f{(d / "identity_ca.pem").string(),
+                     (d / name / "cert.pem").string(),
+                     (d / name / "key.pem").string(),
+                     (d / "permissions_ca.pem").string(),
+                     (d / "governance.p7s").string(),
+                     (d / name / "permissions.p7s").string(),
+                     ""};
   for (const std::string* p :
        {&f.identity_ca, &f.certificate, &f.private_key, &f.permissions_ca, &f.governance, &f.permissions}) {
     if (!fs::exists(*p)) {
       throw ConfigError(*p + ": missing (make the robot's keys with fpr-keys init --out " + keys_dir + ")");
     }
   }
+  if (fs::exists(d / "identity_crl.pem")) f.crl = (d / "identity_crl.pem").string();
   return f;
 }
 
@@ -268,11 +287,7 @@ void IssueParticipant(const std::string& dir, const std::string& name, int domai
   const Owned<EVP_PKEY> id_key = LoadKey(d / "identity_ca.key"), perm_key = LoadKey(d / "permissions_ca.key");
   fs::create_directories(d / name);
   const Owned<EVP_PKEY> key = NewKey();
-  // Serial numbers from the clock and the name: unique within a set.
-  const long serial =
-      static_cast<long>(std::time(nullptr) % 100000000) * 100 + static_cast<long>(std::hash<std::string>{}(name) % 100);
-  const Owned<X509> cert =
-      MakeCert(name, key.get(), id_ca.get(), id_key.get(), false, valid_days, valid_from_days, serial);
+  const Owned<X509> cert = MakeCert(name, key.get(), id_ca.get(), id_key.get(), false, valid_days, valid_from_days, 0);
   Write(d / name / "key.pem", KeyPem(key.get()), true);
   Write(d / name / "cert.pem", CertPem(cert.get()), false);
   const std::string xml = PermissionsXml(name, domain, publish, valid_days, valid_from_days);
@@ -332,6 +347,80 @@ std::string CertificateWarning(const CertificateInfo& c, long long now_unix, dou
            "): make its successor with fpr-keys issue";
   }
   return "";
+}
+
+namespace {
+
+std::string SerialHex(const ASN1_INTEGER* serial) {
+  Owned<BIGNUM> bn(ASN1_INTEGER_to_BN(serial, nullptr));
+  if (!bn) Fail("cannot read a serial number");
+  char* hex = BN_bn2hex(bn.get());
+  std::string out = hex != nullptr ? hex : "";
+  OPENSSL_free(hex);
+  return out;
+}
+
+Owned<X509_CRL> LoadCrl(const fs::path& p) {
+  const std::string text = Read(p);
+  Owned<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
+  Owned<X509_CRL> crl(PEM_read_bio_X509_CRL(b.get(), nullptr, nullptr, nullptr));
+  if (!crl) Fail(p.string() + ": not a PEM certificate revocation list");
+  return crl;
+}
+
+}  // namespace
+
+std::string CertificateSerial(const std::string& pem_file) {
+  return SerialHex(X509_get0_serialNumber(LoadCert(pem_file).get()));
+}
+
+std::vector<std::string> RevokedSerials(const std::string& dir) {
+  const fs::path p = fs::path(dir) / "identity_crl.pem";
+  std::vector<std::string> out;
+  if (!fs::exists(p)) return out;
+  const Owned<X509_CRL> crl = LoadCrl(p);
+  STACK_OF(X509_REVOKED)* revoked = X509_CRL_get_REVOKED(crl.get());
+  for (int k = 0; k < sk_X509_REVOKED_num(revoked); ++k) {
+    out.push_back(SerialHex(X509_REVOKED_get0_serialNumber(sk_X509_REVOKED_value(revoked, k))));
+  }
+  return out;
+}
+
+std::string RevokeParticipant(const std::string& dir, const std::string& name) {
+  const fs::path d(dir);
+  const Owned<X509> ca = LoadCert(d / "identity_ca.pem");
+  const Owned<EVP_PKEY> ca_key = LoadKey(d / "identity_ca.key");
+  const Owned<X509> cert = LoadCert(d / name / "cert.pem");
+  if (X509_check_issued(ca.get(), cert.get()) != X509_V_OK) {
+    throw ConfigError((d / name / "cert.pem").string() + ": not issued by this set's identity CA");
+  }
+  const std::string serial = SerialHex(X509_get0_serialNumber(cert.get()));
+  const fs::path path = d / "identity_crl.pem";
+  Owned<X509_CRL> crl(fs::exists(path) ? LoadCrl(path).release() : X509_CRL_new());
+  if (!crl) Fail("cannot make a revocation list");
+  for (const std::string& s : RevokedSerials(dir)) {
+    if (s == serial) return serial;
+  }
+  // Valid from now until the CA expires: a list past its next update makes
+  // OpenSSL refuse every certificate, so it must not run out before them.
+  Owned<ASN1_TIME> now(ASN1_TIME_new());
+  X509_gmtime_adj(now.get(), 0);
+  X509_CRL_set_version(crl.get(), 1);  // v2
+  X509_CRL_set_issuer_name(crl.get(), X509_get_subject_name(ca.get()));
+  X509_CRL_set1_lastUpdate(crl.get(), now.get());
+  X509_CRL_set1_nextUpdate(crl.get(), X509_get0_notAfter(ca.get()));
+  X509_REVOKED* r = X509_REVOKED_new();
+  if (r == nullptr || !X509_REVOKED_set_serialNumber(r, X509_get_serialNumber(cert.get())) ||
+      !X509_REVOKED_set_revocationDate(r, now.get()) || !X509_CRL_add0_revoked(crl.get(), r)) {
+    X509_REVOKED_free(r);
+    Fail("cannot add " + name + " to the revocation list");
+  }
+  X509_CRL_sort(crl.get());
+  if (!X509_CRL_sign(crl.get(), ca_key.get(), EVP_sha256())) Fail("cannot sign the revocation list");
+  Owned<BIO> b(BIO_new(BIO_s_mem()));
+  if (!PEM_write_bio_X509_CRL(b.get(), crl.get())) Fail("cannot write the revocation list");
+  Write(path, BioText(b.get()), false);
+  return serial;
 }
 
 CertificateInfo ReadCertificate(const std::string& pem_file) {

@@ -37,6 +37,18 @@ TEST(FprKeysCli, InitShowIssue) {
   const test::CommandResult both = test::RunTool("fpr-keys", "issue --keys " + d + " --name x --drone 1 --operator");
   EXPECT_EQ(both.exit_code, 2);
   EXPECT_NE(both.err.find("exactly one of --drone I and --operator"), std::string::npos) << both.err;
+  // Revocation: the list is made, show marks the revoked one only.
+  const test::CommandResult revoke = test::RunTool("fpr-keys", "revoke --keys " + d + " --name drone2");
+  ASSERT_EQ(revoke.exit_code, 0) << revoke.out << revoke.err;
+  EXPECT_TRUE(fs::exists(d + "/identity_crl.pem"));
+  std::size_t revoked_lines = 0;
+  for (std::size_t at = revoke.out.find("REVOKED"); at != std::string::npos; at = revoke.out.find("REVOKED", at + 1)) {
+    ++revoked_lines;
+  }
+  EXPECT_EQ(revoked_lines, 1u) << revoke.out;
+  const std::size_t line = revoke.out.rfind('\n', revoke.out.find("REVOKED"));
+  EXPECT_NE(revoke.out.substr(line, revoke.out.find("REVOKED") - line).find("drone2"), std::string::npos) << revoke.out;
+  EXPECT_EQ(test::RunTool("fpr-keys", "revoke --keys " + d + " --name drone9").exit_code, 2) << "no such participant";
   EXPECT_EQ(test::RunTool("fpr-keys", "show " + d + "/nothing").exit_code, 2);
   EXPECT_EQ(test::RunTool("fpr-keys", "init --out " + d + "2 --drones 0").exit_code, 2);
 }

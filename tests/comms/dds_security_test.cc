@@ -157,6 +157,78 @@ TEST(DdsSecurity, TheRobotTalksAndAParticipantWithoutCertificateHearsAndInjectsN
       << "the intruder heard the robot, or discovered it: " << test::ReadTextFile(out);
 }
 
+// A stolen drone: drone 1's certificate revoked (fpr-keys revoke). Drone 0,
+// given the set's new revocation list, refuses it at the handshake, though
+// the thief's copy of the files, taken before, has no list; a spare
+// certificate for drone 1, not revoked, still talks to drone 0 (the list
+// refuses only what is on it, and the test can fail).
+TEST(DdsSecurity, ARevokedCertificateIsRefusedAndTheOthersStillTalk) {
+  const int domain = PinnedDomain();
+  const std::string keys = "/tmp/" + std::to_string(::getpid()) + "_dds_keys_revoke", stolen = keys + "_stolen";
+  fs::remove_all(keys);
+  fs::remove_all(stolen);
+  KeySetConfig c;
+  c.drones = 3;
+  c.domain = domain;
+  c.extra = {"drone1-spare"};
+  c.extra_as_drone = 1;
+  MakeKeySet(keys, c, false);
+  EXPECT_TRUE(RevokedSerials(keys).empty());
+  EXPECT_TRUE(SecurityFilesIn(keys, "drone0").crl.empty()) << "no list before a revocation";
+  fs::copy(keys, stolen, fs::copy_options::recursive);
+  const std::string serial = RevokeParticipant(keys, "drone1");
+  EXPECT_EQ(CertificateSerial(keys + "/drone1/cert.pem"), serial);
+  EXPECT_EQ(RevokedSerials(keys), std::vector<std::string>{serial});
+  EXPECT_EQ(RevokeParticipant(keys, "drone1"), serial);
+  EXPECT_EQ(RevokedSerials(keys).size(), 1u) << "revoking again changes nothing";
+  EXPECT_NE(CertificateSerial(keys + "/drone1-spare/cert.pem"), serial);
+  const DdsSecurityFiles f0 = SecurityFilesIn(keys, "drone0");
+  ASSERT_FALSE(f0.crl.empty());
+  DdsParticipant p0(domain, &f0);
+  DdsTransport drone0(p0, Drone(0));
+  int from_drone1 = 0;
+  const auto step = [&] {
+    drone0.Publish(io::MonotonicNs(), Zeta(0, 0.5));
+    drone0.DeliverUntil(
+        io::MonotonicNs(), [&](int, const control::InformationVector& z) { from_drone1 += z.theta == 1.0 ? 1 : 0; },
+        [](int, const control::OperatorCommand&) {});
+  };
+  const std::string out = test::FreshPath("dds_revoked.out"), out_spare = test::FreshPath("dds_spare.out");
+  io::ChildProcess thief =
+      io::ChildProcess::Start({FPR_DDS_INTRUDER, std::to_string(domain), "8", stolen, "drone1"}, {out, out});
+  Spin(
+      [&] {
+        step();
+        return thief.Wait(0.0).has_value();
+      },
+      20.0);
+  const auto status = thief.Wait(10.0);
+  ASSERT_TRUE(status && status->Ok()) << test::ReadTextFile(out);
+  EXPECT_EQ(from_drone1, 0) << "drone 0 took the revoked drone 1's zeta";
+  EXPECT_NE(test::ReadTextFile(out).find("heard=0 matched=0"), std::string::npos)
+      << "the revoked drone heard the robot: " << test::ReadTextFile(out);
+  io::ChildProcess spare = io::ChildProcess::Start(
+      {FPR_DDS_INTRUDER, std::to_string(domain), "8", keys, "drone1-spare"}, {out_spare, out_spare});
+  EXPECT_TRUE(Spin(
+      [&] {
+        step();
+        return from_drone1 > 5;
+      },
+      20.0))
+      << "the spare certificate never got through: " << test::ReadTextFile(out_spare);
+  Spin(
+      [&] {
+        step();
+        return spare.Wait(0.0).has_value();
+      },
+      20.0);
+  const auto status_spare = spare.Wait(10.0);
+  ASSERT_TRUE(status_spare && status_spare->Ok()) << test::ReadTextFile(out_spare);
+  EXPECT_EQ(test::ReadTextFile(out_spare).find("heard=0 "), std::string::npos) << test::ReadTextFile(out_spare);
+  fs::remove_all(keys);
+  fs::remove_all(stolen);
+}
+
 // The same intruder against an unsecured robot hears and injects: the test
 // above could fail.
 TEST(DdsSecurity, WithoutSecurityTheSameIntruderGetsThrough) {

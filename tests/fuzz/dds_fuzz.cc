@@ -6,8 +6,8 @@
 // What a handler accepts must satisfy what the program relies on, checked
 // here (a trap otherwise).
 #include <cmath>
-#include <cstdlib>
 #include <cstdint>
+#include <cstdlib>
 #include <vector>
 
 #include "dds_decode.h"

@@ -32,6 +32,9 @@ struct DdsSecurityFiles {
   std::string permissions_ca;
   std::string governance;
   std::string permissions;
+  // The identity CA's certificate revocation list (identity_crl.pem), when
+  // the set has one: Cyclone then refuses a peer whose certificate is on it.
+  std::string crl;
 };
 
 // The files of participant `name` (drone<i>, operator) in a keys folder;
@@ -60,6 +63,18 @@ void MakeKeySet(const std::string& dir, const KeySetConfig& config, bool force);
 // `publish` lists the DDS topics it may write (rt/...).
 void IssueParticipant(const std::string& dir, const std::string& name, int domain,
                       const std::vector<std::string>& publish, double valid_days, double valid_from_days);
+
+// Revokes participant `name`'s certificate (a stolen drone or laptop): its
+// serial goes on the set's revocation list, identity_crl.pem, signed by the
+// identity CA (made on the first revocation; valid as long as the CA).
+// Every participant given the new list (copy it to each drone's keys
+// folder) refuses that certificate at the handshake; the participant's own
+// files stay. Returns its serial (hex); revoking it again changes nothing.
+std::string RevokeParticipant(const std::string& dir, const std::string& name);
+// The serials (hex) on the set's revocation list; empty without one.
+std::vector<std::string> RevokedSerials(const std::string& dir);
+// A certificate's serial (hex), as RevokedSerials lists it.
+std::string CertificateSerial(const std::string& pem_file);
 
 // The topics drone i may publish, and the operator's.
 std::vector<std::string> DronePublishes(int drone);
