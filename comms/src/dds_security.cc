@@ -92,20 +92,19 @@ std::string CertPem(X509* cert) {
   return BioText(b.get());
 }
 
-Owned<X509> LoadCert(const fs::path& p) {
+// A PEM file read with OpenSSL's reader for its kind.
+template <typename T>
+Owned<T> LoadPem(const fs::path& p, T* (*read)(BIO*, T**, pem_password_cb*, void*), const char* what) {
   const std::string text = Read(p);
   Owned<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
-  Owned<X509> c(PEM_read_bio_X509(b.get(), nullptr, nullptr, nullptr));
-  if (!c) Fail(p.string() + ": not a PEM certificate");
-  return c;
+  Owned<T> x(read(b.get(), nullptr, nullptr, nullptr));
+  if (!x) Fail(p.string() + ": not a PEM " + what);
+  return x;
 }
-
-Owned<EVP_PKEY> LoadKey(const fs::path& p) {
-  const std::string text = Read(p);
-  Owned<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
-  Owned<EVP_PKEY> k(PEM_read_bio_PrivateKey(b.get(), nullptr, nullptr, nullptr));
-  if (!k) Fail(p.string() + ": not a PEM private key");
-  return k;
+Owned<X509> LoadCert(const fs::path& p) { return LoadPem<X509>(p, PEM_read_bio_X509, "certificate"); }
+Owned<EVP_PKEY> LoadKey(const fs::path& p) { return LoadPem<EVP_PKEY>(p, PEM_read_bio_PrivateKey, "private key"); }
+Owned<X509_CRL> LoadCrl(const fs::path& p) {
+  return LoadPem<X509_CRL>(p, PEM_read_bio_X509_CRL, "certificate revocation list");
 }
 
 // The subject "CN=<cn>,O=fpr", as the permissions name it.
@@ -358,14 +357,6 @@ std::string SerialHex(const ASN1_INTEGER* serial) {
   std::string out = hex != nullptr ? hex : "";
   OPENSSL_free(hex);
   return out;
-}
-
-Owned<X509_CRL> LoadCrl(const fs::path& p) {
-  const std::string text = Read(p);
-  Owned<BIO> b(BIO_new_mem_buf(text.data(), static_cast<int>(text.size())));
-  Owned<X509_CRL> crl(PEM_read_bio_X509_CRL(b.get(), nullptr, nullptr, nullptr));
-  if (!crl) Fail(p.string() + ": not a PEM certificate revocation list");
-  return crl;
 }
 
 }  // namespace
