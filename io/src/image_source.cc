@@ -39,9 +39,21 @@ std::uint32_t BigEndian(const unsigned char* p, int bytes) {
 std::optional<cv::Size> JpegSize(std::ifstream& in) {
   in.seekg(2);
   unsigned char m[4];
-  for (int segments = 0; segments < 1000 && in.read(reinterpret_cast<char*>(m), 4); ++segments) {
-    if (m[0] != 0xFF) return std::nullopt;
-    const int marker = m[1];
+  for (int segments = 0; segments < 1000; ++segments) {
+    // libjpeg skips any bytes before a marker (with a warning) and fill
+    // 0xFF bytes: so must this, or a frame header behind a few stray bytes
+    // goes unseen and libjpeg decodes whatever size it declares (the image
+    // fuzz target: 256 bytes decoded to 432 Mpixel).
+    int c = 0;
+    do {
+      c = in.get();
+    } while (c != std::char_traits<char>::eof() && c != 0xFF);
+    while (c == 0xFF) c = in.get();
+    if (c == std::char_traits<char>::eof()) return std::nullopt;
+    const int marker = c;
+    if (marker == 0xD9) return std::nullopt;                                               // EOI before a frame
+    if (marker == 0x01 || marker == 0xD8 || (marker >= 0xD0 && marker <= 0xD7)) continue;  // no length
+    if (!in.read(reinterpret_cast<char*>(m + 2), 2)) return std::nullopt;
     const std::uint32_t length = BigEndian(m + 2, 2);
     const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (sof) {
@@ -207,6 +219,14 @@ cv::Mat ReadGrayImage(const std::string& path, std::string& error, std::optional
   }
   if (gray.empty()) {
     error = "cannot read the image (missing, empty or not an image)";
+    return {};
+  }
+  // A format whose header is not read above (TIFF, ...) is bounded only by
+  // OpenCV's own limit (2^30 pixels) while decoding; the result is held to
+  // ours all the same.
+  if (static_cast<long long>(gray.rows) * gray.cols > max_pixels) {
+    error = "the image is " + std::to_string(gray.cols) + "x" + std::to_string(gray.rows) + " pixels, more than " +
+            std::to_string(max_pixels);
     return {};
   }
   std::ifstream in(path, std::ios::binary);

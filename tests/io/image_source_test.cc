@@ -70,6 +70,17 @@ TEST(ImageFiles, AHugeDeclaredImageIsRefusedBeforeDecodingAndACutJpegIsRefused) 
   EXPECT_NE(error.find("cut short"), std::string::npos) << error;
   EXPECT_TRUE(ReadGrayImage(dir, error).empty());
   EXPECT_NE(error.find("folder"), std::string::npos) << error;
+  // The image fuzz target's find: 256 bytes of JPEG whose frame header
+  // (21574 x 20041) sits behind stray bytes that libjpeg skips; the header
+  // check now skips them too, and refuses it before decoding.
+  const std::string stray = std::string(FPR_SOURCE_DIR) + "/tests/fuzz/image/crash-07caad034576";
+  const std::optional<cv::Size> declared = ImageHeaderSize(stray);
+  ASSERT_TRUE(declared.has_value());
+  EXPECT_EQ(*declared, cv::Size(21574, 20041));
+  EXPECT_TRUE(ReadGrayImage(stray, error).empty());
+  EXPECT_NE(error.find("declares 21574x20041"), std::string::npos) << error;
+  EXPECT_EQ(ImageHeaderSize(dir + "/whole.jpg"), std::optional<cv::Size>(cv::Size(160, 120)))
+      << "a plain JPEG still reads";
 }
 
 TEST(ImageSources, FolderFilesAndVideoAreStampedAndBadFramesDoNotStopThem) {
