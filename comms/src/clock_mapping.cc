@@ -26,8 +26,8 @@ bool ClockMapping::AddRoundTrip(TimeNs local_sent_ns, TimeNs remote_ns, TimeNs l
   const TimeNs mid = local_sent_ns + rtt / 2;
   const TimeNs offset = remote_ns - mid;
   // (In double: the fit's offset may be anywhere a past sample put it.)
-  if (count_ > 0 && std::abs(static_cast<double>(offset) - (offset0_ + skew_ * static_cast<double>(mid - origin_))) >
-                        static_cast<double>(config_.reset_jump_ns)) {
+  if (count_ > 0 &&
+      std::abs(static_cast<double>(offset) - FitOffset(mid)) > static_cast<double>(config_.reset_jump_ns)) {
     count_ = 0;  // the autopilot's clock jumped (a reboot): what we knew is void
     next_ = 0;
     ++resets_;
@@ -96,9 +96,11 @@ TimeNs SaturatingAdd(TimeNs a, TimeNs b) {
 }
 }  // namespace
 
-TimeNs ClockMapping::offset_ns(TimeNs local_ns) const {
-  return Saturated(offset0_ + skew_ * (static_cast<double>(local_ns) - static_cast<double>(origin_)));
+double ClockMapping::FitOffset(TimeNs local_ns) const {
+  return offset0_ + skew_ * (static_cast<double>(local_ns) - static_cast<double>(origin_));
 }
+
+TimeNs ClockMapping::offset_ns(TimeNs local_ns) const { return Saturated(FitOffset(local_ns)); }
 
 TimeNs ClockMapping::ToRemote(TimeNs local_ns) const {
   FPR_INVARIANT(converged(), "the autopilot's clock is not mapped yet");

@@ -72,6 +72,9 @@ class ClockMapping {
   std::array<Sample, kWindow> samples_{};
   std::size_t next_ = 0, count_ = 0;
   TimeNs min_rtt_ = 0;
+  // The fit's offset at local_ns, unrounded and unbounded (offset_ns rounds
+  // and saturates it).
+  double FitOffset(TimeNs local_ns) const;
   // The fit: offset(local) = offset0_ + skew_ (local - origin_).
   TimeNs origin_ = 0;
   double offset0_ = 0;
