@@ -10,7 +10,10 @@ set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 option(FPR_BUILD_TESTS "Build the unit and integration tests" ON)
 option(FPR_BUILD_BENCH "Build the Google Benchmark harnesses" ON)
-option(FPR_WARNINGS_AS_ERRORS "Treat warnings in project code as errors" ON)
+# Off for a user's build (the release preset, a plain `cmake -B build`): a
+# newer or older compiler's new warning must never stop it. The developers'
+# presets (dev, check, asan), and so CI, turn it on.
+option(FPR_WARNINGS_AS_ERRORS "Treat warnings in project code as errors (the dev, check and asan presets)" OFF)
 # The programs (apps/) and SITL's library; the fuzz preset builds only the
 # libraries its targets parse with.
 option(FPR_BUILD_APPS "Build the programs (fpr-sim, fpr-drone, ...) and the SITL library" ON)

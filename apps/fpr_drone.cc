@@ -730,9 +730,7 @@ int Run(const Options& o) {
       px4.RequestDisarm(now);
       break;
     }
-    for (std::size_t got; (got = link->Read(buffer)) > 0;) {
-      px4.HandleBytes(std::span<const std::uint8_t>(buffer.data(), got), Now());
-    }
+    comms::PumpLink(*link, px4, buffer, Now(), [&](const std::string& line) { say(Now(), line); });
     if (px4.status().heard && replay_start->load() == 0) replay_start->store(MonotonicNs());
     if (cam->Take(frame)) {
       if (lockstep) frame.t_arrival_ns = now;  // arrived by this tick
@@ -790,8 +788,10 @@ int Run(const Options& o) {
       onboard::SupervisorInputs in;
       in.t_ns = now;
       in.autopilot_connected = px4.status().connected && px4.clock().converged();
+      in.autopilot_heartbeat = px4.status().connected;
       in.armed = px4.status().armed;
       in.offboard = px4.status().offboard();
+      in.autopilot_landed = px4.status().landed();
       in.has_frame = has_frame;
       in.last_frame_ns = last_frame;
       in.marker_tracking = m.relative_pose_tracking && e.status == estimation::FilterStatus::kTracking;

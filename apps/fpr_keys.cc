@@ -25,6 +25,7 @@
 #include "cli.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 #include "fpr/comms/dds_security.h"
 #include "fpr/comms/link.h"
 #include "fpr/comms/px4_client.h"
@@ -71,14 +72,11 @@ int Show(const std::string& dir) {
 }
 
 void WriteSecret(const std::string& path, const comms::SigningKey& key, bool force) {
-  if (fs::exists(path) && !force) throw ConfigError(path + " exists: --force replaces it");
-  const std::string tmp = path + ".partial";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  if (fd < 0) throw ConfigError(tmp + ": cannot write");
-  const bool ok = ::fchmod(fd, 0600) == 0 && ::write(fd, key.data(), key.size()) == static_cast<ssize_t>(key.size());
-  ::close(fd);
-  if (!ok) throw ConfigError(tmp + ": write failed");
-  fs::rename(tmp, path);
+  // Only a regular file is ever replaced (never /dev/null, a folder or a
+  // link), and it is mode 0600 before the secret is in it.
+  CheckReplaceable(path);
+  if (PathExists(path) && !force) throw ConfigError(path + " exists: --force replaces it");
+  WriteFileAtomically(path, std::string_view(reinterpret_cast<const char*>(key.data()), key.size()), 0600);
 }
 
 // SETUP_SIGNING to the autopilot on `url`, then a signed frame from it with
@@ -94,9 +92,8 @@ int MavlinkSetup(const std::string& url, const std::string& key_file, int sysid,
   const TimeNs until = io::MonotonicNs() + NsFromSeconds(timeout_s);
   bool sent = false;
   while (io::MonotonicNs() < until) {
-    for (std::size_t got; (got = link->Read(buf)) > 0;) {
-      px4.HandleBytes(std::span<const std::uint8_t>(buf.data(), got), io::MonotonicNs());
-    }
+    comms::PumpLink(*link, px4, buf, io::MonotonicNs(),
+                    [](const std::string& line) { std::printf("fpr-keys: %s\n", line.c_str()); });
     px4.Tick(io::MonotonicNs());
     if (!sent && px4.status().heard) {
       px4.ProvisionSigning(io::MonotonicNs(), key);

@@ -224,6 +224,9 @@ add_test(NAME package_find_package_consumer
 set_tests_properties(package_find_package_consumer PROPERTIES TIMEOUT 300 LABELS package)
 
 # ---- scripts
+# The README's two commands and .ci/run say the same thing (and CI builds every preset the README names).
+add_test(NAME scripts_readme_commands_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/readme_commands_test.sh
+  ${PROJECT_SOURCE_DIR})
 # The plotting script's angle unwrapping (Debian's python3, which has matplotlib).
 add_test(NAME scripts_fpr_plot_run_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/fpr_plot_run_test.py)
 

@@ -1,6 +1,7 @@
 #include "fpr/common/config.h"
 #include "fpr/common/files.h"
 
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cctype>
@@ -21,6 +22,77 @@ std::string FormatNumber(double v) {
   os << v;
   return os.str();
 }
+
+// yaml-cpp shares an aliased node rather than copying it, but every walk of
+// the tree (ours, a Clone, a lookup) visits it once per alias: nested
+// aliases (`b: [*a, *a, ...]` on `a: [...]`, nine levels deep) make a 3 KB
+// file a tree of billions of nodes, and every reader hung on it. The
+// document's size with its aliases expanded is counted from the parser's
+// events, without building it, and a file past kMaxExpandedNodes refused.
+constexpr std::size_t kMaxExpandedNodes = 1'000'000;
+
+class ExpandedSizeCounter final : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t anchor) override { Leaf(anchor); }
+  void OnAlias(const YAML::Mark& mark, YAML::anchor_t anchor) override {
+    Add(anchor < sizes_.size() ? sizes_[anchor] : 1, mark);
+  }
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t anchor, const std::string&) override {
+    Leaf(anchor);
+  }
+  void OnSequenceStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                       YAML::EmitterStyle::value) override {
+    open_.push_back({anchor, 1, mark});
+  }
+  void OnSequenceEnd() override { Close(); }
+  void OnMapStart(const YAML::Mark& mark, const std::string&, YAML::anchor_t anchor,
+                  YAML::EmitterStyle::value) override {
+    open_.push_back({anchor, 1, mark});
+  }
+  void OnMapEnd() override { Close(); }
+
+  std::size_t total() const { return total_; }
+  bool too_big() const { return too_big_; }
+  YAML::Mark where() const { return where_; }
+
+ private:
+  struct Open {
+    YAML::anchor_t anchor;
+    std::size_t size;
+    YAML::Mark mark;
+  };
+  void Record(YAML::anchor_t anchor, std::size_t size) {
+    if (anchor == YAML::NullAnchor) return;
+    if (sizes_.size() <= anchor) sizes_.resize(anchor + 1, 1);
+    sizes_[anchor] = size;
+  }
+  void Add(std::size_t size, const YAML::Mark& mark) {
+    std::size_t& into = open_.empty() ? total_ : open_.back().size;
+    into = std::min(into + size, kMaxExpandedNodes + 1);
+    if (into > kMaxExpandedNodes && !too_big_) {
+      too_big_ = true;
+      where_ = mark;
+    }
+  }
+  void Leaf(YAML::anchor_t anchor) {
+    Record(anchor, 1);
+    Add(1, YAML::Mark());
+  }
+  void Close() {
+    if (open_.empty()) return;
+    const Open o = open_.back();
+    open_.pop_back();
+    Record(o.anchor, o.size);
+    Add(o.size, o.mark);
+  }
+  std::vector<std::size_t> sizes_;
+  std::vector<Open> open_;
+  std::size_t total_ = 0;
+  bool too_big_ = false;
+  YAML::Mark where_;
+};
 
 // yaml-cpp keeps every entry of a map, and a lookup finds the first: a key
 // given twice would silently lose its second value. Refused instead, with
@@ -114,6 +186,17 @@ ConfigNode ConfigNode::LoadString(const std::string& text, const std::string& so
   auto source = std::make_shared<const std::string>(source_name);
   YAML::Node root;
   try {
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    ExpandedSizeCounter counter;
+    while (parser.HandleNextDocument(counter) && !counter.too_big()) {
+    }
+    if (counter.too_big()) {
+      const YAML::Mark m = counter.where();
+      throw ConfigError(source_name + (m.is_null() ? std::string() : ":" + std::to_string(m.line + 1)) +
+                        ": its aliases expand it past " + std::to_string(kMaxExpandedNodes) +
+                        " nodes (an alias bomb?): refused");
+    }
     root = YAML::Load(text);
   } catch (const YAML::ParserException& e) {
     throw ConfigError(source_name + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
@@ -163,13 +246,10 @@ ConfigNode ConfigNode::LoadFile(const std::string& path,
 }
 
 ConfigNode ConfigNode::LoadFile(const std::string& path) {
+  // A regular file of bounded size: /dev/zero, a FIFO or /dev/urandom (or a
+  // link to them) is refused at once instead of read for ever.
   if (IsDirectory(path)) throw ConfigError(path + ": is a folder, not a YAML file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ConfigError(path + ": read error");
-  return LoadString(text.str(), path);
+  return LoadString(ReadRegularFile(path, kMaxConfigFileBytes, "YAML file"), path);
 }
 
 const std::string& ConfigNode::path() const { return impl_->path; }

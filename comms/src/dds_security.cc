@@ -20,6 +20,7 @@
 
 #include "fpr/common/config.h"
 #include "fpr/common/error.h"
+#include "fpr/common/files.h"
 
 namespace fpr::comms {
 namespace {
@@ -52,18 +53,10 @@ std::string Read(const fs::path& p) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
-// Written whole, then given its permissions: 0600 for a private key.
+// Written whole (a regular file only, never through a link), with its
+// permissions before its content: 0600 for a private key.
 void Write(const fs::path& p, const std::string& text, bool secret) {
-  const fs::path tmp = p.string() + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw ConfigError(tmp.string() + ": cannot write");
-    if (secret) ::chmod(tmp.c_str(), 0600);  // before the key is in it
-    out << text;
-    if (!out.flush()) throw ConfigError(tmp.string() + ": write failed");
-  }
-  ::chmod(tmp.c_str(), secret ? 0600 : 0644);
-  fs::rename(tmp, p);
+  WriteFileAtomically(p.string(), text, secret ? 0600 : 0644);
 }
 
 std::string BioText(BIO* b) {

@@ -10,6 +10,7 @@
 
 #include <cerrno>
 #include <charconv>
+#include <cstdio>
 #include <cstring>
 
 #include "fpr/common/config.h"
@@ -88,6 +89,7 @@ class UdpLink final : public Link {
     } else {
       peer_ = Resolve(url_, u.host, u.port);
       has_peer_ = true;
+      fixed_peer_ = true;
     }
   }
   ~UdpLink() override { ::close(fd_); }
@@ -103,11 +105,13 @@ class UdpLink final : public Link {
         ++counters_.read_errors;  // ECONNREFUSED: our last datagram found no one; keep going
         return 0;
       }
-      // A server answers whoever spoke last (PX4 SITL, a MAVLink router);
-      // a client keeps the peer it was given.
-      if (!fixed_peer()) {
-        peer_ = from;
-        has_peer_ = true;
+      // Who sent it; it becomes the peer only when vouched for (Vouch): an
+      // answer to whoever spoke last let any datagram, even random bytes,
+      // take the autopilot's link.
+      last_from_ = from;
+      if (fixed_peer_ && !SameAddress(from, peer_)) {
+        ++counters_.foreign_datagrams;  // udpout: only the peer it was given speaks
+        continue;
       }
       counters_.bytes_in += n;
       return static_cast<std::size_t>(n);
@@ -136,12 +140,50 @@ class UdpLink final : public Link {
     return url_ + (has_peer_ ? " (peer " + ToString(peer_) + ")" : " (no peer yet)");
   }
 
+  bool LastFromPeer() const override { return !has_peer_ || SameAddress(last_from_, peer_); }
+  bool LearnsPeer() const override { return !fixed_peer_; }
+  TimeNs vouched_ns() const override { return vouched_ns_; }
+
+  std::optional<std::string> Vouch(TimeNs now_ns, bool authenticated, TimeNs hold_ns) override {
+    if (fixed_peer_) return std::nullopt;
+    if (has_peer_ && SameAddress(last_from_, peer_)) {
+      vouched_ns_ = now_ns;
+      return std::nullopt;
+    }
+    if (!has_peer_) {
+      peer_ = last_from_;
+      has_peer_ = true;
+      vouched_ns_ = now_ns;
+      ++counters_.peer_changes;
+      return "autopilot link " + url_ + ": peer " + ToString(peer_) + " (its first valid" +
+             (authenticated ? " signed" : "") + " frame)";
+    }
+    if (!authenticated && now_ns - vouched_ns_ <= hold_ns) return std::nullopt;
+    const std::string old = ToString(peer_);
+    const double silent_s = SecondsFromNs(now_ns - vouched_ns_);
+    peer_ = last_from_;
+    vouched_ns_ = now_ns;
+    ++counters_.peer_changes;
+    char why[96];
+    if (authenticated) {
+      std::snprintf(why, sizeof why, "a correctly signed frame from it");
+    } else {
+      std::snprintf(why, sizeof why, "a valid frame from it, the old peer silent for %.1f s", silent_s);
+    }
+    return "autopilot link " + url_ + ": peer moved from " + old + " to " + ToString(peer_) + " (" + why + ")";
+  }
+
  private:
-  bool fixed_peer() const { return url_.rfind("udpout://", 0) == 0; }
+  static bool SameAddress(const sockaddr_in& a, const sockaddr_in& b) {
+    return a.sin_addr.s_addr == b.sin_addr.s_addr && a.sin_port == b.sin_port;
+  }
   std::string url_;
+  bool fixed_peer_ = false;
   int fd_ = -1;
   sockaddr_in peer_{};
+  sockaddr_in last_from_{};
   bool has_peer_ = false;
+  TimeNs vouched_ns_ = 0;
 };
 
 speed_t BaudConstant(std::string_view url, int baud) {

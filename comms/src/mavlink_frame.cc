@@ -88,6 +88,11 @@ void MavlinkParser::Feed(std::span<const std::uint8_t> bytes) {
   }
 }
 
+void MavlinkParser::EndOfDatagram() {
+  counters_.garbage_bytes += static_cast<long>(size_);
+  size_ = 0;
+}
+
 void MavlinkParser::Drop(std::size_t n) {
   std::memmove(buffer_.data(), buffer_.data() + n, size_ - n);
   size_ -= n;

@@ -72,6 +72,9 @@ CommandAck CommandAck::Unpack(const MavlinkFrame& f) {
   return {Get<std::uint16_t>(p, 0), p[2], p[3], Get<std::int32_t>(p, 4), p[8], p[9]};
 }
 
+void ExtendedSysState::Pack(std::uint8_t* p) const { p[0] = vtol_state, p[1] = landed_state; }
+ExtendedSysState ExtendedSysState::Unpack(const MavlinkFrame& f) { return {f.payload[0], f.payload[1]}; }
+
 void SetAttitudeTarget::Pack(std::uint8_t* p) const {
   Put(p, 0, time_boot_ms);
   PutArray(p, 4, q);

@@ -1,5 +1,7 @@
 #include "fpr/comms/px4_client.h"
 
+#include "fpr/comms/link.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -83,6 +85,8 @@ Px4Client::Px4Client(const Px4ClientConfig& config, Sink sink)
   intervals_[1].rate_hz = config_.imu_rate_hz;
   intervals_[2].message = Odometry::kId;
   intervals_[2].rate_hz = config_.odometry_rate_hz;
+  intervals_[3].message = ExtendedSysState::kId;
+  intervals_[3].rate_hz = config_.extended_state_rate_hz;
 }
 
 bool Px4Client::streams_configured() const {
@@ -102,9 +106,45 @@ void Px4Client::Send(const Message& m, TimeNs now_ns) {
   sink_(writer_.Encode(m, now_ns + config_.unix_minus_monotonic_ns));
 }
 
-void Px4Client::HandleBytes(std::span<const std::uint8_t> bytes, TimeNs now_ns) {
+int Px4Client::HandleBytes(std::span<const std::uint8_t> bytes, TimeNs now_ns) {
   now_ns_ = now_ns;
+  autopilot_frames_ = 0;
   parser_.Feed(bytes);
+  return autopilot_frames_;
+}
+
+int Px4Client::HandleDatagram(std::span<const std::uint8_t> bytes, TimeNs now_ns) {
+  const int n = HandleBytes(bytes, now_ns);
+  parser_.EndOfDatagram();
+  return n;
+}
+
+int PumpLink(Link& link, Px4Client& px4, std::span<std::uint8_t> buffer, TimeNs now_ns,
+             const std::function<void(const std::string&)>& on_peer) {
+  int datagrams = 0;
+  const bool learns = link.LearnsPeer();
+  for (std::size_t got; (got = link.Read(buffer)) > 0;) {
+    ++datagrams;
+    const std::span<const std::uint8_t> bytes(buffer.data(), got);
+    if (!learns) {
+      px4.HandleBytes(bytes, now_ns);  // a UART's byte stream, or a fixed peer
+      continue;
+    }
+    // A live peer's link is not open to others' unsigned frames: without a
+    // key there is no telling a forged heartbeat from PX4's, so a stranger's
+    // datagrams are not even parsed while the autopilot speaks.
+    if (!px4.signing() && !link.LastFromPeer() && now_ns - link.vouched_ns() <= px4.config().heartbeat_timeout_ns) {
+      link.CountForeignDatagram();
+      continue;
+    }
+    if (px4.HandleDatagram(bytes, now_ns) > 0) {
+      if (const std::optional<std::string> change =
+              link.Vouch(now_ns, px4.signing(), px4.config().heartbeat_timeout_ns)) {
+        if (on_peer) on_peer(*change);
+      }
+    }
+  }
+  return datagrams;
 }
 
 void Px4Client::OnFrame(const MavlinkFrame& f) {
@@ -119,6 +159,7 @@ void Px4Client::OnFrame(const MavlinkFrame& f) {
     ++counters_.wrong_system;
     return;
   }
+  ++autopilot_frames_;
   switch (f.msgid) {
     case Heartbeat::kId:
       OnHeartbeat(f);
@@ -163,6 +204,17 @@ void Px4Client::OnFrame(const MavlinkFrame& f) {
     case CommandAck::kId:
       OnAck(f);
       break;
+    case ExtendedSysState::kId: {
+      const ExtendedSysState e = ExtendedSysState::Unpack(f);
+      ++counters_.extended_state_in;
+      if (e.landed_state != status_.landed_state) {
+        static constexpr const char* kNames[] = {"undefined", "on the ground", "in the air", "taking off", "landing"};
+        Event(now_ns_,
+              std::string("autopilot's land detector: ") + (e.landed_state < 5 ? kNames[e.landed_state] : "unknown"));
+      }
+      status_.landed_state = e.landed_state;
+      break;
+    }
     default:
       ++counters_.unused_messages;
   }
@@ -252,6 +304,14 @@ void Px4Client::OnAck(const MavlinkFrame& f) {
       return;
     }
     p.active = false;
+    // PX4 accepts an arm or disarm once it has switched: armed from the ACK
+    // as well, not a heartbeat (1 Hz) later.
+    if (a.command == mav::kCmdArmDisarm && a.result == mav::kResultAccepted && status_.connected) {
+      const bool arm = p.command.param[0] == 1.0f;
+      if (arm != status_.armed)
+        Event(now_ns_, arm ? "autopilot armed (COMMAND_ACK)" : "autopilot disarmed (COMMAND_ACK)");
+      status_.armed = arm;
+    }
     p.status->result = a.result;
     p.status->state =
         a.result == mav::kResultAccepted ? CommandStatus::State::kAccepted : CommandStatus::State::kRejected;

@@ -51,13 +51,35 @@ void FlightSupervisor::Go(TimeNs t, FlightState to, const std::string& reason) {
   if (on_transition_) on_transition_(t, from, to, reason);
 }
 
+void FlightSupervisor::Refuse(TimeNs t_ns, const std::string& why) {
+  reason_ = why;
+  if (on_transition_) on_transition_(t_ns, state_, state_, why);
+}
+
+// An action counts only in the state it was meant for, and only for a
+// bounded time (an arm waits arm_window_s in ready, the rest act at the next
+// step): one given in any other state is dropped at once and the operator
+// told why. Kept, a stale arm was obeyed 7-8 s later when the autopilots came
+// up, which nobody had asked for then.
 void FlightSupervisor::OnAction(TimeNs t_ns, control::OperatorAction action) {
+  const std::string state = ToString(state_);
   switch (action) {
     case control::OperatorAction::kArm:
-      arm_requested_ = true;
+      if (state_ == FlightState::kReady) {
+        arm_requested_ = true;
+      } else if (state_ == FlightState::kArming || state_ == FlightState::kStarting || state_ == FlightState::kFlying) {
+        Refuse(t_ns, "arm ignored: already " + state);
+      } else {
+        Refuse(t_ns,
+               "arm refused: this drone is " + state + " (" + reason_ + "), not ready; dropped, arm again when ready");
+      }
       break;
     case control::OperatorAction::kLand:
-      land_requested_ = true;
+      if (state_ == FlightState::kArming || state_ == FlightState::kStarting || state_ == FlightState::kFlying) {
+        land_requested_ = true;
+      } else if (state_ != FlightState::kLanding) {
+        Refuse(t_ns, "land ignored: this drone is " + state + ", not in the air");
+      }
       break;
     case control::OperatorAction::kKill:
       kill_requested_ = true;
@@ -80,7 +102,10 @@ void FlightSupervisor::RequestShutdown(TimeNs t_ns) {
 std::string FlightSupervisor::Missing(const SupervisorInputs& in) const {
   std::string m;
   const auto add = [&](const std::string& what) { m += (m.empty() ? "waiting for " : ", ") + what; };
-  if (!in.autopilot_connected) add("the autopilot's heartbeat");
+  if (!in.autopilot_connected) {
+    add(in.autopilot_heartbeat ? "the autopilot's clock (TIMESYNC round trips; its heartbeat is heard)"
+                               : "the autopilot's heartbeat");
+  }
   if (!in.has_frame) {
     add("camera frames (none yet)");
   } else if (SecondsFromNs(in.t_ns - in.last_frame_ns) > config_.frame_timeout_s) {
@@ -113,6 +138,7 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
       Go(t, FlightState::kDisarmed, "killed by the operator");
       return out;
     }
+    Refuse(t, "kill: the motors are not running (" + std::string(ToString(state_)) + ")");
   }
 
   switch (state_) {
@@ -135,6 +161,12 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
     case FlightState::kReady:
       if (ready) unready_since_ns_ = -1;
       if (!ready && unready_since_ns_ < 0) unready_since_ns_ = t;
+      if (!ready && (arm_requested_ || arm_asked_ns_ >= 0)) {
+        // An arm is for a ready drone: not kept until it is ready again.
+        arm_requested_ = false;
+        arm_asked_ns_ = -1;
+        Refuse(t, "arm refused: this drone is not ready now (" + Missing(in) + "); dropped");
+      }
       if (!ready && SecondsFromNs(t - unready_since_ns_) >= config_.ready_grace_s) {
         unready_since_ns_ = -1;
         Go(t, connected ? FlightState::kConnected : FlightState::kConnecting, Missing(in));
@@ -154,8 +186,7 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
         }
         if (!refused.empty()) {
           arm_asked_ns_ = -1;
-          reason_ = refused;
-          if (on_transition_) on_transition_(t, state_, state_, refused);
+          Refuse(t, refused);
         } else if (in.drones_ready >= in.drones) {
           arm_asked_ns_ = -1;
           motors_asked_ = false;
@@ -166,52 +197,57 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
         }
       }
       break;
+    // PX4's order without a position estimate (docs/flight.md): the
+    // companion flies with no local position (no motion capture), and PX4
+    // arms only in a mode whose requirements hold (commander ModeChecks:
+    // POSCTL wants a local position, STAB a stick). OFFBOARD with attitude
+    // setpoints wants only the attitude and the offboard signal
+    // (OffboardChecks), so the drone streams, enters OFFBOARD disarmed, and
+    // arms in it.
     case FlightState::kArming:
       out.stream = true;  // idle setpoints: PX4 engages OFFBOARD only on a running stream
       if (!in.autopilot_connected || land_requested_ || shutdown_) {
         out.request_disarm = in.armed;
         Go(t, FlightState::kReady,
            !in.autopilot_connected ? "autopilot lost while arming" : "arming cancelled by the operator");
-        land_requested_ = false;
-      } else if (in.armed) {
-        offboard_asked_ns_ = -1;
-        Go(t, FlightState::kStarting, "armed");
+      } else if (in.offboard && in.drones_starting >= in.drones) {
+        motors_asked_ = false;
+        Go(t, FlightState::kStarting, "OFFBOARD engaged");
       } else if (in_state_s > config_.start_timeout_s) {
         Go(t, FlightState::kReady,
            in.drones_starting < in.drones ? "not every drone began the start (" + std::to_string(in.drones_starting) +
                                                 " of " + std::to_string(in.drones) + "): not armed"
-                                          : std::string("the autopilot did not arm within the start timeout"));
-      } else if (in_state_s >= config_.arm_stream_s && in.drones_starting >= in.drones && !motors_asked_) {
-        out.request_arm = true;  // once: the client resends until its ACK
-        motors_asked_ = true;
+                                          : std::string("OFFBOARD not engaged within the start timeout: not armed"));
       } else if (in.drones_starting < in.drones) {
         Wait("armed by the operator: waiting for every drone to begin (" + std::to_string(in.drones_starting) + " of " +
              std::to_string(in.drones) + ")");
+      } else if (in_state_s >= config_.arm_stream_s &&
+                 (offboard_asked_ns_ < 0 || SecondsFromNs(t - offboard_asked_ns_) >= 1.0)) {
+        // Asked once the stream has run arm_stream_s, then again each
+        // second (PX4 refuses it until it has seen the stream).
+        out.request_offboard = true;
+        offboard_asked_ns_ = t;
+        Wait("streaming: OFFBOARD asked");
       }
       break;
     case FlightState::kStarting:
       out.stream = true;
-      if (!in.autopilot_connected || !in.armed || land_requested_ || shutdown_ || in.drones_starting < in.drones) {
+      if (!in.autopilot_connected || !in.offboard || land_requested_ || shutdown_ || in.drones_starting < in.drones) {
         out.request_disarm = in.armed && in.autopilot_connected;
         Go(t, FlightState::kReady,
            !in.autopilot_connected          ? "autopilot lost while starting"
-           : !in.armed                      ? "disarmed before OFFBOARD"
-           : in.drones_starting < in.drones ? "a drone left the start: disarmed"
+           : !in.offboard                   ? "PX4 left OFFBOARD before the take-off: not armed"
+           : in.drones_starting < in.drones ? "a drone left the start: not armed"
                                             : "start cancelled by the operator");
-        land_requested_ = false;
-        arm_requested_ = false;
-      } else if (in.offboard) {
-        arm_requested_ = false;
-        Go(t, FlightState::kFlying, "OFFBOARD engaged");
+      } else if (in.armed) {
+        offboard_asked_ns_ = -1;
+        Go(t, FlightState::kFlying, "armed in OFFBOARD");
       } else if (in_state_s > config_.start_timeout_s) {
-        out.request_disarm = true;
-        arm_requested_ = false;
-        Go(t, FlightState::kReady, "OFFBOARD not engaged within the start timeout: disarmed");
-      } else if (offboard_asked_ns_ < 0 || SecondsFromNs(t - offboard_asked_ns_) >= 1.0) {
-        // Asked at once, then again each second (PX4 refuses it until it
-        // has seen the stream for about a second).
-        out.request_offboard = true;
-        offboard_asked_ns_ = t;
+        offboard_asked_ns_ = -1;
+        Go(t, FlightState::kReady, "the autopilot did not arm within the start timeout");
+      } else if (!motors_asked_) {
+        out.request_arm = true;  // once: the client resends until its ACK
+        motors_asked_ = true;
       }
       break;
     case FlightState::kFlying: {
@@ -251,6 +287,11 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
         Go(t, FlightState::kDisarmed, in.agent_landed ? "touched down and disarmed" : "disarmed by the autopilot");
       } else if (!in.offboard && !in.agent_landed) {
         Go(t, FlightState::kAutopilotFailsafe, "PX4 left OFFBOARD while landing: not commanding");
+      } else if (in.agent_landed && !in.autopilot_landed) {
+        // PX4 refuses a disarm it has not seen landed (Commander::disarm:
+        // "Disarming denied: not landed"), and one at hover thrust would
+        // drop the robot: idle setpoints until its land detector agrees.
+        Wait("touched down: waiting for PX4's land detector (EXTENDED_SYS_STATE)");
       } else if (in.agent_landed) {
         // Asked once a second: the client resends within each request.
         if (disarm_asked_ns_ < 0 || SecondsFromNs(t - disarm_asked_ns_) >= 1.0) {
@@ -265,6 +306,10 @@ SupervisorOutputs FlightSupervisor::Step(const SupervisorInputs& in) {
     case FlightState::kDisarmed:
       break;
   }
+  // A land or an arm is for the step it came before: what this state did not
+  // take is not kept for a later one.
+  land_requested_ = false;
+  arm_requested_ = false;
   if (shutdown_) {
     const bool idle = state_ == FlightState::kConnecting || state_ == FlightState::kConnected ||
                       state_ == FlightState::kReady || state_ == FlightState::kDisarmed;

@@ -14,7 +14,8 @@ namespace mav = comms::mav;
 constexpr std::uint8_t kTypeQuadrotor = 2;
 constexpr std::uint8_t kStateStandby = 3;
 constexpr std::uint8_t kMainPosctl = 3, kMainAuto = 4, kSubAutoLand = 6;
-constexpr std::uint32_t kStreamIds[3] = {comms::AttitudeQuaternion::kId, comms::HighresImu::kId, comms::Odometry::kId};
+constexpr std::uint32_t kStreamIds[4] = {comms::AttitudeQuaternion::kId, comms::HighresImu::kId, comms::Odometry::kId,
+                                         comms::ExtendedSysState::kId};
 TimeNs IntervalOf(double hz) { return hz > 0 ? NsFromSeconds(1.0 / hz) : 0; }
 std::array<float, 4> Floats(const Eigen::Quaterniond& q) {
   return {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
@@ -28,8 +29,9 @@ SimulatedPx4::SimulatedPx4(const SimulatedPx4Config& config, const control::Thru
       writer_(config.sysid, config.compid, config.signing_key),
       parser_([this](const comms::MavlinkFrame& f) { OnFrame(f); }) {
   if (config_.signing_key) verifier_.emplace(*config_.signing_key);
-  const double defaults[3] = {config.default_attitude_hz, config.default_imu_hz, config.default_odometry_hz};
-  for (int k = 0; k < 3; ++k) {
+  const double defaults[4] = {config.default_attitude_hz, config.default_imu_hz, config.default_odometry_hz,
+                              config.default_extended_state_hz};
+  for (int k = 0; k < 4; ++k) {
     streams_[static_cast<std::size_t>(k)].id = kStreamIds[k];
     streams_[static_cast<std::size_t>(k)].default_ns = streams_[static_cast<std::size_t>(k)].interval_ns =
         IntervalOf(defaults[k]);
@@ -80,7 +82,7 @@ void SimulatedPx4::SetArmed(bool armed, const std::string& why) {
   heartbeat_due_ = true;
   if (armed) {
     armed_at_ns_ = now_ns_;
-    offboard_since_arm_ = false;
+    airborne_since_arm_ = false;
     ++counters_.arms;
   } else {
     still_since_ns_ = landed_at_ns_ = -1;
@@ -182,15 +184,23 @@ void SimulatedPx4::OnCommand(const comms::CommandLong& c) {
   switch (c.command) {
     case mav::kCmdArmDisarm: {
       if (c.param[0] == 1.0f) {
+        // PX4 arms only in a mode whose requirements hold: without a local
+        // position POSCTL does not (ModeChecks: "No valid local position
+        // estimate"), and OFFBOARD does only on a running setpoint stream.
+        if (!armed_ && !config_.has_local_position && !(offboard() && Streaming())) {
+          Event("arming denied: no valid local position estimate for main mode " + std::to_string(main_mode_));
+          Ack(c.command, mav::kResultDenied);
+          return;
+        }
         SetArmed(true, "commanded");
         Ack(c.command, mav::kResultAccepted);
         return;
       }
       const bool forced = c.param[1] == mav::kForceDisarmMagic;
-      // In flight PX4 refuses a disarm unless forced; its land detector
-      // sees a landing as idle thrust.
-      const bool flying = armed_ && (offboard() || landing()) && command_.thrust > config_.idle_thrust;
-      if (flying && !forced) {
+      // PX4 refuses a disarm unless forced or its land detector says
+      // landed (Commander::disarm: "Disarming denied: not landed").
+      if (armed_ && !forced && !landed_) {
+        Event("disarming denied: not landed");
         Ack(c.command, mav::kResultDenied);
         return;
       }
@@ -208,7 +218,6 @@ void SimulatedPx4::OnCommand(const comms::CommandLong& c) {
           return;
         }
         if (!offboard()) ++counters_.offboard_entered;
-        offboard_since_arm_ = true;
         SetMode(main, 0, "commanded");
       } else {
         SetMode(main, sub, "commanded");
@@ -252,7 +261,8 @@ void SimulatedPx4::Tick(TimeNs t_ns, const VehicleReading& r) {
     land_integral_ = 0;
     SetMode(kMainAuto, kSubAutoLand, "offboard signal lost (COM_OF_LOSS_T)");
   }
-  if (armed_ && !offboard_since_arm_ && config_.preflight_disarm_s > 0 &&
+  // COM_DISARM_PRFLT: armed and never in the air since.
+  if (armed_ && !airborne_since_arm_ && config_.preflight_disarm_s > 0 &&
       t_ns - armed_at_ns_ > NsFromSeconds(config_.preflight_disarm_s)) {
     ++counters_.auto_disarms;
     SetArmed(false, "no take-off within COM_DISARM_PRFLT");
@@ -289,6 +299,27 @@ void SimulatedPx4::Tick(TimeNs t_ns, const VehicleReading& r) {
     command_.q_OB = Eigen::Quaterniond(Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()));
     command_.thrust = 0;
   }
+  // The land detector (any mode): disarmed is landed; armed, thrust above
+  // idle or vertical motion is in the air; idle thrust and no vertical
+  // motion for land_trigger_s is landed again (the AUTO.LAND one above says
+  // so too).
+  if (!armed_) {
+    landed_ = true;
+    maybe_landed_since_ns_ = -1;
+  } else if (landed_at_ns_ >= 0) {
+    landed_ = true;  // AUTO.LAND's touchdown
+  } else if (command_.thrust > config_.idle_thrust || std::abs(r.v_up) >= 0.1) {
+    if (landed_) Event("in the air (land detector)");
+    landed_ = false;
+    airborne_since_arm_ = true;
+    maybe_landed_since_ns_ = -1;
+  } else if (!landed_) {
+    if (maybe_landed_since_ns_ < 0) maybe_landed_since_ns_ = t_ns;
+    if (t_ns - maybe_landed_since_ns_ >= NsFromSeconds(config_.land_trigger_s)) {
+      landed_ = true;
+      Event("landed (land detector)");
+    }
+  }
   if (heartbeat_due_ || last_heartbeat_ns_ < 0 || t_ns - last_heartbeat_ns_ >= kNsPerSecond) SendHeartbeat();
   // The streams due, in PX4's frames, stamped on its boot clock.
   const TimeNs boot = BootNs(t_ns);
@@ -315,6 +346,10 @@ void SimulatedPx4::Tick(TimeNs t_ns, const VehicleReading& r) {
       m.fields_updated = 0x3F;  // accelerometer and gyro
       ++counters_.imu_out;
       Send(m);
+    } else if (s.id == comms::ExtendedSysState::kId) {
+      comms::ExtendedSysState e;
+      e.landed_state = landed_ ? comms::ExtendedSysState::kOnGround : comms::ExtendedSysState::kInAir;
+      Send(e);
     } else {
       comms::Odometry o;
       o.time_usec = static_cast<std::uint64_t>(boot / 1000);

@@ -179,7 +179,9 @@ void CheckTheStatesAndTheirReasons() {
     // (The recording does not descend when told to: the agent's observer
     // takes the force that holds the robot up as the ground's, as a land
     // detector would.)
-    std::vector<std::string> tail = {"arming: the operator armed", "starting: armed", "flying: OFFBOARD engaged"};
+    // PX4's order without a local position: OFFBOARD disarmed, then armed in it.
+    std::vector<std::string> tail = {"arming: the operator armed", "starting: OFFBOARD engaged",
+                                     "flying: armed in OFFBOARD"};
     if (i == 0) tail.insert(tail.end(), {"landing: the operator's land", "disarmed: touched down and disarmed"});
     if (i == 1) tail.insert(tail.end(), {"disarmed: killed by the operator"});
     // Drone 2 lands at its Ctrl-C, or before it on drone 0's zeta: once

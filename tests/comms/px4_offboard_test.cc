@@ -10,11 +10,15 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <functional>
 #include <numbers>
+#include <random>
 #include <thread>
 
 #include "fpr/common/config.h"
@@ -64,9 +68,7 @@ class Flight {
     const TimeNs end = Now() + NsFromSeconds(timeout_s);
     std::array<std::uint8_t, 2048> buffer{};
     while (Now() < end) {
-      for (std::size_t n; (n = link_->Read(buffer)) > 0;) {
-        client_.HandleBytes(std::span<const std::uint8_t>(buffer.data(), n), Now());
-      }
+      PumpLink(tap_, client_, buffer, Now(), [this](const std::string& e) { peer_events_.push_back(e); });
       const TimeNs t = Now();
       client_.Tick(t);
       if (each && t - last_each_ >= 20'000'000) {
@@ -97,16 +99,81 @@ class Flight {
 
   Px4Client& client() { return client_; }
   const std::vector<std::string>& events() const { return events_; }
+  // The link's peer lines (PumpLink).
+  const std::vector<std::string>& peer_events() const { return peer_events_; }
+  const Link& link() const { return *link_; }
+  int port() const { return port_; }
+  // Every datagram read, in order: what an eavesdropper on the link has.
+  const std::vector<std::vector<std::uint8_t>>& captured() const { return tap_.captured; }
 
  private:
+  // The link, with a copy of each datagram read kept.
+  struct Tap final : Link {
+    explicit Tap(std::unique_ptr<Link>& l) : inner(l) {}
+    std::size_t Read(std::span<std::uint8_t> b) override {
+      const std::size_t n = inner->Read(b);
+      if (n > 0) captured.emplace_back(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(n));
+      return n;
+    }
+    bool Write(std::span<const std::uint8_t> b) override { return inner->Write(b); }
+    int fd() const override { return inner->fd(); }
+    bool has_peer() const override { return inner->has_peer(); }
+    std::string Describe() const override { return inner->Describe(); }
+    std::optional<std::string> Vouch(TimeNs t, bool a, TimeNs h) override { return inner->Vouch(t, a, h); }
+    bool LastFromPeer() const override { return inner->LastFromPeer(); }
+    bool LearnsPeer() const override { return inner->LearnsPeer(); }
+    TimeNs vouched_ns() const override { return inner->vouched_ns(); }
+    std::unique_ptr<Link>& inner;
+    std::vector<std::vector<std::uint8_t>> captured;
+  };
   int port_;
   std::unique_ptr<Link> link_;
+  Tap tap_{link_};
   Px4Client client_;
   std::optional<io::ChildProcess> standin_;
   std::string report_;
-  std::vector<std::string> events_;
+  std::vector<std::string> events_, peer_events_;
   TimeNs last_each_ = 0;
 };
+
+// A stranger on the machine: its own UDP socket, sending to the client's
+// port; it counts what comes back to it.
+class Stranger {
+ public:
+  explicit Stranger(int port) : fd_(::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0)) {
+    to_.sin_family = AF_INET;
+    to_.sin_port = htons(static_cast<std::uint16_t>(port));
+    to_.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  }
+  ~Stranger() { ::close(fd_); }
+  void Send(std::span<const std::uint8_t> bytes) {
+    ::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to_), sizeof to_);
+    ++sent_;
+  }
+  // Bytes received from the client so far.
+  long Received() {
+    std::array<std::uint8_t, 2048> b{};
+    for (ssize_t n; (n = ::recv(fd_, b.data(), b.size(), 0)) > 0;) received_ += n;
+    return received_;
+  }
+  long sent() const { return sent_; }
+
+ private:
+  int fd_;
+  sockaddr_in to_{};
+  long sent_ = 0, received_ = 0;
+};
+
+// Forged PX4 heartbeats from system 1, component 1: armed, in OFFBOARD.
+std::span<const std::uint8_t> ForgedHeartbeat(FrameWriter& w) {
+  Heartbeat h;
+  h.type = 2;
+  h.autopilot = mav::kAutopilotPx4;
+  h.base_mode = mav::kModeFlagArmed | mav::kModeFlagCustom;
+  h.custom_mode = static_cast<std::uint32_t>(mav::kPx4MainModeOffboard) << 16;
+  h.system_status = mav::kStateActive;
+  return w.Encode(h, UnixMinusMonotonic() + Now());
+}
 
 using State = CommandStatus::State;
 
@@ -157,17 +224,26 @@ TEST(Px4Offboard, TheOffboardSequenceAgainstThePx4StandIn) {
   EXPECT_EQ(c.mode_status().result, mav::kResultTemporarilyRejected);
   EXPECT_FALSE(c.status().offboard());
 
-  // Stream at 50 Hz, arm, then OFFBOARD: both accepted and shown in the heartbeat.
+  // No local position: an arm in POSCTL is denied.
+  c.RequestArm(Now());
+  ASSERT_TRUE(f.RunUntil([&] { return c.arm_status().state != State::kPending; }, 5.0));
+  EXPECT_EQ(c.arm_status().result, mav::kResultDenied);
+  EXPECT_FALSE(c.status().armed);
+
+  // Stream at 50 Hz, OFFBOARD, then arm in it: both accepted; armed known
+  // from the ACK and then in the heartbeat.
   const Eigen::Quaterniond q_OB(Eigen::AngleAxisd(-std::numbers::pi / 2, Eigen::Vector3d::UnitZ()));  // nose east
   auto stream = [&](TimeNs t) { c.SendSetpoint(t, q_OB, 0.42); };
   f.RunUntil([] { return false; }, 1.2, stream);
-  c.RequestArm(Now());
-  ASSERT_TRUE(f.RunUntil([&] { return c.arm_status().state != State::kPending && c.status().armed; }, 5.0, stream));
-  EXPECT_EQ(c.arm_status().state, State::kAccepted);
   c.RequestOffboard(Now());
   ASSERT_TRUE(
       f.RunUntil([&] { return c.mode_status().state != State::kPending && c.status().offboard(); }, 5.0, stream));
   EXPECT_EQ(c.mode_status().state, State::kAccepted);
+  c.RequestArm(Now());
+  ASSERT_TRUE(f.RunUntil([&] { return c.arm_status().state != State::kPending; }, 5.0, stream));
+  EXPECT_EQ(c.arm_status().state, State::kAccepted);
+  EXPECT_TRUE(c.status().armed) << "from the ACK";
+  ASSERT_TRUE(f.RunUntil([&] { return c.status().landed_state == ExtendedSysState::kInAir; }, 5.0, stream));
 
   // A disarm in OFFBOARD at 0.42 thrust is denied (not landed); the stream stops: PX4
   // leaves OFFBOARD after its loss timeout (0.5 s) and says so in its next
@@ -180,10 +256,16 @@ TEST(Px4Offboard, TheOffboardSequenceAgainstThePx4StandIn) {
   const double left_after_s = SecondsFromNs(Now() - stopped);
   EXPECT_GT(left_after_s, 0.45);
   EXPECT_LT(left_after_s, 0.5 + 0.3) << "the stand-in says so at once";
+  // In its failsafe it lands (its detector: a second of AUTO.LAND) and says
+  // so; then the disarm is taken.
+  ASSERT_TRUE(f.RunUntil([&] { return c.status().landed(); }, 5.0));
   c.RequestDisarm(Now());
   ASSERT_TRUE(f.RunUntil([&] { return !c.status().armed; }, 5.0));
 
   const nlohmann::json seen = f.Report();
+  EXPECT_EQ(seen["arm_denied"], 1);
+  EXPECT_EQ(seen["disarm_denied"], 1);
+  EXPECT_EQ(seen["disarmed_in_air"], 0);
   EXPECT_EQ(seen["bad_type_mask"], 0);
   EXPECT_EQ(seen["wrong_target"], 0);
   EXPECT_EQ(seen["offboard_entered"], 1);
@@ -192,6 +274,7 @@ TEST(Px4Offboard, TheOffboardSequenceAgainstThePx4StandIn) {
   EXPECT_EQ(seen["intervals"]["31"], 4000);
   EXPECT_EQ(seen["intervals"]["105"], 20000);
   EXPECT_EQ(seen["intervals"]["331"], 20000);
+  EXPECT_EQ(seen["intervals"]["245"], 200000);
   EXPECT_GE(seen["setpoints"].get<long>(), 55) << "1.2 s at 50 Hz before arming, and more after";
   EXPECT_EQ(seen["setpoints"].get<long>(), c.counters().setpoints) << "none lost on loopback";
   EXPECT_NEAR(seen["last_thrust"].get<double>(), 0.42, 1e-6);
@@ -215,7 +298,7 @@ TEST(Px4Offboard, SignedBothWays) {
   Px4ClientConfig config;
   config.signing_key = TestKey();
   config.unix_minus_monotonic_ns = UnixMinusMonotonic();
-  Flight f({"--key", "fpr test key"}, config);
+  Flight f({"--key", "fpr test key", "--position"}, config);  // arming in POSCTL: signing is tested
   Px4Client& c = f.client();
   ASSERT_TRUE(f.RunUntil([&] { return c.status().connected && c.clock().converged(); }, 10.0));
   c.RequestArm(Now());
@@ -236,7 +319,7 @@ TEST(Px4Offboard, SignedBothWays) {
 TEST(Px4Offboard, SetupSigningProvisionsTheKeyThenBothSidesSign) {
   Px4ClientConfig config;
   config.unix_minus_monotonic_ns = UnixMinusMonotonic();
-  Flight f({}, config);
+  Flight f({"--position"}, config);  // arming in POSCTL: signing is tested
   Px4Client& c = f.client();
   ASSERT_TRUE(f.RunUntil([&] { return c.status().heard; }, 10.0));
   SigningKey key{};
@@ -294,22 +377,124 @@ TEST(Px4Offboard, FprKeysMavlinkSetupGivesTheAutopilotItsKey) {
   EXPECT_EQ(seen["signing_setups"], 1);
 }
 
+// What happened, not how much of it in a time window (a loaded machine
+// delivers fewer frames): theirs were refused, ours never left (a udp://
+// link answers no sender it has no valid frame of), nothing armed.
 TEST(Px4Offboard, AWrongKeyIsRefusedBothWays) {
   Px4ClientConfig config;
   config.signing_key = TestKey();
   (*config.signing_key)[0] ^= 1;
   config.unix_minus_monotonic_ns = UnixMinusMonotonic();
-  Flight f({"--key", "fpr test key"}, config);
+  Flight f({"--key", "fpr test key", "--position"}, config);  // arming in POSCTL: signing is tested
   Px4Client& c = f.client();
   c.RequestArm(Now());
-  f.RunUntil([&] { return c.arm_status().state != State::kPending; }, 3.0);
+  f.RunUntil([&] { return c.arm_status().state != State::kPending && c.signing_counters()->bad_signature > 0; }, 10.0);
   EXPECT_EQ(c.arm_status().state, State::kTimedOut);
   EXPECT_FALSE(c.status().heard) << "its frames fail our check";
   EXPECT_GT(c.signing_counters()->bad_signature, 0);
+  EXPECT_EQ(c.signing_counters()->accepted, 0);
+  EXPECT_FALSE(f.link().has_peer()) << "no frame of it passed: it is no one's peer";
+  EXPECT_GT(f.link().counters().writes_dropped, 0) << "the arm had nowhere to go";
+  EXPECT_TRUE(f.peer_events().empty());
   const nlohmann::json seen = f.Report();
-  EXPECT_EQ(seen["frames"], 0) << "ours fail its check";
-  EXPECT_GT(seen["rejected_signature"].get<long>(), 3);
+  EXPECT_EQ(seen["frames"], 0) << "nothing of ours reached it";
   EXPECT_EQ(seen["armed_ever"], false);
+}
+
+// Strangers on the autopilot's port while it flies, signed: random bytes, a
+// replay of every signed datagram the autopilot sent (captured from the
+// link), PX4 heartbeats forged unsigned and signed with a wrong key. None
+// moves the peer: the autopilot gets every frame of ours, the strangers none,
+// the arm is the operator's and taken.
+TEST(Px4Offboard, StrangersOnTheSignedLinkNeverTakeItOver) {
+  Px4ClientConfig config;
+  config.signing_key = TestKey();
+  config.unix_minus_monotonic_ns = UnixMinusMonotonic();
+  Flight f({"--key", "fpr test key", "--position"}, config);  // arming in POSCTL: signing is tested
+  Px4Client& c = f.client();
+  ASSERT_TRUE(f.RunUntil([&] { return c.status().connected && f.captured().size() > 20; }, 10.0));
+  ASSERT_EQ(f.peer_events().size(), 1u);
+  const std::string peer = f.link().Describe();
+
+  Stranger random_bytes(f.port()), replayer(f.port()), forger(f.port()), wrong_key(f.port());
+  std::mt19937 rng(7);
+  FrameWriter unsigned_writer(1, 1), wrong_writer(1, 1, [] {
+    SigningKey k = TestKey();
+    k[5] ^= 0x40;
+    return k;
+  }());
+  std::size_t replayed = 0;
+  std::vector<std::vector<std::uint8_t>> capture;
+  c.RequestArm(Now());
+  f.RunUntil([&] { return c.status().armed && replayed > 200; }, 15.0,
+             [&](TimeNs) {
+               for (int k = 0; k < 5; ++k) {
+                 std::vector<std::uint8_t> junk(1 + rng() % 280);
+                 for (auto& b : junk) b = static_cast<std::uint8_t>(rng());
+                 if (k == 0) junk[0] = 0xFD;  // a MAVLink 2 start now and then
+                 random_bytes.Send(junk);
+               }
+               if (capture.size() < f.captured().size()) capture = f.captured();
+               for (int k = 0; k < 5 && !capture.empty(); ++k, ++replayed)
+                 replayer.Send(capture[replayed % capture.size()]);
+               forger.Send(ForgedHeartbeat(unsigned_writer));
+               wrong_key.Send(ForgedHeartbeat(wrong_writer));
+             });
+  EXPECT_TRUE(c.status().armed) << "the operator's arm, answered by the autopilot";
+  EXPECT_GT(replayed, 200u);
+  EXPECT_EQ(f.link().Describe(), peer) << "the peer never moved";
+  EXPECT_EQ(f.link().counters().peer_changes, 1);
+  EXPECT_EQ(f.peer_events().size(), 1u) << f.peer_events().back();
+  EXPECT_EQ(random_bytes.Received(), 0);
+  EXPECT_EQ(replayer.Received(), 0);
+  EXPECT_EQ(forger.Received(), 0);
+  EXPECT_EQ(wrong_key.Received(), 0);
+  EXPECT_GT(c.signing_counters()->replayed + c.signing_counters()->stale, 0) << "the replays were seen and refused";
+  EXPECT_GT(c.signing_counters()->unsigned_frames, 0);
+  EXPECT_GT(c.signing_counters()->bad_signature, 0);
+  const nlohmann::json seen = f.Report();
+  EXPECT_EQ(seen["rejected_signature"], 0) << "the autopilot got only ours";
+  EXPECT_EQ(seen["armed_ever"], true);
+}
+
+// Unsigned, a live autopilot is not displaced: a stranger's forged
+// heartbeats are not even read while it speaks, and get nothing back; when
+// it has been silent past the heartbeat timeout, a valid frame from another
+// sender moves the peer, and that is logged.
+TEST(Px4Offboard, UnsignedALiveAutopilotKeepsItsLink) {
+  Px4ClientConfig config;
+  Flight f({}, config);
+  Px4Client& c = f.client();
+  ASSERT_TRUE(f.RunUntil([&] { return c.status().connected; }, 10.0));
+  const std::string peer = f.link().Describe();
+  Stranger random_bytes(f.port()), forger(f.port());
+  std::mt19937 rng(11);
+  FrameWriter writer(1, 1);
+  const long heartbeats_before = c.counters().heartbeats_in;
+  f.RunUntil([&] { return forger.sent() > 100; }, 15.0,
+             [&](TimeNs) {
+               std::vector<std::uint8_t> junk(1 + rng() % 200);
+               for (auto& b : junk) b = static_cast<std::uint8_t>(rng());
+               random_bytes.Send(junk);
+               forger.Send(ForgedHeartbeat(writer));
+             });
+  EXPECT_GT(forger.sent(), 100);
+  EXPECT_EQ(f.link().Describe(), peer);
+  EXPECT_EQ(f.link().counters().peer_changes, 1);
+  EXPECT_EQ(random_bytes.Received(), 0);
+  EXPECT_EQ(forger.Received(), 0);
+  EXPECT_FALSE(c.status().armed) << "no forged heartbeat was read";
+  EXPECT_GE(f.link().counters().foreign_datagrams, 200);
+  EXPECT_LT(c.counters().heartbeats_in - heartbeats_before, 30) << "only the autopilot's, at 1 Hz";
+  // The autopilot gone (its stand-in stopped): the next valid sender after
+  // the heartbeat timeout takes the link, logged.
+  f.Report();
+  ASSERT_TRUE(f.RunUntil([&] { return !c.status().connected; }, 5.0));
+  f.RunUntil([&] { return f.link().counters().peer_changes > 1; }, 5.0,
+             [&](TimeNs) { forger.Send(ForgedHeartbeat(writer)); });
+  ASSERT_EQ(f.peer_events().size(), 2u);
+  EXPECT_NE(f.peer_events()[1].find("peer moved from"), std::string::npos) << f.peer_events()[1];
+  EXPECT_NE(f.peer_events()[1].find("silent for"), std::string::npos) << f.peer_events()[1];
 }
 
 }  // namespace

@@ -10,6 +10,12 @@
 //   --key PASSPHRASE   signs all it sends with SHA-256(PASSPHRASE) and drops every frame
 //                      received without a right, fresh signature
 //   --duration S       exits after S seconds (60)
+//   --position         it has a local position estimate: it arms in any mode (without, the
+//                      default, PX4 arms only in OFFBOARD on a running stream: POSCTL's
+//                      requirements fail, commander ModeChecks)
+// Its land detector (no physics): disarmed is landed; armed, a setpoint thrust at or below
+// 0.15 for 1 s, or 1 s in its AUTO.LAND failsafe, is landed; it streams EXTENDED_SYS_STATE
+// (1 Hz, or as asked) and refuses a disarm that is not forced unless landed, as PX4 does.
 //   --record FILE      writes every SET_ATTITUDE_TARGET received (q w x y z in NED/FRD, thrust) at the end
 //   --still            level and at rest (no body rates, no velocity) instead of the fixed attitude
 //   --imu DIR          the attitude, body rates and velocity of a sequence dataset's imu.csv
@@ -27,7 +33,8 @@ const { MavLinkProtocolV2, MavLinkPacketSplitter, MavLinkPacketParser, MavLinkPa
 const REGISTRY = { ...minimal.REGISTRY, ...common.REGISTRY };
 
 const port = Number(process.argv[3]);
-const opt = { sysid: 1, lossTimeout: 1.0, driftPpm: 0, key: null, duration: 60, still: false, imu: null, record: null };
+const opt = { sysid: 1, lossTimeout: 1.0, driftPpm: 0, key: null, duration: 60, still: false, imu: null, record: null,
+  position: false };
 for (let k = 4; k < process.argv.length; k += 2) {
   const v = process.argv[k + 1];
   switch (process.argv[k]) {
@@ -39,6 +46,7 @@ for (let k = 4; k < process.argv.length; k += 2) {
     case '--still': opt.still = true; k -= 1; break;  // a flag: level, no rotation
     case '--imu': opt.imu = v; break;
     case '--record': opt.record = v; break;
+    case '--position': opt.position = true; k -= 1; break;
     default: console.error('unknown option ' + process.argv[k]); process.exit(2);
   }
 }
@@ -56,9 +64,10 @@ const seen = {
   frames: 0, rejected_signature: 0, replayed: 0, setpoints: 0, bad_type_mask: 0, wrong_target: 0,
   heartbeats: 0, companion_type: null, commands: {}, acks: {}, last_q: null, last_thrust: null,
   offboard_entered: 0, offboard_lost: 0, armed_ever: false, timesync_answered: 0, intervals: {},
-  signing_setups: 0,
+  signing_setups: 0, arm_denied: 0, disarm_denied: 0, disarmed_in_air: 0,
 };
-const state = { armed: false, mode: 0, sub: 0, peer: null, intervals: {}, setpointTimes: [] };
+const state = { armed: false, mode: 3, sub: 0, peer: null, intervals: {}, setpointTimes: [], landed: true,
+  maybeLandedSince: null };
 const MAIN_OFFBOARD = 6, MAIN_AUTO = 4, SUB_AUTO_LAND = 6, MAIN_POSCTL = 3;
 
 const socket = dgram.createSocket('udp4');
@@ -167,7 +176,12 @@ function replayTick() {
     send(o);
   }
 }
-const streams = replay ? {} : { 31: attitude, 105: imu, 331: odometry };
+function extendedSysState() {
+  const e = new common.ExtendedSysState();
+  e.vtolState = 0; e.landedState = state.landed ? 1 : 2;  // MAV_LANDED_STATE_ON_GROUND / IN_AIR
+  send(e);
+}
+const streams = replay ? { 245: extendedSysState } : { 31: attitude, 105: imu, 331: odometry, 245: extendedSysState };
 const timers = {};
 function setInterval_(id, us) {
   if (timers[id]) clearInterval(timers[id]);
@@ -241,11 +255,14 @@ function onPacket(packet) {
       if (m.targetSystem !== opt.sysid && m.targetSystem !== 0) { seen.wrong_target++; break; }
       seen.commands[m.command] = (seen.commands[m.command] || 0) + 1;
       if (m.command === 400) {
-        if (m._param1 === 1) { state.armed = true; seen.armed_ever = true; ack(400, 0); }
-        // PX4 refuses a disarm in flight unless forced; its land detector
-        // sees a landing as idle thrust: so does the stand-in.
-        else if (state.mode === MAIN_OFFBOARD && m._param2 !== 21196 && !(seen.last_thrust <= 0.15)) ack(400, 2);
-        else { state.armed = false; ack(400, 0); }
+        if (m._param1 === 1) {
+          // Without a local position only OFFBOARD, on a running stream, may arm.
+          if (!state.armed && !opt.position && !(state.mode === MAIN_OFFBOARD && streaming())) { seen.arm_denied++; ack(400, 2); }
+          else { state.armed = true; state.landed = true; seen.armed_ever = true; ack(400, 0); }
+        }
+        // PX4 refuses a disarm unless forced or landed (Commander::disarm).
+        else if (state.armed && m._param2 !== 21196 && !state.landed) { seen.disarm_denied++; ack(400, 2); }
+        else { if (state.armed && !state.landed) seen.disarmed_in_air++; state.armed = false; state.landed = true; ack(400, 0); }
       } else if (m.command === 176) {
         if (m._param2 === MAIN_OFFBOARD) {
           if (streaming()) { state.mode = MAIN_OFFBOARD; state.sub = 0; seen.offboard_entered++; ack(176, 0); }
@@ -268,6 +285,15 @@ socket.on('message', (msg, rinfo) => { state.peer = { port: rinfo.port, address:
 socket.bind(0, '127.0.0.1', () => {
   heartbeat();
   setInterval(heartbeat, 1000);
+  timers[245] = setInterval(extendedSysState, 1000);
+  // The land detector, every 10 ms.
+  setInterval(() => {
+    if (!state.armed) { state.landed = true; state.maybeLandedSince = null; return; }
+    const low = state.mode === MAIN_AUTO || !(seen.last_thrust > 0.15);
+    if (!low) { state.landed = false; state.maybeLandedSince = null; return; }
+    if (state.maybeLandedSince === null) state.maybeLandedSince = nowS();
+    if (!state.landed && nowS() - state.maybeLandedSince >= 1.0) state.landed = true;
+  }, 10);
   // The offboard-loss failsafe (COM_OF_LOSS_T, then COM_OBL_RC_ACT: land).
   setInterval(() => {
     if (state.mode !== MAIN_OFFBOARD) return;

@@ -145,6 +145,68 @@ TEST(FlightSupervisor, ArmIsRefusedUnlessAllAreReadyInADryRunAndBesideARobotInFl
   EXPECT_EQ(d.s.reason(), "dry run: the operator's arm is not obeyed");
 }
 
+// An action counts only in the state it was meant for: an arm given while
+// the drone is not ready, or pending when ready is lost, is dropped and the
+// refusal logged; a land given on the ground is not obeyed after take-off.
+TEST(FlightSupervisor, AnActionOutOfItsStateIsDroppedAndTheOperatorTold) {
+  Flight r;
+  SupervisorInputs in = Good(r.t);
+  in.autopilot_connected = false;
+  r.s.Step(in);
+  ASSERT_EQ(r.s.state(), FlightState::kConnecting);
+  r.s.OnAction(r.t, OperatorAction::kArm);
+  ASSERT_FALSE(r.log.empty());
+  EXPECT_NE(r.log.back().find("connecting->connecting: arm refused: this drone is connecting"), std::string::npos)
+      << r.log.back();
+  EXPECT_NE(r.s.reason().find("arm refused"), std::string::npos);
+  r.s.OnAction(r.t, OperatorAction::kLand);
+  EXPECT_NE(r.log.back().find("land ignored: this drone is connecting"), std::string::npos) << r.log.back();
+  // The autopilots come up seconds later: nothing arms.
+  r.Until(FlightState::kReady);
+  for (int k = 0; k < 500; ++k, r.t += kStep) EXPECT_FALSE(r.s.Step(Good(r.t)).request_arm);
+  EXPECT_EQ(r.s.state(), FlightState::kReady);
+
+  // Pending in ready (a peer late), then this drone's ready lost: dropped.
+  r.s.OnAction(r.t, OperatorAction::kArm);
+  in = Good(r.t);
+  in.drones_ready = 2;
+  r.s.Step(in);
+  ASSERT_NE(r.s.reason().find("arm pending"), std::string::npos);
+  r.t += kStep;
+  in = Good(r.t);
+  in.marker_tracking = false;
+  r.s.Step(in);
+  EXPECT_NE(r.log.back().find("arm refused: this drone is not ready now"), std::string::npos) << r.log.back();
+  for (int k = 0; k < 200; ++k, r.t += kStep) r.s.Step(Good(r.t));
+  EXPECT_EQ(r.s.state(), FlightState::kReady) << "not armed when ready came back";
+
+  // A land on the ground is not kept for the flight.
+  r.s.OnAction(r.t, OperatorAction::kLand);
+  r.s.OnAction(r.t, OperatorAction::kArm);
+  bool armed = false, offboard = false;
+  r.Until(
+      FlightState::kFlying,
+      [&](SupervisorInputs& i) {
+        i.armed = armed;
+        i.offboard = offboard;
+      },
+      [&](const SupervisorOutputs& o) {
+        armed = armed || o.request_arm;
+        offboard = offboard || o.request_offboard;
+      });
+  for (int k = 0; k < 50; ++k, r.t += kStep) {
+    SupervisorInputs i = Good(r.t);
+    i.armed = i.offboard = true;
+    EXPECT_FALSE(r.s.Step(i).agent_land);
+  }
+  EXPECT_EQ(r.s.state(), FlightState::kFlying);
+  // A kill with the motors off is answered, not kept.
+  Flight g;
+  g.s.OnAction(g.t, OperatorAction::kKill);
+  g.s.Step(Good(g.t));
+  EXPECT_NE(g.log.back().find("kill: the motors are not running"), std::string::npos) << g.log.back();
+}
+
 // Arm -> stream idle setpoints for arm_stream_s -> arm -> OFFBOARD -> fly on
 // the agent -> land -> touchdown -> disarm.
 TEST(FlightSupervisor, TheWholeFlight) {

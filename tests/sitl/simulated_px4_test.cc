@@ -49,12 +49,14 @@ struct Pair {
     }
   }
   Eigen::Quaterniond setpoint_q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
-  // Connected, armed, 1.2 s of setpoints, OFFBOARD asked and flown for `then` s.
+  // PX4's order without a local position: connected, 1.2 s of setpoints,
+  // OFFBOARD asked, armed in it, and flown for `then` s.
   void Takeoff(double thrust, double then) {
     Run(1.0);
-    client->RequestArm(t + client_offset);
     Run(1.2, true, thrust);
     client->RequestOffboard(t + client_offset);
+    Run(0.1, true, thrust);
+    client->RequestArm(t + client_offset);
     Run(then, true, thrust);
   }
 };
@@ -98,13 +100,16 @@ TEST(SimulatedPx4, TheBootClockDriftsAndTheClientMapsIt) {
   EXPECT_GT(std::abs(SecondsFromNs(p.px4->BootNs(p.t) - p.t)), 9e-3);
 }
 
-TEST(SimulatedPx4, OffboardOnlyOnARunningStreamThenTheSetpointIsFlown) {
+// Without a local position PX4 arms only in OFFBOARD (POSCTL's requirements
+// fail), and enters OFFBOARD only on a running stream.
+TEST(SimulatedPx4, ArmsOnlyInOffboardWhichNeedsARunningStreamThenTheSetpointIsFlown) {
   Pair p;
   p.Run(1.0);
   p.client->RequestArm(p.t + p.client_offset);
   p.Run(0.1);
-  EXPECT_TRUE(p.px4->armed());
-  EXPECT_TRUE(p.client->status().armed);
+  EXPECT_FALSE(p.px4->armed()) << "POSCTL without a local position";
+  EXPECT_EQ(p.client->arm_status().result, comms::mav::kResultDenied);
+  EXPECT_FALSE(p.client->status().armed);
   p.client->RequestOffboard(p.t + p.client_offset);
   p.Run(0.1);
   EXPECT_FALSE(p.px4->offboard()) << "no setpoint stream yet";
@@ -114,6 +119,16 @@ TEST(SimulatedPx4, OffboardOnlyOnARunningStreamThenTheSetpointIsFlown) {
   p.Run(0.1, true, 0.55);
   ASSERT_TRUE(p.px4->offboard());
   EXPECT_TRUE(p.client->status().offboard());
+  EXPECT_FALSE(p.px4->armed());
+  // The arm, and the client knows it from the ACK, before any heartbeat.
+  const long heartbeats = p.client->counters().heartbeats_in;
+  p.client->RequestArm(p.t + p.client_offset);
+  for (int k = 0; k < 10 && !p.client->status().armed; ++k) p.Run(0.004, true, 0.55);
+  EXPECT_TRUE(p.px4->armed());
+  EXPECT_TRUE(p.client->status().armed);
+  EXPECT_EQ(p.client->arm_status().state, comms::CommandStatus::State::kAccepted);
+  EXPECT_LE(p.client->counters().heartbeats_in, heartbeats + 1) << "within a few ms: the ACK said so";
+  p.Run(0.1, true, 0.55);
   EXPECT_LT(p.px4->command().q_OB.angularDistance(p.setpoint_q), 1e-6);
   EXPECT_NEAR(p.px4->command().thrust, 0.55, 1e-6);
   EXPECT_EQ(p.px4->counters().bad_type_mask, 0);
@@ -129,13 +144,31 @@ TEST(SimulatedPx4, OffboardOnlyOnARunningStreamThenTheSetpointIsFlown) {
   EXPECT_EQ(p.px4->counters().kills, 1);
 }
 
-TEST(SimulatedPx4, AtIdleThrustADisarmIsAccepted) {
+// A disarm is PX4's to allow: only once its land detector says landed
+// (idle thrust, no vertical motion, for land_trigger_s), which the client
+// hears in EXTENDED_SYS_STATE.
+TEST(SimulatedPx4, ADisarmWaitsForTheLandDetector) {
   Pair p;
-  p.Takeoff(0.1, 0.2);
+  p.Takeoff(0.5, 0.5);
   ASSERT_TRUE(p.px4->offboard());
+  ASSERT_TRUE(p.px4->armed());
+  p.Run(0.5, true, 0.5);
+  EXPECT_FALSE(p.px4->landed());
+  EXPECT_EQ(p.client->status().landed_state, comms::ExtendedSysState::kInAir);
+  // Idle thrust, no motion: at once the disarm is denied ...
+  p.Run(0.1, true, 0.1);
   p.client->RequestDisarm(p.t + p.client_offset);
   p.Run(0.1, true, 0.1);
-  EXPECT_FALSE(p.px4->armed()) << "idle thrust: the land detector's landed";
+  EXPECT_TRUE(p.px4->armed()) << "not yet landed";
+  EXPECT_EQ(p.client->arm_status().result, comms::mav::kResultDenied);
+  EXPECT_FALSE(p.client->status().landed());
+  // ... and a second later the detector says landed, and then it is taken.
+  p.Run(1.2, true, 0.1);
+  EXPECT_TRUE(p.px4->landed());
+  EXPECT_TRUE(p.client->status().landed());
+  p.client->RequestDisarm(p.t + p.client_offset);
+  p.Run(0.1, true, 0.1);
+  EXPECT_FALSE(p.px4->armed());
 }
 
 TEST(SimulatedPx4, OffboardLossLandsByDescentAndDisarmsAfterTouchdown) {
@@ -171,11 +204,11 @@ TEST(SimulatedPx4, OffboardLossLandsByDescentAndDisarmsAfterTouchdown) {
 
 TEST(SimulatedPx4, ArmedWithoutTakingOffItDisarmsAfterComDisarmPrflt) {
   Pair p;
-  p.Run(1.0);
-  p.client->RequestArm(p.t + p.client_offset);
-  p.Run(9.5);
+  p.Takeoff(0.1, 0.0);  // armed in OFFBOARD at idle thrust: never in the air
+  ASSERT_TRUE(p.px4->armed());
+  p.Run(9.3, true, 0.1);
   EXPECT_TRUE(p.px4->armed());
-  p.Run(1.0);
+  p.Run(1.0, true, 0.1);
   EXPECT_FALSE(p.px4->armed());
   EXPECT_EQ(p.px4->counters().auto_disarms, 1);
 }
@@ -185,6 +218,7 @@ TEST(SimulatedPx4, SignedBothWaysOrNothingGetsThrough) {
   for (std::size_t k = 0; k < key.size(); ++k) key[k] = static_cast<std::uint8_t>(7 * k + 1);
   const TimeNs unix_offset = 1'700'000'000LL * kNsPerSecond;
   SimulatedPx4Config pc;
+  pc.has_local_position = true;  // arming in POSCTL: these test signing, not PX4's modes
   pc.signing_key = key;
   pc.unix_minus_sim_ns = unix_offset;
   comms::Px4ClientConfig cc;
@@ -222,6 +256,7 @@ TEST(SimulatedPx4, SetupSigningProvisionsTheKeyAndThenOnlySignedFramesCount) {
   for (std::size_t k = 0; k < key.size(); ++k) key[k] = static_cast<std::uint8_t>(11 * k + 5);
   const TimeNs unix_offset = 1'700'000'000LL * kNsPerSecond;
   SimulatedPx4Config pc;
+  pc.has_local_position = true;  // arming in POSCTL: this tests signing, not PX4's modes
   pc.unix_minus_sim_ns = unix_offset;
   comms::Px4ClientConfig cc;
   cc.unix_minus_monotonic_ns = unix_offset - Pair().client_offset;

@@ -25,3 +25,37 @@ inline bool IsRegularFile(const std::filesystem::path& p) {
 }
 
 }  // namespace fpr
+
+#include <cstddef>
+#include <string>
+#include <string_view>
+
+namespace fpr {
+
+// The largest configuration file a loader reads (a robot, a drone, a
+// scenario: a few kilobytes; a study plan: some hundred). Bounded so that a
+// path given by mistake or malice (/dev/zero, a FIFO, a 4 GB log) is refused
+// at once rather than read for ever.
+inline constexpr std::size_t kMaxConfigFileBytes = 16u << 20;
+
+// Reads `path` whole, if it is a regular file (links followed: a link to a
+// regular file is one) of at most `max_bytes`. A folder, a device (/dev/zero,
+// /dev/urandom, /dev/null), a FIFO or a socket is refused before a byte is
+// read; the open never blocks (a FIFO without a writer). Throws ConfigError
+// naming the path, as `what` (e.g. "robot file"), and the reason.
+std::string ReadRegularFile(const std::string& path, std::size_t max_bytes, std::string_view what = "file");
+
+// Throws ConfigError unless `path` may be replaced by a file we write: it is
+// absent or a regular file. A folder, a symbolic link (whatever it points to:
+// a writer never follows one into a device, a folder or another's file), a
+// device, a FIFO or a socket is refused, with what it is.
+void CheckReplaceable(const std::string& path);
+
+// Writes `content` to `path` whole or not at all: CheckReplaceable first,
+// then a new hidden file beside it (O_EXCL | O_NOFOLLOW, given `mode` before
+// a byte is in it), fsync, and rename over the old one. On any failure the
+// old file is untouched and no temporary is left. Throws ConfigError naming
+// `path` and the system's reason.
+void WriteFileAtomically(const std::string& path, std::string_view content, unsigned mode = 0644);
+
+}  // namespace fpr

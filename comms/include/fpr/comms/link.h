@@ -1,6 +1,8 @@
 // The byte links to an autopilot, opened from a MAVSDK-style connection URL:
 //   udp://[HOST]:PORT        listen on PORT (HOST: the address to bind, all
-//                            when empty) and answer whoever sent last; this
+//                            when empty) and answer the peer vouched for
+//                            (Vouch): the sender of a valid frame of the
+//                            autopilot, never merely whoever sent last; this
 //                            is how a companion computer meets PX4 SITL
 //                            (udp://:14540) or a telemetry bridge;
 //   udpout://HOST:PORT       send to HOST:PORT from an ephemeral port, and
@@ -19,9 +21,12 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
+
+#include "fpr/common/time.h"
 
 namespace fpr::comms {
 
@@ -31,6 +36,10 @@ struct LinkCounters {
   long writes = 0;
   long writes_dropped = 0;  // the kernel's buffer was full, or no peer known yet
   long read_errors = 0;     // e.g. ICMP port unreachable on UDP, a UART framing error
+  // From another sender than the peer, dropped unread: udpout:// (only its
+  // peer speaks) and an unsigned udp:// link whose peer is alive (PumpLink).
+  long foreign_datagrams = 0;
+  long peer_changes = 0;  // udp://: the peer set or moved (each logged by its caller)
 };
 
 class Link {
@@ -47,7 +56,30 @@ class Link {
   virtual bool has_peer() const = 0;
   // The URL it was opened from, and what it is connected to now.
   virtual std::string Describe() const = 0;
+
+  // A link that learns its peer (udp://) sends only to a sender vouched for.
+  // Read returns every datagram, from anyone; the protocol above decides
+  // whether the one just read was evidence (a frame that passed the CRC, the
+  // signature when there is a key, and came from the configured system) and
+  // says so here. The peer is the first sender vouched for; it moves to
+  // another sender on an authenticated (signed) frame at once, on an
+  // unsigned one only when the peer has not been vouched for in `hold_ns`
+  // (an unsigned link has no proof, so a live autopilot is never displaced
+  // by a stranger's forged heartbeat). Returns a line to log when the peer
+  // was set or moved. Links with a fixed peer ignore it.
+  virtual std::optional<std::string> Vouch(TimeNs /*now_ns*/, bool /*authenticated*/, TimeNs /*hold_ns*/) {
+    return std::nullopt;
+  }
+  // Whether the datagram last read came from the peer (or there is none
+  // yet, or the peer is fixed).
+  virtual bool LastFromPeer() const { return true; }
+  // Whether it learns its peer (udp://) rather than having one (udpout://,
+  // serial://).
+  virtual bool LearnsPeer() const { return false; }
+  // When the peer was last vouched for (0: never).
+  virtual TimeNs vouched_ns() const { return 0; }
   const LinkCounters& counters() const { return counters_; }
+  void CountForeignDatagram() { ++counters_.foreign_datagrams; }
 
  protected:
   LinkCounters counters_;

@@ -89,6 +89,10 @@ class MavlinkParser {
   using Callback = std::function<void(const MavlinkFrame&)>;
   explicit MavlinkParser(Callback on_frame) : on_frame_(std::move(on_frame)) {}
   void Feed(std::span<const std::uint8_t> bytes);
+  // Forgets a frame begun and not finished (counted as garbage): a datagram
+  // link holds whole frames, so what one datagram left unfinished is never
+  // finished by another sender's next one.
+  void EndOfDatagram();
   const ParserCounters& counters() const { return counters_; }
 
  private:

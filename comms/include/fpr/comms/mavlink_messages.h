@@ -80,6 +80,18 @@ struct CommandAck {  // #77
   static CommandAck Unpack(const MavlinkFrame& f);
 };
 
+// PX4's land detector and VTOL state (common.xml #245): PX4 refuses a
+// disarm it has not seen landed, so the companion waits for ON_GROUND.
+struct ExtendedSysState {  // #245
+  static constexpr std::uint32_t kId = 245;
+  static constexpr std::size_t kLength = 2;
+  static constexpr std::uint8_t kLandedUndefined = 0, kOnGround = 1, kInAir = 2, kTakeoff = 3, kLanding = 4;
+  std::uint8_t vtol_state = 0;    // @0 MAV_VTOL_STATE
+  std::uint8_t landed_state = 0;  // @1 MAV_LANDED_STATE
+  void Pack(std::uint8_t* p) const;
+  static ExtendedSysState Unpack(const MavlinkFrame& f);
+};
+
 struct SetAttitudeTarget {  // #82
   static constexpr std::uint32_t kId = 82;
   static constexpr std::size_t kLength = 51;

@@ -77,9 +77,10 @@ struct Px4ClientConfig {
   std::uint8_t autopilot_compid = mav::kCompAutopilot;
   std::uint8_t own_sysid = 1;  // a companion shares its vehicle's system id
   std::uint8_t own_compid = mav::kCompOnboardComputer;
-  double attitude_rate_hz = 250;  // ATTITUDE_QUATERNION: attitude and the gyro
-  double imu_rate_hz = 50;        // HIGHRES_IMU (accelerometer)
-  double odometry_rate_hz = 50;   // ODOMETRY (the body velocity of PX4's estimator)
+  double attitude_rate_hz = 250;      // ATTITUDE_QUATERNION: attitude and the gyro
+  double imu_rate_hz = 50;            // HIGHRES_IMU (accelerometer)
+  double odometry_rate_hz = 50;       // ODOMETRY (the body velocity of PX4's estimator)
+  double extended_state_rate_hz = 5;  // EXTENDED_SYS_STATE (PX4's land detector)
   TimeNs heartbeat_period_ns = kNsPerSecond;
   TimeNs heartbeat_timeout_ns = 1'500'000'000;   // PX4 sends at 1 Hz: 1.5 periods
   TimeNs command_timeout_ns = 500'000'000;       // per try
@@ -124,6 +125,9 @@ struct AutopilotStatus {
   std::uint8_t main_mode() const { return static_cast<std::uint8_t>((custom_mode >> 16) & 0xFF); }
   bool offboard() const { return main_mode() == mav::kPx4MainModeOffboard; }
   std::uint8_t system_status = 0;
+  // PX4's land detector (EXTENDED_SYS_STATE's MAV_LANDED_STATE; 0 until heard).
+  std::uint8_t landed_state = 0;
+  bool landed() const { return landed_state == ExtendedSysState::kOnGround; }
 };
 
 // A command's fate, the last one of each kind.
@@ -141,7 +145,7 @@ struct Px4ClientCounters {
   long unused_messages = 0;  // ours to ignore (e.g. STATUSTEXT we do not decode)
   long setpoints = 0;
   long heartbeats_in = 0;
-  long attitude_in = 0, imu_in = 0, odometry_in = 0;
+  long attitude_in = 0, imu_in = 0, odometry_in = 0, extended_state_in = 0;
   long no_velocity = 0;  // ODOMETRY without a velocity (NaN: PX4 has no estimate)
   long timesync_in = 0;
   long link_losses = 0;
@@ -160,8 +164,15 @@ class Px4Client {
   void on_velocity(std::function<void(const VelocitySample&)> f) { on_velocity_ = std::move(f); }
   void on_event(EventFn f) { on_event_ = std::move(f); }
 
-  // Bytes from the link, received at now_ns.
-  void HandleBytes(std::span<const std::uint8_t> bytes, TimeNs now_ns);
+  // Bytes from the link, received at now_ns. Returns how many frames of them
+  // were the autopilot's: CRC checked, signature accepted when there is a
+  // key, from autopilot_sysid / autopilot_compid (the evidence a udp:// link
+  // learns its peer from: PumpLink).
+  int HandleBytes(std::span<const std::uint8_t> bytes, TimeNs now_ns);
+  // One datagram, whole: a frame it leaves unfinished is dropped at its end.
+  int HandleDatagram(std::span<const std::uint8_t> bytes, TimeNs now_ns);
+  // Whether frames are checked against a signing key.
+  bool signing() const { return verifier_.has_value(); }
   // Heartbeat, time sync, message intervals, command retries, link watch.
   void Tick(TimeNs now_ns);
 
@@ -180,6 +191,7 @@ class Px4Client {
   // setup (USB, a bench cable), as PX4 expects (fpr-keys mavlink-setup).
   void ProvisionSigning(TimeNs now_ns, const SigningKey& key);
 
+  const Px4ClientConfig& config() const { return config_; }
   const AutopilotStatus& status() const { return status_; }
   const CommandStatus& arm_status() const { return arm_; }
   const CommandStatus& mode_status() const { return mode_; }
@@ -229,17 +241,29 @@ class Px4Client {
     double rate_hz = 0;
     CommandStatus status;
   };
-  std::array<IntervalRequest, 3> intervals_{};
+  std::array<IntervalRequest, 4> intervals_{};
   std::array<Pending, 4> pending_{};
   std::optional<AttitudeSample> attitude_;
   std::optional<ImuSample> imu_;
   std::optional<VelocitySample> velocity_;
   Px4ClientCounters counters_;
-  TimeNs now_ns_ = 0;  // the time of the bytes being handled
+  TimeNs now_ns_ = 0;         // the time of the bytes being handled
+  int autopilot_frames_ = 0;  // of the bytes being handled
   TimeNs last_heartbeat_sent_ns_ = 0;
   bool heartbeat_sent_ = false;
   TimeNs last_timesync_sent_ns_ = 0;
   bool timesync_sent_ = false;
 };
+
+class Link;
+// Reads every datagram (or byte run) waiting on `link` into `px4` at now_ns,
+// and keeps the link's peer to the autopilot (Link::Vouch): only a frame
+// that passed the CRC, the signature when px4 has a key, and came from the
+// configured system makes its sender the peer, and an unsigned link keeps a
+// live peer for heartbeat_timeout_ns against any other sender, whose
+// datagrams are then not even parsed. `on_peer` gets each change's line to
+// log. Returns the number of datagrams read.
+int PumpLink(Link& link, Px4Client& px4, std::span<std::uint8_t> buffer, TimeNs now_ns,
+             const std::function<void(const std::string&)>& on_peer = {});
 
 }  // namespace fpr::comms

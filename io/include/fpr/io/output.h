@@ -11,11 +11,14 @@
 #include <string_view>
 #include <vector>
 
+#include "fpr/common/files.h"
+
 namespace fpr::io {
 
-// Writes `content` to `path` atomically (temporary file, flush, rename).
-// Throws ConfigError naming `path` and the system's reason.
-void WriteFileAtomically(const std::string& path, std::string_view content);
+// Writes `content` to `path` atomically (temporary file, fsync, rename),
+// replacing only a regular file (fpr/common/files.h). Throws ConfigError
+// naming `path` and the system's reason.
+using fpr::WriteFileAtomically;
 
 // Makes `dir` ready for a run whose outputs are `outputs` (file names in
 // it; the first is the one written last, whose presence marks a complete

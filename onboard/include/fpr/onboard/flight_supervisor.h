@@ -2,10 +2,11 @@
 // drone can always leave towards safety (DESIGN.md section 8):
 //
 //   connecting -> connected -> ready -> arming -> starting -> flying -> landing -> disarmed
-//        autopilot heard,   filter     operator's  armed;      OFFBOARD   operator, a loss,
-//        frames coming,     converged, arm, all n  OFFBOARD    engaged    the failsafe
-//        marker tracked     peers      ready       asked
-//                           fresh
+//        autopilot heard,   filter     operator's  OFFBOARD    armed in   operator, a loss,
+//        frames coming,     converged, arm, all n  engaged     OFFBOARD   the failsafe; disarmed
+//        marker tracked     peers      ready;      (disarmed); (arm       when PX4 says landed
+//                           fresh      streaming,  arm asked   ACKed)
+//                                      OFFBOARD asked
 //
 // Each loss has its named reaction:
 // - autopilot link (no heartbeat) or PX4 leaving OFFBOARD in flight (RC
@@ -73,10 +74,12 @@ struct SupervisorConfig {
 // What the links say at a control step.
 struct SupervisorInputs {
   TimeNs t_ns = 0;
-  bool autopilot_connected = false;
+  bool autopilot_connected = false;  // its heartbeat fresh and its clock mapped (TIMESYNC)
+  bool autopilot_heartbeat = false;  // its heartbeat fresh (so a missing link is named right)
   bool armed = false;
   bool offboard = false;
-  bool has_frame = false;  // a frame ever
+  bool autopilot_landed = false;  // PX4's land detector: on the ground (EXTENDED_SYS_STATE)
+  bool has_frame = false;         // a frame ever
   TimeNs last_frame_ns = 0;
   bool marker_tracking = false;   // the filter tracks the relative pose
   bool filter_converged = false;  // and its covariance is small enough to fly on
@@ -108,7 +111,11 @@ class FlightSupervisor {
   using TransitionFn = std::function<void(TimeNs, FlightState from, FlightState to, const std::string& reason)>;
   FlightSupervisor(const SupervisorConfig& config, TransitionFn on_transition = {});
 
-  // An operator action addressed to this drone (or to all).
+  // An operator action addressed to this drone (or to all), taken only in
+  // the state it is meant for: an arm in ready (pending there for
+  // arm_window_s), a land from arming to flying, a kill whenever the motors
+  // may run. Any other is dropped at once, and the refusal reported (a
+  // same-state transition, its reason()): never kept for a later state.
   void OnAction(TimeNs t_ns, control::OperatorAction action);
   // Ctrl-C: land when flying, disarm when landed, then done().
   void RequestShutdown(TimeNs t_ns);
@@ -124,6 +131,7 @@ class FlightSupervisor {
  private:
   void Go(TimeNs t, FlightState to, const std::string& reason);
   void Wait(const std::string& what) { reason_ = what; }
+  void Refuse(TimeNs t, const std::string& why);
   std::string Missing(const SupervisorInputs& in) const;
 
   SupervisorConfig config_;

@@ -59,12 +59,20 @@ struct SimulatedPx4Config {
   double land_speed_m_s = 0.7;           // MPC_LAND_SPEED
   double disarm_after_land_s = 2.0;      // COM_DISARM_LAND
   double preflight_disarm_s = 10.0;      // COM_DISARM_PRFLT; <= 0: never
-  double idle_thrust = 0.15;             // a disarm is allowed in flight at or below this thrust
+  // Its land detector (PX4's LNDMC): armed, at or below this thrust and
+  // without vertical motion for land_trigger_s is landed; a disarm is
+  // refused unless landed (or forced), as PX4's Commander::disarm refuses.
+  double idle_thrust = 0.15;
+  double land_trigger_s = 1.0;
+  // Whether it has a local position estimate. None (the default: this
+  // toolkit flies without motion capture): it arms only in OFFBOARD, the one
+  // mode it may then arm in without a stick (PX4's mode requirements).
+  bool has_local_position = false;
   // Its boot clock: boot = (1 + drift) * t (the simulation's time), as a
   // crystal that runs fast; TIMESYNC must map it.
   double clock_drift_ppm = 0;
   // PX4's default rates on an onboard link, before any SET_MESSAGE_INTERVAL (Hz; 0: off).
-  double default_attitude_hz = 50, default_imu_hz = 50, default_odometry_hz = 0;
+  double default_attitude_hz = 50, default_imu_hz = 50, default_odometry_hz = 0, default_extended_state_hz = 1;
   std::optional<comms::SigningKey> signing_key;
   TimeNs unix_minus_sim_ns = 0;  // the signing clock is Unix time
 };
@@ -113,7 +121,8 @@ class SimulatedPx4 {
   std::uint8_t main_mode() const { return main_mode_; }
   std::uint8_t sub_mode() const { return sub_mode_; }
   bool offboard() const;
-  bool landing() const;  // the failsafe's AUTO.LAND
+  bool landing() const;                    // the failsafe's AUTO.LAND
+  bool landed() const { return landed_; }  // its land detector
   // What its attitude controller flies now (meaningful when armed): the
   // OFFBOARD setpoint, the land controller's, or level at idle otherwise.
   const control::AutopilotCommand& command() const { return command_; }
@@ -149,7 +158,7 @@ class SimulatedPx4 {
   bool armed_ = false;
   std::uint8_t main_mode_ = 3, sub_mode_ = 0;  // POSCTL, as PX4 boots with an RC-less setup
   TimeNs armed_at_ns_ = 0;
-  bool offboard_since_arm_ = false;
+  bool airborne_since_arm_ = false;         // its land detector said in the air since the arm
   std::array<TimeNs, 3> setpoint_times_{};  // the last three, newest first
   long setpoints_seen_ = 0;
   bool has_setpoint_ = false;
@@ -161,7 +170,9 @@ class SimulatedPx4 {
     TimeNs default_ns = 0;
     TimeNs next_ns = 0;
   };
-  std::array<Stream, 3> streams_{};
+  std::array<Stream, 4> streams_{};
+  bool landed_ = true;  // its land detector
+  TimeNs maybe_landed_since_ns_ = -1;
   TimeNs last_heartbeat_ns_ = -1;
   bool heartbeat_due_ = true;
   // The land controller and detector.
