@@ -672,39 +672,75 @@ int RunHandEye(HandEyeArgs a) {
 struct CheckArgs {
   MarkerArgs marker;
   std::string dataset, extrinsics, board, folder;
-  bool quiet = false;
+  double expected_rms_px = 0;  // intrinsics: the calibration's RMS (its report); 0: none given
+  bool quiet = false, views = false;
 };
+
+// The largest RMS that residuals of the calibration's own noise reach with
+// 99.9 % probability over `k` residual coordinates: if the calibration held
+// at `stored_rms` px, sum(r^2) / sigma^2 is chi-square with k degrees, so
+// RMS / stored_rms stays below sqrt(chi2_0.999(k) / k) (Wilson-Hilferty).
+// The stored RMS is floored at 0.05 px, below which corners are not located.
+double HoldsBound(double stored_rms, double k) {
+  const double z = 3.090;  // the normal's 99.9 % quantile
+  const double a = 2.0 / (9.0 * k);
+  return std::max(stored_rms, 0.05) * std::sqrt(std::pow(1.0 - a + z * std::sqrt(a), 3.0));
+}
+
+// The verdict first, then by how much; exit 1 when it no longer holds.
+int Verdict(const std::string& what, double rms, double stored, double k, const std::string& where) {
+  const double bound = HoldsBound(stored, k);
+  const bool holds = rms <= bound;
+  std::printf(
+      "%s %s: reprojection rms %.3f px, %.2f times the %.3f px at calibration (it holds up to %.3f px: the "
+      "99.9 %% bound of its own noise over %.0f residuals) [%s]\n",
+      what.c_str(), holds ? "holds" : "no longer holds", rms, rms / std::max(stored, 1e-12), stored, bound, k,
+      where.c_str());
+  if (!holds) {
+    std::printf("  recalibrate (fpr-calibrate %s) before flying: a knocked camera or a reprinted marker moves it\n",
+                what == "the intrinsics" ? "intrinsics" : "handeye");
+  }
+  return holds ? kExitOk : kExitPartial;
+}
 
 int RunCheck(CheckArgs a) {
   if (!a.board.empty()) {
     // Intrinsics: each view's board pose by PnP with the given camera, then its residuals.
     if (a.folder.empty() || a.marker.camera.empty()) throw ConfigError("check --board needs --folder and --camera");
+    if (!(a.expected_rms_px > 0)) {
+      throw ConfigError(
+          "check --board needs --expected-rms PX: the calibration's reprojection RMS from its report "
+          "(a camera file does not store it), against which the views are judged");
+    }
     const vision::CameraModel camera = io::LoadCamera(a.marker.camera);
     const vision::BoardSpec board = vision::ParseBoardSpec(a.board);
     const vision::BoardDetector detector(board, camera.width, camera.height);
-    const std::vector<Eigen::Vector3d> points = vision::BoardPoints(board);
     const auto source = io::OpenFolderSource(a.folder, 1.0);
     io::StampedImage frame;
     double sq = 0;
     int n = 0, views = 0, images = 0;
+    std::string lines;
     while (source->Next(frame)) {
       ++images;
       CheckFrame(frame, camera);
       const vision::BoardObservation obs = detector.Detect(frame.gray);
       if (!obs.found || obs.ids.size() < 6) {
-        std::printf("%s: board not found\n", frame.name.c_str());
+        lines += frame.name + ": board not found\n";
         continue;
       }
       const double rms = calib::BoardViewResidualRms(camera, board, obs);
-      std::printf("%s: %zu points, rms %.3f px\n", frame.name.c_str(), obs.ids.size(), rms);
+      lines += Fmt("%s: %zu points, rms %.3f px\n", frame.name.c_str(), obs.ids.size(), rms);
       sq += rms * rms * static_cast<double>(obs.ids.size());
       n += static_cast<int>(obs.ids.size());
       ++views;
     }
     if (views == 0) throw ConfigError(a.folder + ": the board is in none of the " + std::to_string(images) + " images");
-    std::printf("%s: board in %d of %d images, reprojection rms %.3f px with %s\n", a.folder.c_str(), views, images,
-                std::sqrt(sq / n), a.marker.camera.c_str());
-    return 0;
+    // Each view's PnP takes 6 of its 2 x points coordinates.
+    const int code = Verdict("the intrinsics", std::sqrt(sq / n), a.expected_rms_px, 2.0 * n - 6.0 * views,
+                             a.marker.camera + ", board in " + std::to_string(views) + " of " + std::to_string(images) +
+                                 " images of " + a.folder);
+    if (a.views) std::printf("%s", lines.c_str());
+    return code;
   }
   if (a.dataset.empty()) throw ConfigError("check needs --dataset (hand-eye) or --board with --folder (intrinsics)");
   const io::SequenceDataset d = io::SequenceDataset::Open(a.dataset);
@@ -713,21 +749,32 @@ int RunCheck(CheckArgs a) {
   const std::string ext_path = a.extrinsics.empty() ? a.dataset + "/extrinsics.yaml" : a.extrinsics;
   if (!fs::exists(ext_path)) throw ConfigError(ext_path + ": no such file (give --extrinsics)");
   const io::Extrinsics e = io::LoadExtrinsics(ext_path);
+  // What the calibration stored: its RMS (fpr-calibrate handeye writes it).
+  const ConfigNode root = ConfigNode::LoadFile(ext_path);
+  if (!root.Has("calibration") || !root.Child("calibration").Has("reprojection_rms_px")) {
+    throw ConfigError(ext_path +
+                      ": no calibration.reprojection_rms_px (hand-measured extrinsics?): there is nothing to "
+                      "hold them against; calibrate them (fpr-calibrate handeye)");
+  }
+  const double stored = root.Child("calibration").GetDouble("reprojection_rms_px", Range::NonNegative());
   const DatasetViews data = ReadHandEyeViews(d, camera, a.marker, a.quiet);
   if (data.views.empty()) throw ConfigError(a.dataset + ": the marker is in none of the images");
   double sq = 0, worst = 0;
+  std::string lines;
   for (std::size_t k = 0; k < data.views.size(); ++k) {
     const vision::MarkerCorners c = calib::ProjectMarkerCorners(camera, a.marker.size, data.views[k], e.X_BC, e.X_PM);
     double v = 0;
     for (int j = 0; j < 4; ++j) v += (c[j] - data.views[k].corners[j]).squaredNorm();
     sq += v;
     worst = std::max(worst, std::sqrt(v / 4));
-    std::printf("%s: rms %.3f px\n", data.names[k].c_str(), std::sqrt(v / 4));
+    lines += Fmt("%s: rms %.3f px\n", data.names[k].c_str(), std::sqrt(v / 4));
   }
-  std::printf("%s: %zu views, reprojection rms %.3f px (worst view %.3f px) with %s\n", a.dataset.c_str(),
-              data.views.size(), std::sqrt(sq / (4.0 * static_cast<double>(data.views.size()))), worst,
-              ext_path.c_str());
-  return 0;
+  const double nv = static_cast<double>(data.views.size());
+  const int code = Verdict("the extrinsics", std::sqrt(sq / (4.0 * nv)), stored, 8.0 * nv,
+                           ext_path + " on " + Fmt("%zu", data.views.size()) + " views of " + a.dataset +
+                               Fmt(", worst view %.3f px", worst));
+  if (a.views) std::printf("%s", lines.c_str());
+  return code;
 }
 
 // -------------------------------------------------------------------- synth
@@ -875,12 +922,19 @@ int main(int argc, char** argv) {
 
   CheckArgs ca;
   CLI::App* check = app.add_subcommand(
-      "check", "reprojection residuals of a dataset with given calibration files (verify an old calibration)");
+      "check",
+      "the pre-flight gate: whether a calibration still holds on a dataset (its reprojection residuals against the RMS "
+      "it stored, within the 99.9 % bound of its own noise); exit 1 when it no longer holds");
   check->add_option("--dataset", ca.dataset, "hand-eye dataset: checks --extrinsics (default DATASET/extrinsics.yaml)");
   check->add_option("--extrinsics", ca.extrinsics, "extrinsics YAML to check");
   check->add_option("--board", ca.board, "with --folder and --camera: checks the intrinsics on board views");
   check->add_option("--folder", ca.folder, "board images");
   AddMarkerOptions(check, ca.marker);
+  check
+      ->add_option("--expected-rms", ca.expected_rms_px,
+                   "with --board: the intrinsics calibration's reprojection RMS (its report), px")
+      ->check(fpr::apps::Number(fpr::Range::Positive()));
+  check->add_flag("--views", ca.views, "also each view's residual");
   check->add_flag("--quiet", ca.quiet, "no progress on stderr");
 
   SynthArgs sa;

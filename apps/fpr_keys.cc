@@ -149,6 +149,7 @@ int main(int argc, char** argv) {
   issue->add_flag("--operator", op, "it is an operator (publishes the operator's topics)");
   issue->add_option("--domain", c.domain, "the DDS domain")->check(CLI::Range(0, 232));
   issue->add_option("--days", c.valid_days, "how long it is valid")->check(apps::Number(Range::Closed(1, 3650)));
+  issue->add_flag("--force", force, "replace an existing identity of that name (only with its own topics)");
   CLI::App* revoke =
       app.add_subcommand("revoke",
                          "put a participant's certificate on the set's revocation list (identity_crl.pem; copy it to "
@@ -182,7 +183,7 @@ int main(int argc, char** argv) {
     if (issue->parsed()) {
       if ((drone >= 0) == op) throw ConfigError("fpr-keys issue: give exactly one of --drone I and --operator");
       comms::IssueParticipant(keys, name, c.domain, op ? comms::OperatorPublishes() : comms::DronePublishes(drone),
-                              c.valid_days, 0);
+                              c.valid_days, 0, force);
       std::printf("fpr-keys: %s issued in %s/%s\n", name.c_str(), keys.c_str(), name.c_str());
       return kExitOk;
     }

@@ -154,10 +154,14 @@ ProcessEvent ParseEvent(const std::string& s, ProcessEvent::Kind kind, const cha
     std::size_t used = 0;
     e.drone = std::stoi(s.substr(0, at), &used);
     if (used != at) throw std::invalid_argument("index");
-    e.t = std::stod(s.substr(at + 1), &used);
-    if (used != s.size() - at - 1) throw std::invalid_argument("time");
+    // The one number parser (finite only): std::stod took "nan" and "inf",
+    // and a NaN time killed at 0.
+    const std::optional<double> t = ParseNumber(s.substr(at + 1));
+    if (!t || *t < 0) throw std::invalid_argument("time");
+    e.t = *t;
   } catch (const std::exception&) {
-    throw ConfigError(std::string(option) + " '" + s + "': expected DRONE@SECONDS (e.g. 1@10: drone 1 at 10 s)");
+    throw ConfigError(std::string(option) + " '" + s +
+                      "': expected DRONE@SECONDS, a finite time >= 0 (e.g. 1@10: drone 1 at 10 s)");
   }
   return e;
 }
@@ -415,8 +419,13 @@ int Run(const Options& o, const char* argv0) {
     events.push_back(ParseEvent(s, ProcessEvent::Kind::kRestartDrone, "--restart-drone"));
   }
   for (const ProcessEvent& e : events) {
-    if (e.drone < 0 || e.drone >= n)
+    if (e.kind != ProcessEvent::Kind::kKillOperator && (e.drone < 0 || e.drone >= n))
       throw ConfigError("no drone " + std::to_string(e.drone) + " (the robot has " + std::to_string(n) + ")");
+    if (!(e.t >= 0 && e.t <= sc.duration_s)) {
+      char text[160];
+      std::snprintf(text, sizeof text, "an event at %.6g s is outside the scenario's [0, %.6g] s", e.t, sc.duration_s);
+      throw ConfigError(text);
+    }
   }
   if (o.kill_operator_s >= 0) events.push_back({ProcessEvent::Kind::kKillOperator, -1, o.kill_operator_s, false});
 
@@ -460,7 +469,7 @@ int Run(const Options& o, const char* argv0) {
     kc.domain = domain;
     kc.valid_days = 2;
     comms::MakeKeySet(keys, kc, true);
-    comms::IssueParticipant(keys, "world", domain, {"rt/clock", "rt/fpr/drone*/camera/*", "rt/fpr/sitl/*"}, 2, 0);
+    comms::IssueParticipant(keys, "world", domain, {"rt/clock", "rt/fpr/drone*/camera/*", "rt/fpr/sitl/*"}, 2, 0, true);
   }
 
   sitl::Timeline tl;
@@ -1241,8 +1250,9 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "the run's folder: metrics.json, log.csv, each program's log and output")->required();
   app.add_option("--drone", o.drone_files, "the drones' configurations in leg order (default data/drones/sitl-droneI)");
   app.add_option("--seed", o.seed, "the world's seed (sensor noise, rendering, wind)");
-  app.add_option("--duration", o.duration, "the scenario's duration instead of its own, s")
-      ->check(apps::Number(Range::Positive()));
+  // Bounded: it reaches fpr-drone as a whole number of seconds (1e300 did as -2147483648).
+  app.add_option("--duration", o.duration, "the scenario's duration instead of its own, s (at most a day)")
+      ->check(apps::Number(Range{0.0, 86400.0, true, false}));
   app.add_option("--port-base", o.port_base, "drone i's autopilot on UDP port BASE + i instead of its file's")
       ->check(apps::Number(Range::Closed(1024, 65000)));
   app.add_option("--domain", o.domain, "the DDS domain instead of the files'")
@@ -1251,7 +1261,8 @@ int main(int argc, char** argv) {
       ->check(apps::Number(Range::Closed(1, 120)));
   app.add_option("--kill-drone", o.kill_drone, "SIGKILL drone I at scenario time T: I@T (repeatable)");
   app.add_option("--restart-drone", o.restart_drone, "kill and start drone I again at scenario time T: I@T");
-  app.add_option("--kill-operator", o.kill_operator_s, "SIGKILL fpr-teleop at this scenario time, s");
+  app.add_option("--kill-operator", o.kill_operator_s, "SIGKILL fpr-teleop at this scenario time, s")
+      ->check(apps::Number(Range::Closed(0, 86400)));
   app.add_option("--faults", o.faults,
                  "a faults file (fpr-faults/1, times in scenario seconds): frame drops and camera blackouts in the "
                  "world, network latency, jitter, loss, blackouts and silent peers on the drones' real sockets");

@@ -10,6 +10,8 @@
 #include <fcntl.h>
 #include <linux/joystick.h>
 #include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -232,8 +234,18 @@ std::optional<OperatorAction> ApplyKey(char key, Intent& in, int n, double nomin
 class Joystick {
  public:
   explicit Joystick(const std::string& device) : device_(device) {
-    fd_ = ::open(device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    fd_ = ::open(device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
     if (fd_ < 0) throw ConfigError("--joystick '" + device + "': cannot open it (" + std::strerror(errno) + ")");
+    // A joystick is a joystick: a folder, a regular file or /dev/null would
+    // read as a stick at rest and fly an operator who cannot steer.
+    struct stat st {};
+    std::uint8_t axes = 0;
+    if (::fstat(fd_, &st) != 0 || !S_ISCHR(st.st_mode) || ::ioctl(fd_, JSIOCGAXES, &axes) != 0) {
+      ::close(fd_);
+      throw ConfigError("--joystick '" + device +
+                        "': not a Linux joystick (a joydev character device such as /dev/input/js0 answers "
+                        "JSIOCGAXES; this does not)");
+    }
   }
   ~Joystick() { ::close(fd_); }
   Joystick(const Joystick&) = delete;

@@ -1,5 +1,8 @@
 #include "fpr/comms/dds_security.h"
 
+#include <algorithm>
+#include <cstdlib>
+
 #include <openssl/bio.h>
 #include <openssl/bn.h>
 #include <openssl/ec.h>
@@ -201,6 +204,37 @@ std::string GovernanceXml(int domain) {
   return x.str();
 }
 
+// Text for an XML element or attribute: the five characters XML gives a
+// meaning escaped. Names are checked to a safe alphabet before they get
+// here; topics and names pass through this all the same, so that no input
+// can make a signed permissions file malformed.
+std::string XmlEscaped(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char ch : text) {
+    switch (ch) {
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += ch;
+    }
+  }
+  return out;
+}
+
 std::string PermissionsXml(const std::string& name, int domain, const std::vector<std::string>& publish,
                            double valid_days, double valid_from_days) {
   std::ostringstream x;
@@ -209,9 +243,9 @@ std::string PermissionsXml(const std::string& name, int domain, const std::vecto
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
     <grant name=")"
-    << name << R"(">
+    << XmlEscaped(name) << R"(">
       <subject_name>)"
-    << SubjectOf(name) << R"(</subject_name>
+    << XmlEscaped(SubjectOf(name)) << R"(</subject_name>
       <validity>
         <not_before>)"
     << DateTime(valid_from_days) << R"(</not_before>
@@ -224,7 +258,7 @@ std::string PermissionsXml(const std::string& name, int domain, const std::vecto
         <publish>
           <topics>
 )";
-  for (const std::string& t : publish) x << "            <topic>" << t << "</topic>\n";
+  for (const std::string& t : publish) x << "            <topic>" << XmlEscaped(t) << "</topic>\n";
   x << R"(          </topics>
         </publish>
         <subscribe>
@@ -253,7 +287,21 @@ std::vector<std::string> OperatorPublishes() {
   return {"rt/fpr/operator/reference", "rt/fpr/operator/command", "rt/fpr/lockstep/operator"};
 }
 
+void CheckParticipantName(const std::string& name) {
+  const auto safe = [](char ch) {
+    return (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '-';
+  };
+  const bool ok = !name.empty() && name.size() <= 64 && safe(name[0]) && name[0] != '_' && name[0] != '-' &&
+                  std::all_of(name.begin(), name.end(), safe);
+  if (!ok) {
+    throw ConfigError("fpr-keys: the name '" + name +
+                      "' is not a participant's name: 1 to 64 of letters, digits, '_' and '-', starting with a letter "
+                      "or a digit (it becomes a folder, a certificate's CN and a permissions grant)");
+  }
+}
+
 DdsSecurityFiles SecurityFilesIn(const std::string& keys_dir, const std::string& name) {
+  CheckParticipantName(name);
   const fs::path d(keys_dir);
   DdsSecurityFiles f{(d / "identity_ca.pem").string(),
                      (d / name / "cert.pem").string(),
@@ -273,8 +321,43 @@ DdsSecurityFiles SecurityFilesIn(const std::string& keys_dir, const std::string&
 }
 
 void IssueParticipant(const std::string& dir, const std::string& name, int domain,
-                      const std::vector<std::string>& publish, double valid_days, double valid_from_days) {
+                      const std::vector<std::string>& publish, double valid_days, double valid_from_days,
+                      bool replace) {
+  CheckParticipantName(name);
   const fs::path d(dir);
+  // A reserved name is that participant's: droneK writes drone K's topics
+  // only, operator the operator's (else `--name drone0 --drone 1` made a
+  // drone 0 that wrote drone 1's topics).
+  if (name == "operator" && publish != OperatorPublishes()) {
+    throw ConfigError("fpr-keys: the name 'operator' is the operator's identity: issue it with --operator");
+  }
+  if (name.size() > 5 && name.rfind("drone", 0) == 0 &&
+      std::all_of(name.begin() + 5, name.end(), [](char ch) { return ch >= '0' && ch <= '9'; })) {
+    const int k = std::atoi(name.c_str() + 5);
+    if (publish != DronePublishes(k)) {
+      throw ConfigError("fpr-keys: the name '" + name + "' is drone " + std::to_string(k) +
+                        "'s identity: it publishes only drone " + std::to_string(k) + "'s topics (--drone " +
+                        std::to_string(k) + ")");
+    }
+  }
+  const fs::path mine = d / name;
+  if (PathExists(mine / "cert.pem") || PathExists(mine / "permissions.xml")) {
+    if (!replace) {
+      throw ConfigError(mine.string() +
+                        ": this identity exists: --force replaces it (with a new key and certificate; "
+                        "revoke the old one if it may be in other hands)");
+    }
+    // Replaced only by itself: the same topics as its permissions grant.
+    const std::string old = Read(mine / "permissions.xml");
+    std::string wanted;
+    for (const std::string& t : publish) wanted += "            <topic>" + XmlEscaped(t) + "</topic>\n";
+    if (old.find("<publish>\n          <topics>\n" + wanted + "          </topics>") == std::string::npos) {
+      throw ConfigError(mine.string() +
+                        ": this identity publishes other topics than asked: --force replaces an "
+                        "identity only with its own (issue a new name instead)");
+    }
+  }
+  if (PathExists(mine) && !IsDirectory(mine)) throw ConfigError(mine.string() + ": is not a folder");
   const Owned<X509> id_ca = LoadCert(d / "identity_ca.pem"), perm_ca = LoadCert(d / "permissions_ca.pem");
   const Owned<EVP_PKEY> id_key = LoadKey(d / "identity_ca.key"), perm_key = LoadKey(d / "permissions_ca.key");
   fs::create_directories(d / name);
@@ -314,11 +397,12 @@ void MakeKeySet(const std::string& dir, const KeySetConfig& c, bool force) {
     Write(d / "governance.p7s", Smime(xml, perm_ca.get(), perm_key.get()), false);
   }
   for (int i = 0; i < c.drones; ++i) {
-    IssueParticipant(dir, "drone" + std::to_string(i), c.domain, DronePublishes(i), c.valid_days, c.valid_from_days);
+    IssueParticipant(dir, "drone" + std::to_string(i), c.domain, DronePublishes(i), c.valid_days, c.valid_from_days,
+                     true);
   }
-  IssueParticipant(dir, "operator", c.domain, OperatorPublishes(), c.valid_days, c.valid_from_days);
+  IssueParticipant(dir, "operator", c.domain, OperatorPublishes(), c.valid_days, c.valid_from_days, true);
   for (const std::string& e : c.extra) {
-    IssueParticipant(dir, e, c.domain, DronePublishes(c.extra_as_drone), c.valid_days, c.valid_from_days);
+    IssueParticipant(dir, e, c.domain, DronePublishes(c.extra_as_drone), c.valid_days, c.valid_from_days, true);
   }
 }
 
@@ -371,6 +455,7 @@ std::vector<std::string> RevokedSerials(const std::string& dir) {
 }
 
 std::string RevokeParticipant(const std::string& dir, const std::string& name) {
+  CheckParticipantName(name);
   const fs::path d(dir);
   const Owned<X509> ca = LoadCert(d / "identity_ca.pem");
   const Owned<EVP_PKEY> ca_key = LoadKey(d / "identity_ca.key");

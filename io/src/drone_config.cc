@@ -128,17 +128,26 @@ DroneConfig LoadDroneConfig(const std::string& path) {
 std::array<std::uint8_t, 32> LoadSigningKey(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw ConfigError(path + ": the signing key file does not exist");
+  // What is not a regular file is refused before any advice about its mode:
+  // "chmod 600 /dev/null" would harm the machine.
+  if (!S_ISREG(st.st_mode)) {
+    throw ConfigError(path + ": the signing key must be a regular file of 32 bytes (this is " +
+                      (S_ISDIR(st.st_mode)    ? "a folder"
+                       : S_ISCHR(st.st_mode)  ? "a character device"
+                       : S_ISFIFO(st.st_mode) ? "a FIFO"
+                                              : "not a regular file") +
+                      "; make one with fpr-keys mavlink-key --out FILE)");
+  }
   if ((st.st_mode & 077) != 0) {
     char mode[8];
     std::snprintf(mode, sizeof mode, "%03o", static_cast<unsigned>(st.st_mode & 0777));
     throw ConfigError(path + ": the signing key is readable by others (mode " + mode +
                       "); make it owner-only: chmod 600 " + path);
   }
-  std::ifstream in(path, std::ios::binary);
-  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string bytes = ReadRegularFile(path, 64, "signing key");
   if (bytes.size() != 32) {
     throw ConfigError(path + ": a signing key is 32 bytes, this file has " + std::to_string(bytes.size()) +
-                      " (make one with: head -c 32 /dev/urandom > " + path + ")");
+                      " (make one with: fpr-keys mavlink-key --out " + path + ")");
   }
   std::array<std::uint8_t, 32> key{};
   for (std::size_t k = 0; k < 32; ++k) key[k] = static_cast<std::uint8_t>(bytes[k]);

@@ -55,10 +55,33 @@ TEST(FprCalibrateCli, IntrinsicsFromSyntheticBoardViews) {
   EXPECT_LT(std::hypot(got.cx - truth.cx, got.cy - truth.cy), 0.5);
   EXPECT_NEAR(fpr::io::LoadVispXml(xml).fx, got.fx, 1e-6);
   EXPECT_NE(fpr::test::ReadTextFile(report).find("| fx (px) |"), std::string::npos);
-  // check: the new calibration on the same views.
-  const CommandResult c = Calibrate("check --board " + board + " --folder " + dir + "/images --camera " + cam);
-  ASSERT_EQ(c.exit_code, 0) << c.err;
+  // check, the pre-flight gate: the new calibration on the same views
+  // holds against the RMS its report states; each intrinsic moved by 10 px
+  // no longer holds (exit 1), and the verdict comes first.
+  const std::string text = fpr::test::ReadTextFile(report);
+  const std::size_t at = text.find("Global reprojection RMS ");
+  ASSERT_NE(at, std::string::npos);
+  const std::string rms = std::to_string(std::stod(text.substr(at + 24)));
+  const std::string check = "check --board " + board + " --folder " + dir + "/images --expected-rms " + rms;
+  CommandResult c = Calibrate(check + " --camera " + cam);
+  ASSERT_EQ(c.exit_code, 0) << c.err << c.out;
+  EXPECT_EQ(c.out.rfind("the intrinsics holds:", 0), 0u) << c.out;
   EXPECT_NE(c.out.find("board in 20 of 20 images"), std::string::npos) << c.out;
+  EXPECT_EQ(c.out.find("view_000"), std::string::npos) << "per-view lines only with --views";
+  c = Calibrate(check + " --camera " + cam + " --views");
+  EXPECT_NE(c.out.find("view_000"), std::string::npos) << c.out;
+  for (int k = 0; k < 4; ++k) {
+    fpr::vision::CameraModel moved = got;
+    (k == 0 ? moved.fx : k == 1 ? moved.fy : k == 2 ? moved.cx : moved.cy) += 10.0;
+    const std::string file = dir + "/moved" + std::to_string(k) + ".yaml";
+    fpr::io::SaveCameraInfoYaml(moved, file);
+    c = Calibrate(check + " --camera " + file);
+    EXPECT_EQ(c.exit_code, 1) << "intrinsic " << k << " moved by 10 px: " << c.out << c.err;
+    EXPECT_EQ(c.out.rfind("the intrinsics no longer holds:", 0), 0u) << c.out;
+  }
+  c = Calibrate("check --board " + board + " --folder " + dir + "/images --camera " + cam);
+  EXPECT_EQ(c.exit_code, 2) << "no RMS to hold it against";
+  EXPECT_NE(c.err.find("--expected-rms"), std::string::npos) << c.err;
 }
 
 // The live window under a virtual X server (xvfb-run, installed by
@@ -181,20 +204,35 @@ TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
   EXPECT_NE(text.find("covariance_BC: ["), std::string::npos);
   EXPECT_NE(text.find("reprojection_rms_px:"), std::string::npos);
   EXPECT_NE(fpr::test::ReadTextFile(report).find("1-sigma"), std::string::npos);
-  // check with the new file, and with a wrong one (X_BC off by 2 degrees): worse.
+  // check, the pre-flight gate: the new file holds (exit 0, the verdict
+  // first); each transform moved, by 1 cm or 0.5 degree, no longer holds
+  // against the RMS it stored (exit 1).
   CommandResult c = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + out);
-  ASSERT_EQ(c.exit_code, 0) << c.err;
-  EXPECT_NE(c.out.find("100 views, reprojection rms"), std::string::npos) << c.out;
-  fpr::io::Extrinsics wrong = got;
-  wrong.X_BC.linear() = Eigen::AngleAxisd(2 * std::numbers::pi / 180, Eigen::Vector3d::UnitX()) * wrong.X_BC.linear();
-  fpr::io::SaveExtrinsics(wrong, dir + "/wrong.yaml");
-  const CommandResult w = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + dir + "/wrong.yaml");
-  ASSERT_EQ(w.exit_code, 0) << w.err;
-  const auto rms_of = [](const std::string& s) {
-    const auto at = s.rfind("reprojection rms ");
-    return std::stod(s.substr(at + 17));
-  };
-  EXPECT_GT(rms_of(w.out), 5 * rms_of(c.out));
+  ASSERT_EQ(c.exit_code, 0) << c.err << c.out;
+  EXPECT_EQ(c.out.rfind("the extrinsics holds:", 0), 0u) << c.out;
+  EXPECT_NE(c.out.find("on 100 views"), std::string::npos) << c.out;
+  const std::string stored = text.substr(text.find("calibration:\n") + 13);
+  const auto rms_of = [](const std::string& s) { return std::stod(s.substr(s.find("reprojection rms ") + 17)); };
+  for (int k = 0; k < 4; ++k) {
+    fpr::io::Extrinsics wrong = got;
+    fpr::Pose& X = k < 2 ? wrong.X_BC : wrong.X_PM;
+    if (k % 2 == 0) {
+      X.translation().x() += 0.01;
+    } else {
+      X.linear() = Eigen::AngleAxisd(0.5 * std::numbers::pi / 180, Eigen::Vector3d::UnitX()) * X.linear();
+    }
+    const std::string file = dir + "/wrong" + std::to_string(k) + ".yaml";
+    fpr::io::SaveExtrinsics(wrong, file, stored);
+    const CommandResult w = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + file);
+    EXPECT_EQ(w.exit_code, 1) << (k < 2 ? "X_BC" : "X_PM") << (k % 2 ? " turned" : " moved") << ": " << w.out;
+    EXPECT_EQ(w.out.rfind("the extrinsics no longer holds:", 0), 0u) << w.out;
+    EXPECT_GT(rms_of(w.out), rms_of(c.out));
+  }
+  // Hand-measured extrinsics store no RMS: nothing to hold them against.
+  fpr::io::SaveExtrinsics(got, dir + "/bare.yaml");
+  const CommandResult bare = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + dir + "/bare.yaml");
+  EXPECT_EQ(bare.exit_code, 2);
+  EXPECT_NE(bare.err.find("reprojection_rms_px"), std::string::npos) << bare.err;
 }
 
 // The variant as a lab runs it: a board on the platform for X_BC,

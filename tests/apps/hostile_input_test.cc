@@ -5,7 +5,10 @@
 // names under test reach them byte for byte.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <chrono>
 
 #include <filesystem>
 #include <fstream>
@@ -443,3 +446,117 @@ TEST(NoCrash, AnImageThatDeclaresGigapixelsIsOneBadImageAndTheOthersAreKept) {
 }
 
 }  // namespace
+
+// ------------------------------------------------------------ keys that write anywhere
+
+// fpr-keys issue --name: a small safe alphabet; a reserved name is its own
+// participant's; an existing identity is replaced only with --force, and
+// then only by its own (issue 29, item 3).
+TEST(KeysWriteOnlyInTheSet, NamesAreCheckedAndAnIdentityIsReplacedOnlyByItself) {
+  const std::string base = fpr::test::FreshPath("hostile_keys");
+  fs::create_directories(base);
+  const std::string keys = base + "/keys";
+  ASSERT_TRUE(RunProgram("fpr-keys", {"init", "--out", keys, "--drones", "3"}, base + "/init").status.Ok());
+  const std::string drone0 = ReadTextFile(keys + "/drone0/cert.pem");
+  for (const std::string& name :
+       {std::string("../x"), base + "/abs", std::string("a<b"), std::string("a&b"), std::string("a\"b"),
+        std::string("CN=admin,O=evil"), std::string(""), std::string(".hidden"), std::string(70, 'a')}) {
+    const Result r = RunProgram("fpr-keys", {"issue", "--keys", keys, "--name", name, "--drone", "1"}, base + "/n");
+    EXPECT_EQ(r.status.code, 2) << name << ": " << r.err;
+    EXPECT_NE(r.err.find("is not a participant's name"), std::string::npos) << name << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(base + "/x")) << "../x wrote outside the set";
+  EXPECT_FALSE(fs::exists(base + "/abs"));
+  // drone0 as drone 1, with or without --force: refused, drone 0 unchanged.
+  for (const bool force : {false, true}) {
+    std::vector<std::string> args = {"issue", "--keys", keys, "--name", "drone0", "--drone", "1"};
+    if (force) args.push_back("--force");
+    const Result r = RunProgram("fpr-keys", args, base + "/d0");
+    EXPECT_EQ(r.status.code, 2) << r.err;
+    EXPECT_NE(r.err.find("drone 0's identity"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(ReadTextFile(keys + "/drone0/cert.pem"), drone0);
+  // Its own identity again: only with --force.
+  Result r = RunProgram("fpr-keys", {"issue", "--keys", keys, "--name", "drone0", "--drone", "0"}, base + "/same");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("this identity exists: --force replaces it"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadTextFile(keys + "/drone0/cert.pem"), drone0);
+  r = RunProgram("fpr-keys", {"issue", "--keys", keys, "--name", "drone0", "--drone", "0", "--force"}, base + "/f");
+  EXPECT_TRUE(r.status.Ok()) << r.err;
+  EXPECT_NE(ReadTextFile(keys + "/drone0/cert.pem"), drone0);
+  // A spare for drone 1, then --force as the operator: not its own.
+  ASSERT_TRUE(
+      RunProgram("fpr-keys", {"issue", "--keys", keys, "--name", "spare1", "--drone", "1"}, base + "/s").status.Ok());
+  const std::string spare = ReadTextFile(keys + "/spare1/cert.pem");
+  r = RunProgram("fpr-keys", {"issue", "--keys", keys, "--name", "spare1", "--operator", "--force"}, base + "/so");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("publishes other topics"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadTextFile(keys + "/spare1/cert.pem"), spare);
+  // What is written is well-formed: the grant names its subject exactly.
+  const std::string xml = ReadTextFile(keys + "/spare1/permissions.xml");
+  EXPECT_NE(xml.find("<grant name=\"spare1\">"), std::string::npos);
+  EXPECT_NE(xml.find("<subject_name>CN=spare1,O=fpr</subject_name>"), std::string::npos);
+}
+
+// A program writing a file replaces only a regular file: never a device, a
+// folder or a link (mavlink-key --out /dev/null --force replaced /dev/null
+// as root), and leaves no temporary behind.
+TEST(KeysWriteOnlyInTheSet, AWriterReplacesOnlyARegularFile) {
+  const std::string base = fpr::test::FreshPath("hostile_writer");
+  fs::create_directories(base + "/folder");
+  Result r = RunProgram("fpr-keys", {"mavlink-key", "--out", "/dev/null", "--force"}, base + "/null");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("/dev/null: is a character device"), std::string::npos) << r.err;
+  EXPECT_TRUE(fs::is_character_file("/dev/null")) << "/dev/null was replaced";
+  r = RunProgram("fpr-keys", {"mavlink-key", "--out", base + "/folder", "--force"}, base + "/dir");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
+  std::ofstream(base + "/victim") << "not ours";
+  fs::create_symlink(base + "/victim", base + "/link");
+  r = RunProgram("fpr-keys", {"mavlink-key", "--out", base + "/link", "--force"}, base + "/link");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("is a symbolic link"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadTextFile(base + "/victim"), "not ours");
+  ASSERT_TRUE(RunProgram("fpr-keys", {"mavlink-key", "--out", base + "/key"}, base + "/ok").status.Ok());
+  EXPECT_EQ(fs::file_size(base + "/key"), 32u);
+  EXPECT_EQ(fs::status(base + "/key").permissions() & fs::perms::all, fs::perms::owner_read | fs::perms::owner_write);
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(base)) {
+    const std::string n = e.path().filename().string();
+    EXPECT_EQ(n.find(".partial"), std::string::npos) << e.path();
+    EXPECT_EQ(n.find(".tmp-"), std::string::npos) << e.path();
+  }
+}
+
+// ------------------------------------------------------------ inputs that never end
+
+// A configuration file is a regular file of bounded size: /dev/zero, a FIFO
+// with no writer, /dev/urandom and links to them are refused at once; a
+// YAML alias bomb is refused, not expanded (issue 29, item 4).
+TEST(InputsThatNeverEnd, DevicesFifosAndAliasBombsAreRefusedAtOnce) {
+  const std::string base = fpr::test::FreshPath("hostile_endless");
+  fs::create_directories(base);
+  ASSERT_EQ(::mkfifo((base + "/fifo").c_str(), 0600), 0);
+  fs::create_symlink("/dev/zero", base + "/zero-link");
+  std::ofstream bomb(base + "/bomb.yaml");
+  bomb << "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int k = 1; k <= 9; ++k) {
+    bomb << "a" << k << ": &a" << k << " [";
+    for (int j = 0; j < 10; ++j) bomb << (j ? ", " : "") << "*a" << k - 1;
+    bomb << "]\n";
+  }
+  bomb.close();
+  ASSERT_LT(fs::file_size(base + "/bomb.yaml"), 3000u);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"/dev/zero", "is a character device"},         {"/dev/urandom", "is a character device"},
+      {base + "/zero-link", "is a character device"}, {base + "/fifo", "is a FIFO"},
+      {base + "/bomb.yaml", "an alias bomb"},
+  };
+  for (const auto& [path, expected] : cases) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Result r = RunProgram("fpr-model", {"--robot", path}, base + "/model");
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.status.code, 2) << path << ": " << r.status.Describe() << " " << r.err;
+    EXPECT_NE(r.err.find(expected), std::string::npos) << path << ": " << r.err;
+    EXPECT_LT(s, 60.0) << path << " was read, not refused";  // a bound against a hang, not a timing
+  }
+}

@@ -58,11 +58,22 @@ struct KeySetConfig {
 // written owner-only (0600).
 void MakeKeySet(const std::string& dir, const KeySetConfig& config, bool force);
 
+// Throws ConfigError unless `name` is a participant's name: 1 to 64 of
+// [A-Za-z0-9_-], starting with a letter or a digit. It becomes a folder of
+// the key set, a certificate's CN and a permissions grant: nothing in it may
+// leave the set (../x, /abs), break the XML (<, &, ") or the subject
+// (CN=admin,O=evil).
+void CheckParticipantName(const std::string& name);
+
 // Issues one more participant's certificate and permissions from an
 // existing key set's CAs (a replacement drone, or a test's participant).
-// `publish` lists the DDS topics it may write (rt/...).
+// `publish` lists the DDS topics it may write (rt/...). An identity that
+// exists is replaced only with `replace`, and then only by one with the
+// same topics (its own); a name droneK is drone K's and publishes only its
+// topics, "operator" only the operator's. Throws ConfigError otherwise.
 void IssueParticipant(const std::string& dir, const std::string& name, int domain,
-                      const std::vector<std::string>& publish, double valid_days, double valid_from_days);
+                      const std::vector<std::string>& publish, double valid_days, double valid_from_days,
+                      bool replace = false);
 
 // Revokes participant `name`'s certificate (a stolen drone or laptop): its
 // serial goes on the set's revocation list, identity_crl.pem, signed by the
