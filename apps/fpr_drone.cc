@@ -340,10 +340,24 @@ class FlightLog {
         references_(dir + "/references.csv", ReferenceHeader(robot.num_legs())),
         every_(c.log_images_every) {
     sequence_.CopyRobotFile(robot.source);
+    // Space held back for the end: a full disk (the images fill it) frees
+    // this so that the CSVs and summary.json still fit.
+    reserve_ = dir + "/.fpr-drone-reserve";
+    const std::string zeros(kReserveBytes, '\0');
+    try {
+      io::WriteFileAtomically(reserve_, zeros);
+    } catch (const ConfigError&) {
+      reserve_.clear();  // no room even for that: the log degrades from the start
+    }
   }
+  // A full disk or a write error never ends the flight (issue 29): the log
+  // degrades, images first, and says so. Each writer that failed is left
+  // alone from then on; failures() counts them, state() says what is lost.
+  long failures() const { return failures_; }
+  const std::string& state() const { return state_; }
   void Gyro(TimeNs t, const Eigen::Vector3d& w) { Event("gyro", t, {w.x(), w.y(), w.z()}); }
   void Imu(const io::ImuSample& s) {
-    if (s.t_ns > last_imu_) sequence_.AddImu(s);
+    if (s.t_ns > last_imu_) Guard(sequence_ok_, "imu.csv", [&] { sequence_.AddImu(s); });
     last_imu_ = std::max(last_imu_, s.t_ns);
   }
   // The frame's index, delivery delay, marker found, image logged, and the
@@ -351,9 +365,14 @@ class FlightLog {
   void FrameUsed(const Frame& f, const onboard::FrameResult& r) {
     bool logged = false;
     if (every_ > 0 && f.index % every_ == 0 && f.t_exposure_ns > last_frame_) {
-      sequence_.AddFrame(f.t_exposure_ns, f.gray);
-      last_frame_ = f.t_exposure_ns;
-      logged = true;
+      try {
+        sequence_.AddFrame(f.t_exposure_ns, f.gray);
+        last_frame_ = f.t_exposure_ns;
+        logged = true;
+      } catch (const ConfigError& e) {
+        every_ = 0;  // images first: they are what fills a disk
+        Degrade("images stopped", e.what());
+      }
     }
     Event("frame", f.t_exposure_ns,
           {static_cast<double>(f.index), static_cast<double>(f.t_arrival_ns - f.t_exposure_ns) * 1e-9,
@@ -369,7 +388,7 @@ class FlightLog {
     for (const Eigen::VectorXd* v : {&c.reference.q_d, &c.reference.nu_d, &c.reference.nudot_d, &c.reference.tau_e_d}) {
       for (Eigen::Index k = 0; k < v->size(); ++k) row.push_back(io::CsvWriter::Num((*v)(k)));
     }
-    references_.Row(row);
+    Guard(references_ok_, "references.csv", [&] { references_.Row(row); });
     Event("reference", c.t_ns, {static_cast<double>(references_rows_++)});
   }
   void Land(TimeNs t) { Event("land", t, {}); }
@@ -382,24 +401,57 @@ class FlightLog {
             io::CsvWriter::Num(q.w()), io::CsvWriter::Num(q.x()), io::CsvWriter::Num(q.y()),
             io::CsvWriter::Num(q.z()), io::CsvWriter::Num(thrust)};
     for (Eigen::Index k = 0; k < 6; ++k) row_.push_back(io::CsvWriter::Num(k < wrench.size() ? wrench(k) : 0.0));
-    setpoints_.Row(row_);
+    Guard(setpoints_ok_, "setpoints.csv", [&] { setpoints_.Row(row_); });
   }
   void Transition(TimeNs t, onboard::FlightState from, onboard::FlightState to, std::string reason) {
     for (char& ch : reason) {
       if (ch == ',' || ch == '\n') ch = ';';
     }
-    transitions_.Row({std::to_string(t), onboard::ToString(from), onboard::ToString(to), reason});
+    Guard(transitions_ok_, "transitions.csv", [&] {
+      transitions_.Row({std::to_string(t), onboard::ToString(from), onboard::ToString(to), reason});
+    });
   }
-  void Finish(const nlohmann::json& summary) {
-    sequence_.Finish();
-    setpoints_.Close();
-    transitions_.Close();
-    events_.Close();
-    references_.Close();
-    io::WriteFileAtomically(dir_ + "/summary.json", summary.dump(2) + "\n");
+  // Completes what can be completed; summary.json last, after the reserve
+  // is given back. Returns whether the summary was written.
+  bool Finish(nlohmann::json summary) {
+    FreeReserve();
+    Guard(sequence_ok_, "meta.yaml", [&] { sequence_.Finish(); });
+    Guard(setpoints_ok_, "setpoints.csv", [&] { setpoints_.Close(); });
+    Guard(transitions_ok_, "transitions.csv", [&] { transitions_.Close(); });
+    Guard(events_ok_, "events.csv", [&] { events_.Close(); });
+    Guard(references_ok_, "references.csv", [&] { references_.Close(); });
+    summary["log"] = {{"failures", failures_}, {"state", state_.empty() ? "complete" : state_}};
+    try {
+      io::WriteFileAtomically(dir_ + "/summary.json", summary.dump(2) + "\n");
+      return true;
+    } catch (const ConfigError& e) {
+      Degrade("summary.json not written", e.what());
+      return false;
+    }
   }
 
  private:
+  static constexpr std::size_t kReserveBytes = 4u << 20;
+  void FreeReserve() {
+    if (!reserve_.empty()) ::unlink(reserve_.c_str());
+    reserve_.clear();
+  }
+  void Degrade(const std::string& what, const std::string& why) {
+    ++failures_;
+    FreeReserve();
+    if (state_.find(what) == std::string::npos) state_ += (state_.empty() ? "" : "; ") + what;
+    std::fprintf(stderr, "fpr-drone: the log degrades (%s): %s\n", what.c_str(), why.c_str());
+  }
+  template <typename F>
+  void Guard(bool& ok, const char* file, F&& write) {
+    if (!ok) return;
+    try {
+      write();
+    } catch (const ConfigError& e) {
+      ok = false;
+      Degrade(std::string(file) + " stopped", e.what());
+    }
+  }
   static std::vector<std::string> ReferenceHeader(int n) {
     std::vector<std::string> h = {"t_ns"};
     const auto add = [&](const char* name, int size) {
@@ -422,7 +474,7 @@ class FlightLog {
     std::vector<std::string> row = {kind, std::to_string(t)};
     for (double v : values) row.push_back(io::CsvWriter::Num(v));
     row.resize(13);
-    events_.Row(row);
+    Guard(events_ok_, "events.csv", [&] { events_.Row(row); });
   }
   std::string dir_;
   io::SequenceWriter sequence_;
@@ -431,6 +483,9 @@ class FlightLog {
   long references_rows_ = 0;
   int every_;
   TimeNs last_imu_ = 0, last_frame_ = 0;
+  std::string reserve_, state_;
+  long failures_ = 0;
+  bool sequence_ok_ = true, setpoints_ok_ = true, transitions_ok_ = true, events_ok_ = true, references_ok_ = true;
 };
 
 std::string DefaultLogDir(int drone) {
@@ -578,9 +633,24 @@ int Run(const Options& o) {
   const vision::MarkerSpec marker = apps::MarkerOf(robot);
 
   const std::string log_dir = o.log_dir.empty() ? DefaultLogDir(c.drone) : o.log_dir;
-  io::PrepareRunFolder(
-      log_dir, {"summary.json", "meta.yaml", "setpoints.csv", "transitions.csv", "events.csv", "references.csv"},
-      o.force, "--log");
+  // --force replaces a flight log, and only one: checked before anything
+  // is deleted (a sequence dataset given as --log lost its meta.yaml, and
+  // was then refused).
+  if (o.force && IsDirectory(log_dir)) {
+    const fs::path d(log_dir);
+    const bool ours = PathExists(d / "setpoints.csv") || PathExists(d / "transitions.csv") ||
+                      PathExists(d / "events.csv") || PathExists(d / "summary.json");
+    const bool dataset = PathExists(d / "meta.yaml") || PathExists(d / "images.csv");
+    if (dataset && !ours) {
+      throw ConfigError("--log " + log_dir +
+                        ": holds a sequence dataset, not a flight log (no setpoints.csv, transitions.csv, events.csv "
+                        "or summary.json): --force replaces only a flight log; nothing was deleted");
+    }
+  }
+  io::PrepareRunFolder(log_dir,
+                       {"summary.json", "meta.yaml", "setpoints.csv", "transitions.csv", "events.csv", "references.csv",
+                        "images.csv", "images.csv.partial", "imu.csv", "imu.csv.partial"},
+                       o.force, "--log");
   FlightLog log(log_dir, c, camera, extrinsics, robot, marker);
 
   if (o.lockstep && c.camera_kind != io::DroneConfig::CameraKind::kDds) {
@@ -845,6 +915,8 @@ int Run(const Options& o) {
       if (now >= next_status) {
         next_status = now + 200'000'000;  // 5 Hz
         comms::DroneStatusMessage st = StatusOf(now, c.drone, n, supervisor, a, in);
+        // Where the operator looks: a degraded log is shown in the status.
+        if (!log.state().empty()) st.last_reason += " [log: " + log.state() + "]";
         st.peers_rejected = dds.RejectingPeers(now);
         dds.PublishStatus(st);
       }
@@ -887,7 +959,11 @@ int Run(const Options& o) {
                                 {"blacked_out", faults.blacked},
                                 {"max_delay_ms", 1e-6 * static_cast<double>(faults.delayed_max_ns)}};
   }
-  log.Finish(summary);
+  if (!log.Finish(summary)) {
+    // The disk had no room even after the images and the reserve: the
+    // summary goes where a lab still sees it.
+    std::fprintf(stderr, "fpr-drone: summary (not written to %s): %s\n", log_dir.c_str(), summary.dump().c_str());
+  }
   say(Now(), std::string("stopped in ") + onboard::ToString(supervisor.state()) + "; CPU " +
                  std::to_string(static_cast<int>(100 * cpu_s / std::max(wall_s, 1e-9))) + " % of one core");
   return kExitOk;

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -53,7 +54,7 @@ std::string ReadRegularFile(const std::string& path, std::size_t max_bytes, std:
   Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY));
   if (fd.get() < 0) {
     const int e = errno;
-    if (e == ENOENT) throw ConfigError(name + ": no such file");
+    if (e == ENOENT) throw ConfigError(name + ": cannot open: no such file");
     throw ConfigError(name + ": cannot open (" + Reason(e) + ")");
   }
   struct stat st {};
@@ -155,6 +156,16 @@ void WriteFileAtomically(const std::string& path, std::string_view content, unsi
     ::unlink(tmp.c_str());
     throw ConfigError(path + ": cannot write (" + why + ")");
   }
+}
+
+std::string WriteFailureReason(const std::string& path) {
+  const int e = errno;
+  const std::size_t slash = path.rfind('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  struct statvfs fs {};
+  if (::statvfs(dir.c_str(), &fs) == 0 && fs.f_bavail == 0) return std::strerror(ENOSPC);
+  if (e != 0) return std::strerror(e);
+  return "write error";
 }
 
 }  // namespace fpr

@@ -1,5 +1,7 @@
 #include "fpr/io/csv.h"
 
+#include "fpr/common/files.h"
+
 #include <cerrno>
 #include <charconv>
 #include <cstdio>
@@ -14,9 +16,6 @@ namespace fpr::io {
 namespace {
 
 // A stream's failure, with the system's reason when it left one.
-std::string WriteErrorReason() {
-  return errno != 0 ? std::string("cannot write (") + std::strerror(errno) + ")" : std::string("write error");
-}
 
 std::vector<std::string> SplitLine(const std::string& line) {
   std::vector<std::string> fields;
@@ -109,10 +108,19 @@ std::int64_t CsvTable::Int64(std::size_t row, std::size_t column) const {
   return static_cast<std::int64_t>(*v);
 }
 
+namespace {
+// A CSV replaces only regular files, as every writer (fpr/common/files.h).
+std::string PartialOf(const std::string& path) {
+  CheckReplaceable(path);
+  CheckReplaceable(path + ".partial");
+  return path + ".partial";
+}
+}  // namespace
+
 CsvWriter::CsvWriter(const std::string& path, const std::vector<std::string>& header)
     : path_(path),
       columns_(header.size()),
-      out_(path + ".partial", std::ios::binary | std::ios::trunc),
+      out_(PartialOf(path), std::ios::binary | std::ios::trunc),
       exceptions_(std::uncaught_exceptions()) {
   if (!out_) throw ConfigError(path + ": cannot write CSV file");
   Row(header);
@@ -132,7 +140,7 @@ void CsvWriter::Close() {
   if (closed_) return;
   out_.flush();
   out_.close();
-  if (!out_) throw ConfigError(path_ + ": " + WriteErrorReason());
+  if (!out_) throw ConfigError(path_ + ": cannot write (" + WriteFailureReason(path_) + ")");
   if (std::rename((path_ + ".partial").c_str(), path_.c_str()) != 0) {
     throw ConfigError(path_ + ": cannot write (" + std::strerror(errno) + ")");
   }
@@ -151,7 +159,7 @@ void CsvWriter::Row(const std::vector<std::string>& fields) {
     out_ << (i ? "," : "") << fields[i];
   }
   out_ << '\n';
-  if (!out_) throw ConfigError(path_ + ": " + WriteErrorReason());
+  if (!out_) throw ConfigError(path_ + ": cannot write (" + WriteFailureReason(path_) + ")");
 }
 
 std::string CsvWriter::Num(double value) {

@@ -1,5 +1,7 @@
 #include "fpr/io/sequence.h"
 
+#include <cerrno>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -295,7 +297,11 @@ void SequenceWriter::AddFrame(TimeNs t_ns, const cv::Mat& gray) {
   }
   char name[32];
   std::snprintf(name, sizeof name, "images/%06d.png", frames_);
-  if (!cv::imwrite((fs::path(dir_) / name).string(), gray)) throw ConfigError(dir_ + "/" + name + ": write error");
+  errno = 0;
+  if (!cv::imwrite((fs::path(dir_) / name).string(), gray)) {
+    // libpng says only "write error"; the disk's state says why.
+    throw ConfigError(dir_ + "/" + name + ": cannot write (" + WriteFailureReason(dir_ + "/" + name) + ")");
+  }
   images_.Row({std::to_string(t_ns), name});
   last_frame_ = t_ns;
   ++frames_;

@@ -1,4 +1,5 @@
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +8,9 @@
 #include <unistd.h>
 #include <cstdio>
 
+#include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 namespace fpr {
@@ -85,6 +88,46 @@ TEST(Config, RangeDescriptions) {
   EXPECT_TRUE(Range::Closed(1, 2).Contains(2));
   EXPECT_FALSE(Range::Open(1, 2).Contains(2));
   EXPECT_FALSE(Range::Any().Contains(std::numeric_limits<double>::quiet_NaN()));
+}
+
+// Aliases are fine in moderation; a nest of them that would expand to
+// billions of nodes (a 3 KB "billion laughs") is refused from the parser's
+// events, before any tree is built or walked.
+TEST(Config, AnAliasBombIsRefusedAndModestAliasesAreKept) {
+  const ConfigNode ok = ConfigNode::LoadString("base: &b [1, 2, 3]\ncopy: *b\n", "ok.yaml");
+  EXPECT_EQ(ok.Child("copy").AsVector3(), Eigen::Vector3d(1, 2, 3));
+  std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int k = 1; k <= 9; ++k) {
+    bomb += "a" + std::to_string(k) + ": &a" + std::to_string(k) + " [";
+    for (int j = 0; j < 10; ++j) bomb += (j ? ", *a" : "*a") + std::to_string(k - 1);
+    bomb += "]\n";
+  }
+  ASSERT_LT(bomb.size(), 3000u);
+  ExpectConfigError([&] { ConfigNode::LoadString(bomb, "bomb.yaml"); }, {"bomb.yaml", "alias bomb"});
+}
+
+// Files a loader may read, and files a writer may replace: only regular ones.
+TEST(Files, OnlyRegularFilesAreReadOrReplaced) {
+  ExpectConfigError([] { ReadRegularFile("/dev/zero", 1024, "YAML file"); }, {"/dev/zero", "character device"});
+  ExpectConfigError([] { ConfigNode::LoadFile("/dev/urandom"); }, {"/dev/urandom", "not a regular file"});
+  const std::string dir = testing::TempDir() + "files_test_" + std::to_string(::getpid());
+  std::filesystem::create_directories(dir);
+  ExpectConfigError([&] { WriteFileAtomically(dir, "x"); }, {dir, "is a folder"});
+  ExpectConfigError([] { WriteFileAtomically("/dev/null", "x"); }, {"/dev/null", "character device"});
+  std::ofstream(dir + "/target") << "old";
+  std::filesystem::create_symlink(dir + "/target", dir + "/link");
+  ExpectConfigError([&] { WriteFileAtomically(dir + "/link", "new"); }, {"symbolic link"});
+  WriteFileAtomically(dir + "/secret", "k", 0600);
+  EXPECT_EQ(std::filesystem::status(dir + "/secret").permissions() & std::filesystem::perms::all,
+            std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+  WriteFileAtomically(dir + "/target", "new");
+  std::ifstream in(dir + "/target");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "new");
+  ExpectConfigError([&] { ReadRegularFile(dir + "/target", 2, "file"); }, {"3 bytes", "more than the 2"});
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir), std::filesystem::directory_iterator()), 3)
+      << "no temporary left";
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Config, FileErrors) {

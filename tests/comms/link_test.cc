@@ -99,7 +99,9 @@ std::vector<std::uint8_t> ReadSome(Link& link) {
   return {};
 }
 
-TEST(UdpLink, ServerLearnsItsPeerAndAnswersIt) {
+// A udp:// server answers only a sender vouched for (Vouch: the protocol
+// above saw a valid frame of it), never merely whoever sent last.
+TEST(UdpLink, ServerAnswersOnlyASenderVouchedFor) {
   const int port = FreeUdpPort();
   auto server = OpenLink("udp://127.0.0.1:" + std::to_string(port));
   auto client = OpenLink("udpout://127.0.0.1:" + std::to_string(port));
@@ -111,11 +113,34 @@ TEST(UdpLink, ServerLearnsItsPeerAndAnswersIt) {
   EXPECT_EQ(server->counters().writes_dropped, 1);
   ASSERT_TRUE(client->Write(hello));
   EXPECT_EQ(ReadSome(*server), hello);
+  EXPECT_FALSE(server->has_peer()) << "a datagram alone is no evidence";
+  EXPECT_TRUE(server->LastFromPeer()) << "no peer yet: anyone may prove itself";
+  const std::optional<std::string> line = server->Vouch(1, false, 1'500'000'000);
+  ASSERT_TRUE(line.has_value());
+  EXPECT_NE(line->find("peer 127.0.0.1:"), std::string::npos) << *line;
   EXPECT_TRUE(server->has_peer());
+  // Another sender: not the peer; unsigned, it does not move a live peer,
+  // a signed frame of it does (and says so), and so does one after the
+  // peer's silence.
+  auto other = OpenLink("udpout://127.0.0.1:" + std::to_string(port));
+  ASSERT_TRUE(other->Write(hello));
+  EXPECT_EQ(ReadSome(*server), hello);
+  EXPECT_FALSE(server->LastFromPeer());
+  EXPECT_FALSE(server->Vouch(2, false, 1'500'000'000).has_value());
+  EXPECT_EQ(server->counters().peer_changes, 1);
+  const std::optional<std::string> moved = server->Vouch(2'000'000'000, false, 1'500'000'000);
+  ASSERT_TRUE(moved.has_value());
+  EXPECT_NE(moved->find("silent for 2.0 s"), std::string::npos) << *moved;
+  EXPECT_EQ(server->counters().peer_changes, 2);
+  ASSERT_TRUE(client->Write(hello));
+  EXPECT_EQ(ReadSome(*server), hello);
+  const std::optional<std::string> back_signed = server->Vouch(2'000'000'001, true, 1'500'000'000);
+  ASSERT_TRUE(back_signed.has_value());
+  EXPECT_NE(back_signed->find("a correctly signed frame"), std::string::npos) << *back_signed;
   const std::vector<std::uint8_t> back = {9, 8, 7, 6};
   ASSERT_TRUE(server->Write(back));
   EXPECT_EQ(ReadSome(*client), back);
-  EXPECT_EQ(server->counters().bytes_in, 3);
+  EXPECT_EQ(server->counters().bytes_in, 9);
   EXPECT_EQ(server->counters().bytes_out, 4);
   EXPECT_NE(server->Describe().find("peer 127.0.0.1:"), std::string::npos) << server->Describe();
 }

@@ -164,17 +164,19 @@ TEST(Px4Client, AsksForTheStreamsOnceHeard) {
   CommandAck ack;
   ack.command = mav::kCmdSetMessageInterval;
   EXPECT_EQ(h.Commands(mav::kCmdSetMessageInterval).size(), 1u) << "one at a time";
-  for (int k = 0; k < 3; ++k) {
+  for (int k = 0; k < 4; ++k) {
     h.FromPx4(ack, (2 + k) * kMs);
     h.client.Tick((2 + k) * kMs);
   }
   const std::vector<CommandLong> asks = h.Commands(mav::kCmdSetMessageInterval);
-  ASSERT_EQ(asks.size(), 3u);
+  ASSERT_EQ(asks.size(), 4u);
   EXPECT_EQ(asks[0].param[0], 31.0f);
   EXPECT_EQ(asks[0].param[1], 4000.0f);  // us
   EXPECT_EQ(asks[1].param[0], 105.0f);
   EXPECT_EQ(asks[1].param[1], 20000.0f);
   EXPECT_EQ(asks[2].param[0], 331.0f);
+  EXPECT_EQ(asks[3].param[0], 245.0f);  // EXTENDED_SYS_STATE: PX4's land detector
+  EXPECT_EQ(asks[3].param[1], 200000.0f);
   EXPECT_TRUE(h.client.streams_configured());
 }
 

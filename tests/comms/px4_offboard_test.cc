@@ -123,6 +123,7 @@ class Flight {
     bool LastFromPeer() const override { return inner->LastFromPeer(); }
     bool LearnsPeer() const override { return inner->LearnsPeer(); }
     TimeNs vouched_ns() const override { return inner->vouched_ns(); }
+    void CountForeignDatagram() override { inner->CountForeignDatagram(); }
     std::unique_ptr<Link>& inner;
     std::vector<std::vector<std::uint8_t>> captured;
   };

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <vector>
 
 namespace fpr::onboard {
@@ -204,39 +205,45 @@ TEST(FlightSupervisor, AnActionOutOfItsStateIsDroppedAndTheOperatorTold) {
   Flight g;
   g.s.OnAction(g.t, OperatorAction::kKill);
   g.s.Step(Good(g.t));
-  EXPECT_NE(g.log.back().find("kill: the motors are not running"), std::string::npos) << g.log.back();
+  EXPECT_NE(std::find_if(g.log.begin(), g.log.end(),
+                         [](const std::string& l) { return l.find("kill: the motors are not running") != l.npos; }),
+            g.log.end());
 }
 
-// Arm -> stream idle setpoints for arm_stream_s -> arm -> OFFBOARD -> fly on
-// the agent -> land -> touchdown -> disarm.
+// PX4's order without a local position: the operator's arm -> idle
+// setpoints streamed for arm_stream_s -> OFFBOARD (disarmed) -> arm in it ->
+// fly on the agent -> land -> touchdown -> PX4's land detector -> disarm.
 TEST(FlightSupervisor, TheWholeFlight) {
   Flight r;
   r.Until(FlightState::kReady);
   r.s.OnAction(r.t, OperatorAction::kArm);
-  bool armed = false, offboard = false, landed = false;
-  int streamed_before_arm = 0, arm_requests = 0, offboard_requests = 0, disarm_requests = 0;
+  bool armed = false, offboard = false, landed = false, px4_landed = true;
+  int streamed_before_offboard = 0, arm_requests = 0, offboard_requests = 0, disarm_requests = 0;
   auto px4 = [&](SupervisorInputs& in) {
     in.armed = armed;
     in.offboard = offboard;
     in.agent_landed = landed;
+    in.autopilot_landed = px4_landed;
   };
   r.Until(FlightState::kStarting, px4, [&](const SupervisorOutputs& o) {
-    if (o.stream && arm_requests == 0) ++streamed_before_arm;
-    EXPECT_FALSE(o.use_agent) << "idle setpoints before OFFBOARD";
-    if (o.request_arm) {
-      ++arm_requests;
-      armed = true;  // PX4 accepts
-    }
-  });
-  EXPECT_EQ(arm_requests, 1);
-  EXPECT_GE(streamed_before_arm, 50) << "a second of setpoints at 50 Hz before arming";
-  r.Until(FlightState::kFlying, px4, [&](const SupervisorOutputs& o) {
+    if (o.stream && offboard_requests == 0) ++streamed_before_offboard;
+    EXPECT_FALSE(o.use_agent) << "idle setpoints before the take-off";
+    EXPECT_FALSE(o.request_arm) << "no arm before OFFBOARD";
     if (o.request_offboard) {
       ++offboard_requests;
       offboard = offboard_requests == 2;  // PX4 refuses the first
     }
   });
   EXPECT_EQ(offboard_requests, 2);
+  EXPECT_GE(streamed_before_offboard, 50) << "a second of setpoints at 50 Hz before OFFBOARD";
+  r.Until(FlightState::kFlying, px4, [&](const SupervisorOutputs& o) {
+    if (o.request_arm) {
+      ++arm_requests;
+      armed = true;  // PX4 accepts, in OFFBOARD
+      px4_landed = false;
+    }
+  });
+  EXPECT_EQ(arm_requests, 1);
   r.s.OnAction(r.t, OperatorAction::kLand);
   const auto to_landing = r.Until(FlightState::kLanding, px4);
   EXPECT_TRUE(to_landing.back().agent_land && to_landing.back().use_agent);
@@ -245,7 +252,17 @@ TEST(FlightSupervisor, TheWholeFlight) {
     px4(in);
     EXPECT_TRUE(r.s.Step(in).use_agent);
   }
+  // Touched down: no disarm until PX4's land detector says landed.
   landed = true;
+  for (int k = 0; k < 100; ++k, r.t += kStep) {
+    SupervisorInputs in = Good(r.t);
+    px4(in);
+    const SupervisorOutputs o = r.s.Step(in);
+    EXPECT_FALSE(o.request_disarm) << "PX4 has not seen it landed";
+    EXPECT_TRUE(o.stream && o.use_agent) << "the agent's idle thrust goes on";
+  }
+  EXPECT_EQ(r.s.reason(), "touched down: waiting for PX4's land detector (EXTENDED_SYS_STATE)");
+  px4_landed = true;
   r.Until(FlightState::kDisarmed, px4, [&](const SupervisorOutputs& o) {
     if (o.request_disarm) {
       ++disarm_requests;
@@ -258,8 +275,8 @@ TEST(FlightSupervisor, TheWholeFlight) {
       "connecting->connected: autopilot heard, frames coming, marker tracked",
       "connected->ready: filter converged, every peer fresh",
       "ready->arming: the operator armed",
-      "arming->starting: armed",
-      "starting->flying: OFFBOARD engaged",
+      "arming->starting: OFFBOARD engaged",
+      "starting->flying: armed in OFFBOARD",
       "flying->landing: the operator's land",
       "landing->disarmed: touched down and disarmed",
   };
@@ -308,22 +325,26 @@ TEST(FlightSupervisor, EachLossHasItsReaction) {
   EXPECT_EQ(s6, FlightState::kDisarmed);
 }
 
-// None flies alone: a drone that began the start arms its motors only once
-// every drone has, and drops the start (disarming) when one leaves it.
+// None flies alone: a drone that began the start asks OFFBOARD and arms
+// only once every drone has, and drops the start (disarming) when one
+// leaves it.
 TEST(FlightSupervisor, NoDroneArmsAlone) {
   Flight r;
   r.Until(FlightState::kReady);
   r.s.OnAction(r.t, OperatorAction::kArm);
   int starting = 1;
-  bool armed = false;
-  int arms = 0;
+  bool armed = false, offboard = false;
+  int arms = 0, offboards = 0;
   auto px4 = [&](SupervisorInputs& in) {
     in.drones_starting = starting;
     in.armed = armed;
+    in.offboard = offboard;
   };
   auto react = [&](const SupervisorOutputs& o) {
     arms += o.request_arm ? 1 : 0;
+    offboards += o.request_offboard ? 1 : 0;
     armed = armed || o.request_arm;
+    offboard = offboard || o.request_offboard;
   };
   r.Until(FlightState::kArming, px4, react);
   for (int k = 0; k < 100; ++k, r.t += kStep) {  // 2 s with the others not starting
@@ -331,17 +352,23 @@ TEST(FlightSupervisor, NoDroneArmsAlone) {
     px4(in);
     react(r.s.Step(in));
   }
-  EXPECT_EQ(arms, 0);
+  EXPECT_EQ(arms + offboards, 0);
   EXPECT_EQ(r.s.reason(), "armed by the operator: waiting for every drone to begin (1 of 3)");
   starting = 3;
   r.Until(FlightState::kStarting, px4, react);
-  EXPECT_EQ(arms, 1);
-  starting = 2;  // one drone drops out before OFFBOARD
+  EXPECT_EQ(offboards, 1);
   SupervisorInputs in = Good(r.t);
   px4(in);
-  EXPECT_TRUE(r.s.Step(in).request_disarm);
+  react(r.s.Step(in));
+  EXPECT_EQ(arms, 1);
+  starting = 2;  // one drone drops out before the take-off
+  r.t += kStep;
+  in = Good(r.t);
+  px4(in);
+  in.armed = false;  // its arm not yet answered
+  EXPECT_FALSE(r.s.Step(in).request_arm);
   EXPECT_EQ(r.s.state(), FlightState::kReady);
-  EXPECT_EQ(r.s.reason(), "a drone left the start: disarmed");
+  EXPECT_EQ(r.s.reason(), "a drone left the start: not armed");
 }
 
 TEST(FlightSupervisor, TheKillStopsTheMotorsInAnyArmedState) {
@@ -350,13 +377,14 @@ TEST(FlightSupervisor, TheKillStopsTheMotorsInAnyArmedState) {
     r.Until(FlightState::kReady);
     r.s.OnAction(r.t, OperatorAction::kArm);
     auto px4 = [&](SupervisorInputs& in) {
-      in.armed = at != FlightState::kArming;
-      in.offboard = at == FlightState::kFlying;
+      in.armed = at == FlightState::kFlying;  // armed in OFFBOARD; arming and starting are disarmed (or arming)
+      in.offboard = at != FlightState::kArming;
     };
     r.Until(at, px4);
     r.s.OnAction(r.t, OperatorAction::kKill);
     SupervisorInputs in = Good(r.t);
     px4(in);
+    in.armed = true;  // the motors may run: its arm may be on its way
     EXPECT_TRUE(r.s.Step(in).request_kill) << ToString(at);
     EXPECT_EQ(r.s.state(), FlightState::kDisarmed);
     EXPECT_EQ(r.s.reason(), "killed by the operator");
@@ -367,13 +395,17 @@ TEST(FlightSupervisor, AShutdownLandsFirstThenIsDone) {
   Flight r;
   r.Until(FlightState::kReady);
   r.s.OnAction(r.t, OperatorAction::kArm);
-  bool armed = false, landed = false;
+  bool armed = false, offboard = false, landed = false;
   auto px4 = [&](SupervisorInputs& in) {
     in.armed = armed;
-    in.offboard = armed;
+    in.offboard = offboard;
     in.agent_landed = landed;
+    in.autopilot_landed = landed;
   };
-  r.Until(FlightState::kFlying, px4, [&](const SupervisorOutputs& o) { armed = armed || o.request_arm; });
+  r.Until(FlightState::kFlying, px4, [&](const SupervisorOutputs& o) {
+    armed = armed || o.request_arm;
+    offboard = offboard || o.request_offboard;
+  });
   r.s.RequestShutdown(r.t);
   const auto outs = r.Until(FlightState::kLanding, px4);
   EXPECT_TRUE(outs.back().agent_land);

@@ -58,4 +58,10 @@ void CheckReplaceable(const std::string& path);
 // `path` and the system's reason.
 void WriteFileAtomically(const std::string& path, std::string_view content, unsigned mode = 0644);
 
+// Why writing `path` failed, for a message: the system's reason (errno, as
+// the failed call left it), or, when a library reported only "write error"
+// (libpng, an ofstream), "No space left on device" if the file system of
+// `path` has no space left. Call it right after the failure.
+std::string WriteFailureReason(const std::string& path);
+
 }  // namespace fpr

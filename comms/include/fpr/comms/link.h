@@ -79,7 +79,7 @@ class Link {
   // When the peer was last vouched for (0: never).
   virtual TimeNs vouched_ns() const { return 0; }
   const LinkCounters& counters() const { return counters_; }
-  void CountForeignDatagram() { ++counters_.foreign_datagrams; }
+  virtual void CountForeignDatagram() { ++counters_.foreign_datagrams; }
 
  protected:
   LinkCounters counters_;
