@@ -680,11 +680,17 @@ struct CheckArgs {
 // 99.9 % probability over `k` residual coordinates: if the calibration held
 // at `stored_rms` px, sum(r^2) / sigma^2 is chi-square with k degrees, so
 // RMS / stored_rms stays below sqrt(chi2_0.999(k) / k) (Wilson-Hilferty).
-// The stored RMS is floored at 0.05 px, below which corners are not located.
+// The stored RMS is floored at kCheckFloorPx: the check locates corners by
+// its own per-view pose (PnP), not the calibration's joint adjustment, and on
+// the same rendered views the two differ by up to a tenth of a pixel (0.081
+// against 0.067 px measured): below a quarter pixel the check cannot tell a
+// moved calibration from its own method. (Moving fx or fy by 10 px gives
+// 0.5-0.9 px there; 1 cm of X_BC gives 4 px against 1 px.)
+constexpr double kCheckFloorPx = 0.25;
 double HoldsBound(double stored_rms, double k) {
   const double z = 3.090;  // the normal's 99.9 % quantile
   const double a = 2.0 / (9.0 * k);
-  return std::max(stored_rms, 0.05) * std::sqrt(std::pow(1.0 - a + z * std::sqrt(a), 3.0));
+  return std::max(stored_rms, kCheckFloorPx) * std::sqrt(std::pow(1.0 - a + z * std::sqrt(a), 3.0));
 }
 
 // The verdict first, then by how much; exit 1 when it no longer holds.

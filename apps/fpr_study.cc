@@ -69,6 +69,7 @@ std::vector<std::string> Split(const std::string& s, char sep) {
 // "1-3,7" -> 1 2 3 7.
 std::vector<unsigned> Seeds(const std::string& text) {
   std::vector<unsigned> out;
+  if (text.find_first_not_of(" \t,") == std::string::npos) throw ConfigError("--seeds '" + text + "': no seed");
   for (const std::string& part : Split(text, ',')) {
     const std::size_t dash = part.find('-');
     try {
@@ -119,6 +120,15 @@ std::vector<PlanRow> ReadPlan(const std::string& dir) {
     if (f.size() < 7) throw ConfigError(path + ":" + std::to_string(n) + ": expected " + kColumns);
     PlanRow r;
     r.id = f[0];
+    // An id names the run's folder (runs/ID): a path in it would write
+    // anywhere (../../esc).
+    const bool safe_id = !r.id.empty() && r.id.size() <= 64 && r.id[0] != '.' && r.id[0] != '-' &&
+                         r.id.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.-") ==
+                             std::string::npos;
+    if (!safe_id) {
+      throw ConfigError(path + ":" + std::to_string(n) + ": id '" + r.id +
+                        "' is not a run id (1 to 64 of letters, digits, '_', '.', '-', not starting with '.' or '-')");
+    }
     r.scenario = f[1];
     try {
       r.seed = static_cast<unsigned>(std::stoul(f[2]));
@@ -147,21 +157,22 @@ struct PlanArgs {
 // The named sweeps of docs/limits.md: which key, on which scenario.
 struct SweepSpec {
   std::string name, scenario, key, values, what;
+  double lo = -1e9, hi = 1e9;  // the values a run can mean
 };
 const std::vector<SweepSpec>& Sweeps() {
   static const std::vector<SweepSpec> s = {
-      {"legs", "hover", "teleop", "35,40,45,50,55,60,63,66,70", "leg angle (deg): the marker leaves the view"},
-      {"marker_size", "hover", "estimation.marker_size", "0.05,0.07,0.09,0.109,0.13,0.16", "marker size (m)"},
-      {"camera_rate", "teleop", "estimation.camera_rate_hz", "5,8,10,15,20,30", "camera rate (Hz)"},
-      {"latency", "teleop", "estimation.latency_s", "0.02,0.05,0.1,0.15,0.2,0.25", "camera latency (s)"},
-      {"zeta_loss", "teleop", "faults.network.loss", "0,0.1,0.2,0.4,0.6,0.8,0.9", "zeta loss (fraction)"},
-      {"zeta_delay", "teleop", "faults.network.latency_s", "0,0.02,0.05,0.1,0.2,0.3", "zeta delay (s)"},
+      {"legs", "hover", "teleop", "35,40,45,50,55,60,63,66,70", "leg angle (deg): the marker leaves the view", 10, 80},
+      {"marker_size", "hover", "estimation.marker_size", "0.05,0.07,0.09,0.109,0.13,0.16", "marker size (m)", 0.005, 2},
+      {"camera_rate", "teleop", "estimation.camera_rate_hz", "5,8,10,15,20,30", "camera rate (Hz)", 0.5, 1000},
+      {"latency", "teleop", "estimation.latency_s", "0.02,0.05,0.1,0.15,0.2,0.25", "camera latency (s)", 0, 5},
+      {"zeta_loss", "teleop", "faults.network.loss", "0,0.1,0.2,0.4,0.6,0.8,0.9", "zeta loss (fraction)", 0, 1},
+      {"zeta_delay", "teleop", "faults.network.latency_s", "0,0.02,0.05,0.1,0.2,0.3", "zeta delay (s)", 0, 10},
       {"calibration", "hover", "realism.calibration.scale", "1,2,5,10,20,40",
-       "calibration error (x the wizard's sigma)"},
+       "calibration error (x the wizard's sigma)", 0, 1000},
       {"payload", "experiment1", "load.mass", "0.2,0.4,0.6,0.8,1.0,1.2,1.6",
-       "payload mass (kg), experiment 1's pick-up"},
-      {"wind", "hover", "wind.mean_force", "0,1,2,3,4,6,8", "wind force along x (N)"},
-      {"contact_force", "contact", "teleop", "2,5,10,15,20,30", "desired contact force (N)"},
+       "payload mass (kg), experiment 1's pick-up", 0, 50},
+      {"wind", "hover", "wind.mean_force", "0,1,2,3,4,6,8", "wind force along x (N)", -100, 100},
+      {"contact_force", "contact", "teleop", "2,5,10,15,20,30", "desired contact force (N)", 0, 200},
   };
   return s;
 }
@@ -247,6 +258,17 @@ int Plan(const PlanArgs& a, const char* argv0) {
     }
     const std::string scenario = a.scenarios.empty() ? spec->scenario : a.scenarios.front();
     const std::string values = a.values.empty() ? spec->values : a.values;
+    // Checked here, not found out in every run: finite numbers in the range
+    // the swept key means.
+    for (const std::string& v : Split(values, ',')) {
+      const std::optional<double> x = ParseNumber(v);
+      if (!x || *x < spec->lo || *x > spec->hi) {
+        char text[200];
+        std::snprintf(text, sizeof text, "--values: '%s' is not a number in [%g, %g] (%s)", v.c_str(), spec->lo,
+                      spec->hi, spec->what.c_str());
+        throw ConfigError(text);
+      }
+    }
     // 20 s, but experiment 1's pick-up (its operator flies to the load) needs its own 45.
     const double duration = a.duration > 0 ? a.duration : spec->scenario == "experiment1" ? 45 : 20;
     study["sweep"] = spec->name;
@@ -254,8 +276,10 @@ int Plan(const PlanArgs& a, const char* argv0) {
     study["what"] = spec->what;
     study["scenario"] = scenario;
     std::string realism;
-    if (a.realism != "off")
+    if (a.realism != "off") {
       realism = fs::absolute(apps::ResolveData(a.realism, "realism", "realism set", argv0)).string();
+      sim::LoadRealism(realism);  // a robot file or a typo is refused now, not in each run
+    }
     study["realism"] = a.realism == "off" ? "off" : realism;
     for (const std::string& v : Split(values, ',')) {
       for (unsigned seed : seeds) {
@@ -286,7 +310,35 @@ int Plan(const PlanArgs& a, const char* argv0) {
 // ---- run and exec
 
 std::string RunDir(const std::string& dir, const PlanRow& r) { return dir + "/runs/" + r.id; }
-bool Done(const std::string& dir, const PlanRow& r) { return fs::exists(RunDir(dir, r) + "/metrics.json"); }
+// What a run ran: its fpr-sim arguments, one per line, kept beside its
+// metrics (a plan written again with --force keeps its ids; a run of old
+// values must not be merged as the new ones).
+std::string RanWith(const PlanRow& r) {
+  std::string text;
+  for (const std::string& a : r.args) text += a + "\n";
+  return text;
+}
+std::string RanWithPath(const std::string& dir, const PlanRow& r) { return RunDir(dir, r) + "/ran-with.txt"; }
+// Why a run is not done (empty when it is): no metrics.json, one that is not
+// JSON (cut short), or one from other arguments than the plan's row.
+std::string NotDone(const std::string& dir, const PlanRow& r) {
+  const std::string m = RunDir(dir, r) + "/metrics.json";
+  if (!fs::exists(m)) return "missing";
+  std::ifstream in(m);
+  try {
+    json j;
+    in >> j;
+    if (!j.is_object()) return "corrupt: " + m + " is not a JSON object";
+  } catch (const json::exception& e) {
+    return "corrupt: " + m + ": " + e.what();
+  }
+  std::ifstream ran(RanWithPath(dir, r));
+  std::ostringstream text;
+  text << ran.rdbuf();
+  if (!ran || text.str() != RanWith(r)) return "stale: " + RanWithPath(dir, r) + " is not this plan's row";
+  return "";
+}
+bool Done(const std::string& dir, const PlanRow& r) { return NotDone(dir, r).empty(); }
 // fpr-sim's output of a run, beside its folder (which fpr-sim --force replaces).
 std::string LogPath(const std::string& dir, const PlanRow& r) { return dir + "/runs/" + r.id + ".log"; }
 
@@ -307,6 +359,8 @@ std::vector<std::string> Command(const std::string& dir, const PlanRow& r, const
 // later success removes).
 void Record(const std::string& dir, const PlanRow& r, const io::ExitStatus& status) {
   const std::string failed = RunDir(dir, r) + "/failed.txt";
+  if (status.Ok() && fs::exists(RunDir(dir, r) + "/metrics.json"))
+    io::WriteFileAtomically(RanWithPath(dir, r), RanWith(r));
   if (status.Ok() && Done(dir, r)) {
     fs::remove(failed);
     return;
@@ -406,10 +460,25 @@ int Exec(const std::string& dir, int index, const std::string& id, const char* a
   return status.Ok() ? 0 : 1;
 }
 
+// A word for the shell, whatever it holds: single-quoted, each ' as '\''.
+// The study folder and this program's path go into scripts that bash runs;
+// unquoted, a folder named x;rm -rf ~ was a command.
+std::string ShellWord(const std::string& s) {
+  std::string out = "'";
+  for (const char ch : s) out += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+  return out + "'";
+}
+
 int Scripts(const std::string& dir, int max_parallel, const char* argv0) {
   const std::vector<PlanRow> rows = ReadPlan(dir);
-  const std::string self = fs::absolute(argv0).lexically_normal().string();
-  const std::string abs = fs::absolute(dir).lexically_normal().string();
+  const std::string self_path = fs::absolute(argv0).lexically_normal().string();
+  const std::string abs_path = fs::absolute(dir).lexically_normal().string();
+  // #SBATCH lines are read by sbatch, not a shell: no quoting there, so a
+  // folder with a newline or a space is refused for Slurm's sake.
+  if (abs_path.find_first_of("\n\r") != std::string::npos) {
+    throw ConfigError("the study folder's path holds a line break: scripts cannot name it safely");
+  }
+  const std::string self = ShellWord(self_path), abs = ShellWord(abs_path);
   const std::string n = std::to_string(rows.size());
   // GNU parallel: one job per line index; over ssh hosts with
   // --sshloginfile (the study folder and the build on a shared file system).
@@ -421,8 +490,8 @@ int Scripts(const std::string& dir, int max_parallel, const char* argv0) {
     << " and the build on a shared file system)\n"
     << "# Finished runs are skipped; run it again after an interruption.\n"
     << "set -euo pipefail\n"
-    << "seq 1 " << n << " | parallel --joblog " << abs << "/parallel.log \"$@\" " << self << " exec " << abs
-    << " --index {}\n"
+    << "seq 1 " << n << " | parallel --joblog " << ShellWord(abs_path + "/parallel.log") << " \"$@\" "
+    << ShellWord(ShellWord(self_path) + " exec " + ShellWord(abs_path) + " --index") << " {}\n"
     << self << " merge " << abs << "\n";
   io::WriteFileAtomically(dir + "/parallel.sh", p.str());
   // Slurm: a job array, one task per line.
@@ -436,7 +505,7 @@ int Scripts(const std::string& dir, int max_parallel, const char* argv0) {
     << "#SBATCH --cpus-per-task=1\n"
     << "#SBATCH --mem=2G\n"
     << "#SBATCH --time=01:00:00\n"
-    << "#SBATCH --output=" << abs << "/runs/slurm-%A_%a.out\n"
+    << "#SBATCH --output=" << abs_path << "/runs/slurm-%A_%a.out\n"
     << "set -euo pipefail\n"
     << self << " exec " << abs << " --index \"$SLURM_ARRAY_TASK_ID\"\n";
   io::WriteFileAtomically(dir + "/slurm.sbatch", s.str());
@@ -632,18 +701,27 @@ int Merge(const std::string& dir) {
   std::set<std::string> columns;
   for (std::size_t k = 0; k < rows.size(); ++k) {
     const std::string m = RunDir(dir, rows[k]) + "/metrics.json";
-    if (!fs::exists(m)) {
+    // One bad run is that run's status, named on stderr; the merge goes on.
+    const std::string why = NotDone(dir, rows[k]);
+    if (why == "missing") {
       status[k] = fs::exists(RunDir(dir, rows[k]) + "/failed.txt") ? "failed" : "missing";
+      continue;
+    }
+    if (!why.empty()) {
+      status[k] = why.substr(0, why.find(':'));
+      std::fprintf(stderr, "fpr-study merge: run %s %s\n", rows[k].id.c_str(), why.c_str());
       continue;
     }
     std::ifstream in(m);
     json j;
     try {
       in >> j;
+      figures[k] = Figures(j);
     } catch (const json::exception& e) {
-      throw ConfigError(m + ": not JSON (" + e.what() + ")");
+      status[k] = "corrupt";
+      std::fprintf(stderr, "fpr-study merge: run %s corrupt: %s: %s\n", rows[k].id.c_str(), m.c_str(), e.what());
+      continue;
     }
-    figures[k] = Figures(j);
     status[k] = "done";
     for (const auto& [c, v] : figures[k]) columns.insert(c);
   }

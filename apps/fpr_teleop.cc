@@ -237,14 +237,18 @@ class Joystick {
     fd_ = ::open(device.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
     if (fd_ < 0) throw ConfigError("--joystick '" + device + "': cannot open it (" + std::strerror(errno) + ")");
     // A joystick is a joystick: a folder, a regular file or /dev/null would
-    // read as a stick at rest and fly an operator who cannot steer.
+    // read as a stick at rest and fly an operator who cannot steer. Taken:
+    // a joydev device (it answers JSIOCGAXES), or a FIFO carrying js_event
+    // records (a joystick forwarded from another machine, or a test's).
     struct stat st {};
     std::uint8_t axes = 0;
-    if (::fstat(fd_, &st) != 0 || !S_ISCHR(st.st_mode) || ::ioctl(fd_, JSIOCGAXES, &axes) != 0) {
+    const bool fifo = ::fstat(fd_, &st) == 0 && S_ISFIFO(st.st_mode);
+    const bool joydev = !fifo && S_ISCHR(st.st_mode) && ::ioctl(fd_, JSIOCGAXES, &axes) == 0;
+    if (!fifo && !joydev) {
       ::close(fd_);
       throw ConfigError("--joystick '" + device +
-                        "': not a Linux joystick (a joydev character device such as /dev/input/js0 answers "
-                        "JSIOCGAXES; this does not)");
+                        "': not a Linux joystick (a joydev device such as /dev/input/js0, which answers "
+                        "JSIOCGAXES, or a FIFO of js_event records; this is neither)");
     }
   }
   ~Joystick() { ::close(fd_); }

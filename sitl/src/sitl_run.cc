@@ -19,7 +19,18 @@ namespace {
 
 std::string Num(double v) { return io::CsvWriter::Num(std::abs(v) < 1e-12 ? 0.0 : v); }
 
-std::string Vec(const Eigen::Vector3d& v) { return "[" + Num(v.x()) + ", " + Num(v.y()) + ", " + Num(v.z()) + "]"; }
+// Appended piecewise: GCC 12 at -O3 reports a false -Wrestrict on a chain
+// of `"literal" + std::string` (GCC bug 105651).
+std::string Vec(const Eigen::Vector3d& v) {
+  std::string s = "[";
+  s += Num(v.x());
+  s += ", ";
+  s += Num(v.y());
+  s += ", ";
+  s += Num(v.z());
+  s += ']';
+  return s;
+}
 
 // One script step's inputs: everything TeleopAt gives, so that each step
 // says the whole input (the script holds a key until a step changes it).

@@ -205,28 +205,49 @@ TEST(FprCalibrateCli, HandEyeFromASyntheticDataset) {
   EXPECT_NE(text.find("reprojection_rms_px:"), std::string::npos);
   EXPECT_NE(fpr::test::ReadTextFile(report).find("1-sigma"), std::string::npos);
   // check, the pre-flight gate: the new file holds (exit 0, the verdict
-  // first); each transform moved, by 1 cm or 0.5 degree, no longer holds
-  // against the RMS it stored (exit 1).
+  // first); each transform moved step by step (2, 5, 10 mm; 0.5, 1, 2, 4
+  // degrees) no longer holds against the RMS it stored (exit 1) by the last
+  // step, and a tenth of a millimetre still holds.
   CommandResult c = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + out);
   ASSERT_EQ(c.exit_code, 0) << c.err << c.out;
   EXPECT_EQ(c.out.rfind("the extrinsics holds:", 0), 0u) << c.out;
   EXPECT_NE(c.out.find("on 100 views"), std::string::npos) << c.out;
   const std::string stored = text.substr(text.find("calibration:\n") + 13);
   const auto rms_of = [](const std::string& s) { return std::stod(s.substr(s.find("reprojection rms ") + 17)); };
-  for (int k = 0; k < 4; ++k) {
+  const auto check_moved = [&](int which, bool turn, double amount) {
     fpr::io::Extrinsics wrong = got;
-    fpr::Pose& X = k < 2 ? wrong.X_BC : wrong.X_PM;
-    if (k % 2 == 0) {
-      X.translation().x() += 0.01;
+    fpr::Pose& X = which == 0 ? wrong.X_BC : wrong.X_PM;
+    if (turn) {
+      X.linear() =
+          Eigen::AngleAxisd(amount * std::numbers::pi / 180, Eigen::Vector3d(1, 1, 1).normalized()) * X.linear();
     } else {
-      X.linear() = Eigen::AngleAxisd(0.5 * std::numbers::pi / 180, Eigen::Vector3d::UnitX()) * X.linear();
+      X.translation() += amount * 1e-3 * Eigen::Vector3d(1, 1, 1).normalized();
     }
-    const std::string file = dir + "/wrong" + std::to_string(k) + ".yaml";
+    const std::string file = dir + "/moved.yaml";
     fpr::io::SaveExtrinsics(wrong, file, stored);
-    const CommandResult w = Calibrate("check --quiet --dataset " + dir + " --extrinsics " + file);
-    EXPECT_EQ(w.exit_code, 1) << (k < 2 ? "X_BC" : "X_PM") << (k % 2 ? " turned" : " moved") << ": " << w.out;
-    EXPECT_EQ(w.out.rfind("the extrinsics no longer holds:", 0), 0u) << w.out;
-    EXPECT_GT(rms_of(w.out), rms_of(c.out));
+    return Calibrate("check --quiet --dataset " + dir + " --extrinsics " + file);
+  };
+  for (int which = 0; which < 2; ++which) {
+    const char* name = which == 0 ? "X_BC" : "X_PM";
+    const CommandResult tiny = check_moved(which, false, 0.1);
+    EXPECT_EQ(tiny.exit_code, 0) << name << " moved 0.1 mm: " << tiny.out;
+    for (const bool turn : {false, true}) {
+      const std::vector<double> steps = turn ? std::vector<double>{0.5, 1, 2, 4} : std::vector<double>{2, 5, 10};
+      double failed_at = -1;
+      for (const double step : steps) {
+        const CommandResult w = check_moved(which, turn, step);
+        ASSERT_TRUE(w.exit_code == 0 || w.exit_code == 1) << w.err;
+        if (w.exit_code == 1) {
+          EXPECT_EQ(w.out.rfind("the extrinsics no longer holds:", 0), 0u) << w.out;
+          EXPECT_GT(rms_of(w.out), rms_of(c.out));
+          failed_at = step;
+          break;
+        }
+      }
+      std::printf("check: %s %s no longer holds from %g %s\n", name, turn ? "turned" : "moved", failed_at,
+                  turn ? "deg" : "mm");
+      EXPECT_GT(failed_at, 0) << name << (turn ? " turned by 4 degrees" : " moved by 10 mm") << " still holds";
+    }
   }
   // Hand-measured extrinsics store no RMS: nothing to hold them against.
   fpr::io::SaveExtrinsics(got, dir + "/bare.yaml");

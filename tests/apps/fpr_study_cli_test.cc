@@ -100,7 +100,7 @@ TEST(FprStudyCli, ASweepByGnuParallelAndTheSlurmScript) {
   ASSERT_EQ(RunTool("fpr-study", "scripts " + dir + " --max-parallel 8").exit_code, 0);
   const std::string slurm = ReadTextFile(dir + "/slurm.sbatch");
   EXPECT_NE(slurm.find("#SBATCH --array=1-2%8"), std::string::npos) << slurm;
-  EXPECT_NE(slurm.find("exec " + fs::absolute(dir).lexically_normal().string() + " --index \"$SLURM_ARRAY_TASK_ID\""),
+  EXPECT_NE(slurm.find("exec '" + fs::absolute(dir).lexically_normal().string() + "' --index \"$SLURM_ARRAY_TASK_ID\""),
             std::string::npos)
       << slurm;
   EXPECT_EQ(fpr::test::RunCommand("bash -n " + dir + "/slurm.sbatch").exit_code, 0);

@@ -155,6 +155,21 @@ TEST(FprTeleop, AJoystick) {
   EXPECT_TRUE(s->Ok()) << s->Describe();
 }
 
+// A joystick must be a joystick: a folder, a regular file or /dev/null
+// would read as a stick at rest (issue 29).
+TEST(FprTeleop, WhatIsNoJoystickIsRefused) {
+  const std::string file = test::TempPath("not_a_joystick");
+  std::ofstream(file) << "x";
+  for (const std::string& path : {std::string("/dev/null"), file, test::TempPath("")}) {
+    const std::string out = test::TempPath("teleop_nojs.out");
+    const io::ExitStatus s = io::RunProcess(
+        {kTeleop, "--robot", kRobot, "--security", "off", "--joystick", path, "--duration", "5"}, {out, out}, 30.0);
+    EXPECT_EQ(s.code, 2) << path << ": " << s.Describe();
+    const std::string text = test::ReadTextFile(out);
+    EXPECT_NE(text.find("not a Linux joystick"), std::string::npos) << path << ": " << text;
+  }
+}
+
 TEST(FprTeleop, ABadScriptIsNamed) {
   const std::string script = test::TempPath("teleop_bad.yaml");
   std::ofstream(script) << "format: fpr-teleop-script/1\nsteps:\n  - {t: 1.0, action: jump}\n";

@@ -560,3 +560,96 @@ TEST(InputsThatNeverEnd, DevicesFifosAndAliasBombsAreRefusedAtOnce) {
     EXPECT_LT(s, 60.0) << path << " was read, not refused";  // a bound against a hang, not a timing
   }
 }
+
+// ------------------------------------------------------------ studies and SITL
+
+// fpr-study: a plan validates what it plans (numbers, ranges, seeds, the
+// realism set); ids are names, not paths; the scripts quote the folder; a
+// run carries what it ran, so a plan written again with other values does
+// not relabel old runs; a corrupt run is that run's status, not the
+// merge's end (issue 29, item 6).
+TEST(StudiesAndSitl, APlanIsCheckedItsIdsAreNamesAndStaleOrCorruptRunsAreNotMerged) {
+  const std::string base = fpr::test::FreshPath("hostile_study");
+  fs::create_directories(base);
+  const std::vector<std::string> sweep = {"plan",        "--design",  "sweep",      "--sweep", "zeta_loss",
+                                          "--seeds",     "1",         "--duration", "2",       "--estimation",
+                                          "noisy-truth", "--realism", "off"};
+  const auto plan = [&](const std::string& out, std::vector<std::string> more) {
+    std::vector<std::string> args = sweep;
+    args.insert(args.end(), {"--out", out});
+    args.insert(args.end(), more.begin(), more.end());
+    return RunProgram("fpr-study", args, base + "/plan");
+  };
+  for (const char* bad : {"nan", "inf", "lots", "1.5", "-0.1", "0,,1"}) {
+    const Result r = plan(base + "/bad", {"--values", std::string(bad)});
+    EXPECT_EQ(r.status.code, 2) << "--values " << bad << ": " << r.err;
+    EXPECT_FALSE(fs::exists(base + "/bad/plan.tsv")) << bad;
+  }
+  Result r = plan(base + "/bad", {"--values", "0.5", "--seeds", ""});
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  r = RunProgram("fpr-study",
+                 {"plan", "--out", base + "/bad", "--design", "sweep", "--sweep", "wind", "--realism",
+                  std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml"},
+                 base + "/robot");
+  EXPECT_EQ(r.status.code, 2) << "a robot file as a realism set: " << r.err;
+
+  // A plan's id as a path: refused, nothing written outside.
+  fs::create_directories(base + "/esc/study");
+  ASSERT_TRUE(plan(base + "/esc/study", {"--values", "0"}).status.Ok());
+  std::string tsv = ReadTextFile(base + "/esc/study/plan.tsv");
+  const std::size_t line = tsv.find("\ns00001");
+  ASSERT_NE(line, std::string::npos) << tsv;
+  tsv.replace(line + 1, 6, "../../escaped");
+  std::ofstream(base + "/esc/study/plan.tsv") << tsv;
+  r = RunProgram("fpr-study", {"exec", base + "/esc/study", "--index", "1"}, base + "/exec");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("is not a run id"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(base + "/escaped"));
+
+  // Scripts in a folder named with shell syntax: the folder is only a name.
+  const std::string odd = base + "/st'$(touch " + base + "/PWNED)';x";
+  ASSERT_TRUE(plan(odd, {"--values", "0"}).status.Ok());
+  ASSERT_TRUE(RunProgram("fpr-study", {"scripts", odd}, base + "/scripts").status.Ok());
+  if (fpr::io::RunProcess({"sh", "-c", "command -v parallel"}, {"/dev/null", "/dev/null"}, 10).Ok()) {
+    const Result p = RunProgram("/bin/bash", {odd + "/parallel.sh"}, base + "/parallel");
+    EXPECT_TRUE(p.status.Ok()) << p.err << p.out;
+    EXPECT_TRUE(fs::exists(odd + "/results.csv"));
+  }
+  EXPECT_FALSE(fs::exists(base + "/PWNED"));
+
+  // Run at 0, re-plan at 0.5 with the same ids: the old run is stale, not 0.5.
+  const std::string study = base + "/stale";
+  ASSERT_TRUE(plan(study, {"--values", "0"}).status.Ok());
+  ASSERT_TRUE(RunProgram("fpr-study", {"run", study}, base + "/run").status.Ok());
+  ASSERT_TRUE(plan(study, {"--values", "0.5", "--force"}).status.Ok());
+  r = RunProgram("fpr-study", {"merge", study, "--no-plots"}, base + "/merge");
+  EXPECT_NE(ReadTextFile(study + "/results.csv").find(",0.5,stale"), std::string::npos)
+      << ReadTextFile(study + "/results.csv");
+  EXPECT_NE(r.err.find("stale"), std::string::npos) << r.err;
+  // A corrupt metrics.json: that run's status, named; the merge goes on.
+  ASSERT_TRUE(RunProgram("fpr-study", {"run", study}, base + "/run2").status.Ok());
+  std::ofstream(study + "/runs/s00001/metrics.json") << "{\"cut short";
+  r = RunProgram("fpr-study", {"merge", study, "--no-plots"}, base + "/merge2");
+  EXPECT_NE(ReadTextFile(study + "/results.csv").find(",corrupt"), std::string::npos);
+  EXPECT_NE(r.err.find("runs/s00001/metrics.json"), std::string::npos) << r.err;
+}
+
+// fpr-sitl: event times finite, >= 0 and inside the scenario; a duration a
+// program can be given (1e300 reached fpr-drone as -2147483648).
+TEST(StudiesAndSitl, SitlEventTimesAndDurationsAreChecked) {
+  const std::string base = fpr::test::FreshPath("hostile_sitl");
+  fs::create_directories(base);
+  for (const std::vector<std::string>& extra : {std::vector<std::string>{"--kill-drone", "0@nan"},
+                                                {"--kill-drone", "0@-1"},
+                                                {"--kill-drone", "0@inf"},
+                                                {"--restart-drone", "1@1e9"},
+                                                {"--duration", "1e300"},
+                                                {"--duration", "nan"},
+                                                {"--kill-operator", "-3"}}) {
+    std::vector<std::string> args = {"--scenario", "hover", "--out", base + "/run"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Result r = RunProgram("fpr-sitl", args, base + "/sitl");
+    EXPECT_EQ(r.status.code, 2) << extra[0] << " " << extra[1] << ": " << r.status.Describe() << " " << r.err;
+    EXPECT_FALSE(fs::exists(base + "/run/metrics.json"));
+  }
+}
