@@ -956,7 +956,7 @@ int main(int argc, char** argv) {
   merge->add_flag("--no-plots", no_plots, "the tables only");
 
   apps::FiniteNumbers(app);
-  CLI11_PARSE(app, argc, argv);
+  FPR_PARSE(app, argc, argv);
   try {
     if (*plan) return Plan(p, argv[0]);
     if (*run) return Run(dir, jobs, timeout_s, argv[0]);

@@ -160,7 +160,7 @@ TEST(FprTeleop, AJoystick) {
 TEST(FprTeleop, WhatIsNoJoystickIsRefused) {
   const std::string file = test::TempPath("not_a_joystick");
   std::ofstream(file) << "x";
-  for (const std::string& path : {std::string("/dev/null"), file, test::TempPath("")}) {
+  for (const std::string& path : {std::string("/dev/null"), file, testing::TempDir()}) {
     const std::string out = test::TempPath("teleop_nojs.out");
     const io::ExitStatus s = io::RunProcess(
         {kTeleop, "--robot", kRobot, "--security", "off", "--joystick", path, "--duration", "5"}, {out, out}, 30.0);

@@ -585,8 +585,11 @@ TEST(StudiesAndSitl, APlanIsCheckedItsIdsAreNamesAndStaleOrCorruptRunsAreNotMerg
     EXPECT_EQ(r.status.code, 2) << "--values " << bad << ": " << r.err;
     EXPECT_FALSE(fs::exists(base + "/bad/plan.tsv")) << bad;
   }
-  Result r = plan(base + "/bad", {"--values", "0.5", "--seeds", ""});
-  EXPECT_EQ(r.status.code, 2) << r.err;
+  Result r = RunProgram(
+      "fpr-study",
+      {"plan", "--out", base + "/bad", "--design", "sweep", "--sweep", "zeta_loss", "--seeds", ",", "--realism", "off"},
+      base + "/seeds");
+  EXPECT_EQ(r.status.code, 2) << "no seed: " << r.err;
   r = RunProgram("fpr-study",
                  {"plan", "--out", base + "/bad", "--design", "sweep", "--sweep", "wind", "--realism",
                   std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml"},
@@ -652,4 +655,77 @@ TEST(StudiesAndSitl, SitlEventTimesAndDurationsAreChecked) {
     EXPECT_EQ(r.status.code, 2) << extra[0] << " " << extra[1] << ": " << r.status.Describe() << " " << r.err;
     EXPECT_FALSE(fs::exists(base + "/run/metrics.json"));
   }
+}
+
+// ------------------------------------------------------------ the flight program and its log
+
+// A full disk never ends a flight (issue 29, item 5): fpr-drone logs into an
+// 8 MiB file system in a mount namespace of the test's own, every frame's
+// image on, the PX4 stand-in on loopback; the images fill it within a
+// second, the log degrades (images first, then the held reserve freed for
+// the CSVs), the program runs to its --duration, exits 0 and writes
+// summary.json saying what was lost.
+TEST(TheFlightLog, AFullDiskDegradesTheLogAndNeverEndsTheFlight) {
+  if (!RootWithMountNamespaces()) GTEST_SKIP() << "needs root and unshare -m (mount namespaces)";
+  const std::string base = fpr::test::FreshPath("hostile_drone_disk");
+  fs::create_directories(base + "/mnt");
+  const std::string robot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
+  ASSERT_TRUE(
+      RunProgram("fpr-synth-sequence",
+                 {"--out", base + "/seq", "--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml",
+                  "--flight", "paper-like", "--robot", robot, "--leg", "0", "--duration", "12", "--seed", "4"},
+                 base + "/synth")
+          .status.Ok());
+  const int port = 31000 + ::getpid() % 1000;
+  std::ofstream(base + "/drone.yaml") << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot
+                                      << "\ncamera:\n  calibration: " << base
+                                      << "/seq/camera.yaml\n  source: \"sequence:" << base
+                                      << "/seq\"\nextrinsics: " << base
+                                      << "/seq/extrinsics.yaml\nautopilot:\n  url: \"udp://127.0.0.1:" << port
+                                      << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  domain: "
+                                      << 20 + ::getpid() % 150 << "\n  security: off\nlog:\n  images_every: 1\n";
+  const std::string mnt = base + "/mnt";
+  const std::string script =
+      "mount -t tmpfs -o size=8m tmpfs '" + mnt + "' || exit 99; '" + std::string(FPR_NODE_EXECUTABLE) + "' '" +
+      std::string(FPR_SOURCE_DIR) + "/tests/comms/px4_standin.js' '" + FPR_NPM_MODULES + "' " + std::to_string(port) +
+      " --still --duration 30 > '" + base + "/standin.out' 2>&1 & standin=$!; '" + Bin("fpr-drone") + "' --config '" +
+      base + "/drone.yaml' --dry-run --duration 8 --log '" + mnt +
+      "/log'; echo \"exit=$?\"; kill $standin; wait $standin; cat '" + mnt + "/log/summary.json'";
+  const Result r = RunProgram("/usr/bin/unshare", {"-m", "sh", "-c", script}, base + "/drone");
+  ASSERT_NE(r.status.code, 99) << r.err;
+  EXPECT_NE(r.out.find("exit=0"), std::string::npos) << r.out << r.err.substr(0, 4000);
+  EXPECT_NE(r.err.find("the log degrades (images stopped)"), std::string::npos) << r.err.substr(0, 4000);
+  EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err.substr(0, 4000);
+  const std::size_t json_at = r.out.find('{');
+  ASSERT_NE(json_at, std::string::npos) << "no summary.json: " << r.out;
+  const nlohmann::json summary = nlohmann::json::parse(r.out.substr(json_at), nullptr, false);
+  ASSERT_FALSE(summary.is_discarded()) << r.out;
+  EXPECT_GE(summary["log"]["failures"].get<long>(), 1);
+  EXPECT_NE(summary["log"]["state"].get<std::string>().find("images stopped"), std::string::npos) << summary["log"];
+}
+
+// --log DIR --force replaces a flight log, and only one: a sequence dataset
+// is refused before anything in it is deleted.
+TEST(TheFlightLog, ForceReplacesOnlyAFlightLogAndChecksBeforeDeleting) {
+  const std::string base = fpr::test::FreshPath("hostile_drone_force");
+  fs::create_directories(base);
+  const std::string robot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
+  ASSERT_TRUE(RunProgram("fpr-synth-sequence",
+                         {"--out", base + "/seq", "--camera",
+                          std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--frames", "3"},
+                         base + "/synth")
+                  .status.Ok());
+  std::ofstream(base + "/drone.yaml")
+      << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot << "\ncamera:\n  calibration: " << base
+      << "/seq/camera.yaml\n  source: \"sequence:" << base << "/seq\"\nextrinsics: " << std::string(FPR_SOURCE_DIR)
+      << "/data/extrinsics/ls2n-nominal-drone0.yaml\nautopilot:\n  url: \"udp://127.0.0.1:" << 32000 + ::getpid() % 1000
+      << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  security: off\n";
+  const std::string meta = ReadTextFile(base + "/seq/meta.yaml");
+  const Result r =
+      RunProgram("fpr-drone",
+                 {"--config", base + "/drone.yaml", "--dry-run", "--duration", "1", "--log", base + "/seq", "--force"},
+                 base + "/drone");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("holds a sequence dataset, not a flight log"), std::string::npos) << r.err;
+  EXPECT_EQ(ReadTextFile(base + "/seq/meta.yaml"), meta) << "nothing deleted";
 }
