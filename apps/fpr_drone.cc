@@ -510,7 +510,13 @@ comms::DroneStatusMessage StatusOf(TimeNs now, int drone, int n, const onboard::
   st.state = static_cast<std::uint8_t>(supervisor.state());
   st.state_name = onboard::ToString(supervisor.state());
   const control::AgentMode& mode = a.mode();
-  st.agent_mode = mode.landed            ? "landed"
+  // On the ground before the start the agent is not flying: its modes
+  // (a "failsafe" without vision yet) would mislead the operator.
+  const onboard::FlightState fs = supervisor.state();
+  const bool grounded = fs == onboard::FlightState::kConnecting || fs == onboard::FlightState::kConnected ||
+                        fs == onboard::FlightState::kReady;
+  st.agent_mode = grounded               ? "idle"
+                  : mode.landed          ? "landed"
                   : mode.landing         ? "landing"
                   : mode.failsafe        ? "failsafe"
                   : mode.holding         ? "holding"
@@ -525,6 +531,12 @@ comms::DroneStatusMessage StatusOf(TimeNs now, int drone, int n, const onboard::
   st.offboard = in.offboard;
   st.ready = onboard::CountsAsReady(supervisor.state());
   st.last_reason = supervisor.reason();
+  // A refused action stays in the status for 5 s (the reason moves on at
+  // the next step): where the operator looks.
+  if (supervisor.last_refusal_ns() >= 0 && now - supervisor.last_refusal_ns() < 5 * kNsPerSecond &&
+      supervisor.last_refusal() != st.last_reason) {
+    st.last_reason = supervisor.last_refusal() + " | now: " + st.last_reason;
+  }
   return st;
 }
 

@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <set>
 #include <memory>
 #include <optional>
 #include <string>
@@ -297,7 +298,14 @@ struct Options {
   std::string security;   // the key set (fpr-keys init), or "off"
 };
 
-void PrintTable(const std::map<int, comms::DroneStatusMessage>& statuses, int n, TimeNs now, bool tty) {
+// The autopilot link as the operator should read it: "ok", "LOST" once it
+// had been ok, and "wait" for a drone whose autopilot never answered yet.
+const char* LinkText(const comms::DroneStatusMessage& s, bool ever_connected) {
+  return s.autopilot_connected ? "ok" : ever_connected ? "LOST" : "wait";
+}
+
+void PrintTable(const std::map<int, comms::DroneStatusMessage>& statuses, const std::set<int>& connected_once, int n,
+                TimeNs now, bool tty) {
   if (tty) std::fprintf(stderr, "\x1b[H\x1b[J%s\n", kKeys);
   std::fprintf(stderr, "%-5s %-18s %-14s %-6s %-6s %-8s %-5s %-5s %-8s %s\n", "drone", "state", "agent", "marker",
                "filter", "peers", "link", "armed", "offboard", "last reason");
@@ -313,7 +321,7 @@ void PrintTable(const std::map<int, comms::DroneStatusMessage>& statuses, int n,
     const double age = SecondsFromNs(now - s.t_ns);
     std::fprintf(stderr, "%-5d %-18s %-14s %-6s %-6s %-8s %-5s %-5s %-8s %s%s\n", j, s.state_name.c_str(),
                  s.agent_mode.c_str(), s.marker_seen ? "yes" : "NO", s.filter_converged ? "ok" : "-", peers.c_str(),
-                 s.autopilot_connected ? "ok" : "LOST", s.armed ? "ARMED" : "-", s.offboard ? "yes" : "-",
+                 LinkText(s, connected_once.count(j) > 0), s.armed ? "ARMED" : "-", s.offboard ? "yes" : "-",
                  s.last_reason.c_str(), age > 1.0 ? "  (status stale)" : "");
     if (s.peers_rejected != 0) {
       std::string who;
@@ -393,6 +401,8 @@ int Run(const Options& o) {
   std::uint32_t seq = 0;
   std::map<int, comms::DroneStatusMessage> statuses;
   std::map<int, std::string> last_state;
+  std::map<int, std::string> last_refusal;
+  std::set<int> connected_once;  // drones whose autopilot link was ok at least once
   const TimeNs period = NsFromSeconds(1.0 / o.rate_hz);
   TimeNs next = start, next_table = start;
   std::size_t script_next = 0;
@@ -466,16 +476,23 @@ int Run(const Options& o) {
     dds.DeliverUntil(
         now, [](int, const control::InformationVector&) {}, [](int, const control::OperatorCommand&) {});
     dds.TakeStatuses([&](const comms::DroneStatusMessage& s) {
-      if (!tty && !o.quiet && last_state[s.drone] != s.state_name) {
+      // A refused action (the drone's status leads with it for 5 s) is
+      // printed once, like a change of state.
+      const std::size_t bar = s.last_reason.find(" | now: ");
+      const std::string refusal = bar == std::string::npos ? std::string() : s.last_reason.substr(0, bar);
+      if (!tty && !o.quiet &&
+          (last_state[s.drone] != s.state_name || (!refusal.empty() && refusal != last_refusal[s.drone]))) {
         std::fprintf(stderr, "[%8.3f] drone %d: %s (%s)\n", SecondsFromNs(now - start), s.drone, s.state_name.c_str(),
                      s.last_reason.c_str());
       }
+      if (!refusal.empty()) last_refusal[s.drone] = refusal;
+      if (s.autopilot_connected) connected_once.insert(s.drone);
       last_state[s.drone] = s.state_name;
       statuses[s.drone] = s;
     });
     if (tty && now >= next_table) {
       next_table = now + 500'000'000;
-      PrintTable(statuses, n, now, true);
+      PrintTable(statuses, connected_once, n, now, true);
     }
     if (lockstep) {
       // The tick's reference and actions at the drones, then the answer.
@@ -489,7 +506,7 @@ int Run(const Options& o) {
     std::fprintf(stderr, "operator: lockstep: %ld ticks answered, %.1f s of /clock, %ld flush timeouts\n",
                  lockstep->ticks_answered(), SecondsFromNs(lockstep->now() - start), flush_timeouts);
   }
-  if (!o.quiet) PrintTable(statuses, n, Now(), false);
+  if (!o.quiet) PrintTable(statuses, connected_once, n, Now(), false);
   return kExitOk;
 }
 

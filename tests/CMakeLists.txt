@@ -211,7 +211,7 @@ add_dependencies(apps_fpr_drone_test fpr-drone fpr-teleop fpr-synth-sequence)
 fpr_add_test(apps_fpr_teleop_test SOURCES apps/fpr_teleop_test.cc DEPS fpr::comms fpr::io fpr_test_support)
 add_dependencies(apps_fpr_teleop_test fpr-teleop)
 fpr_add_test(apps_hostile_input_test SOURCES apps/hostile_input_test.cc
-  DEPS fpr_test_support fpr::io nlohmann_json::nlohmann_json)
+  DEPS fpr_test_support fpr::io fpr::comms nlohmann_json::nlohmann_json)
 target_compile_definitions(apps_hostile_input_test PRIVATE FPR_NODE_EXECUTABLE="${FPR_NODE_EXECUTABLE}"
   FPR_NPM_MODULES="${PROJECT_SOURCE_DIR}/deps/npm/node_modules")
 add_dependencies(apps_hostile_input_test fpr-sim fpr-report fpr-replay fpr-synth-sequence fpr-calibrate fpr-model fpr-detect fpr-keys fpr-sitl fpr-drone fpr-teleop fpr-study)

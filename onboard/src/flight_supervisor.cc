@@ -53,6 +53,8 @@ void FlightSupervisor::Go(TimeNs t, FlightState to, const std::string& reason) {
 
 void FlightSupervisor::Refuse(TimeNs t_ns, const std::string& why) {
   reason_ = why;
+  last_refusal_ = why;
+  last_refusal_ns_ = t_ns;
   if (on_transition_) on_transition_(t_ns, state_, state_, why);
 }
 

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../support/command.h"
+#include "fpr/comms/dds.h"
 #include "fpr/io/process.h"
 
 namespace {
@@ -728,4 +729,53 @@ TEST(TheFlightLog, ForceReplacesOnlyAFlightLogAndChecksBeforeDeleting) {
   EXPECT_EQ(r.status.code, 2) << r.err;
   EXPECT_NE(r.err.find("holds a sequence dataset, not a flight log"), std::string::npos) << r.err;
   EXPECT_EQ(ReadTextFile(base + "/seq/meta.yaml"), meta) << "nothing deleted";
+}
+
+// ------------------------------------------------------------ what the operator is told
+
+// An arm pressed before the drone is ready is refused, with its reason,
+// where the operator looks: fpr-teleop's output, the drone's status and
+// transitions.csv; a drone whose autopilot never answered shows its link as
+// "wait" and its agent "idle", not "LOST" and "failsafe" (issue 29, item 8).
+TEST(TheOperatorIsTold, AnArmBeforeTheDroneIsReadyIsRefusedWhereTheOperatorLooks) {
+  const std::string base = fpr::test::FreshPath("hostile_refusal");
+  fs::create_directories(base);
+  ::setenv("CYCLONEDDS_URI", fpr::comms::kLoopbackOnlyConfig, 1);
+  const std::string robot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
+  ASSERT_TRUE(RunProgram("fpr-synth-sequence",
+                         {"--out", base + "/seq", "--camera",
+                          std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--frames", "3"},
+                         base + "/synth")
+                  .status.Ok());
+  const int domain = 30 + ::getpid() % 150;
+  std::ofstream(base + "/drone.yaml")
+      << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot << "\ncamera:\n  calibration: " << base
+      << "/seq/camera.yaml\n  source: \"sequence:" << base << "/seq\"\nextrinsics: " << std::string(FPR_SOURCE_DIR)
+      << "/data/extrinsics/ls2n-nominal-drone0.yaml\nautopilot:\n  url: \"udp://127.0.0.1:" << 33000 + ::getpid() % 1000
+      << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  domain: " << domain << "\n  security: off\n";
+  std::ofstream(base + "/script.yaml") << "format: fpr-teleop-script/1\nsteps:\n  - {t: 2.0, action: arm}\n"
+                                       << "  - {t: 4.0, action: end}\n";
+  fpr::io::ChildProcess drone = fpr::io::ChildProcess::Start(
+      {Bin("fpr-drone"), "--config", base + "/drone.yaml", "--duration", "8", "--log", base + "/log"},
+      {base + "/drone.out", base + "/drone.out"});
+  const Result teleop = RunProgram(
+      "fpr-teleop",
+      {"--robot", robot, "--security", "off", "--domain", std::to_string(domain), "--script", base + "/script.yaml"},
+      base + "/teleop");
+  drone.Signal(SIGINT);
+  const std::optional<fpr::io::ExitStatus> s = drone.Wait(30.0);
+  ASSERT_TRUE(s && s->Ok()) << (s ? s->Describe() : "still running") << ReadTextFile(base + "/drone.out");
+  EXPECT_TRUE(teleop.status.Ok()) << teleop.err;
+  EXPECT_NE(teleop.err.find("arm refused: this drone is connecting"), std::string::npos) << teleop.err;
+  EXPECT_NE(teleop.err.find("the autopilot's heartbeat"), std::string::npos) << "the reason names what is missing";
+  EXPECT_NE(ReadTextFile(base + "/log/transitions.csv").find("connecting,connecting,arm refused"), std::string::npos)
+      << ReadTextFile(base + "/log/transitions.csv");
+  // The final table: the link never answered, the agent not flying.
+  const std::size_t row = teleop.err.rfind("\n0     connecting");
+  ASSERT_NE(row, std::string::npos) << teleop.err;
+  const std::string line = teleop.err.substr(row + 1, teleop.err.find('\n', row + 1) - row - 1);
+  EXPECT_NE(line.find(" idle "), std::string::npos) << line;
+  EXPECT_NE(line.find(" wait "), std::string::npos) << line;
+  EXPECT_EQ(line.find("LOST"), std::string::npos) << line;
+  EXPECT_EQ(line.find("failsafe"), std::string::npos) << line;
 }

@@ -127,6 +127,10 @@ class FlightSupervisor {
   const std::string& reason() const { return reason_; }
   // The program may exit: shut down and not armed.
   bool done() const { return done_; }
+  // The last action refused or ignored, and when (-1: none): reason() moves
+  // on at the next step, so the operator's table shows this for a while.
+  const std::string& last_refusal() const { return last_refusal_; }
+  TimeNs last_refusal_ns() const { return last_refusal_ns_; }
 
  private:
   void Go(TimeNs t, FlightState to, const std::string& reason);
@@ -146,6 +150,8 @@ class FlightSupervisor {
   TimeNs unready_since_ns_ = -1;  // in ready, its conditions missing since
   TimeNs arm_asked_ns_ = -1;      // the operator's arm, pending in ready
   bool motors_asked_ = false;     // the arm sent to the autopilot
+  std::string last_refusal_;
+  TimeNs last_refusal_ns_ = -1;
 };
 
 }  // namespace fpr::onboard
