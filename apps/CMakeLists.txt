@@ -2,7 +2,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
 add_executable(fpr-model fpr_model.cc)
-target_link_libraries(fpr-model PRIVATE fpr::model CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(fpr-model PRIVATE fpr::model fpr::vision CLI11::CLI11 nlohmann_json::nlohmann_json)
 fpr_set_warnings(fpr-model)
 install(TARGETS fpr-model RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 

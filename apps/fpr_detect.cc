@@ -297,5 +297,11 @@ int main(int argc, char** argv) {
   } else if (detection.frames() > 1) {
     std::printf("%s\n", detection.Summary(in.source->Describe()).c_str());
   }
+  // No image at all is no success: an empty sequence or folder, a video
+  // that holds no frame.
+  if (all.empty()) {
+    std::fprintf(stderr, "fpr-detect: %s: no image in it: nothing detected\n", in.source->Describe().c_str());
+    return fpr::kExitBadInput;
+  }
   return failures == 0 ? fpr::kExitOk : fpr::kExitPartial;  // some images could not be read
 }

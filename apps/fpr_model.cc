@@ -17,6 +17,7 @@
 #include "fpr/model/robot_description.h"
 #include "fpr/model/robot_model.h"
 #include "fpr/model/statics.h"
+#include "fpr/vision/marker.h"
 
 namespace {
 
@@ -73,7 +74,7 @@ Summary Summarize(const RobotModel& model) {
   return s;
 }
 
-void PrintSummary(const RobotModel& model, const Summary& s) {
+bool PrintSummary(const RobotModel& model, const Summary& s) {
   const auto& d = model.description();
   std::printf("robot %s (%s): %d legs\n", d.name.c_str(), d.source.c_str(), d.num_legs());
   std::printf("  total mass            %.4f kg (platform %.4f, legs %d x %.4f, quadrotors", s.total_mass,
@@ -104,6 +105,7 @@ void PrintSummary(const RobotModel& model, const Summary& s) {
   all_ok = all_ok && s.fkm.ok();
   std::printf("%s\n", all_ok ? "robot description is valid; nominal configuration is feasible"
                              : "robot description is valid, but the nominal configuration is NOT feasible (see above)");
+  return all_ok;
 }
 
 nlohmann::json StateJson(const RobotModel& model, const Eigen::VectorXd& q, const Eigen::VectorXd& nu,
@@ -170,6 +172,16 @@ int main(int argc, char** argv) {
 
   try {
     const RobotModel model(fpr::model::LoadRobotDescription(robot_file));
+    // The marker the robot file names must exist (a typo in the family
+    // flies no camera): its family known, its id in it.
+    const fpr::model::RobotDescription& d = model.description();
+    if (!d.marker.family.empty()) {
+      const int ids = fpr::vision::FamilySize(d.marker.family);
+      if (d.marker.id >= ids) {
+        throw fpr::ConfigError(robot_file + ": marker.id " + std::to_string(d.marker.id) + " is not in " +
+                               d.marker.family + " (ids 0 to " + std::to_string(ids - 1) + ")");
+      }
+    }
     const int n = model.num_legs();
     Eigen::VectorXd q = model.NominalConfiguration();
     Eigen::VectorXd nu = Eigen::VectorXd::Zero(model.nv());
@@ -188,7 +200,8 @@ int main(int argc, char** argv) {
       if (!q_text.empty() || !nu_text.empty()) {
         throw fpr::ConfigError("--q and --nu are evaluated in --json mode; add --json");
       }
-      PrintSummary(model, s);
+      // A checker that finds a problem says so in its exit code too.
+      if (!PrintSummary(model, s)) return fpr::kExitPartial;
     }
   } catch (const std::exception& e) {
     return fpr::apps::Fail("fpr-model", e);

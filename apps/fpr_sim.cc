@@ -149,6 +149,25 @@ sim::Scenario ConfigureScenario(SimArgs& a, const char* argv0) {
   } else if (!a.realism.empty()) {
     sc.sim.realism = sim::LoadRealism(ResolveData(a.realism, "realism", "realism set", argv0));
   }
+  // Options that would do nothing are refused, not ignored: turning off an
+  // imperfection no realism set turns on, or the same one kept and removed.
+  for (const std::string& key : a.realism_off) {
+    const std::vector<std::string> active = sc.sim.realism.Active();
+    if (std::find(active.begin(), active.end(), key) == active.end()) {
+      throw ConfigError("--realism-off " + key + ": no imperfection '" + key + "' is on" +
+                        (active.empty() ? std::string(" (no realism set: give --realism NAME)") : " (on: " + [&] {
+                          std::string on;
+                          for (const std::string& k : active) on += (on.empty() ? "" : ", ") + k;
+                          return on;
+                        }() + ")"));
+    }
+    if (a.realism_only == key) {
+      throw ConfigError("--realism-only " + key + " and --realism-off " + key + " contradict each other");
+    }
+  }
+  if (!a.realism_only.empty() && sc.sim.realism.Active().empty()) {
+    throw ConfigError("--realism-only: no realism set is on (give --realism NAME)");
+  }
   for (const std::string& key : a.realism_off) sim::SetRealismOff(sc.sim.realism, key);
   if (!a.realism_only.empty()) sc.sim.realism = sim::RealismOnly(sc.sim.realism, a.realism_only);
   const std::vector<std::string> camera_only = {"calibration", "rolling_shutter", "lighting",

@@ -31,9 +31,10 @@ int main(int argc, char** argv) {
   app.add_option("--id", o.marker.id, "marker id")
       ->capture_default_str()
       ->check(fpr::apps::Number(fpr::Range::NonNegative()));
-  app.add_option("--size", o.marker.size, "side of the black square, metres")
+  // A printed marker: 1 mm to 10 m (1e-9 m rendered nothing and exited 0).
+  app.add_option("--size", o.marker.size, "side of the black square, metres (0.001 to 10)")
       ->capture_default_str()
-      ->check(fpr::apps::Number(fpr::Range::Positive()));
+      ->check(fpr::apps::Number(fpr::Range::Closed(0.001, 10.0)));
   app.add_option("--frames", o.frames, "number of frames")
       ->capture_default_str()
       ->check(fpr::apps::Number(fpr::Range::Closed(1, 1000000)));

@@ -46,7 +46,7 @@ NetworkFaults ParseNetworkFaults(const ConfigNode& n, int drones, double duratio
       NetworkFaults::Blackout w;
       if (key == "silent") {
         if (!e.Has("drone")) e.Fail("a silent peer needs its 'drone'");
-        w.drone = static_cast<int>(e.GetDouble("drone", Range::Closed(-1, drones - 1)));
+        w.drone = static_cast<int>(e.GetInt("drone", -1, drones - 1));  // a whole drone (0.5 was one)
         if (w.drone < 0) e.Child("drone").Fail("must name one drone, 0.." + std::to_string(drones - 1));
       }
       std::tie(w.from_s, w.to_s) = Interval(e, duration);

@@ -52,8 +52,10 @@ CameraModel ParseCameraInfo(const ConfigNode& root) {
   root.ExpectOnlyKeys({"image_width", "image_height", "camera_name", "camera_matrix", "distortion_model",
                        "distortion_coefficients", "rectification_matrix", "projection_matrix"});
   CameraModel cam;
-  cam.width = static_cast<int>(root.GetInt("image_width", 1, 100000));
-  cam.height = static_cast<int>(root.GetInt("image_height", 1, 100000));
+  // A camera a marker can be seen with: 16 px a side at least (a 1x1
+  // "camera" was accepted and rendered nothing), 100k at most.
+  cam.width = static_cast<int>(root.GetInt("image_width", 16, 100000));
+  cam.height = static_cast<int>(root.GetInt("image_height", 16, 100000));
   cam.name = root.Has("camera_name") ? root.GetString("camera_name") : "camera";
 
   const ConfigNode Kn = root.Child("camera_matrix");
@@ -66,6 +68,15 @@ CameraModel ParseCameraInfo(const ConfigNode& root) {
   cam.cx = K[2];
   cam.fy = K[4];
   cam.cy = K[5];
+  // A focal length of a lens: a tenth of a pixel (fx = 1e-9) is a wrong file.
+  for (const auto& [v, what] : {std::pair{cam.fx, "fx"}, std::pair{cam.fy, "fy"}}) {
+    if (!(v >= 1.0 && v <= 1e6))
+      Kn.Fail(std::string(what) + " = " + Num(v) + " px is not a focal length in [1, 1e6] px");
+  }
+  if (!(cam.cx > -cam.width && cam.cx < 2.0 * cam.width && cam.cy > -cam.height && cam.cy < 2.0 * cam.height)) {
+    Kn.Fail("the principal point (" + Num(cam.cx) + ", " + Num(cam.cy) + ") is far outside the " +
+            std::to_string(cam.width) + "x" + std::to_string(cam.height) + " image");
+  }
 
   const std::string model = root.Child("distortion_model").AsEnum({"plumb_bob"});
   (void)model;

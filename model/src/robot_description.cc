@@ -84,7 +84,7 @@ RobotDescription ParseRobotDescription(const ConfigNode& root) {
 
   const ConfigNode platform = root.Child("platform");
   platform.ExpectOnlyKeys({"mass", "inertia"});
-  d.platform_mass = platform.GetDouble("mass", Range::Positive());
+  d.platform_mass = platform.GetDouble("mass", Range{0.0, 1000.0, true, false});
   d.platform_inertia_P = ParseInertia(platform.Child("inertia"));
 
   const ConfigNode joints = root.Child("joints");
@@ -117,7 +117,8 @@ RobotDescription ParseRobotDescription(const ConfigNode& root) {
 
   const ConfigNode leg = root.Child("leg");
   leg.ExpectOnlyKeys({"length", "mass", "com_distance", "inertia"});
-  d.leg_length = leg.GetDouble("length", Range::Positive());
+  // Bounded: a 1e6 m leg is a unit typo, not a flying parallel robot.
+  d.leg_length = leg.GetDouble("length", Range{0.0, 20.0, true, false});
   d.leg_mass = leg.GetDouble("mass", Range::Positive());
   d.leg_com_distance = leg.GetDouble("com_distance", Range::Closed(0.0, d.leg_length));
   d.leg_inertia_L = ParseInertia(leg.Child("inertia"));

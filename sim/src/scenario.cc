@@ -55,7 +55,7 @@ void ParseFaults(const ConfigNode& f, int drones, double duration, SimulationCon
   f.ExpectOnlyKeys({"format", "frame_drop", "camera_blackouts", "network"});
   if (f.Has("frame_drop")) sim.faults.frame_drop = f.GetDouble("frame_drop", Range::Closed(0, 1));
   const auto drone_of = [&](const ConfigNode& e) {
-    return e.Has("drone") ? static_cast<int>(e.GetDouble("drone", Range::Closed(-1, drones - 1))) : -1;
+    return e.Has("drone") ? static_cast<int>(e.GetInt("drone", -1, drones - 1)) : -1;  // a whole drone (0.5 was one)
   };
   if (const auto b = f.OptionalChild("camera_blackouts")) {
     for (std::size_t k = 0; k < b->Size(); ++k) {

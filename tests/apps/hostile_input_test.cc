@@ -779,3 +779,79 @@ TEST(TheOperatorIsTold, AnArmBeforeTheDroneIsReadyIsRefusedWhereTheOperatorLooks
   EXPECT_EQ(line.find("LOST"), std::string::npos) << line;
   EXPECT_EQ(line.find("failsafe"), std::string::npos) << line;
 }
+
+// ------------------------------------------------------------ nonsense accepted, success on nothing
+
+// A checker that finds a problem exits non-zero; nonsense sizes, a typo in a
+// marker family, an empty input and options that would do nothing are
+// refused, not flown or reported as success (issue 29, item 7).
+TEST(NoNonsenseResult, NonsenseAndEmptyInputsAreRefusedAndProblemsExitNonZero) {
+  const std::string base = fpr::test::FreshPath("hostile_nonsense");
+  fs::create_directories(base);
+  const std::string robot_text = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml");
+  const auto robot_with = [&](const std::string& from, const std::string& to, const std::string& name) {
+    std::string t = robot_text;
+    const std::size_t at = t.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) t.replace(at, from.size(), to);
+    std::ofstream(base + "/" + name) << t;
+    return base + "/" + name;
+  };
+  // fpr-model: infeasible nominal (exit 1), a 1e6 m leg and an unknown family (exit 2).
+  Result r =
+      RunProgram("fpr-model",
+                 {"--robot", robot_with("nominal_leg_angles_deg: 50", "nominal_leg_angles_deg: 5", "infeasible.yaml")},
+                 base + "/m1");
+  EXPECT_EQ(r.status.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("NOT feasible"), std::string::npos) << r.out;
+  r = RunProgram("fpr-model", {"--robot", robot_with("  length: 1.043", "  length: 1e6", "leg.yaml")}, base + "/m2");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("leg.length"), std::string::npos) << r.err;
+  r = RunProgram("fpr-model", {"--robot", robot_with("ARUCO_MIP_36h12", "ARUCO_NOPE", "family.yaml")}, base + "/m3");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("unknown marker family"), std::string::npos) << r.err;
+  // fpr-synth-sequence: a 1x1 camera, fx = 1e-9, a 1e-9 m marker.
+  const std::string camera_text = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml");
+  std::string tiny = camera_text;
+  tiny.replace(tiny.find("image_width: 640"), 16, "image_width: 1");
+  tiny.replace(tiny.find("image_height: 480"), 17, "image_height: 1");
+  std::ofstream(base + "/tiny.yaml") << tiny;
+  std::string nofocal = camera_text;
+  nofocal.replace(nofocal.find("data: [530.0"), 12, "data: [1e-9");
+  std::ofstream(base + "/nofocal.yaml") << nofocal;
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"--camera", base + "/tiny.yaml"},
+        {"--camera", base + "/nofocal.yaml"},
+        {"--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--size", "1e-9"}}) {
+    std::vector<std::string> all = args;
+    all.insert(all.end(), {"--out", base + "/seq", "--frames", "2"});
+    r = RunProgram("fpr-synth-sequence", all, base + "/s");
+    EXPECT_EQ(r.status.code, 2) << args[1] << ": " << r.err;
+    EXPECT_FALSE(fs::exists(base + "/seq/meta.yaml"));
+  }
+  // fpr-sim: options that would do nothing.
+  r = Hover(base + "/r1", base + "/sim1", {"--realism-off", "lighting"});
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("no realism set"), std::string::npos) << r.err;
+  r = Hover(base + "/r2", base + "/sim2",
+            {"--realism", "paper-prototype", "--realism-only", "lighting", "--realism-off", "lighting"});
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("contradict"), std::string::npos) << r.err;
+  // fpr-detect: a sequence with no frames, and a file that is no video.
+  ASSERT_TRUE(RunProgram("fpr-synth-sequence",
+                         {"--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--out",
+                          base + "/empty", "--frames", "1"},
+                         base + "/e")
+                  .status.Ok());
+  const std::string images = ReadTextFile(base + "/empty/images.csv");
+  std::ofstream(base + "/empty/images.csv") << images.substr(0, images.find('\n') + 1);
+  r = RunProgram("fpr-detect", {"--sequence", base + "/empty"}, base + "/d1");
+  EXPECT_EQ(r.status.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("no image in it"), std::string::npos) << r.err;
+  std::ofstream(base + "/notvideo.mp4") << "not a video";
+  r = RunProgram("fpr-detect",
+                 {"--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--marker", "tag36h11",
+                  "--size", "0.1", "--video", base + "/notvideo.mp4"},
+                 base + "/d2");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+}
