@@ -31,8 +31,14 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
-  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  # Relocatable: paths under the source tree are hashed relative to it and
+  # the build folder is not hashed, so a second clone (CI's fresh clone, a
+  # worktree) hits what the first one compiled; otherwise every clone's
+  # absolute paths made each one a cold build.
+  set(fpr_ccache ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=true
+                 ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${fpr_ccache})
+  set(CMAKE_C_COMPILER_LAUNCHER ${fpr_ccache})
 endif()
 
 # Dependencies (all Debian 12 packages, installed by scripts/setup).

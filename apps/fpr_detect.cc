@@ -76,8 +76,8 @@ void AddOptions(CLI::App& app, DetectArgs& a) {
   auto* device_opt = app.add_option("--device", a.device, "a V4L2 camera, e.g. /dev/video0");
   app.add_option("--frames", a.device_frames, "frames to take from --device")
       ->check(fpr::apps::Number(fpr::Range::Positive()));
-  app.add_option("--rate", a.rate_hz, "frame rate that stamps image files and --folder, Hz")
-      ->check(fpr::apps::Number(fpr::Range::Positive()));
+  app.add_option("--rate", a.rate_hz, "frame rate that stamps image files and --folder, Hz (0.01 to 10000)")
+      ->check(fpr::apps::Number(fpr::Range::Closed(0.01, 10000)));
   auto* images_opt = app.add_option("images", a.images, "image files (any format OpenCV reads)");
   for (auto* x : {seq_opt, folder_opt, video_opt, device_opt, images_opt}) {
     for (auto* y : {seq_opt, folder_opt, video_opt, device_opt, images_opt}) {

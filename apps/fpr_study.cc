@@ -925,8 +925,8 @@ int main(int argc, char** argv) {
   plan->add_option("--sweep", p.sweep, "sweep: " + sweeps_help.substr(0, sweeps_help.size() - 2));
   plan->add_option("--values", p.values, "sweep: the values, comma-separated (default: the sweep's)");
   plan->add_option("--duration", p.duration,
-                   "each run's duration, s (default: the scenario's; sweeps 20, on experiment 1 its 45)")
-      ->check(apps::Number(Range::Positive()));
+                   "each run's duration, s, 1 to 86400 (default: the scenario's; sweeps 20, on experiment 1 its 45)")
+      ->check(apps::Number(Range::Closed(1, 86400)));
   plan->add_flag("--force", p.force, "replace the folder's plan");
 
   std::string dir;

@@ -38,9 +38,9 @@ int main(int argc, char** argv) {
   app.add_option("--frames", o.frames, "number of frames")
       ->capture_default_str()
       ->check(fpr::apps::Number(fpr::Range::Closed(1, 1000000)));
-  app.add_option("--rate", o.rate_hz, "frame rate, Hz")
+  app.add_option("--rate", o.rate_hz, "frame rate, Hz (0.01 to 10000)")
       ->capture_default_str()
-      ->check(fpr::apps::Number(fpr::Range::Positive()));
+      ->check(fpr::apps::Number(fpr::Range::Closed(0.01, 10000)));
   app.add_option("--exposure", o.exposure_s, "exposure time (motion blur), s")
       ->capture_default_str()
       ->check(fpr::apps::Number(fpr::Range::NonNegative()));

@@ -24,12 +24,38 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def read_csv(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
+class InputError(Exception):
+    """A problem with the run's files, said so a user can act on it."""
+
+
+def read_csv(path, need_rows=False):
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text CSV (not UTF-8)")
+    except csv.Error as e:
+        raise InputError(f"{path}: not a CSV ({e})")
     if not rows:
+        if need_rows:
+            raise InputError(f"{path}: no rows (the run was cut short, or the file is not fpr-sim's)")
         return {}
-    return {k: [float(r[k]) if r[k] != "" else math.nan for r in rows] for k in rows[0]}
+    columns = {}
+    for k in rows[0]:
+        values = []
+        for line, r in enumerate(rows, start=2):
+            v = r.get(k)
+            if v is None or v == "":
+                values.append(math.nan)
+                continue
+            try:
+                values.append(float(v))
+            except ValueError:
+                raise InputError(f"{path}:{line}: column '{k}': '{v}' is not a number")
+        columns[k] = values
+    return columns
 
 
 def rpy(qw, qx, qy, qz):
@@ -170,11 +196,36 @@ def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
     run, out = sys.argv[1], sys.argv[2]
+    # Python's own exceptions (KeyError 't', TypeError, UnicodeDecodeError)
+    # told a user nothing: each becomes one line naming the file or key.
+    try:
+        plot(run, out)
+    except InputError as e:
+        print(f"fpr_plot_run: {e}", file=sys.stderr)
+        sys.exit(2)
+    except KeyError as e:
+        print(f"fpr_plot_run: {run}: a column or key the plots need is missing: {e}", file=sys.stderr)
+        sys.exit(2)
+    except (TypeError, ValueError) as e:
+        print(f"fpr_plot_run: {run}: a value of the wrong type in its files: {e}", file=sys.stderr)
+        sys.exit(2)
+    except OSError as e:
+        print(f"fpr_plot_run: {e.filename or out}: {e.strerror}", file=sys.stderr)
+        sys.exit(2)
+
+
+def plot(run, out):
     os.makedirs(out, exist_ok=True)
-    log = read_csv(os.path.join(run, "log.csv"))
+    log = read_csv(os.path.join(run, "log.csv"), need_rows=True)
     drones = per_drone(read_csv(os.path.join(run, "quadrotors.csv")))
-    with open(os.path.join(run, "metrics.json")) as f:
-        metrics = json.load(f)
+    metrics_path = os.path.join(run, "metrics.json")
+    try:
+        with open(metrics_path, encoding="utf-8") as f:
+            metrics = json.load(f)
+    except (ValueError, UnicodeDecodeError) as e:
+        raise InputError(f"{metrics_path}: not JSON ({e})")
+    if not isinstance(metrics, dict):
+        raise InputError(f"{metrics_path}: not a JSON object")
     target = metrics.get("target")
     written = []
     if plot_relative_pose(drones, out):

@@ -1,6 +1,7 @@
 #include "fpr/common/time.h"
 
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -11,7 +12,10 @@ TimeNs NsFromSeconds(double seconds) {
   // 2^63 is exactly representable; anything at or beyond it overflows.
   constexpr double kLimit = 9223372036854775808.0;
   if (!(ns > -kLimit && ns < kLimit)) {
-    throw std::out_of_range("NsFromSeconds: " + std::to_string(seconds) + " s does not fit in int64 nanoseconds");
+    // %.6g: std::to_string printed 1e300 with 300 digits.
+    char text[96];
+    std::snprintf(text, sizeof text, "a time of %.6g s does not fit in int64 nanoseconds (292 years)", seconds);
+    throw std::out_of_range(text);
   }
   return static_cast<TimeNs>(ns);
 }

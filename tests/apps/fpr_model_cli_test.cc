@@ -47,7 +47,7 @@ TEST(FprModelCli, ReportsANominalConfigurationOutsideTheLimits) {
   std::string text = ReadTextFile(Prototype());
   text.replace(text.find("nominal_leg_angles_deg: 50"), 26, "nominal_leg_angles_deg: [50, 70, 50]");
   const CommandResult r = RunModel("--robot " + WriteTemp("outside.yaml", text));
-  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_EQ(r.exit_code, 1) << "a checker that finds a problem exits non-zero: " << r.err;
   EXPECT_NE(r.out.find("leg 2  70.0 deg  OUTSIDE the limits"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("NOT feasible"), std::string::npos);
 }
