@@ -39,6 +39,7 @@
 #include "data_path.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 #include "fpr/common/pose.h"
 #include "fpr/comms/dds.h"
 #include "fpr/comms/dds_security.h"
@@ -172,8 +173,11 @@ ProcessEvent ParseEvent(const std::string& s, ProcessEvent::Kind kind, const cha
 std::string EffectiveDroneFile(const std::string& file, int index, const Options& o, const std::string& dir,
                                const std::string& keys) {
   YAML::Node y;
+  // Checked as every configuration file is first (a regular file of bounded
+  // size, its aliases' expansion bounded: ConfigNode), then edited as YAML.
+  ConfigNode::LoadFile(file);
   try {
-    y = YAML::LoadFile(file);
+    y = YAML::Load(ReadRegularFile(file, kMaxConfigFileBytes, "drone file"));
   } catch (const YAML::Exception& e) {
     throw ConfigError(file + ": " + e.what());
   }

@@ -227,6 +227,31 @@ IntrinsicsResult CalibrateIntrinsics(const BoardSpec& board, int width, int heig
   for (int i = 0; i < 9; ++i) result.std_dev[static_cast<std::size_t>(i)] = s.std_intr.at<double>(i);
   result.used_views = static_cast<int>(s.used.size());
   const std::vector<Eigen::Vector2d> points = ViewGeometry(width, height, views, s, options, result);
+  // Identical views add no information, but OpenCV's covariance counts each
+  // as new: 12 copies of one view gave +-0.34 % on fx while fx was 1.5 %
+  // off. Views whose board poses agree within 1 degree and 1 % of the
+  // distance are one; fewer than 3 distinct poses are refused (Zhang's
+  // method needs 3 for the intrinsics), and the standard deviations are
+  // those of the distinct views (sqrt(used / distinct) times OpenCV's).
+  std::vector<Pose> distinct;
+  for (std::size_t i = 0; i < s.used.size(); ++i) {
+    const Pose& X = result.views[s.used[i]].X_CG;
+    const bool seen = std::any_of(distinct.begin(), distinct.end(), [&](const Pose& Y) {
+      const double angle = Eigen::AngleAxisd(Eigen::Matrix3d(X.linear().transpose() * Y.linear())).angle();
+      return angle < 1.0 * kDeg && (X.translation() - Y.translation()).norm() < 0.01 * Y.translation().norm();
+    });
+    if (!seen) distinct.push_back(X);
+  }
+  result.distinct_views = static_cast<int>(distinct.size());
+  if (distinct.size() < 3) {
+    throw InsufficientData("the " + std::to_string(s.used.size()) + " views hold only " +
+                           std::to_string(distinct.size()) +
+                           " distinct board poses (views within 1 degree and 1 % of the distance are one): the "
+                           "intrinsics need 3 at least, tilted 30-45 degrees and placed over the image; take new "
+                           "views");
+  }
+  const double inflate = std::sqrt(static_cast<double>(s.used.size()) / static_cast<double>(distinct.size()));
+  for (double& sd : result.std_dev) sd *= inflate;
   AddWarnings(points, width, height, options, result);
   return result;
 }

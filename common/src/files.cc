@@ -26,32 +26,17 @@ const char* KindOf(mode_t m) {
   return "not a regular file";
 }
 
-class Fd {
- public:
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const { return fd_; }
-  int release() {
-    const int f = fd_;
-    fd_ = -1;
-    return f;
-  }
-
- private:
-  int fd_;
-};
-
 }  // namespace
+
+UniqueFd::~UniqueFd() {
+  if (fd_ >= 0) ::close(fd_);
+}
 
 std::string ReadRegularFile(const std::string& path, std::size_t max_bytes, std::string_view what) {
   const std::string& name = path;
   // O_NONBLOCK: opening a FIFO for reading does not wait for a writer; it is
   // refused below like any other non-regular file.
-  Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY));
+  UniqueFd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK | O_NOCTTY));
   if (fd.get() < 0) {
     const int e = errno;
     if (e == ENOENT) throw ConfigError(name + ": cannot open: no such file");
@@ -121,7 +106,7 @@ void WriteFileAtomically(const std::string& path, std::string_view content, unsi
     raw = ::open(tmp.c_str(), flags, static_cast<mode_t>(mode));
   }
   if (raw < 0) throw ConfigError(path + ": cannot write (" + Reason(errno) + ")");
-  Fd fd(raw);
+  UniqueFd fd(raw);
   const auto fail = [&](const std::string& why) {
     ::close(fd.release());
     ::unlink(tmp.c_str());

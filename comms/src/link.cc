@@ -14,6 +14,7 @@
 #include <cstring>
 
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 
 namespace fpr::comms {
 namespace {
@@ -30,21 +31,6 @@ int ParsePort(std::string_view url, std::string_view text) {
   }
   return port;
 }
-
-// A file descriptor closed on scope exit unless released.
-class Fd {
- public:
-  explicit Fd(int fd) : fd_(fd) {}
-  ~Fd() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  Fd(const Fd&) = delete;
-  Fd& operator=(const Fd&) = delete;
-  int get() const { return fd_; }
-
- private:
-  int fd_;
-};
 
 sockaddr_in Resolve(std::string_view url, const std::string& host, int port) {
   sockaddr_in a{};
@@ -225,7 +211,7 @@ class SerialLink final : public Link {
  public:
   SerialLink(std::string url, const LinkUrl& u) : url_(std::move(url)), device_(u.device) {
     const speed_t speed = BaudConstant(url_, u.baud);
-    Fd fd(::open(u.device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
+    UniqueFd fd(::open(u.device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC));
     if (fd.get() < 0) Fail(url_, "cannot open the device '" + u.device + "': " + std::strerror(errno));
     termios t{};
     if (::tcgetattr(fd.get(), &t) != 0) {

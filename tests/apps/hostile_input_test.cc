@@ -658,6 +658,21 @@ TEST(StudiesAndSitl, SitlEventTimesAndDurationsAreChecked) {
   }
 }
 
+// A drone file for one quadrotor of the prototype on a recorded sequence,
+// unsigned and unsecured on loopback: `extra` is appended (a log section).
+std::string WriteDroneFile(const std::string& base, const std::string& extrinsics, int port, int domain,
+                           const std::string& extra = "") {
+  const std::string robot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
+  const std::string path = base + "/drone.yaml";
+  std::ofstream(path) << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot << "\ncamera:\n  calibration: " << base
+                      << "/seq/camera.yaml\n  source: \"sequence:" << base << "/seq\"\nextrinsics: " << extrinsics
+                      << "\nautopilot:\n  url: \"udp://127.0.0.1:" << port
+                      << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  domain: " << domain << "\n  security: off\n"
+                      << extra;
+  return path;
+}
+const std::string kNominalExtrinsics = std::string(FPR_SOURCE_DIR) + "/data/extrinsics/ls2n-nominal-drone0.yaml";
+
 // ------------------------------------------------------------ the flight program and its log
 
 // A full disk never ends a flight (issue 29, item 5): fpr-drone logs into an
@@ -678,13 +693,7 @@ TEST(TheFlightLog, AFullDiskDegradesTheLogAndNeverEndsTheFlight) {
                  base + "/synth")
           .status.Ok());
   const int port = 31000 + ::getpid() % 1000;
-  std::ofstream(base + "/drone.yaml") << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot
-                                      << "\ncamera:\n  calibration: " << base
-                                      << "/seq/camera.yaml\n  source: \"sequence:" << base
-                                      << "/seq\"\nextrinsics: " << base
-                                      << "/seq/extrinsics.yaml\nautopilot:\n  url: \"udp://127.0.0.1:" << port
-                                      << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  domain: "
-                                      << 20 + ::getpid() % 150 << "\n  security: off\nlog:\n  images_every: 1\n";
+  WriteDroneFile(base, base + "/seq/extrinsics.yaml", port, 20 + ::getpid() % 150, "log:\n  images_every: 1\n");
   const std::string mnt = base + "/mnt";
   const std::string script =
       "mount -t tmpfs -o size=8m tmpfs '" + mnt + "' || exit 99; '" + std::string(FPR_NODE_EXECUTABLE) + "' '" +
@@ -710,17 +719,12 @@ TEST(TheFlightLog, AFullDiskDegradesTheLogAndNeverEndsTheFlight) {
 TEST(TheFlightLog, ForceReplacesOnlyAFlightLogAndChecksBeforeDeleting) {
   const std::string base = fpr::test::FreshPath("hostile_drone_force");
   fs::create_directories(base);
-  const std::string robot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
   ASSERT_TRUE(RunProgram("fpr-synth-sequence",
                          {"--out", base + "/seq", "--camera",
                           std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--frames", "3"},
                          base + "/synth")
                   .status.Ok());
-  std::ofstream(base + "/drone.yaml")
-      << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot << "\ncamera:\n  calibration: " << base
-      << "/seq/camera.yaml\n  source: \"sequence:" << base << "/seq\"\nextrinsics: " << std::string(FPR_SOURCE_DIR)
-      << "/data/extrinsics/ls2n-nominal-drone0.yaml\nautopilot:\n  url: \"udp://127.0.0.1:" << 32000 + ::getpid() % 1000
-      << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  security: off\n";
+  WriteDroneFile(base, kNominalExtrinsics, 32000 + ::getpid() % 1000, 20 + ::getpid() % 150);
   const std::string meta = ReadTextFile(base + "/seq/meta.yaml");
   const Result r =
       RunProgram("fpr-drone",
@@ -748,11 +752,7 @@ TEST(TheOperatorIsTold, AnArmBeforeTheDroneIsReadyIsRefusedWhereTheOperatorLooks
                          base + "/synth")
                   .status.Ok());
   const int domain = 30 + ::getpid() % 150;
-  std::ofstream(base + "/drone.yaml")
-      << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot << "\ncamera:\n  calibration: " << base
-      << "/seq/camera.yaml\n  source: \"sequence:" << base << "/seq\"\nextrinsics: " << std::string(FPR_SOURCE_DIR)
-      << "/data/extrinsics/ls2n-nominal-drone0.yaml\nautopilot:\n  url: \"udp://127.0.0.1:" << 33000 + ::getpid() % 1000
-      << "\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  domain: " << domain << "\n  security: off\n";
+  WriteDroneFile(base, kNominalExtrinsics, 33000 + ::getpid() % 1000, domain);
   std::ofstream(base + "/script.yaml") << "format: fpr-teleop-script/1\nsteps:\n  - {t: 2.0, action: arm}\n"
                                        << "  - {t: 4.0, action: end}\n";
   fpr::io::ChildProcess drone = fpr::io::ChildProcess::Start(

@@ -155,6 +155,50 @@ TEST(Intrinsics, TooFewUsableViewsThrowWithTheReasons) {
   }
 }
 
+// Identical views add no information (issue 29): 12 copies of one view are
+// refused, and 4 copies each of 6 distinct views give the standard
+// deviations of the 6 alone, not half of them.
+TEST(Intrinsics, IdenticalViewsAreOneViewAndTheirSigmaIsHonest) {
+  const vision::CameraModel truth = Camera();
+  const BoardSpec spec = ParseBoardSpec("aprilgrid:6x6:0.03:0.3");
+  synth::BoardViewsOptions o;
+  o.views = 6;
+  o.seed = 9;
+  const std::vector<synth::BoardView> views = synth::MakeBoardViews(truth, spec, o, /*render=*/false);
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> n(0, 0.2);
+  std::vector<BoardObservation> distinct(views.size());
+  for (std::size_t k = 0; k < views.size(); ++k) {
+    distinct[k].found = true;
+    distinct[k].sharpness = 100;
+    for (std::size_t i = 0; i < views[k].truth_px.size(); ++i) {
+      distinct[k].ids.push_back(static_cast<int>(i));
+      distinct[k].pixels.push_back(views[k].truth_px[i] + Eigen::Vector2d(n(rng), n(rng)));
+    }
+  }
+  IntrinsicsOptions io;
+  io.min_views = 3;
+  const std::vector<BoardObservation> same(12, distinct[0]);
+  try {
+    CalibrateIntrinsics(spec, truth.width, truth.height, same, {}, io);
+    FAIL() << "12 copies of one view calibrated a camera";
+  } catch (const InsufficientData& e) {
+    EXPECT_NE(std::string(e.what()).find("only 1 distinct board poses"), std::string::npos) << e.what();
+  }
+  const IntrinsicsResult alone = CalibrateIntrinsics(spec, truth.width, truth.height, distinct, {}, io);
+  std::vector<BoardObservation> copies;
+  for (int c = 0; c < 4; ++c) copies.insert(copies.end(), distinct.begin(), distinct.end());
+  const IntrinsicsResult fourfold = CalibrateIntrinsics(spec, truth.width, truth.height, copies, {}, io);
+  EXPECT_EQ(alone.distinct_views, 6);
+  EXPECT_EQ(fourfold.distinct_views, 6);
+  EXPECT_EQ(fourfold.used_views, 24);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(fourfold.std_dev[static_cast<std::size_t>(i)], alone.std_dev[static_cast<std::size_t>(i)],
+                0.15 * alone.std_dev[static_cast<std::size_t>(i)])
+        << "parameter " << i;
+  }
+}
+
 // Views with the board always in the centre and never tilted: usable, with
 // warnings that name the image regions and the tilts to add.
 TEST(Intrinsics, PoorCoverageAndTiltAreReportedWithTheViewsToAdd) {

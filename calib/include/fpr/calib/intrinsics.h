@@ -59,8 +59,9 @@ struct IntrinsicsResult {
   std::array<double, 9> std_dev{};
   std::vector<ViewReport> views;  // one per input view, in order
   int used_views = 0;
-  double coverage = 0;                                     // fraction of coverage cells with a point
-  cv::Mat coverage_map;                                    // CV_32S, coverage_rows x coverage_cols, points per cell
+  int distinct_views = 0;  // of the used views, those of distinct board poses (1 degree, 1 % of the distance)
+  double coverage = 0;     // fraction of coverage cells with a point
+  cv::Mat coverage_map;    // CV_32S, coverage_rows x coverage_cols, points per cell
   Eigen::Vector2d max_tilt_deg = Eigen::Vector2d::Zero();  // about the image x and y axes
   std::vector<std::string> warnings;                       // weak data, with the poses to add
 };

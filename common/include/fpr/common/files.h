@@ -32,6 +32,24 @@ inline bool IsRegularFile(const std::filesystem::path& p) {
 
 namespace fpr {
 
+// A file descriptor closed on scope exit unless released.
+class UniqueFd {
+ public:
+  explicit UniqueFd(int fd) : fd_(fd) {}
+  ~UniqueFd();
+  UniqueFd(const UniqueFd&) = delete;
+  UniqueFd& operator=(const UniqueFd&) = delete;
+  int get() const { return fd_; }
+  int release() {
+    const int f = fd_;
+    fd_ = -1;
+    return f;
+  }
+
+ private:
+  int fd_;
+};
+
 // The largest configuration file a loader reads (a robot, a drone, a
 // scenario: a few kilobytes; a study plan: some hundred). Bounded so that a
 // path given by mistake or malice (/dev/zero, a FIFO, a 4 GB log) is refused
