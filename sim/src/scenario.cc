@@ -1,5 +1,7 @@
 #include "fpr/sim/scenario.h"
 #include "fpr/common/files.h"
+#include "fpr/common/pose.h"
+#include "fpr/model/robot_model.h"
 
 #include <cmath>
 #include <filesystem>
@@ -243,6 +245,44 @@ void ParseSimulator(const ConfigNode& root, Scenario& s) {
 
 }  // namespace
 
+namespace {
+
+// A robot that starts inside a board is thrown out of it by the contact
+// solver in the first step, and the flight that follows means nothing:
+// refused when read. The platform's centre, each leg's middle and each
+// quadrotor (with 0.15 m for its rotors) are held against each board's box.
+void RefuseStartInsideABoard(const ConfigNode& root, const Scenario& s) {
+  if (s.sim.world.boards.empty()) return;
+  const model::RobotModel model(s.robot);
+  Pose X_WP = Pose::Identity();
+  X_WP.translation() = s.start_position + s.start_offset;
+  X_WP.linear() = Eigen::AngleAxisd(s.start_yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::VectorXd q = model.NominalConfiguration(X_WP);
+  model::ModelWorkspace ws(model);
+  model.ComputeIgm(q, ws);
+  std::vector<std::pair<Eigen::Vector3d, double>> points = {{X_WP.translation(), 0.02}};
+  for (int i = 0; i < model.num_legs(); ++i) {
+    const Eigen::Vector3d p_WB = ws.p_WB.segment<3>(3 * i);
+    const Eigen::Vector3d p_WA = X_WP * s.robot.joints[static_cast<std::size_t>(i)].p_PA;
+    points.push_back({p_WB, 0.15});
+    points.push_back({0.5 * (p_WA + p_WB), 0.02});
+  }
+  for (std::size_t k = 0; k < s.sim.world.boards.size(); ++k) {
+    const ContactBoard& b = s.sim.world.boards[k];
+    const Eigen::Matrix3d R_WT = RotationFromRollPitchYaw(b.rpy);
+    for (const auto& [p, margin] : points) {
+      const Eigen::Vector3d local = R_WT.transpose() * (p - b.center_W);
+      if ((local.cwiseAbs().array() <= (b.half_size.array() + margin)).all()) {
+        root.Child("boards").Fail("board " + std::to_string(k) +
+                                  " holds part of the robot at its start (the platform at start.position, legs at "
+                                  "their nominal angles): move the board or the start");
+      }
+    }
+  }
+}
+
+}  // namespace
+
 Scenario LoadScenario(const std::string& path, const std::vector<std::pair<std::string, std::string>>& overrides) {
   const ConfigNode root = ConfigNode::LoadFile(path, overrides);
   root.ExpectOnlyKeys({"format",           "name",           "description", "robot",
@@ -296,6 +336,7 @@ Scenario LoadScenario(const std::string& path, const std::vector<std::pair<std::
   if (const auto c = root.OptionalChild("controller")) ParseController(*c, s.sim.controller);
   ParseSimulator(root, s);
   if (const auto r = root.OptionalChild("realism")) s.sim.realism = ParseRealism(*r, path);
+  RefuseStartInsideABoard(root, s);
   return s;
 }
 

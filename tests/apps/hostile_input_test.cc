@@ -837,6 +837,14 @@ TEST(NoNonsenseResult, NonsenseAndEmptyInputsAreRefusedAndProblemsExitNonZero) {
             {"--realism", "paper-prototype", "--realism-only", "lighting", "--realism-off", "lighting"});
   EXPECT_EQ(r.status.code, 2) << r.err;
   EXPECT_NE(r.err.find("contradict"), std::string::npos) << r.err;
+  // fpr-sim: a robot that would start inside a board.
+  std::string contact = ReadTextFile(std::string(FPR_SOURCE_DIR) + "/data/scenarios/contact.yaml");
+  contact.replace(contact.find("center: [0, 0, 1.74]"), 20, "center: [0, 0, 1.5]");
+  contact.replace(contact.find("robot: "), 7, "robot: " + std::string(FPR_SOURCE_DIR) + "/data/robots/");
+  std::ofstream(base + "/inside.yaml") << contact;
+  r = RunProgram("fpr-sim", {"--scenario", base + "/inside.yaml", "--quiet", "--out", base + "/inside"}, base + "/in");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("holds part of the robot at its start"), std::string::npos) << r.err;
   // fpr-detect: a sequence with no frames, and a file that is no video.
   ASSERT_TRUE(RunProgram("fpr-synth-sequence",
                          {"--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--out",
