@@ -40,6 +40,8 @@ target_compile_definitions(fpr-report PRIVATE FPR_SOURCE_DIR="${PROJECT_SOURCE_D
 fpr_set_warnings(fpr-report)
 install(TARGETS fpr-report RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/fpr_plot_run.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr/scripts)
+# What both plotting scripts import from their own folder.
+install(FILES ${PROJECT_SOURCE_DIR}/scripts/fpr_plot_common.py DESTINATION ${CMAKE_INSTALL_DATADIR}/fpr/scripts)
 
 # The live window is ViSP's X11 display; ViSP 3.5's headers are not C++20, so
 # live_display.cc is built as C++17 behind a plain header.

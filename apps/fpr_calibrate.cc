@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
@@ -32,6 +33,7 @@
 #include "fpr/calib/hand_eye.h"
 #include "fpr/calib/intrinsics.h"
 #include "fpr/common/config.h"
+#include "fpr/common/files.h"
 #include "fpr/io/camera_io.h"
 #include "fpr/io/csv.h"
 #include "fpr/io/extrinsics.h"
@@ -806,8 +808,12 @@ int RunSynthIntrinsics(const SynthArgs& a, const char* argv0) {
   io::CsvWriter poses(a.out + "/truth/poses.csv", {"file", "px", "py", "pz", "qw", "qx", "qy", "qz"});
   for (std::size_t k = 0; k < views.size(); ++k) {
     const std::string name = Fmt("view_%03zu.png", k);
-    if (!cv::imwrite(a.out + "/images/" + name, views[k].image))
-      throw ConfigError(a.out + "/images/" + name + ": cannot write");
+    errno = 0;
+    if (!cv::imwrite(a.out + "/images/" + name, views[k].image)) {
+      // libpng says only "write error"; the disk's state says why.
+      const std::string path = a.out + "/images/" + name;
+      throw ConfigError(path + ": cannot write (" + WriteFailureReason(path) + ")");
+    }
     const PositionQuaternion pq = ToPositionQuaternion(views[k].X_CG);
     poses.Row({name, io::CsvWriter::Num(pq.p.x()), io::CsvWriter::Num(pq.p.y()), io::CsvWriter::Num(pq.p.z()),
                io::CsvWriter::Num(pq.q.w()), io::CsvWriter::Num(pq.q.x()), io::CsvWriter::Num(pq.q.y()),

@@ -57,13 +57,12 @@
 #include "fpr/onboard/flight_supervisor.h"
 #include "lockstep_clock.h"
 #include "security_files.h"
+#include "signals.h"
 
 namespace {
 
 using namespace fpr;
 namespace fs = std::filesystem;
-
-std::atomic<int> g_signals{0};
 
 using io::MonotonicNs;
 using io::UnixMinusMonotonicNs;
@@ -683,7 +682,7 @@ int Run(const Options& o) {
   // simulator's (then the stamps on DDS are its time too, as ROS 2's
   // use_sim_time has them, and no conversion applies).
   std::optional<apps::LockstepClock> lockstep;
-  if (o.lockstep) lockstep.emplace(participant, "drone" + std::to_string(c.drone), g_signals);
+  if (o.lockstep) lockstep.emplace(participant, "drone" + std::to_string(c.drone), apps::Signals::count());
   const TimeNs start = lockstep ? lockstep->First(60.0) : wall_start;
   const auto Now = [&] { return lockstep ? lockstep->now() : MonotonicNs(); };
   const TimeNs dds_offset = lockstep ? 0 : unix_minus_monotonic;
@@ -793,21 +792,25 @@ int Run(const Options& o) {
   long flush_timeouts = 0;
   bool first_tick = true;
 
+  // From here a signal lands first (apps/signals.h); before, it ends the
+  // start-up at once.
+  apps::Signals::LoopRunning();
   while (!supervisor.done()) {
     if (lockstep) {
       // The next tick (the first is the start's, already here); what is
       // stamped from it on waits for the next step.
       if (!first_tick && !lockstep->Next()) {
-        say(Now(), g_signals.load() > 1 ? "second signal: leaving at once"
-                                        : "lockstep: no tick of /clock for 30 s: the simulator has gone; leaving");
+        say(Now(), apps::Signals::Count() > 1
+                       ? "second signal: leaving at once"
+                       : "lockstep: no tick of /clock for 30 s: the simulator has gone; leaving");
         break;
       }
       first_tick = false;
       dds.HoldBackFrom(lockstep->now());
     }
     TimeNs now = Now();
-    if (g_signals.load() > 0 || (end > 0 && now >= end)) supervisor.RequestShutdown(now);
-    if (g_signals.load() > 1) {
+    if (apps::Signals::Count() > 0 || (end > 0 && now >= end)) supervisor.RequestShutdown(now);
+    if (apps::Signals::Count() > 1) {
       say(now, "second signal: disarming and leaving at once");
       px4.RequestDisarm(now);
       break;
@@ -1006,8 +1009,7 @@ int main(int argc, char** argv) {
                "is done (fpr-sitl --lockstep); needs a dds: camera");
   FPR_PARSE(app, argc, argv);
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
-  std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });
-  std::signal(SIGTERM, [](int) { g_signals.fetch_add(1); });
+  apps::Signals::Install("fpr-drone");
   try {
     return Run(o);
   } catch (const std::exception& e) {

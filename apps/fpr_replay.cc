@@ -224,6 +224,11 @@ class Replay {
 // of time wrote rows for ever, and an IMU 100 s after the images gave empty
 // output, each with exit 0.)
 void CheckReplayable(const io::SequenceDataset& data) {
+  // A sequence without frames has nothing to replay: "0 frames, marker in
+  // 0.0 %" with exit 0 looked like a run.
+  if (data.frames().empty()) {
+    throw ConfigError(data.dir() + "/images.csv: no frames in the sequence: nothing to replay");
+  }
   const std::string imu_csv = data.dir() + "/imu.csv";
   const auto& imu = data.imu();
   if (imu.empty()) throw ConfigError(data.dir() + ": replay needs imu.csv (gyro), and there is none");
@@ -247,7 +252,7 @@ void CheckReplayable(const io::SequenceDataset& data) {
     throw ConfigError(imu_csv + ": " + std::to_string(imu.size() - finite) + " of " + std::to_string(imu.size()) +
                       " gyro samples are not finite numbers");
   }
-  if (!data.frames().empty()) {
+  {
     const TimeNs f0 = data.frames().front().t_ns, f1 = data.frames().back().t_ns;
     if (f1 < imu.front().t_ns || f0 > imu.back().t_ns) {
       throw ConfigError(data.dir() + ": the frames (" + io::CsvWriter::Num(SecondsFromNs(f0)) + " to " +

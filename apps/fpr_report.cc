@@ -19,6 +19,7 @@
 #include "cli.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
+#include "fpr/io/metrics_json.h"
 #include "fpr/io/output.h"
 #include "fpr/io/process.h"
 
@@ -33,20 +34,33 @@ std::string Fixed(double v, int digits) {
   return buf;
 }
 
-// A number from a json object, or "-" when absent.
+// A number from a json object, or "-" when absent or null (how nlohmann
+// writes a NaN). ReadMetrics has checked the kinds of the keys it knows.
 std::string Num(const json& j, const char* key, int digits, double scale = 1.0) {
-  if (!j.is_object() || !j.contains(key) || !j[key].is_number()) return "-";
+  if (!j.is_object() || !j.contains(key) || j[key].is_null()) return "-";
   return Fixed(j[key].get<double>() * scale, digits);
 }
 
+// The run's per-drone objects (none when absent).
+const json& Drones(const json& m) {
+  static const json none = json::array();
+  return m.contains("drones") ? m["drones"] : none;
+}
+
+// metrics.json, parsed and its keys' kinds checked (a wrong kind is named
+// with its key, not left to a get() whose type error names none).
 json ReadMetrics(const fs::path& dir) {
-  std::ifstream in(dir / "metrics.json");
-  if (!in) throw fpr::ConfigError((dir / "metrics.json").string() + ": cannot read");
+  const std::string path = (dir / "metrics.json").string();
+  std::ifstream in(path);
+  if (!in) throw fpr::ConfigError(path + ": cannot read");
+  json m;
   try {
-    return json::parse(in);
+    m = json::parse(in);
   } catch (const json::exception& e) {
-    throw fpr::ConfigError((dir / "metrics.json").string() + ": not JSON (" + e.what() + ")");
+    throw fpr::ConfigError(path + ": not JSON (" + e.what() + ")");
   }
+  fpr::io::CheckMetricsJson(m, path);
+  return m;
 }
 
 std::string Tables(const json& m) {
@@ -56,7 +70,7 @@ std::string Tables(const json& m) {
   o << "Duration " << Num(m, "duration_s", 1) << " s, metrics from " << Num(m, "metrics_from_s", 1)
     << " s; crashed: " << (m.value("crashed", false) ? "yes" : "no") << "; real-time factor "
     << Num(m, "realtime_factor", 1) << ".\n\n";
-  const json drones = m.value("drones", json::array());
+  const json& drones = Drones(m);
   if (!drones.empty() && drones[0].contains("relative_pose_filtered")) {
     o << "## Relative pose X_PB, RMSE per drone (cf. Table 2)\n\n"
       << "| drone | | x (cm) | y (cm) | z (cm) | roll (deg) | pitch (deg) | yaw (deg) | detection |\n"
@@ -143,9 +157,14 @@ std::string ReportRun(const fs::path& run, const fs::path& script, bool no_plots
   std::ostringstream row;
   try {
     if (!m.is_object()) throw fpr::ConfigError("not a JSON object");
+    // fpr-sim and fpr-sitl write both; a report of neither is a report of nothing.
+    for (const char* key : {"scenario", "duration_s"}) {
+      if (!m.contains(key))
+        throw fpr::ConfigError(std::string("no key '") + key + "': not a run of fpr-sim or fpr-sitl");
+    }
     fpr::io::WriteFileAtomically((run / "report.md").string(), Tables(m));
     double detection = 2, pos = -1, rot = -1;
-    for (const json& d : m.value("drones", json::array())) {
+    for (const json& d : Drones(m)) {
       if (d.contains("detection_rate")) detection = std::min(detection, d["detection_rate"].get<double>());
       if (!d.contains("relative_pose_filtered")) continue;
       const json& f = d["relative_pose_filtered"];

@@ -31,6 +31,7 @@
 #include "data_path.h"
 #include "exit_code.h"
 #include "fpr/common/config.h"
+#include "fpr/io/metrics_json.h"
 #include "fpr/io/output.h"
 #include "fpr/io/process.h"
 #include "fpr/sim/realism.h"
@@ -518,10 +519,13 @@ int Scripts(const std::string& dir, int max_parallel, const char* argv0) {
 // ---- merge
 
 // The figures a run contributes, by column name (absent: not in this run).
+// A value of another kind than the key's is the run's corruption, not a
+// figure to skip: Merge checks the kinds first (io::CheckMetricsJson).
 std::map<std::string, double> Figures(const json& m) {
   std::map<std::string, double> f;
   const auto num = [&](const char* key, const char* as) {
-    if (m.contains(key) && m[key].is_number()) f[as] = m[key].get<double>();
+    // null is how nlohmann writes a NaN: absent, as in fpr-report.
+    if (m.contains(key) && !m[key].is_null()) f[as] = m[key].get<double>();
   };
   num("pos_err_rmse_m", "position_m");
   num("roll_rmse_deg", "roll_deg");
@@ -690,11 +694,35 @@ void Plot(const std::string& dir, const char* argv0) {
   if (!s.Ok()) throw ConfigError("plotting failed (" + s.Describe() + "): see " + log + " (--no-plots skips them)");
 }
 
+int MergeRuns(const std::string& dir, const json& study);
+
+// study.json, as fpr-study plan wrote it (an empty object when there is
+// none), its keys' kinds checked. A json error names the file: each run's
+// own metrics.json errors are that run's status (MergeRuns), so one escaping
+// the merge is this file's (a key a budget needs, missing).
 int Merge(const std::string& dir) {
+  const std::string path = dir + "/study.json";
+  try {
+    json study = json::object();
+    if (std::ifstream s(path); s) s >> study;
+    if (!study.is_object()) throw ConfigError(path + ": not a JSON object");
+    io::CheckJsonKinds(study, path, [](std::string_view key) -> std::optional<io::JsonKind> {
+      if (key == "scenarios" || key == "pipelines" || key == "imperfections") return io::JsonKind::kStringArray;
+      for (const char* name :
+           {"format", "design", "seeds", "estimation", "sweep", "key", "what", "scenario", "realism"}) {
+        if (key == name) return io::JsonKind::kString;
+      }
+      return std::nullopt;
+    });
+    return MergeRuns(dir, study);
+  } catch (const json::exception& e) {
+    throw ConfigError(path + ": " + e.what());
+  }
+}
+
+int MergeRuns(const std::string& dir, const json& study) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<PlanRow> rows = ReadPlan(dir);
-  json study;
-  if (std::ifstream s(dir + "/study.json"); s) s >> study;
   // results.csv: one row per plan line, in the plan's order.
   std::vector<std::map<std::string, double>> figures(rows.size());
   std::vector<std::string> status(rows.size());
@@ -716,10 +744,15 @@ int Merge(const std::string& dir) {
     json j;
     try {
       in >> j;
+      io::CheckMetricsJson(j, m);
       figures[k] = Figures(j);
     } catch (const json::exception& e) {
       status[k] = "corrupt";
       std::fprintf(stderr, "fpr-study merge: run %s corrupt: %s: %s\n", rows[k].id.c_str(), m.c_str(), e.what());
+      continue;
+    } catch (const ConfigError& e) {  // a key of the wrong kind, named
+      status[k] = "corrupt";
+      std::fprintf(stderr, "fpr-study merge: run %s corrupt: %s\n", rows[k].id.c_str(), e.what());
       continue;
     }
     status[k] = "done";
@@ -789,8 +822,8 @@ int Merge(const std::string& dir) {
        {{"attitude_roll", "roll"}, {"attitude_pitch", "pitch"}, {"attitude_yaw", "yaw"}}},
   };
   if (study.value("design", "") == "budget") {
-    for (const std::string scenario : study["scenarios"]) {
-      for (const std::string pipeline : study["pipelines"]) {
+    for (const std::string scenario : study.at("scenarios")) {
+      for (const std::string pipeline : study.at("pipelines")) {
         const auto g = [&](const std::string& set) -> const Group* {
           const auto it = groups.find(scenario + "|" + pipeline + "|" + set + "|-");
           return it == groups.end() ? nullptr : &it->second;
@@ -819,13 +852,13 @@ int Merge(const std::string& dir) {
           };
           row("ideal (no imperfection)", g("ideal"), nullptr, false);
           if (pipeline == "ours") {
-            for (const std::string key : study["imperfections"]) {
+            for (const std::string key : study.at("imperfections")) {
               row("+ " + key + " alone (over ideal)", g("only:" + key), g("ideal"), true);
             }
           }
           row("all (" + fs::path(study.value("realism", "")).stem().string() + ")", g("all"), nullptr, false);
           if (pipeline == "ours") {
-            for (const std::string key : study["imperfections"]) {
+            for (const std::string key : study.at("imperfections")) {
               row("all - all but " + key + " (its share)", g("all"), g("all-but:" + key), true);
             }
           }
@@ -848,7 +881,7 @@ int Merge(const std::string& dir) {
     // Our pipeline against the paper's on the same imperfect runs.
     md << "## Our pipeline against the paper's, all imperfections\n\n| scenario | figure | ours | paper's pipeline | "
           "ratio |\n|---|---|---|---|---|\n";
-    for (const std::string scenario : study["scenarios"]) {
+    for (const std::string scenario : study.at("scenarios")) {
       const auto a = groups.find(scenario + "|ours|all|-"), b = groups.find(scenario + "|paper|all|-");
       if (a == groups.end() || b == groups.end()) continue;
       for (const char* c :

@@ -22,9 +22,9 @@
 #include <cstdio>
 #include <ctime>
 #include <map>
-#include <set>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -42,13 +42,12 @@
 #include "fpr/model/robot_model.h"
 #include "lockstep_clock.h"
 #include "security_files.h"
+#include "signals.h"
 
 namespace {
 
 using namespace fpr;
 using control::OperatorAction;
-
-std::atomic<int> g_signals{0};
 
 using io::MonotonicNs;
 
@@ -345,8 +344,6 @@ int Run(const Options& o) {
   std::optional<Joystick> joystick;
   if (!o.joystick.empty()) joystick.emplace(o.joystick);
   const bool tty = ::isatty(STDIN_FILENO) != 0 && script.empty() && !joystick;
-  std::optional<RawTerminal> terminal;
-  if (tty) terminal.emplace();
 
   // DDS Security: the operator's certificate and permissions, unless off.
   std::optional<comms::DdsSecurityFiles> security;
@@ -360,7 +357,7 @@ int Run(const Options& o) {
   // The time: the monotonic clock, or the simulator's /clock in lockstep
   // (then the stamps on DDS are its time, unconverted).
   std::optional<apps::LockstepClock> lockstep;
-  if (o.lockstep) lockstep.emplace(participant, "operator", g_signals);
+  if (o.lockstep) lockstep.emplace(participant, "operator", apps::Signals::count());
   const TimeNs start = lockstep ? lockstep->First(60.0) : MonotonicNs();
   const auto Now = [&] { return lockstep ? lockstep->now() : MonotonicNs(); };
   comms::DdsTransportConfig tc;
@@ -414,9 +411,14 @@ int Run(const Options& o) {
                    drone < 0 ? "" : (" (drone " + std::to_string(drone) + ")").c_str());
     }
   };
+  // The terminal goes raw only now: a signal during the start-up ends the
+  // program at once (apps/signals.h), which must not leave it raw.
+  std::optional<RawTerminal> terminal;
+  if (tty) terminal.emplace();
+  apps::Signals::LoopRunning();
   bool first_tick = true;
   long flush_timeouts = 0;
-  while (!ended && g_signals.load() == 0) {
+  while (!ended && apps::Signals::Count() == 0) {
     if (lockstep) {
       if (!first_tick && !lockstep->Next()) break;
       first_tick = false;
@@ -520,7 +522,9 @@ int main(int argc, char** argv) {
   app.add_option("--robot", o.robot, "the robot file the drones fly (data/robots/NAME.yaml)")->required();
   app.add_option("--domain", o.domain, "DDS domain (CYCLONEDDS_URI still applies)")->check(CLI::Range(0, 232));
   app.add_option("--script", o.script, "a timed track (fpr-teleop-script/1) instead of the keyboard");
-  app.add_option("--joystick", o.joystick, "a Linux joystick, e.g. /dev/input/js0");
+  app.add_option("--joystick", o.joystick,
+                 "a Linux joystick (a joydev device, e.g. /dev/input/js0), or a FIFO of its js_event records "
+                 "(a joystick forwarded from another machine)");
   app.add_option("--rate", o.rate_hz, "reference rate, Hz")->check(apps::Number(Range::Closed(5, 200)));
   app.add_option("--duration", o.duration_s, "stop after this many seconds (0: at the script's end or x)")
       ->check(apps::Number(Range::NonNegative()));
@@ -537,8 +541,7 @@ int main(int argc, char** argv) {
                "take the time from the simulator's /clock and answer each tick on /fpr/lockstep/operator once its "
                "work is done (fpr-sitl --lockstep)");
   FPR_PARSE(app, argc, argv);
-  std::signal(SIGINT, [](int) { g_signals.fetch_add(1); });
-  std::signal(SIGTERM, [](int) { g_signals.fetch_add(1); });
+  apps::Signals::Install("fpr-teleop");
   try {
     return Run(o);
   } catch (const std::exception& e) {

@@ -7,10 +7,13 @@
 
 #include <X11/Xlib.h>
 
+#include <cerrno>
 #include <cstdlib>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
+
+#include "fpr/common/files.h"
 
 namespace fpr::apps {
 
@@ -87,7 +90,11 @@ void LiveDisplay::SaveScreenshot(const std::string& path) {
       bgr.at<cv::Vec3b>(static_cast<int>(r), static_cast<int>(c)) = cv::Vec3b(p.B, p.G, p.R);
     }
   }
-  if (!cv::imwrite(path, bgr)) throw std::runtime_error(path + ": cannot write the screenshot");
+  errno = 0;
+  if (!cv::imwrite(path, bgr)) {
+    // libpng says only "write error"; the disk's state says why.
+    throw std::runtime_error(path + ": cannot write the screenshot (" + fpr::WriteFailureReason(path) + ")");
+  }
 }
 
 }  // namespace fpr::apps

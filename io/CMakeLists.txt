@@ -6,7 +6,7 @@ find_package(VISP REQUIRED COMPONENTS visp_core)
 
 fpr_add_library(io
   SOURCES src/csv.cc src/camera_io.cc src/visp_camera_xml.cc src/extrinsics.cc src/sequence.cc src/image_source.cc
-          src/process.cc src/output.cc src/drone_config.cc
+          src/process.cc src/output.cc src/drone_config.cc src/metrics_json.cc
   PUBLIC_DEPS fpr::common fpr::vision opencv_core nlohmann_json::nlohmann_json
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs opencv_videoio ${VISP_LIBRARIES})
 target_include_directories(fpr_io SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${VISP_INCLUDE_DIRS})

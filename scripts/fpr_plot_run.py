@@ -12,8 +12,6 @@ writes, as the paper's figures:
   contact_force.png   the normal force on the board against the desired (Fig. 11)
 Figures whose data the run does not have are skipped.
 """
-import csv
-import json
 import math
 import os
 import sys
@@ -23,39 +21,9 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-
-class InputError(Exception):
-    """A problem with the run's files, said so a user can act on it."""
-
-
-def read_csv(path, need_rows=False):
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.DictReader(f))
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text CSV (not UTF-8)")
-    except csv.Error as e:
-        raise InputError(f"{path}: not a CSV ({e})")
-    if not rows:
-        if need_rows:
-            raise InputError(f"{path}: no rows (the run was cut short, or the file is not fpr-sim's)")
-        return {}
-    columns = {}
-    for k in rows[0]:
-        values = []
-        for line, r in enumerate(rows, start=2):
-            v = r.get(k)
-            if v is None or v == "":
-                values.append(math.nan)
-                continue
-            try:
-                values.append(float(v))
-            except ValueError:
-                raise InputError(f"{path}:{line}: column '{k}': '{v}' is not a number")
-        columns[k] = values
-    return columns
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fpr_plot_common import InputError, need_columns, read_csv, read_json_object, run_main  # noqa: E402
+import fpr_plot_common  # noqa: E402
 
 
 def rpy(qw, qx, qy, qz):
@@ -103,9 +71,7 @@ def pose_series(d, prefix, reference=None):
 
 
 def save_figure(fig, out, name):
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, name), dpi=90)
-    plt.close(fig)
+    fpr_plot_common.save_figure(fig, os.path.join(out, name), plt)
 
 
 def plot_relative_pose(drones, out):
@@ -195,38 +161,35 @@ def plot_contact(log, metrics, out):
 def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
-    run, out = sys.argv[1], sys.argv[2]
-    # Python's own exceptions (KeyError 't', TypeError, UnicodeDecodeError)
-    # told a user nothing: each becomes one line naming the file or key.
-    try:
-        plot(run, out)
-    except InputError as e:
-        print(f"fpr_plot_run: {e}", file=sys.stderr)
-        sys.exit(2)
-    except KeyError as e:
-        print(f"fpr_plot_run: {run}: a column or key the plots need is missing: {e}", file=sys.stderr)
-        sys.exit(2)
-    except (TypeError, ValueError) as e:
-        print(f"fpr_plot_run: {run}: a value of the wrong type in its files: {e}", file=sys.stderr)
-        sys.exit(2)
-    except OSError as e:
-        print(f"fpr_plot_run: {e.filename or out}: {e.strerror}", file=sys.stderr)
-        sys.exit(2)
+    run_main("fpr_plot_run", plot, sys.argv[1], sys.argv[2])
+
+
+def is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 def plot(run, out):
     os.makedirs(out, exist_ok=True)
     log = read_csv(os.path.join(run, "log.csv"), need_rows=True)
-    drones = per_drone(read_csv(os.path.join(run, "quadrotors.csv")))
+    quads_path = os.path.join(run, "quadrotors.csv")
+    quads = read_csv(quads_path, need_rows=True)
+    need_columns(quads_path, quads, ["quad", "t"] + ["att_" + c for c in ("qw", "qx", "qy", "qz")] +
+                 ["att_d_" + c for c in ("qw", "qx", "qy", "qz")])
+    if any(math.isnan(v) or v != int(v) or v < 0 for v in quads["quad"]):
+        raise InputError(f"{quads_path}: column 'quad' must hold drone numbers (0, 1, ...)")
+    drones = per_drone(quads)
     metrics_path = os.path.join(run, "metrics.json")
-    try:
-        with open(metrics_path, encoding="utf-8") as f:
-            metrics = json.load(f)
-    except (ValueError, UnicodeDecodeError) as e:
-        raise InputError(f"{metrics_path}: not JSON ({e})")
-    if not isinstance(metrics, dict):
-        raise InputError(f"{metrics_path}: not a JSON object")
+    metrics = read_json_object(metrics_path)
+    # The keys the figures use, checked here so that a wrong kind is named.
+    for key in ("force_true_n", "force_desired_n"):
+        if key in metrics and not is_number(metrics[key]):
+            raise InputError(f"{metrics_path}: key '{key}' must be a number, not {metrics[key]!r:.40}")
     target = metrics.get("target")
+    if target is not None and not (isinstance(target, list) and len(target) == 3 and all(map(is_number, target))):
+        raise InputError(f"{metrics_path}: key 'target' must be [x, y, z] in m, not {target!r:.40}")
+    need = ["t", "fz_e", "px", "py", "pz"] + (["qw", "qx", "qy", "qz", "board_fx", "board_fy", "board_fz"]
+                                             if "force_desired_n" in metrics else [])
+    need_columns(os.path.join(run, "log.csv"), log, need)
     written = []
     if plot_relative_pose(drones, out):
         written.append("relative_pose.png")

@@ -8,8 +8,6 @@ sweep: success rate and errors against the swept value: sweep.png.
 
 Usage: fpr_plot_study.py DIR
 """
-import csv
-import json
 import math
 import os
 import sys
@@ -19,6 +17,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from fpr_plot_common import InputError, json_value, need_columns, read_csv, read_json_object, run_main  # noqa: E402
+import fpr_plot_common  # noqa: E402
+
 
 def number(text):
     try:
@@ -27,17 +29,34 @@ def number(text):
         return math.nan
 
 
+def read_rows(path):
+    """results.csv's done rows, as dicts of strings (fpr-study merge writes it)."""
+    columns = read_csv(path, numeric=False)
+    need_columns(path, columns, ["id", "scenario", "seed", "pipeline", "set", "value", "status"])
+    n = len(columns["id"])
+    rows = [{k: v[i] for k, v in columns.items()} for i in range(n)]
+    return [r for r in rows if r["status"] == "done"]
+
+
+def strings(path, study, key):
+    """A list of names from study.json, checked."""
+    values = json_value(path, study, key, list)
+    if not all(isinstance(v, str) for v in values):
+        raise InputError(f"{path}: key '{key}' must be a list of names")
+    return values
+
+
 def main(folder):
-    with open(os.path.join(folder, "study.json")) as f:
-        study = json.load(f)
-    with open(os.path.join(folder, "results.csv")) as f:
-        rows = [r for r in csv.DictReader(f) if r["status"] == "done"]
+    study_path = os.path.join(folder, "study.json")
+    study = read_json_object(study_path)
+    design = json_value(study_path, study, "design", str)
+    rows = read_rows(os.path.join(folder, "results.csv"))
     written = []
-    if study.get("design") == "budget":
-        for scenario in study["scenarios"]:
+    if design == "budget":
+        keys = strings(study_path, study, "imperfections")
+        for scenario in strings(study_path, study, "scenarios"):
             runs = [r for r in rows if r["scenario"] == scenario and r["pipeline"] == "ours"]
             ideal = {r["seed"]: r for r in runs if r["set"] == "ideal"}
-            keys = study["imperfections"]
             figures = [("roll_deg", "platform roll (deg)"), ("pitch_deg", "platform pitch (deg)"),
                        ("legs_deg", "legs (deg)"), ("raw_x", "raw x (cm)")]
             fig, axes = plt.subplots(1, len(figures), figsize=(16, 5), sharey=True)
@@ -56,12 +75,10 @@ def main(folder):
             axes[0].set_yticks(range(len(keys)))
             axes[0].set_yticklabels(keys)
             fig.suptitle(scenario + ": each imperfection alone over the ideal robot (mean of the seeds' differences)")
-            fig.tight_layout()
             out = os.path.join(folder, "budget_%s.png" % scenario)
-            fig.savefig(out, dpi=90)
-            plt.close(fig)
+            fpr_plot_common.save_figure(fig, out, plt)
             written.append(out)
-    elif study.get("design") == "sweep":
+    elif design == "sweep":
         values = []
         for r in rows:
             if r["value"] not in values:
@@ -78,7 +95,7 @@ def main(folder):
         def ok(r):  # noqa: E306
             if r.get("success", "") != "":
                 return number(r["success"])
-            return 1 - number(r["crashed"])
+            return 1 - number(r.get("crashed", ""))
 
         success = [sum(ok(r) for r in rows if r["value"] == v) / max(1, sum(r["value"] == v for r in rows))
                    for v in values]
@@ -96,11 +113,11 @@ def main(folder):
             ax.set_xlabel(study.get("what", study.get("key", "value")))
             ax.grid(True, alpha=0.3)
         fig.suptitle("sweep: %s (%s)" % (study.get("what", ""), study.get("scenario", "")))
-        fig.tight_layout()
         out = os.path.join(folder, "sweep.png")
-        fig.savefig(out, dpi=90)
-        plt.close(fig)
+        fpr_plot_common.save_figure(fig, out, plt)
         written.append(out)
+    else:
+        raise InputError(f"{study_path}: key 'design' must be budget or sweep, not {design!r:.40}")
     for w in written:
         print("wrote " + w)
 
@@ -108,4 +125,4 @@ def main(folder):
 if __name__ == "__main__":
     if len(sys.argv) != 2:
         sys.exit("usage: fpr_plot_study.py DIR")
-    main(sys.argv[1])
+    run_main("fpr_plot_study", main, sys.argv[1])

@@ -60,6 +60,7 @@ fpr_add_test(vision_marker_tracker_test SOURCES vision/marker_tracker_test.cc DE
 
 # ---- io
 fpr_add_test(io_process_test SOURCES io/process_test.cc DEPS fpr::io fpr_test_support)
+fpr_add_test(io_metrics_json_test SOURCES io/metrics_json_test.cc DEPS fpr::io)
 fpr_add_test(io_drone_config_test SOURCES io/drone_config_test.cc DEPS fpr::io fpr::synth fpr_test_support)
 fpr_add_test(io_camera_io_test SOURCES io/camera_io_test.cc DEPS fpr::io fpr_test_vision_support)
 fpr_add_test(io_csv_test SOURCES io/csv_test.cc DEPS fpr::io fpr_test_vision_support opencv_imgcodecs opencv_videoio)
@@ -231,6 +232,9 @@ add_test(NAME scripts_readme_commands_test COMMAND bash ${CMAKE_CURRENT_SOURCE_D
   ${PROJECT_SOURCE_DIR})
 # The plotting script's angle unwrapping (Debian's python3, which has matplotlib).
 add_test(NAME scripts_fpr_plot_run_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/fpr_plot_run_test.py)
+# Both plotting scripts on bad input and on a full disk: one line naming the file and key, exit 2.
+add_test(NAME scripts_fpr_plot_errors_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/scripts/fpr_plot_errors_test.py)
 
 # ---- sitl
 fpr_add_test(sitl_simulated_px4_test SOURCES sitl/simulated_px4_test.cc DEPS fpr::sitl)

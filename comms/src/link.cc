@@ -126,9 +126,13 @@ class UdpLink final : public Link {
     return url_ + (has_peer_ ? " (peer " + ToString(peer_) + ")" : " (no peer yet)");
   }
 
-  bool LastFromPeer() const override { return !has_peer_ || SameAddress(last_from_, peer_); }
+  bool Admits(TimeNs now_ns, bool signed_link, TimeNs hold_ns) override {
+    if (fixed_peer_ || signed_link || !has_peer_ || SameAddress(last_from_, peer_)) return true;
+    if (now_ns - vouched_ns_ > hold_ns) return true;  // the peer fell silent: anyone may prove itself
+    ++counters_.foreign_datagrams;
+    return false;
+  }
   bool LearnsPeer() const override { return !fixed_peer_; }
-  TimeNs vouched_ns() const override { return vouched_ns_; }
 
   std::optional<std::string> Vouch(TimeNs now_ns, bool authenticated, TimeNs hold_ns) override {
     if (fixed_peer_) return std::nullopt;

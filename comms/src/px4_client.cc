@@ -130,13 +130,8 @@ int PumpLink(Link& link, Px4Client& px4, std::span<std::uint8_t> buffer, TimeNs 
       px4.HandleBytes(bytes, now_ns);  // a UART's byte stream, or a fixed peer
       continue;
     }
-    // A live peer's link is not open to others' unsigned frames: without a
-    // key there is no telling a forged heartbeat from PX4's, so a stranger's
-    // datagrams are not even parsed while the autopilot speaks.
-    if (!px4.signing() && !link.LastFromPeer() && now_ns - link.vouched_ns() <= px4.config().heartbeat_timeout_ns) {
-      link.CountForeignDatagram();
-      continue;
-    }
+    // A live peer's unsigned link is not open to others (Link::Admits).
+    if (!link.Admits(now_ns, px4.signing(), px4.config().heartbeat_timeout_ns)) continue;
     if (px4.HandleDatagram(bytes, now_ns) > 0) {
       if (const std::optional<std::string> change =
               link.Vouch(now_ns, px4.signing(), px4.config().heartbeat_timeout_ns)) {

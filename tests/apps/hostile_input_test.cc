@@ -339,16 +339,26 @@ TEST(NothingLost, OneBadRunInAFolderOfRunsIsListedAndTheOthersReported) {
   ASSERT_TRUE(Hover(base + "/a", base + "_a").status.Ok());
   ASSERT_TRUE(Hover(base + "/b", base + "_b").status.Ok());
   fs::create_directories(base + "/c");
-  std::ofstream(base + "/c/metrics.json") << "{\"scenario\": 3, \"roll_rmse_deg\": \"x\"}";
+  std::ofstream(base + "/c/metrics.json") << "{\"scenario\": 3, \"duration_s\": 3, \"roll_rmse_deg\": \"x\"}";
+  fs::create_directories(base + "/d");
+  std::ofstream(base + "/d/metrics.json") << "{}";  // was reported as a run of nothing
   const Result r = RunProgram("fpr-report", {base, "--no-plots"}, base + "_report");
   EXPECT_EQ(r.status.code, 1);  // partial
-  EXPECT_NE(r.err.find(base + "/c/metrics.json: a value of the wrong kind"), std::string::npos) << r.err;
+  // The first wrong key in the object's (sorted) order is named.
+  EXPECT_NE(r.err.find(base + "/c/metrics.json: key '/roll_rmse_deg' must be a number, not string (\"x\")"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find(base + "/d/metrics.json: no key 'scenario': not a run of fpr-sim or fpr-sitl"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(base + "/d/report.md"));
   EXPECT_TRUE(fs::exists(base + "/a/report.md"));
   EXPECT_TRUE(fs::exists(base + "/b/report.md"));
   const std::string summary = ReadTextFile(base + "/summary.md");
   EXPECT_NE(summary.find("| a | hover |"), std::string::npos) << summary;
   EXPECT_NE(summary.find("| b | hover |"), std::string::npos) << summary;
   EXPECT_NE(summary.find("## Not reported\n\n- c: "), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\n- d: "), std::string::npos) << summary;
 }
 
 // ------------------------------------------- no nonsense result called good
@@ -562,6 +572,59 @@ TEST(InputsThatNeverEnd, DevicesFifosAndAliasBombsAreRefusedAtOnce) {
   }
 }
 
+// The main thread of `pid` is blocked opening a FIFO (waiting for a writer).
+bool BlockedOnAFifo(pid_t pid) {
+  return ReadTextFile("/proc/" + std::to_string(pid) + "/wchan").find("wait_for_partner") != std::string::npos;
+}
+
+// Ctrl-C works at any moment (issue 29, item 4). fpr-drone whose camera is a
+// GStreamer filesrc on a FIFO blocks in open(2) until a writer comes; with
+// std::signal's restarting handler, SIGINT there was counted and never acted
+// on (it ran on until SIGKILL). Now a signal before the loop ends the start at
+// once. fpr-teleop waiting for a simulator's /clock is the other wait there is.
+TEST(InputsThatNeverEnd, CtrlCEndsTheFlightProgramsWhileTheyStart) {
+  const std::string base = fpr::test::FreshPath("hostile_ctrl_c");
+  fs::create_directories(base);
+  ASSERT_EQ(::mkfifo((base + "/camera").c_str(), 0600), 0);
+  const std::string robot = std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml";
+  std::ofstream(base + "/drone.yaml")
+      << "format: fpr-drone/1\ndrone: 0\nrobot: " << robot << "\ncamera:\n  calibration: " << FPR_SOURCE_DIR
+      << "/data/cameras/rpi-v2-640x480.yaml\n  source: \"gst:filesrc location=" << base
+      << "/camera ! appsink\"\nextrinsics: " << FPR_SOURCE_DIR << "/data/extrinsics/ls2n-nominal-drone0.yaml"
+      << "\nautopilot:\n  url: \"udp://127.0.0.1:9\"\n  sysid: 1\n  signing_key: null\nnetwork:\n  domain: "
+      << 20 + ::getpid() % 150 << "\n  security: off\n";
+  {
+    fpr::io::ChildProcess drone = fpr::io::ChildProcess::Start(
+        {Bin("fpr-drone"), "--config", base + "/drone.yaml", "--dry-run", "--log", base + "/log"},
+        {base + "/drone.out", base + "/drone.err"});
+    bool blocked = false;
+    for (int k = 0; k < 600 && !blocked && drone.running(); ++k) {
+      blocked = BlockedOnAFifo(drone.pid());
+      if (!blocked) drone.Wait(0.05);
+    }
+    ASSERT_TRUE(blocked) << "fpr-drone never reached the camera's open: " << ReadTextFile(base + "/drone.err");
+    ::kill(drone.pid(), SIGINT);  // the program only, as a terminal's Ctrl-C would reach it
+    const std::optional<fpr::io::ExitStatus> s = drone.Wait(20.0);  // a bound against a hang, not a timing
+    ASSERT_TRUE(s.has_value()) << "fpr-drone went on after Ctrl-C, blocked in the camera's open";
+    EXPECT_EQ(s->code, 130) << s->Describe();
+    EXPECT_NE(ReadTextFile(base + "/drone.err").find("fpr-drone: interrupted while starting (nothing was flown)"),
+              std::string::npos)
+        << ReadTextFile(base + "/drone.err");
+  }
+  {
+    fpr::io::ChildProcess teleop =
+        fpr::io::ChildProcess::Start({Bin("fpr-teleop"), "--robot", robot, "--security", "off", "--domain",
+                                      std::to_string(20 + ::getpid() % 150), "--lockstep", "--quiet"},
+                                     {base + "/teleop.out", base + "/teleop.err", "/dev/null"});
+    teleop.Wait(2.0);  // into its wait for /clock (a signal before it ends the start too)
+    ASSERT_TRUE(teleop.running()) << ReadTextFile(base + "/teleop.err");
+    ::kill(teleop.pid(), SIGINT);
+    const std::optional<fpr::io::ExitStatus> s = teleop.Wait(20.0);
+    ASSERT_TRUE(s.has_value()) << "fpr-teleop went on after Ctrl-C";
+    EXPECT_EQ(s->code, 130) << s->Describe() << ": " << ReadTextFile(base + "/teleop.err");
+  }
+}
+
 // ------------------------------------------------------------ studies and SITL
 
 // fpr-study: a plan validates what it plans (numbers, ranges, seeds, the
@@ -636,6 +699,24 @@ TEST(StudiesAndSitl, APlanIsCheckedItsIdsAreNamesAndStaleOrCorruptRunsAreNotMerg
   r = RunProgram("fpr-study", {"merge", study, "--no-plots"}, base + "/merge2");
   EXPECT_NE(ReadTextFile(study + "/results.csv").find(",corrupt"), std::string::npos);
   EXPECT_NE(r.err.find("runs/s00001/metrics.json"), std::string::npos) << r.err;
+  // A value of the wrong kind is corruption too, and the error names its key
+  // (it used to be skipped: the run was merged without its figure).
+  std::ofstream(study + "/runs/s00001/metrics.json") << "{\"crashed\": false, \"roll_rmse_deg\": \"x\"}";
+  r = RunProgram("fpr-study", {"merge", study, "--no-plots"}, base + "/merge3");
+  EXPECT_NE(ReadTextFile(study + "/results.csv").find(",corrupt"), std::string::npos);
+  EXPECT_NE(r.err.find("runs/s00001/metrics.json: key '/roll_rmse_deg' must be a number, not string (\"x\")"),
+            std::string::npos)
+      << r.err;
+  // The study's own file: its name and the key.
+  std::string meta = ReadTextFile(study + "/study.json");
+  const std::size_t design = meta.find("\"design\": \"sweep\"");
+  ASSERT_NE(design, std::string::npos) << meta;
+  meta.replace(design, std::string("\"design\": \"sweep\"").size(), "\"design\": 3");
+  std::ofstream(study + "/study.json") << meta;
+  r = RunProgram("fpr-study", {"merge", study, "--no-plots"}, base + "/merge4");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find(study + "/study.json: key '/design' must be a string, not number (3)"), std::string::npos)
+      << r.err;
 }
 
 // fpr-sitl: event times finite, >= 0 and inside the scenario; a duration a
@@ -845,7 +926,7 @@ TEST(NoNonsenseResult, NonsenseAndEmptyInputsAreRefusedAndProblemsExitNonZero) {
   r = RunProgram("fpr-sim", {"--scenario", base + "/inside.yaml", "--quiet", "--out", base + "/inside"}, base + "/in");
   EXPECT_EQ(r.status.code, 2) << r.err;
   EXPECT_NE(r.err.find("holds part of the robot at its start"), std::string::npos) << r.err;
-  // fpr-detect: a sequence with no frames, and a file that is no video.
+  // fpr-detect and fpr-replay: a sequence with no frames; fpr-detect: a file that is no video.
   ASSERT_TRUE(RunProgram("fpr-synth-sequence",
                          {"--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--out",
                           base + "/empty", "--frames", "1"},
@@ -856,6 +937,11 @@ TEST(NoNonsenseResult, NonsenseAndEmptyInputsAreRefusedAndProblemsExitNonZero) {
   r = RunProgram("fpr-detect", {"--sequence", base + "/empty"}, base + "/d1");
   EXPECT_EQ(r.status.code, 2) << r.out << r.err;
   EXPECT_NE(r.err.find("no image in it"), std::string::npos) << r.err;
+  // fpr-replay of it said "0 frames, marker in 0.0 %" and exited 0.
+  r = RunProgram("fpr-replay", {"--sequence", base + "/empty", "--out", base + "/empty_replay"}, base + "/rp");
+  EXPECT_EQ(r.status.code, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find(base + "/empty/images.csv: no frames in the sequence"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(base + "/empty_replay/metrics.json"));
   std::ofstream(base + "/notvideo.mp4") << "not a video";
   r = RunProgram("fpr-detect",
                  {"--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--marker", "tag36h11",

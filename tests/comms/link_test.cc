@@ -114,7 +114,7 @@ TEST(UdpLink, ServerAnswersOnlyASenderVouchedFor) {
   ASSERT_TRUE(client->Write(hello));
   EXPECT_EQ(ReadSome(*server), hello);
   EXPECT_FALSE(server->has_peer()) << "a datagram alone is no evidence";
-  EXPECT_TRUE(server->LastFromPeer()) << "no peer yet: anyone may prove itself";
+  EXPECT_TRUE(server->Admits(1, false, 1'500'000'000)) << "no peer yet: anyone may prove itself";
   const std::optional<std::string> line = server->Vouch(1, false, 1'500'000'000);
   ASSERT_TRUE(line.has_value());
   EXPECT_NE(line->find("peer 127.0.0.1:"), std::string::npos) << *line;
@@ -125,7 +125,14 @@ TEST(UdpLink, ServerAnswersOnlyASenderVouchedFor) {
   auto other = OpenLink("udpout://127.0.0.1:" + std::to_string(port));
   ASSERT_TRUE(other->Write(hello));
   EXPECT_EQ(ReadSome(*server), hello);
-  EXPECT_FALSE(server->LastFromPeer());
+  // Unsigned, a stranger beside a live peer is not even parsed (and is
+  // counted); a signed link parses it (its signature decides), and so does
+  // an unsigned one once the peer has been silent for the hold.
+  EXPECT_FALSE(server->Admits(2, false, 1'500'000'000));
+  EXPECT_EQ(server->counters().foreign_datagrams, 1);
+  EXPECT_TRUE(server->Admits(2, true, 1'500'000'000));
+  EXPECT_TRUE(server->Admits(2'000'000'000, false, 1'500'000'000));
+  EXPECT_EQ(server->counters().foreign_datagrams, 1);
   EXPECT_FALSE(server->Vouch(2, false, 1'500'000'000).has_value());
   EXPECT_EQ(server->counters().peer_changes, 1);
   const std::optional<std::string> moved = server->Vouch(2'000'000'000, false, 1'500'000'000);

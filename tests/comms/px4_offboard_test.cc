@@ -120,10 +120,8 @@ class Flight {
     bool has_peer() const override { return inner->has_peer(); }
     std::string Describe() const override { return inner->Describe(); }
     std::optional<std::string> Vouch(TimeNs t, bool a, TimeNs h) override { return inner->Vouch(t, a, h); }
-    bool LastFromPeer() const override { return inner->LastFromPeer(); }
+    bool Admits(TimeNs t, bool s, TimeNs h) override { return inner->Admits(t, s, h); }
     bool LearnsPeer() const override { return inner->LearnsPeer(); }
-    TimeNs vouched_ns() const override { return inner->vouched_ns(); }
-    void CountForeignDatagram() override { inner->CountForeignDatagram(); }
     std::unique_ptr<Link>& inner;
     std::vector<std::vector<std::uint8_t>> captured;
   };

@@ -37,7 +37,7 @@ struct LinkCounters {
   long writes_dropped = 0;  // the kernel's buffer was full, or no peer known yet
   long read_errors = 0;     // e.g. ICMP port unreachable on UDP, a UART framing error
   // From another sender than the peer, dropped unread: udpout:// (only its
-  // peer speaks) and an unsigned udp:// link whose peer is alive (PumpLink).
+  // peer speaks) and an unsigned udp:// link whose peer is alive (Admits).
   long foreign_datagrams = 0;
   long peer_changes = 0;  // udp://: the peer set or moved (each logged by its caller)
 };
@@ -70,16 +70,16 @@ class Link {
   virtual std::optional<std::string> Vouch(TimeNs /*now_ns*/, bool /*authenticated*/, TimeNs /*hold_ns*/) {
     return std::nullopt;
   }
-  // Whether the datagram last read came from the peer (or there is none
-  // yet, or the peer is fixed).
-  virtual bool LastFromPeer() const { return true; }
+  // Whether the datagram just read may be parsed at all. Without a key there
+  // is no telling a forged heartbeat from PX4's, so an unsigned link that
+  // learns its peer does not even parse another sender's datagrams while its
+  // peer has been vouched for within `hold_ns`; those are counted as
+  // foreign. Everything else is admitted (and proves itself, or not, above).
+  virtual bool Admits(TimeNs /*now_ns*/, bool /*signed_link*/, TimeNs /*hold_ns*/) { return true; }
   // Whether it learns its peer (udp://) rather than having one (udpout://,
-  // serial://).
+  // serial://): then each Read is one datagram, parsed on its own.
   virtual bool LearnsPeer() const { return false; }
-  // When the peer was last vouched for (0: never).
-  virtual TimeNs vouched_ns() const { return 0; }
   const LinkCounters& counters() const { return counters_; }
-  virtual void CountForeignDatagram() { ++counters_.foreign_datagrams; }
 
  protected:
   LinkCounters counters_;
