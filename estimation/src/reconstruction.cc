@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <Eigen/Eigenvalues>
+
 namespace fpr::estimation {
 
 double LegAngleEquation22(const Eigen::Vector3d& p_PA, const Eigen::Vector3d& p_PB) {
@@ -40,6 +42,42 @@ Pose BodyInPlatformFlatFrame(const Eigen::Vector2d& roll_pitch_P, const Pose& X_
 
 Eigen::Vector3d VelocityInPlatformFlatFrame(const Pose& X_HB, const Eigen::Vector3d& v_WB_B) {
   return X_HB.linear() * v_WB_B;  // eq. 26
+}
+
+double LegRate(const model::JointDescription& joint, const Eigen::Vector3d& p_PB, const Eigen::Vector3d& v_PB_P) {
+  // d r_AB / d theta = y x r_AB for the model's angle (LegAngle): r rotates
+  // about the axis y as theta grows.
+  const Eigen::Vector3d tangent = joint.axis_P.normalized().cross(p_PB - joint.p_PA);
+  const double t2 = tangent.squaredNorm();
+  return t2 > 0 ? tangent.dot(v_PB_P) / t2 : 0.0;
+}
+
+Eigen::Vector3d PlatformVelocityFromDrone(const Eigen::Matrix3d& R_HP, const Eigen::Vector3d& w_WP_P,
+                                          const Eigen::Vector3d& p_PB, const Eigen::Vector3d& v_PB_P,
+                                          const Eigen::Vector3d& v_WB_H) {
+  return v_WB_H - R_HP * (w_WP_P.cross(p_PB) + v_PB_P);
+}
+
+bool PlatformTwistFromDrones(const Eigen::Matrix3d& R_HP, const Eigen::Ref<const Eigen::VectorXd>& p_PB,
+                             const Eigen::Ref<const Eigen::VectorXd>& v_PB_P,
+                             const Eigen::Ref<const Eigen::VectorXd>& v_WB_H, Eigen::Matrix<double, 6, 1>& twist) {
+  // Row block of drone i: u_i = v_WB_H - R_HP v_PB_P = [I, -R_HP [p_PB]x] [v; w].
+  Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  const Eigen::Index n = p_PB.size() / 3;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d p = p_PB.segment<3>(3 * i);
+    Eigen::Matrix<double, 3, 6> G;
+    G.leftCols<3>().setIdentity();
+    G.rightCols<3>() = -R_HP * Skew(p);
+    const Eigen::Vector3d u = v_WB_H.segment<3>(3 * i) - R_HP * v_PB_P.segment<3>(3 * i);
+    A.noalias() += G.transpose() * G;
+    b.noalias() += G.transpose() * u;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(A, Eigen::EigenvaluesOnly);
+  if (n < 3 || !(eig.eigenvalues()(0) > 1e-9 * eig.eigenvalues()(5))) return false;
+  twist = A.ldlt().solve(b);
+  return true;
 }
 
 FlatFrameVelocity::FlatFrameVelocity(const model::RobotModel& model)

@@ -91,6 +91,111 @@ TEST(Reconstruction, GivesBackTheRobotStateAtManyConfigurations) {
   EXPECT_EQ(checked, 100);
 }
 
+// The velocity from the robot's geometry (issue 30) against the model's
+// kinematics: from a known state, each drone's relative motion (p_PB, and
+// v_PB_P by central differences of the model's p_WB in the leg's angle, not
+// by the tangent formula under test) and its true v_WB_H give back its leg
+// rate, v_WP_H (given w_WP_P) and the platform's twist. Then the errors: a
+// velocity error common to every drone goes to v_WP_H alone; differential
+// errors never reach the leg rates taken from the relative motion, while
+// eq. 6 (for n = 3, 9 equations in 9 unknowns) passes them to the leg rates.
+TEST(Reconstruction, TheVelocityFromTheRobotsGeometry) {
+  std::mt19937 rng(30);
+  std::normal_distribution<double> noise(0, 0.05);  // 5 cm/s: the body velocity's slow error
+  int checked = 0;
+  double fkm_leg_rate_error = 0;
+  for (const model::RobotModel& m : Robots()) {
+    const int n = m.num_legs();
+    model::ModelWorkspace ws(m), ws_h(m);
+    FlatFrameVelocity fkm(m);
+    for (int trial = 0; trial < 25; ++trial) {
+      Eigen::VectorXd q(m.nq());
+      const Eigen::Matrix3d R_WP = FlightAttitude(rng, 30);
+      const Eigen::Quaterniond q_WP(R_WP);
+      q.head<3>() = Eigen::Vector3d(Uniform(rng, -2, 2), Uniform(rng, -2, 2), Uniform(rng, 0, 3));
+      q.segment<4>(3) << q_WP.w(), q_WP.x(), q_WP.y(), q_WP.z();
+      for (int i = 0; i < n; ++i) q(7 + i) = Uniform(rng, 35, 65) * kDeg;
+      const Eigen::VectorXd nu = test::RandomVelocity(m, rng, 0.5);
+      m.ComputeKinematics(q, ws);
+      const Eigen::VectorXd v_WB = ws.J * nu;
+      const Eigen::Matrix3d R_WH = FlatFrameRotation(R_WP);
+      const Eigen::Matrix3d R_HP = R_WH.transpose() * R_WP;
+      const Eigen::Vector3d v_WP_H = R_WH.transpose() * nu.head<3>();
+      const Eigen::Vector3d w_WP_P = nu.segment<3>(3);
+      Eigen::VectorXd p_PB(3 * n), v_PB_P(3 * n), v_WB_H(3 * n);
+      for (int i = 0; i < n; ++i) {
+        const auto& joint = m.description().joints[static_cast<std::size_t>(i)];
+        p_PB.segment<3>(3 * i) = R_WP.transpose() * (ws.p_WB.segment<3>(3 * i) - q.head<3>());
+        // B's motion in P when only its leg turns, from the model's geometry.
+        constexpr double h = 1e-6;
+        Eigen::VectorXd qh = q;
+        qh(7 + i) += h;
+        m.ComputeKinematics(qh, ws_h);
+        const Eigen::Vector3d plus = ws_h.p_WB.segment<3>(3 * i);
+        qh(7 + i) -= 2 * h;
+        m.ComputeKinematics(qh, ws_h);
+        const Eigen::Vector3d minus = ws_h.p_WB.segment<3>(3 * i);
+        v_PB_P.segment<3>(3 * i) = R_WP.transpose() * (plus - minus) / (2 * h) * nu(6 + i);
+        v_WB_H.segment<3>(3 * i) = R_WH.transpose() * v_WB.segment<3>(3 * i);
+
+        EXPECT_NEAR(LegRate(joint, p_PB.segment<3>(3 * i), v_PB_P.segment<3>(3 * i)), nu(6 + i), 1e-7);
+        EXPECT_LT((PlatformVelocityFromDrone(R_HP, w_WP_P, p_PB.segment<3>(3 * i), v_PB_P.segment<3>(3 * i),
+                                             v_WB_H.segment<3>(3 * i)) -
+                   v_WP_H)
+                      .norm(),
+                  1e-7);
+      }
+      Eigen::Matrix<double, 6, 1> twist;
+      ASSERT_TRUE(PlatformTwistFromDrones(R_HP, p_PB, v_PB_P, v_WB_H, twist));
+      EXPECT_LT((twist.head<3>() - v_WP_H).norm(), 1e-7);
+      EXPECT_LT((twist.tail<3>() - w_WP_P).norm(), 1e-7);
+
+      // A velocity error common to every drone: v_WP_H takes it whole, w_WP_P none of it.
+      const Eigen::Vector3d common(noise(rng), noise(rng), noise(rng));
+      Eigen::VectorXd v_err = v_WB_H;
+      for (int i = 0; i < n; ++i) v_err.segment<3>(3 * i) += common;
+      ASSERT_TRUE(PlatformTwistFromDrones(R_HP, p_PB, v_PB_P, v_err, twist));
+      EXPECT_LT((twist.head<3>() - v_WP_H - common).norm(), 1e-9);
+      EXPECT_LT((twist.tail<3>() - w_WP_P).norm(), 1e-9);
+      // Each drone's own error: given w, the drones' estimates of v_WP_H
+      // differ by the differences of their errors, and their mean is off by
+      // the mean error only. Eq. 6 moves the leg rates; the relative motion
+      // does not depend on v_WB at all.
+      Eigen::Vector3d mean_estimate = Eigen::Vector3d::Zero(), mean_error = Eigen::Vector3d::Zero();
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector3d e(noise(rng), noise(rng), noise(rng));
+        v_err.segment<3>(3 * i) = v_WB_H.segment<3>(3 * i) + e;
+        mean_error += e / n;
+        mean_estimate += PlatformVelocityFromDrone(R_HP, w_WP_P, p_PB.segment<3>(3 * i), v_PB_P.segment<3>(3 * i),
+                                                   v_err.segment<3>(3 * i)) /
+                         n;
+      }
+      EXPECT_LT((mean_estimate - v_WP_H - mean_error).norm(), 1e-7);
+      Eigen::VectorXd nu_err(m.nv());
+      ASSERT_TRUE(fkm.Compute(R_HP, q.tail(n), v_err, nu_err).ok());
+      fkm_leg_rate_error += (nu_err.tail(n) - nu.tail(n)).norm() / std::sqrt(static_cast<double>(n));
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 100);
+  // 5 cm/s per drone through eq. 6 reaches the leg rates (about 0.05 / leg length rad/s).
+  const double mean_fkm = fkm_leg_rate_error / checked;
+  std::printf("5 cm/s per drone: eq. 6's leg-rate error %.3f rad/s RMS (relative motion: 0)\n", mean_fkm);
+  EXPECT_GT(mean_fkm, 0.01);
+}
+
+// Three drones in a line cannot fix the platform's rotation about that line.
+TEST(Reconstruction, CollinearDronesDoNotFixTheTwist) {
+  Eigen::VectorXd p(9), v(9), u(9);
+  p << 1, 0, 0, 2, 0, 0, 3, 0, 0;
+  v.setZero();
+  u.setOnes();
+  Eigen::Matrix<double, 6, 1> twist = Eigen::Matrix<double, 6, 1>::Constant(7);
+  EXPECT_FALSE(PlatformTwistFromDrones(Eigen::Matrix3d::Identity(), p, v, u, twist));
+  EXPECT_TRUE((twist.array() == 7.0).all()) << "untouched";
+  EXPECT_FALSE(PlatformTwistFromDrones(Eigen::Matrix3d::Identity(), p.head(6), v.head(6), u.head(6), twist));
+}
+
 TEST(Reconstruction, Equation22AsPrintedAgreesForTheStandardAxis) {
   // The prototype's axes are the standard z_P x r_i: the arccos form of eq. 22
   // and the model's angle agree on (0, pi).

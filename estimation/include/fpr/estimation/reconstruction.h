@@ -56,4 +56,38 @@ class FlatFrameVelocity {
   Eigen::VectorXd q_;
 };
 
+// ---- The velocity from the robot's own geometry (issue 30; docs/estimation.md).
+// What a drone knows precisely is its motion relative to the platform: p_PB
+// and, on its leg's circle about A, v_PB_P = thetadot (y x r_AB). Its world
+// velocity v_WB_H drifts. The rigid platform links them:
+//   v_WB_H = v_WP_H + R_HP (w_WP_P x p_PB + v_PB_P).                       (*)
+// Eq. 6 solves (*) of all n drones for [v_WP_H, w_WP_P, thetadot]: for n = 3,
+// 9 equations in 9 unknowns, so each drone's velocity error goes whole into
+// the platform's rotation rate and the leg rates. Taking the leg rates from
+// the relative motion instead leaves 6 unknowns for 3n equations.
+
+// The leg's rate from B's velocity relative to P: its component along the
+// circle's tangent y x r_AB, divided by |y x r_AB|^2 (what is off the circle,
+// the filter's noise, is dropped). Independent of any world velocity.
+double LegRate(const model::JointDescription& joint, const Eigen::Vector3d& p_PB, const Eigen::Vector3d& v_PB_P);
+
+// (*) solved for v_WP_H: one drone's estimate of the platform's velocity
+// given the platform's angular velocity. Its error is the drone's velocity
+// error: the differences between drones' estimates are the differences of
+// their errors; the part common to all is observable by no drone.
+Eigen::Vector3d PlatformVelocityFromDrone(const Eigen::Matrix3d& R_HP, const Eigen::Vector3d& w_WP_P,
+                                          const Eigen::Vector3d& p_PB, const Eigen::Vector3d& v_PB_P,
+                                          const Eigen::Vector3d& v_WB_H);
+
+// (*) of every drone in least squares for the platform's twist
+// [v_WP_H, w_WP_P], given each drone's relative motion: p_PB and v_PB_P
+// stacked (3n), and v_WB_H (3n). An error common to every drone's velocity
+// goes to v_WP_H alone, never to w_WP_P. Returns false (twist untouched) when
+// the drones' positions do not fix the rotation (fewer than 3, or collinear:
+// the smallest eigenvalue of the normal matrix below 1e-9 of its largest).
+// Fixed-size normal equations: no allocation.
+bool PlatformTwistFromDrones(const Eigen::Matrix3d& R_HP, const Eigen::Ref<const Eigen::VectorXd>& p_PB,
+                             const Eigen::Ref<const Eigen::VectorXd>& v_PB_P,
+                             const Eigen::Ref<const Eigen::VectorXd>& v_WB_H, Eigen::Matrix<double, 6, 1>& twist);
+
 }  // namespace fpr::estimation
