@@ -37,6 +37,7 @@ struct SimArgs {
   unsigned seed = 1;
   double duration = 0;
   bool quiet = false;
+  bool velocity_from_geometry = false;
   bool force = false;
   bool allow_long = false;
 };
@@ -82,6 +83,9 @@ void AddOptions(CLI::App& app, SimArgs& a) {
                  "leg's velocity, gyro bias and a chi^2 gate) or paper (the backend's corners, the paper's 7-state "
                  "EKF of eq. 16-21 and its 10 cm / 10 degree gate only)")
       ->check(CLI::IsMember({"ours", "paper"}));
+  app.add_flag("--velocity-from-geometry", a.velocity_from_geometry,
+               "experimental (issue 30): the agents take the leg rates from each drone's motion relative to the "
+               "platform and the platform's twist in least squares, not eq. 6 (needs --pipeline ours, vision)");
   app.add_flag("--quiet", a.quiet, "no progress line on stderr");
   app.add_flag("--force", a.force, "replace the run already in --out");
   app.add_flag("--allow-long", a.allow_long, "a run longer than an hour of simulated time (its logs run to gigabytes)");
@@ -143,6 +147,16 @@ sim::Scenario ConfigureScenario(SimArgs& a, const char* argv0) {
     sc.sim.cameras.detector.decimation = 1;
     sc.sim.filter.form = estimation::FilterForm::kPaper;
     sc.sim.filter.gate_chi2 = std::numeric_limits<double>::infinity();
+  }
+  if (a.velocity_from_geometry) {
+    // The leg rates come from the error-state filter's v_PB_P: the paper's
+    // filter and the noisy truth have none.
+    if (!vision || a.pipeline != "ours") {
+      throw ConfigError(
+          "--velocity-from-geometry needs --estimation vision and --pipeline ours (the filter's "
+          "relative velocity)");
+    }
+    sc.sim.agent.velocity_from_geometry = true;
   }
   if (a.realism == "off") {
     sc.sim.realism = {};
@@ -270,6 +284,7 @@ int main(int argc, char** argv) {
     m["metrics_from_s"] = sc.metrics_from_s;
     m["realism"] = sim::RealismJson(sc.sim.realism, simulation);
     m["pipeline"] = a.pipeline;
+    m["velocity_from_geometry"] = a.velocity_from_geometry;
     m["set"] = a.set;
     m["realtime_factor"] = sc.duration_s / std::max(wall, 1e-9);
     m["wall_s"] = wall;

@@ -60,6 +60,8 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
       nu_(Eigen::VectorXd::Zero(model.nv())),
       theta_(model.num_legs()),
       v_H_(3 * model.num_legs()),
+      u_(3 * model.num_legs()),
+      leg_rate_correction_(Eigen::VectorXd::Zero(model.num_legs())),
       f_applied_(3 * model.num_legs()),
       tau_(model.nv()),
       zero_(Eigen::VectorXd::Zero(model.nv())),
@@ -111,7 +113,7 @@ ControlStatus DroneAgent::Step(TimeNs t_ns, const DroneMeasurement& m, const Con
   mode_ = AgentMode{};
   UpdateModes(t_ns, m);
   const ControlReference& ref = LimitedReference(ref_in);
-  Reconstruct(m, ref);
+  Reconstruct(t_ns, m, ref);
   const ControlStatus status = ObserveAndControl(t_ns, ref);
   if (status != ControlStatus::kOk) return status;
   CommandAndShare(t_ns, m);
@@ -186,7 +188,7 @@ const ControlReference& DroneAgent::LimitedReference(const ControlReference& ref
   return *ref;
 }
 
-void DroneAgent::Reconstruct(const DroneMeasurement& m, const ControlReference& ref) {
+void DroneAgent::Reconstruct(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref) {
   // Own reconstruction (eq. 22-26).
   const Pose& X_PB = m.X_PB;
   const model::JointDescription& joint = model_.description().joints[static_cast<std::size_t>(drone_)];
@@ -194,6 +196,7 @@ void DroneAgent::Reconstruct(const DroneMeasurement& m, const ControlReference& 
   const Eigen::Vector2d rp = estimation::PlatformRollPitch(m.rpy_O.x(), m.rpy_O.y(), X_PB.linear());
   own_.X_HB = estimation::BodyInPlatformFlatFrame(rp, X_PB);
   own_.v_H = estimation::VelocityInPlatformFlatFrame(own_.X_HB, m.v_WB_B);
+  own_.thetadot = estimation::LegRate(joint, X_PB.translation(), m.v_PB_P);
   const Eigen::Matrix3d R_HP = estimation::FlatFromPlatform(rp);
   const Eigen::Quaterniond q_HP(R_HP);
   own_.q_HB = Eigen::Quaterniond(own_.X_HB.linear());
@@ -226,6 +229,32 @@ void DroneAgent::Reconstruct(const DroneMeasurement& m, const ControlReference& 
     mode_.singular = true;
     ++singular_steps_;
   }
+  if (config_.velocity_from_geometry) {
+    // A complementary filter on each leg's rate: eq. 6's (precise over a
+    // control period, but carrying the drones' slowly drifting velocity
+    // errors) plus the low-passed difference to the rate from the relative
+    // motion (drift-free, but the filter's noise and lag): each leg's slow
+    // error is taken out, its fast precision kept. Then the platform's twist
+    // from the 3n velocities less the legs' part, u = v_WB_H - J_theta
+    // thetadot = J_P [v_WP_H; w_WP_P], in least squares (docs/estimation.md),
+    // with ws_.J of this configuration (ComputeKinematics above).
+    const double dt = last_step_ns_ > 0 ? SecondsFromNs(t_ns - last_step_ns_) : 0.0;
+    const double alpha = std::clamp(dt / (config_.velocity_from_geometry_tau_s + dt), 0.0, 1.0);
+    for (int j = 0; j < n_; ++j) {
+      const std::size_t k = static_cast<std::size_t>(j);
+      const bool known = j == drone_ || fresh_[k];
+      const double relative = j == drone_ ? own_.thetadot : known ? peers_[k].thetadot : nu_(6 + j);
+      if (known) leg_rate_correction_(j) += alpha * (relative - nu_(6 + j) - leg_rate_correction_(j));
+      nu_(6 + j) += leg_rate_correction_(j);
+    }
+    u_ = v_H_;
+    u_.noalias() -= ws_.J.rightCols(n_) * nu_.tail(n_);
+    const Eigen::Matrix<double, 6, 6> A = ws_.J.leftCols<6>().transpose() * ws_.J.leftCols<6>();
+    const Eigen::Matrix<double, 6, 1> b = ws_.J.leftCols<6>().transpose() * u_;
+    nu_.head<6>() = A.ldlt().solve(b);
+  }
+  last_step_ns_ = t_ns;
+
   model_.ComputeDynamics(q_, nu_, ws_);
 }
 
@@ -279,6 +308,7 @@ void DroneAgent::CommandAndShare(TimeNs t_ns, const DroneMeasurement& m) {
   zeta_.v_WB_H = own_.v_H;
   zeta_.q_HB = own_.q_HB;
   zeta_.thrust_n = own_thrust_;
+  zeta_.thetadot = own_.thetadot;
   zeta_.failsafe = own_failsafe_;
 }
 

@@ -45,6 +45,7 @@ const control::DroneMeasurement& DroneNode::Step(TimeNs t_ns, const AutopilotSta
   control::DroneMeasurement m;
   m.X_PB = e.X_PB;
   m.relative_pose_tracking = e.status == estimation::FilterStatus::kTracking;
+  m.v_PB_P = e.v_PB_P;
   m.rpy_O = autopilot.rpy_O;
   m.v_WB_B = autopilot.v_WB_B;
   return Step(t_ns, m);

@@ -926,6 +926,12 @@ TEST(NoNonsenseResult, NonsenseAndEmptyInputsAreRefusedAndProblemsExitNonZero) {
   r = RunProgram("fpr-sim", {"--scenario", base + "/inside.yaml", "--quiet", "--out", base + "/inside"}, base + "/in");
   EXPECT_EQ(r.status.code, 2) << r.err;
   EXPECT_NE(r.err.find("holds part of the robot at its start"), std::string::npos) << r.err;
+  // An option that would do nothing: the leg rates from the relative motion need the filter's velocity.
+  r = RunProgram("fpr-sim", {"--scenario", "hover", "--velocity-from-geometry", "--quiet", "--out", base + "/vg"},
+                 base + "/vg");
+  EXPECT_EQ(r.status.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--velocity-from-geometry needs --estimation vision and --pipeline ours"), std::string::npos)
+      << r.err;
   // fpr-detect and fpr-replay: a sequence with no frames; fpr-detect: a file that is no video.
   ASSERT_TRUE(RunProgram("fpr-synth-sequence",
                          {"--camera", std::string(FPR_SOURCE_DIR) + "/data/cameras/rpi-v2-640x480.yaml", "--out",

@@ -197,6 +197,52 @@ TEST(DroneAgent, TheOperatorsLandingDescendsAndTouchesDownWithoutTheFailsafeFlag
 // runs on the thrusts exchanged in zeta. The platform's yaw is held between
 // the steps: the agents neglect the rotation of H (FlatReferenceFromWorld),
 // the centralized controller in W has no such term to neglect.
+// Issue 30's leg rates (velocity_from_geometry): the robot at rest, each
+// drone's body velocity off by its own constant 5 cm/s (the autopilot's slow
+// drift without motion capture), its relative motion (the filter's v_PB_P)
+// zero. Eq. 6 turns the errors into leg rates that stay; the complementary
+// filter takes them out within a few time constants, and the platform's
+// rotation rate falls with them.
+TEST(DroneAgent, TheVelocityFromGeometryTakesTheDriftOutOfTheLegRates) {
+  Fixture f;
+  const int n = f.model.num_legs();
+  model::ModelWorkspace ws(f.model);
+  f.model.ComputeIgm(f.model.NominalConfiguration(), ws);
+  const Eigen::Vector3d error[3] = {{0.05, 0, 0}, {0, -0.05, 0}, {0, 0, 0.05}};
+  const auto fly = [&](bool from_geometry, double seconds) {
+    DroneAgentConfig config = AgentConfigFor(f.model.description());
+    config.velocity_from_geometry = from_geometry;
+    std::vector<DroneAgent> agents;
+    agents.reserve(3);
+    for (int i = 0; i < n; ++i) agents.emplace_back(f.model, i, config);
+    std::vector<DroneMeasurement> m(3);
+    for (int i = 0; i < n; ++i) {
+      m[static_cast<std::size_t>(i)].X_PB.translation() = ws.p_WB.segment<3>(3 * i);
+      m[static_cast<std::size_t>(i)].v_WB_B = error[i];
+    }
+    const int steps = static_cast<int>(seconds * 50);
+    for (int k = 1; k <= steps; ++k) {
+      for (int i = 0; i < n; ++i) {
+        EXPECT_EQ(agents[static_cast<std::size_t>(i)].Step(k * kStep, m[static_cast<std::size_t>(i)]),
+                  ControlStatus::kOk);
+      }
+      for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j)
+          agents[static_cast<std::size_t>(j)].Receive(agents[static_cast<std::size_t>(i)].zeta());
+      }
+    }
+    return Eigen::VectorXd(agents[0].nu_H());
+  };
+  const Eigen::VectorXd fkm = fly(false, 6.0), early = fly(true, 0.2), late = fly(true, 6.0);
+  std::printf("leg rates (rad/s): eq. 6 %.4f, from geometry after 0.2 s %.4f, after 6 s %.5f; w_WP %.4f -> %.5f\n",
+              fkm.tail(n).norm(), early.tail(n).norm(), late.tail(n).norm(), fkm.segment<3>(3).norm(),
+              late.segment<3>(3).norm());
+  EXPECT_GT(fkm.tail(n).norm(), 0.03) << "5 cm/s per drone reaches eq. 6's leg rates";
+  EXPECT_GT(early.tail(n).norm(), 0.5 * fkm.tail(n).norm()) << "a slow filter: the first steps are eq. 6's";
+  EXPECT_LT(late.tail(n).norm(), 0.01 * fkm.tail(n).norm()) << "after 6 time constants the drift is out";
+  EXPECT_LT(late.segment<3>(3).norm(), fkm.segment<3>(3).norm());
+}
+
 TEST(DroneAgent, EqualsTheCentralizedLawOnExactInputs) {
   const model::RobotModel model(
       model::LoadRobotDescription(std::string(FPR_SOURCE_DIR) + "/data/robots/ls2n-fpr.yaml"));

@@ -89,6 +89,35 @@ TEST(ControlNoAllocation, TheCentralizedControllerAndTheReferenceFilter) {
   }
 }
 
+// The same step with the velocity from the robot's geometry (issue 30).
+TEST(ControlNoAllocation, ADroneAgentsStepWithTheVelocityFromGeometry) {
+  std::mt19937 rng(8);
+  const model::RobotModel model(test::RandomRobot(3, rng));
+  DroneAgentConfig config;
+  config.velocity_from_geometry = true;
+  DroneAgent agent(model, 1, config);
+  ControlReference ref, flat;
+  ref.q_d = model.NominalConfiguration();
+  ref.nu_d = ref.nudot_d = ref.tau_e_d = Eigen::VectorXd::Zero(model.nv());
+  flat = ref;
+  FlatReferenceFromWorld(ref, flat);
+  DroneMeasurement m;
+  m.X_PB.translation() = Eigen::Vector3d(0.5, 0.2, -0.6);
+  m.v_PB_P = Eigen::Vector3d(0.01, -0.02, 0.03);
+  InformationVector peer;
+  peer.drone = 0;
+  peer.thetadot = 0.1;
+  int ok = 0;
+  Eigen::internal::set_is_malloc_allowed(false);
+  for (int k = 1; k <= 3; ++k) {
+    peer.t_ns = 20'000'000 * k;
+    agent.Receive(peer);
+    ok += agent.Step(20'000'000 * k, m, flat) == ControlStatus::kOk;
+  }
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(ok, 3);
+}
+
 TEST(ControlNoAllocation, ADroneAgentsStep) {
   std::mt19937 rng(7);
   const model::RobotModel model(test::RandomRobot(3, rng));

@@ -71,6 +71,15 @@ struct DroneAgentConfig {
   // held with zero velocity, so that a lost link does not keep the robot moving.
   double operator_timeout_s = 0.5;
   bool use_wrench_estimate = true;
+  // Issue 30, experimental (in-process simulation only: zeta's thetadot is
+  // not on DDS yet): the leg rates from each drone's motion relative to the
+  // platform (estimation::LegRate of the filter's v_PB_P, shared in zeta),
+  // and the platform's twist from every drone's velocity in least squares
+  // with those rates known (3n equations in 6), instead of eq. 6 (3n in 6 + n).
+  bool velocity_from_geometry = false;
+  // Its complementary filter's time constant: slower than the filter's noise
+  // and lag, faster than the body velocity's drift (correlated over ~2 s).
+  double velocity_from_geometry_tau_s = 1.0;
 
   // The centralized controller's settings as the drones run them: the same
   // observer, limits and thrust curve, its gains made velocity-level.
@@ -85,6 +94,8 @@ struct DroneMeasurement {
   Eigen::Vector3d rpy_O = Eigen::Vector3d::Zero();   // its autopilot's roll, pitch, yaw (in O_i)
   Eigen::Vector3d v_WB_B = Eigen::Vector3d::Zero();  // its body velocity
   bool relative_pose_tracking = true;                // false: the filter reports the marker lost (X_PB predicted)
+  Eigen::Vector3d v_PB_P =
+      Eigen::Vector3d::Zero();  // its filtered velocity relative to P, in P (zero unless estimated)
 };
 
 // The operator's reference in W (TeleopReference::Fill) as the drones take
@@ -141,11 +152,11 @@ class DroneAgent {
 
  private:
   // The parts of a step, in order.
-  void UpdateModes(TimeNs t_ns, const DroneMeasurement& m);                   // camera loss, peers, failsafe
-  const ControlReference& LimitedReference(const ControlReference& ref);      // failsafe, leg limits
-  void Reconstruct(const DroneMeasurement& m, const ControlReference& ref);   // q, nu in H (eq. 22-26, 6)
-  ControlStatus ObserveAndControl(TimeNs t_ns, const ControlReference& ref);  // eq. 9-12
-  void CommandAndShare(TimeNs t_ns, const DroneMeasurement& m);               // touchdown, eq. 29-30, 28
+  void UpdateModes(TimeNs t_ns, const DroneMeasurement& m);               // camera loss, peers, failsafe
+  const ControlReference& LimitedReference(const ControlReference& ref);  // failsafe, leg limits
+  void Reconstruct(TimeNs t_ns, const DroneMeasurement& m, const ControlReference& ref);  // q, nu in H (eq. 22-26, 6)
+  ControlStatus ObserveAndControl(TimeNs t_ns, const ControlReference& ref);              // eq. 9-12
+  void CommandAndShare(TimeNs t_ns, const DroneMeasurement& m);                           // touchdown, eq. 29-30, 28
 
   const model::RobotModel& model_;
   int drone_, n_;
@@ -157,7 +168,8 @@ class DroneAgent {
   ThrustCurve curve_;
   std::vector<InformationVector> peers_;
   std::vector<bool> has_peer_, fresh_;
-  Eigen::VectorXd q_, nu_, theta_, v_H_, f_applied_, tau_, zero_, f_last_;
+  Eigen::VectorXd q_, nu_, theta_, v_H_, u_, leg_rate_correction_, f_applied_, tau_, zero_, f_last_;
+  TimeNs last_step_ns_ = 0;
   AutopilotCommand command_;
   InformationVector zeta_;
   double own_thrust_ = 0;
@@ -173,6 +185,7 @@ class DroneAgent {
   // This drone's own reconstruction at the step (eq. 22-26).
   struct Own {
     double theta = 0;
+    double thetadot = 0;  // from the relative motion (velocity_from_geometry)
     Pose X_HB = Pose::Identity();
     Eigen::Vector3d v_H = Eigen::Vector3d::Zero();
     Eigen::Quaterniond q_HB = Eigen::Quaterniond::Identity();

@@ -21,6 +21,10 @@ struct InformationVector {
   Eigen::Vector3d v_WB_H = Eigen::Vector3d::Zero();          // its velocity in H, m/s
   Eigen::Quaterniond q_HB = Eigen::Quaterniond::Identity();  // its attitude in H
   double thrust_n = 0;                                       // the thrust it last commanded, N
+  // Not in eq. 28 (issue 30, DroneAgentConfig::velocity_from_geometry): its
+  // leg's rate from its motion relative to the platform, rad/s. In-process
+  // transports only for now.
+  double thetadot = 0;
   // Not in eq. 28: this drone has lost its relative pose for longer than
   // DroneAgentConfig::camera_hold_s and asks the robot to descend.
   bool failsafe = false;
