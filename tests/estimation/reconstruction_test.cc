@@ -22,6 +22,24 @@ Eigen::Matrix3d FlightAttitude(std::mt19937& rng, double max_tilt_deg) {
                                                   Uniform(rng, -180, 180) * kDeg));
 }
 
+// A flight-like state: platform tilted up to 30 degrees, legs in 35-65
+// degrees, everything moving.
+struct FlightState {
+  Eigen::VectorXd q, nu;
+  Eigen::Matrix3d R_WP;
+};
+FlightState RandomFlightState(const model::RobotModel& m, std::mt19937& rng) {
+  FlightState s;
+  s.q.resize(m.nq());
+  s.R_WP = FlightAttitude(rng, 30);
+  const Eigen::Quaterniond q_WP(s.R_WP);
+  s.q.head<3>() = Eigen::Vector3d(Uniform(rng, -2, 2), Uniform(rng, -2, 2), Uniform(rng, 0, 3));
+  s.q.segment<4>(3) << q_WP.w(), q_WP.x(), q_WP.y(), q_WP.z();
+  for (int i = 0; i < m.num_legs(); ++i) s.q(7 + i) = Uniform(rng, 35, 65) * kDeg;
+  s.nu = test::RandomVelocity(m, rng, 0.5);
+  return s;
+}
+
 std::vector<model::RobotModel> Robots() {
   std::mt19937 rng(5);
   std::vector<model::RobotModel> robots;
@@ -39,14 +57,10 @@ TEST(Reconstruction, GivesBackTheRobotStateAtManyConfigurations) {
     model::ModelWorkspace ws(m);
     FlatFrameVelocity fkm(m);
     for (int trial = 0; trial < 25; ++trial) {
-      // A flight-like state: platform tilted up to 30 degrees, legs in 35-65 degrees.
-      Eigen::VectorXd q(m.nq());
-      const Eigen::Matrix3d R_WP = FlightAttitude(rng, 30);
-      const Eigen::Quaterniond q_WP(R_WP);
-      q.head<3>() = Eigen::Vector3d(Uniform(rng, -2, 2), Uniform(rng, -2, 2), Uniform(rng, 0, 3));
-      q.segment<4>(3) << q_WP.w(), q_WP.x(), q_WP.y(), q_WP.z();
-      for (int i = 0; i < n; ++i) q(7 + i) = Uniform(rng, 35, 65) * kDeg;
-      const Eigen::VectorXd nu = test::RandomVelocity(m, rng, 0.5);
+      const FlightState state = RandomFlightState(m, rng);
+      const Eigen::VectorXd& q = state.q;
+      const Eigen::VectorXd& nu = state.nu;
+      const Eigen::Matrix3d R_WP = state.R_WP;
       m.ComputeKinematics(q, ws);
       const Eigen::VectorXd v_WB = ws.J * nu;
       // H: the platform's flat frame, R_WH = Rz(yaw of P).
@@ -109,13 +123,10 @@ TEST(Reconstruction, TheVelocityFromTheRobotsGeometry) {
     model::ModelWorkspace ws(m), ws_h(m);
     FlatFrameVelocity fkm(m);
     for (int trial = 0; trial < 25; ++trial) {
-      Eigen::VectorXd q(m.nq());
-      const Eigen::Matrix3d R_WP = FlightAttitude(rng, 30);
-      const Eigen::Quaterniond q_WP(R_WP);
-      q.head<3>() = Eigen::Vector3d(Uniform(rng, -2, 2), Uniform(rng, -2, 2), Uniform(rng, 0, 3));
-      q.segment<4>(3) << q_WP.w(), q_WP.x(), q_WP.y(), q_WP.z();
-      for (int i = 0; i < n; ++i) q(7 + i) = Uniform(rng, 35, 65) * kDeg;
-      const Eigen::VectorXd nu = test::RandomVelocity(m, rng, 0.5);
+      const FlightState state = RandomFlightState(m, rng);
+      const Eigen::VectorXd& q = state.q;
+      const Eigen::VectorXd& nu = state.nu;
+      const Eigen::Matrix3d R_WP = state.R_WP;
       m.ComputeKinematics(q, ws);
       const Eigen::VectorXd v_WB = ws.J * nu;
       const Eigen::Matrix3d R_WH = FlatFrameRotation(R_WP);
