@@ -173,11 +173,13 @@ ProcessEvent ParseEvent(const std::string& s, ProcessEvent::Kind kind, const cha
 std::string EffectiveDroneFile(const std::string& file, int index, const Options& o, const std::string& dir,
                                const std::string& keys) {
   YAML::Node y;
-  // Checked as every configuration file is first (a regular file of bounded
-  // size, its aliases' expansion bounded: ConfigNode), then edited as YAML.
-  ConfigNode::LoadFile(file);
+  // Read once, as a regular file of bounded size; checked as every
+  // configuration file is (its aliases' expansion bounded: ConfigNode), then
+  // edited as YAML.
+  const std::string text = ReadRegularFile(file, kMaxConfigFileBytes, "drone file");
+  ConfigNode::LoadString(text, file);
   try {
-    y = YAML::Load(ReadRegularFile(file, kMaxConfigFileBytes, "drone file"));
+    y = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(file + ": " + e.what());
   }

@@ -49,7 +49,6 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
       n_(model.num_legs()),
       config_(config),
       ws_(model),
-      fkm_(model),
       observer_(model, config.observer),
       law_(model, config.impedance),
       curve_{config.limits.max_thrust_n, config.thrust_curve_factor},
@@ -60,7 +59,6 @@ DroneAgent::DroneAgent(const model::RobotModel& model, int drone, const DroneAge
       nu_(Eigen::VectorXd::Zero(model.nv())),
       theta_(model.num_legs()),
       v_H_(3 * model.num_legs()),
-      u_(3 * model.num_legs()),
       leg_rate_correction_(Eigen::VectorXd::Zero(model.num_legs())),
       f_applied_(3 * model.num_legs()),
       tau_(model.nv()),
@@ -223,9 +221,10 @@ void DroneAgent::Reconstruct(TimeNs t_ns, const DroneMeasurement& m, const Contr
       v_H_.segment<3>(3 * j).noalias() = ws_.J.middleRows<3>(3 * j) * ref.nu_d;
     }
   }
-  // Eq. 6 in H; below the singularity margin nu is the truncated-SVD
-  // solution, and the step says so.
-  if (!fkm_.Compute(R_HP, theta_, v_H_, nu_).ok()) {
+  // Eq. 6 in H, on the kinematics just computed at this configuration;
+  // below the singularity margin nu is the truncated-SVD solution, and the
+  // step says so.
+  if (!model_.ComputeFkm(v_H_, ws_, nu_).ok()) {
     mode_.singular = true;
     ++singular_steps_;
   }
@@ -235,9 +234,9 @@ void DroneAgent::Reconstruct(TimeNs t_ns, const DroneMeasurement& m, const Contr
     // errors) plus the low-passed difference to the rate from the relative
     // motion (drift-free, but the filter's noise and lag): each leg's slow
     // error is taken out, its fast precision kept. Then the platform's twist
-    // from the 3n velocities less the legs' part, u = v_WB_H - J_theta
-    // thetadot = J_P [v_WP_H; w_WP_P], in least squares (docs/estimation.md),
-    // with ws_.J of this configuration (ComputeKinematics above).
+    // from the 3n velocities with those rates, in least squares
+    // (estimation::PlatformTwistGivenLegRates; where the drones' positions do
+    // not fix it, eq. 6's stays).
     const double dt = last_step_ns_ > 0 ? SecondsFromNs(t_ns - last_step_ns_) : 0.0;
     const double alpha = std::clamp(dt / (config_.velocity_from_geometry_tau_s + dt), 0.0, 1.0);
     for (int j = 0; j < n_; ++j) {
@@ -247,11 +246,8 @@ void DroneAgent::Reconstruct(TimeNs t_ns, const DroneMeasurement& m, const Contr
       if (known) leg_rate_correction_(j) += alpha * (relative - nu_(6 + j) - leg_rate_correction_(j));
       nu_(6 + j) += leg_rate_correction_(j);
     }
-    u_ = v_H_;
-    u_.noalias() -= ws_.J.rightCols(n_) * nu_.tail(n_);
-    const Eigen::Matrix<double, 6, 6> A = ws_.J.leftCols<6>().transpose() * ws_.J.leftCols<6>();
-    const Eigen::Matrix<double, 6, 1> b = ws_.J.leftCols<6>().transpose() * u_;
-    nu_.head<6>() = A.ldlt().solve(b);
+    Eigen::Matrix<double, 6, 1> twist;
+    if (estimation::PlatformTwistGivenLegRates(ws_.J, v_H_, nu_.tail(n_), twist)) nu_.head<6>() = twist;
   }
   last_step_ns_ = t_ns;
 

@@ -58,19 +58,18 @@ Eigen::Vector3d PlatformVelocityFromDrone(const Eigen::Matrix3d& R_HP, const Eig
   return v_WB_H - R_HP * (w_WP_P.cross(p_PB) + v_PB_P);
 }
 
-bool PlatformTwistFromDrones(const Eigen::Matrix3d& R_HP, const Eigen::Ref<const Eigen::VectorXd>& p_PB,
-                             const Eigen::Ref<const Eigen::VectorXd>& v_PB_P,
-                             const Eigen::Ref<const Eigen::VectorXd>& v_WB_H, Eigen::Matrix<double, 6, 1>& twist) {
-  // Row block of drone i: u_i = v_WB_H - R_HP v_PB_P = [I, -R_HP [p_PB]x] [v; w].
+bool PlatformTwistGivenLegRates(const Eigen::Ref<const Eigen::MatrixXd>& J,
+                                const Eigen::Ref<const Eigen::VectorXd>& v_WB_H,
+                                const Eigen::Ref<const Eigen::VectorXd>& thetadot, Eigen::Matrix<double, 6, 1>& twist) {
+  // Drone i's rows: u_i = v_i - J_theta,i thetadot = J_P,i [v; w], with
+  // J_P,i = [I, -R_HP [p_PB]x] (docs/estimation.md).
   Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-  const Eigen::Index n = p_PB.size() / 3;
+  const Eigen::Index n = thetadot.size();
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector3d p = p_PB.segment<3>(3 * i);
-    Eigen::Matrix<double, 3, 6> G;
-    G.leftCols<3>().setIdentity();
-    G.rightCols<3>() = -R_HP * Skew(p);
-    const Eigen::Vector3d u = v_WB_H.segment<3>(3 * i) - R_HP * v_PB_P.segment<3>(3 * i);
+    const Eigen::Matrix<double, 3, 6> G = J.block<3, 6>(3 * i, 0);
+    Eigen::Vector3d u = v_WB_H.segment<3>(3 * i);
+    u.noalias() -= J.middleRows<3>(3 * i).rightCols(n) * thetadot;
     A.noalias() += G.transpose() * G;
     b.noalias() += G.transpose() * u;
   }

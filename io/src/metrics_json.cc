@@ -55,33 +55,20 @@ std::string Describe(const nlohmann::json& v) {
   return std::string(v.type_name()) + " (" + text + ")";
 }
 
-// JSON pointer escaping (RFC 6901): ~ as ~0, / as ~1.
-std::string PointerToken(std::string_view key) {
-  std::string out;
-  for (char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-void Walk(const nlohmann::json& j, const std::string& path, const std::string& file,
+// `path` is nlohmann's JSON pointer (RFC 6901: it escapes ~ and / in keys).
+void Walk(const nlohmann::json& j, const nlohmann::json::json_pointer& path, const std::string& file,
           const std::function<std::optional<JsonKind>(std::string_view)>& kind_of) {
   if (j.is_object()) {
     for (auto it = j.begin(); it != j.end(); ++it) {
-      const std::string at = path + "/" + PointerToken(it.key());
+      const nlohmann::json::json_pointer at = path / it.key();
       if (const std::optional<JsonKind> k = kind_of(it.key()); k && !Holds(it.value(), *k)) {
-        throw ConfigError(file + ": key '" + at + "' must be " + KindName(*k) + ", not " + Describe(it.value()));
+        throw ConfigError(file + ": key '" + at.to_string() + "' must be " + KindName(*k) + ", not " +
+                          Describe(it.value()));
       }
       Walk(it.value(), at, file, kind_of);
     }
   } else if (j.is_array()) {
-    for (std::size_t i = 0; i < j.size(); ++i) Walk(j[i], path + "/" + std::to_string(i), file, kind_of);
+    for (std::size_t i = 0; i < j.size(); ++i) Walk(j[i], path / i, file, kind_of);
   }
 }
 
@@ -93,7 +80,7 @@ bool EndsWith(std::string_view s, std::string_view tail) {
 
 void CheckJsonKinds(const nlohmann::json& j, const std::string& file,
                     const std::function<std::optional<JsonKind>(std::string_view key)>& kind_of) {
-  Walk(j, "", file, kind_of);
+  Walk(j, nlohmann::json::json_pointer(), file, kind_of);
 }
 
 std::optional<JsonKind> MetricsKeyKind(std::string_view key) {

@@ -243,10 +243,6 @@ void ParseSimulator(const ConfigNode& root, Scenario& s) {
   }
 }
 
-}  // namespace
-
-namespace {
-
 // A robot that starts inside a board is thrown out of it by the contact
 // solver in the first step, and the flight that follows means nothing:
 // refused when read. The platform's centre, each leg's middle and each

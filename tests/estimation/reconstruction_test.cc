@@ -109,7 +109,8 @@ TEST(Reconstruction, GivesBackTheRobotStateAtManyConfigurations) {
 // kinematics: from a known state, each drone's relative motion (p_PB, and
 // v_PB_P by central differences of the model's p_WB in the leg's angle, not
 // by the tangent formula under test) and its true v_WB_H give back its leg
-// rate, v_WP_H (given w_WP_P) and the platform's twist. Then the errors: a
+// rate, v_WP_H (given w_WP_P) and, through (*)'s matrix built from that
+// geometry (which must be the model's J in H), the platform's twist. Then the errors: a
 // velocity error common to every drone goes to v_WP_H alone; differential
 // errors never reach the leg rates taken from the relative motion, while
 // eq. 6 (for n = 3, 9 equations in 9 unknowns) passes them to the leg rates.
@@ -134,6 +135,7 @@ TEST(Reconstruction, TheVelocityFromTheRobotsGeometry) {
       const Eigen::Vector3d v_WP_H = R_WH.transpose() * nu.head<3>();
       const Eigen::Vector3d w_WP_P = nu.segment<3>(3);
       Eigen::VectorXd p_PB(3 * n), v_PB_P(3 * n), v_WB_H(3 * n);
+      Eigen::MatrixXd J_H = Eigen::MatrixXd::Zero(3 * n, m.nv());  // (*)'s rows, from the geometry
       for (int i = 0; i < n; ++i) {
         const auto& joint = m.description().joints[static_cast<std::size_t>(i)];
         p_PB.segment<3>(3 * i) = R_WP.transpose() * (ws.p_WB.segment<3>(3 * i) - q.head<3>());
@@ -146,8 +148,12 @@ TEST(Reconstruction, TheVelocityFromTheRobotsGeometry) {
         qh(7 + i) -= 2 * h;
         m.ComputeKinematics(qh, ws_h);
         const Eigen::Vector3d minus = ws_h.p_WB.segment<3>(3 * i);
-        v_PB_P.segment<3>(3 * i) = R_WP.transpose() * (plus - minus) / (2 * h) * nu(6 + i);
+        const Eigen::Vector3d dp_dtheta_P = R_WP.transpose() * (plus - minus) / (2 * h);
+        v_PB_P.segment<3>(3 * i) = dp_dtheta_P * nu(6 + i);
         v_WB_H.segment<3>(3 * i) = R_WH.transpose() * v_WB.segment<3>(3 * i);
+        J_H.block<3, 3>(3 * i, 0).setIdentity();
+        J_H.block<3, 3>(3 * i, 3) = -R_HP * Skew(p_PB.segment<3>(3 * i));
+        J_H.block<3, 1>(3 * i, 6 + i) = R_HP * dp_dtheta_P;
 
         EXPECT_NEAR(LegRate(joint, p_PB.segment<3>(3 * i), v_PB_P.segment<3>(3 * i)), nu(6 + i), 1e-7);
         EXPECT_LT((PlatformVelocityFromDrone(R_HP, w_WP_P, p_PB.segment<3>(3 * i), v_PB_P.segment<3>(3 * i),
@@ -156,8 +162,15 @@ TEST(Reconstruction, TheVelocityFromTheRobotsGeometry) {
                       .norm(),
                   1e-7);
       }
+      // (*)'s matrix is the model's J with the platform at H's origin (what the agent has).
+      Eigen::VectorXd q_H = q;
+      const Eigen::Quaterniond q_HP(R_HP);
+      q_H.head<3>().setZero();
+      q_H.segment<4>(3) << q_HP.w(), q_HP.x(), q_HP.y(), q_HP.z();
+      m.ComputeKinematics(q_H, ws_h);
+      EXPECT_LT((ws_h.J - J_H).norm(), 1e-6);
       Eigen::Matrix<double, 6, 1> twist;
-      ASSERT_TRUE(PlatformTwistFromDrones(R_HP, p_PB, v_PB_P, v_WB_H, twist));
+      ASSERT_TRUE(PlatformTwistGivenLegRates(J_H, v_WB_H, nu.tail(n), twist));
       EXPECT_LT((twist.head<3>() - v_WP_H).norm(), 1e-7);
       EXPECT_LT((twist.tail<3>() - w_WP_P).norm(), 1e-7);
 
@@ -165,7 +178,7 @@ TEST(Reconstruction, TheVelocityFromTheRobotsGeometry) {
       const Eigen::Vector3d common(noise(rng), noise(rng), noise(rng));
       Eigen::VectorXd v_err = v_WB_H;
       for (int i = 0; i < n; ++i) v_err.segment<3>(3 * i) += common;
-      ASSERT_TRUE(PlatformTwistFromDrones(R_HP, p_PB, v_PB_P, v_err, twist));
+      ASSERT_TRUE(PlatformTwistGivenLegRates(J_H, v_err, nu.tail(n), twist));
       EXPECT_LT((twist.head<3>() - v_WP_H - common).norm(), 1e-9);
       EXPECT_LT((twist.tail<3>() - w_WP_P).norm(), 1e-9);
       // Each drone's own error: given w, the drones' estimates of v_WP_H
@@ -197,14 +210,20 @@ TEST(Reconstruction, TheVelocityFromTheRobotsGeometry) {
 
 // Three drones in a line cannot fix the platform's rotation about that line.
 TEST(Reconstruction, CollinearDronesDoNotFixTheTwist) {
-  Eigen::VectorXd p(9), v(9), u(9);
-  p << 1, 0, 0, 2, 0, 0, 3, 0, 0;
-  v.setZero();
-  u.setOnes();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(9, 9);
+  for (int i = 0; i < 3; ++i) {
+    J.block<3, 3>(3 * i, 0).setIdentity();
+    J.block<3, 3>(3 * i, 3) = -Skew(Eigen::Vector3d(1.0 + i, 0, 0));
+    J(3 * i + 2, 6 + i) = 0.5;
+  }
+  const Eigen::VectorXd v = Eigen::VectorXd::Ones(9), thetadot = Eigen::VectorXd::Zero(3);
   Eigen::Matrix<double, 6, 1> twist = Eigen::Matrix<double, 6, 1>::Constant(7);
-  EXPECT_FALSE(PlatformTwistFromDrones(Eigen::Matrix3d::Identity(), p, v, u, twist));
+  EXPECT_FALSE(PlatformTwistGivenLegRates(J, v, thetadot, twist));
   EXPECT_TRUE((twist.array() == 7.0).all()) << "untouched";
-  EXPECT_FALSE(PlatformTwistFromDrones(Eigen::Matrix3d::Identity(), p.head(6), v.head(6), u.head(6), twist));
+  EXPECT_FALSE(PlatformTwistGivenLegRates(J.topLeftCorner(6, 8), v.head(6), thetadot.head(2), twist));
+  // Off the line (the third drone moved), it does.
+  J.block<3, 3>(6, 3) = -Skew(Eigen::Vector3d(3, 1, 0));
+  EXPECT_TRUE(PlatformTwistGivenLegRates(J, v, thetadot, twist));
 }
 
 TEST(Reconstruction, Equation22AsPrintedAgreesForTheStandardAxis) {

@@ -162,13 +162,12 @@ class DroneAgent {
   int drone_, n_;
   DroneAgentConfig config_;
   model::ModelWorkspace ws_;
-  estimation::FlatFrameVelocity fkm_;
   WrenchObserver observer_;
   ImpedanceController law_;
   ThrustCurve curve_;
   std::vector<InformationVector> peers_;
   std::vector<bool> has_peer_, fresh_;
-  Eigen::VectorXd q_, nu_, theta_, v_H_, u_, leg_rate_correction_, f_applied_, tau_, zero_, f_last_;
+  Eigen::VectorXd q_, nu_, theta_, v_H_, leg_rate_correction_, f_applied_, tau_, zero_, f_last_;
   TimeNs last_step_ns_ = 0;
   AutopilotCommand command_;
   InformationVector zeta_;

@@ -80,14 +80,17 @@ Eigen::Vector3d PlatformVelocityFromDrone(const Eigen::Matrix3d& R_HP, const Eig
                                           const Eigen::Vector3d& v_WB_H);
 
 // (*) of every drone in least squares for the platform's twist
-// [v_WP_H, w_WP_P], given each drone's relative motion: p_PB and v_PB_P
-// stacked (3n), and v_WB_H (3n). An error common to every drone's velocity
-// goes to v_WP_H alone, never to w_WP_P. Returns false (twist untouched) when
-// the drones' positions do not fix the rotation (fewer than 3, or collinear:
-// the smallest eigenvalue of the normal matrix below 1e-9 of its largest).
-// Fixed-size normal equations: no allocation.
-bool PlatformTwistFromDrones(const Eigen::Matrix3d& R_HP, const Eigen::Ref<const Eigen::VectorXd>& p_PB,
-                             const Eigen::Ref<const Eigen::VectorXd>& v_PB_P,
-                             const Eigen::Ref<const Eigen::VectorXd>& v_WB_H, Eigen::Matrix<double, 6, 1>& twist);
+// [v_WP_H, w_WP_P], the leg rates given: J is eq. 6's at the configuration
+// in H (ModelWorkspace::J after ComputeKinematics with the platform at H's
+// origin: 3n x (6 + n)), v_WB_H the 3n velocities, thetadot the n leg rates;
+// u = v_WB_H - J_theta thetadot = J_P [v_WP_H; w_WP_P]. An error common to
+// every drone's velocity goes to v_WP_H alone, never to w_WP_P. Returns
+// false (twist untouched) when the drones' positions do not fix the rotation
+// (fewer than 3, or collinear: the smallest eigenvalue of J_P^T J_P below
+// 1e-9 of its largest). Fixed-size normal equations, drone by drone: no
+// allocation (DroneAgent flies it with velocity_from_geometry).
+bool PlatformTwistGivenLegRates(const Eigen::Ref<const Eigen::MatrixXd>& J,
+                                const Eigen::Ref<const Eigen::VectorXd>& v_WB_H,
+                                const Eigen::Ref<const Eigen::VectorXd>& thetadot, Eigen::Matrix<double, 6, 1>& twist);
 
 }  // namespace fpr::estimation
